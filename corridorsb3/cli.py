@@ -1,0 +1,111 @@
+"""The ``corridorsb3`` command line. Usage errors print one line and exit with status 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+import numpy as np
+
+
+class UsageError(Exception):
+    """Bad input from the user: reported in one line, exit status 2."""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {value}")
+    return value
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from .registry import describe
+
+    rows = describe()
+    w_name = max([len(r.name) for r in rows] + [4])
+    w_mod = max([len(r.module) for r in rows] + [6])
+    print(f"{'name':<{w_name}}  {'module':<{w_mod}}  description")
+    for r in rows:
+        print(f"{r.name:<{w_name}}  {r.module:<{w_mod}}  {r.description}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .controllers import ScriptedController
+    from .env import make_env
+
+    env = make_env(args.scenario, n_agents=args.agents, seed=args.seed)
+    ctrl = ScriptedController(env.config, env.obs_layout)
+    obs, _ = env.reset(seed=args.seed)
+    n = env.n_agents
+    min_sep = np.full(n, np.inf)
+    legs = np.zeros(n, dtype=int)
+    while env.agents:
+        agents = list(env.agents)
+        acts = ctrl(np.stack([obs[a] for a in agents]))
+        obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
+        act = np.flatnonzero(env.active | (env.arrival_step == env.step_count))
+        if act.size > 1:
+            p = env.pos[act]
+            d = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1))
+            np.fill_diagonal(d, np.inf)
+            min_sep[act] = np.minimum(min_sep[act], d.min(axis=1))
+        legs = np.maximum(legs, env.leg)
+    print(f"scenario {args.scenario}, {n} aircraft, seed {args.seed}, scripted controller, "
+          f"{env.time_s:.0f} s flown")
+    print(f"{'aircraft':<12} {'arrived':>7} {'time_s':>7} {'corridors':>9} {'min_sep_m':>9}")
+    for i, agent in enumerate(env.possible_agents):
+        arrived = env.arrival_step[i] >= 0
+        t = f"{env.arrival_step[i] * env.config.dt_s:.0f}" if arrived else "-"
+        ms = f"{min_sep[i]:.0f}" if np.isfinite(min_sep[i]) else "-"
+        print(f"{agent:<12} {'yes' if arrived else 'no':>7} {t:>7} "
+              f"{legs[i]}/{len(env.routes[i].corridors):<7} {ms:>9}")
+    print(f"arrived: {int((env.arrival_step >= 0).sum())}/{n}")
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (and still exit status 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="corridorsb3", description=__doc__)
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"corridorsb3 {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("scenarios", help="list the installed scenario plugins")
+    p.set_defaults(func=cmd_scenarios)
+
+    p = sub.add_parser("demo", help="fly one episode with the scripted controller and summarise it")
+    p.add_argument("--scenario", default="consecutive")
+    p.add_argument("--agents", type=_positive_int, default=3)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (UsageError, ValueError, OSError) as exc:
+        print(f"corridorsb3: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("corridorsb3: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,169 @@
+"""Typed configuration of the environment: aircraft, airspace, observation and reward.
+
+The defaults are the paper's values (Sec. IV.A), in SI units. A user overrides any field with
+:func:`merge_config`, which accepts nested dictionaries and rejects unknown keys.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+KT_TO_MPS = 1852.0 / 3600.0
+KMH_TO_MPS = 1000.0 / 3600.0
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    """Kinematic limits of one fixed-wing aircraft (paper Sec. IV.A).
+
+    :param v_min_mps: minimum ground speed, 111 km/h (60 kt).
+    :param v_max_mps: maximum ground speed, 324 km/h (175 kt).
+    :param a_min_mps2: strongest deceleration (negative).
+    :param a_max_mps2: strongest acceleration.
+    :param omega_max_radps: maximum turn rate, symmetric.
+    """
+
+    v_min_mps: float = 111.0 * KMH_TO_MPS
+    v_max_mps: float = 324.0 * KMH_TO_MPS
+    a_min_mps2: float = -1.0
+    a_max_mps2: float = 2.0
+    omega_max_radps: float = 0.075
+
+    def validate(self) -> None:
+        if not 0.0 < self.v_min_mps < self.v_max_mps:
+            raise ValueError("aircraft speeds need 0 < v_min_mps < v_max_mps")
+        if not self.a_min_mps2 < 0.0 < self.a_max_mps2:
+            raise ValueError("aircraft accelerations need a_min_mps2 < 0 < a_max_mps2")
+        if self.omega_max_radps <= 0.0:
+            raise ValueError("omega_max_radps must be positive")
+
+    def turn_radius_m(self, speed_mps: float) -> float:
+        """Tightest turn radius at ``speed_mps``: v / omega_max."""
+        return speed_mps / self.omega_max_radps
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """What an aircraft senses.
+
+    :param max_nodes: K, the number of graph nodes (nearest aircraft and goals), zero-padded.
+    :param sensing_radius_m: entities farther than this are not sensed.
+    :param position_scale_m: relative positions are divided by this to keep features of order 1.
+    :param heading_frame: ``"corridor"`` (default) gives the heading relative to the current corridor's axis,
+        so the observation is invariant to rotating the whole scene; ``"global"`` gives the paper's
+        global-frame heading.
+    :param clip: every feature is clipped to ``[-clip, clip]``.
+    """
+
+    max_nodes: int = 8
+    sensing_radius_m: float = 2500.0
+    position_scale_m: float = 2000.0
+    heading_frame: str = "corridor"
+    clip: float = 10.0
+
+    def validate(self) -> None:
+        if self.max_nodes < 1:
+            raise ValueError("max_nodes must be at least 1")
+        if self.sensing_radius_m <= 0 or self.position_scale_m <= 0 or self.clip <= 0:
+            raise ValueError("sensing_radius_m, position_scale_m and clip must be positive")
+        if self.heading_frame not in ("corridor", "global"):
+            raise ValueError("heading_frame must be 'corridor' or 'global'")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the reward terms of Sec. III.B. The paper gives no numbers; these are ours.
+
+    :param separation: weight of ``max(0, d_s - d) / d_s`` for the nearest aircraft in front and behind.
+    :param distance_per_km: weight of the phase-progress term ``-||p_ref - p||`` per km.
+    :param transition: one-time bonus for each gate crossed (entrance or exit) in order.
+    :param alignment: heading-alignment reward ``cos(dtheta)`` within ``alignment_radius_m`` of the entrance.
+    :param alignment_radius_m: where the alignment reward applies.
+    :param wrong_phase: per-step cost C_phase while inside the current corridor without having entered it
+        through its entrance gate.
+    :param conflict: per-step cost C_conflict while another active aircraft is closer than d_s.
+    :param boundary: per-step cost while in phase 2 but outside the corridor's side walls (our addition).
+    :param goal: one-time reward R_goal for an accepted arrival at the final goal.
+    :param clip: the total reward of a step is clipped to ``[-clip, clip]``.
+    """
+
+    separation: float = 1.0
+    distance_per_km: float = 0.1
+    transition: float = 2.0
+    alignment: float = 0.05
+    alignment_radius_m: float = 600.0
+    wrong_phase: float = 1.0
+    conflict: float = 1.0
+    boundary: float = 0.5
+    goal: float = 10.0
+    clip: float = 20.0
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that parametrises :class:`corridorsb3.CorridorEnv` besides the scenario layout.
+
+    :param dt_s: integration and decision step.
+    :param episode_s: episode length; aircraft still flying then are truncated.
+    :param separation_m: separation minimum d_s.
+    :param goal_radius_m: an aircraft this close to its final goal has arrived (if a metering slot is free).
+    :param metering_per_min: arrivals accepted per goal per minute (10/min: one every 6 s).
+    """
+
+    dt_s: float = 1.0
+    episode_s: float = 150.0
+    separation_m: float = 300.0
+    goal_radius_m: float = 200.0
+    metering_per_min: float = 10.0
+    aircraft: AircraftConfig = field(default_factory=AircraftConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    @property
+    def n_steps(self) -> int:
+        """Decision steps in one episode."""
+        return int(round(self.episode_s / self.dt_s))
+
+    @property
+    def metering_interval_s(self) -> float:
+        """Minimum time between two accepted arrivals at one goal."""
+        return 60.0 / self.metering_per_min if self.metering_per_min > 0 else 0.0
+
+    def validate(self) -> None:
+        if self.dt_s <= 0 or self.episode_s < self.dt_s:
+            raise ValueError("need dt_s > 0 and episode_s >= dt_s")
+        if self.separation_m <= 0 or self.goal_radius_m <= 0:
+            raise ValueError("separation_m and goal_radius_m must be positive")
+        if self.metering_per_min < 0:
+            raise ValueError("metering_per_min must be >= 0 (0 disables metering)")
+        self.aircraft.validate()
+        self.observation.validate()
+
+
+def merge_config(base: Any, overrides: Mapping[str, Any] | None) -> Any:
+    """Return a copy of dataclass ``base`` with ``overrides`` applied; nested dataclasses take dicts.
+
+    :raises ValueError: on a key that is not a field, naming the valid ones.
+    """
+    if not overrides:
+        return base
+    fields = {f.name: f for f in dataclasses.fields(base)}
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if key not in fields:
+            raise ValueError(
+                f"unknown {type(base).__name__} option {key!r}; valid: {', '.join(sorted(fields))}"
+            )
+        current = getattr(base, key)
+        if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
+            value = merge_config(current, value)
+        elif dataclasses.is_dataclass(current) and not dataclasses.is_dataclass(value):
+            raise ValueError(f"option {key!r} takes a mapping of {type(current).__name__} fields")
+        elif isinstance(current, (int, float)) and not isinstance(current, bool):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"option {key!r} takes a number, got {value!r}")
+            value = type(current)(value)
+        changes[key] = value
+    return dataclasses.replace(base, **changes)

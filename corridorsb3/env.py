@@ -1,0 +1,289 @@
+"""The multi-agent corridor environment: a PettingZoo ``ParallelEnv`` driven by a :class:`Scenario`."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from .config import EnvConfig, merge_config
+from .dynamics import integrate, scale_action
+from .geometry import corridor_frame, gate_crossed, wrap_angle
+from .observation import FleetState, ObservationLayout, build_observations
+from .reward import StepEvents, step_reward
+from .scenario import Route, Scenario, check_routes
+
+
+class CorridorEnv(ParallelEnv):
+    """Aircraft flying a scenario's corridors to its goals, one decision every ``config.dt_s`` seconds.
+
+    Each aircraft has a route (corridors in order, then a goal) and a current corridor with a phase: 1 before
+    entry, 2 inside, 3 after the exit of its last corridor. A phase changes only through a gate: the entrance
+    (``s = 0``) or the exit (``s = L``), crossed forwards within the corridor's width. An aircraft arrives when
+    it is in phase 3, within ``goal_radius_m`` of its goal, and the goal's metering slot is free; it is then
+    done, frozen and removed from every other aircraft's observation and from separation and conflict terms.
+
+    :param scenario: the layout and its hooks.
+    :param n_agents: number of aircraft, at least 1.
+    :param config: environment configuration (defaults: the paper's values).
+    :param seed: seed of the first :meth:`reset` when that is called without one.
+    :param render_mode: ``None`` or ``"rgb_array"``.
+    """
+
+    metadata = {"name": "corridorsb3_v0", "render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(self, scenario: Scenario, n_agents: int = 3, config: EnvConfig | None = None,
+                 seed: int | None = None, render_mode: str | None = None) -> None:
+        if not isinstance(n_agents, (int, np.integer)) or isinstance(n_agents, bool) or n_agents < 1:
+            raise ValueError(f"n_agents must be an integer >= 1, got {n_agents!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.scenario = scenario
+        self.config = config if config is not None else EnvConfig()
+        self.config.validate()
+        self.n_agents = int(n_agents)
+        self.render_mode = render_mode
+        self.layout = scenario.layout()
+        self.corridors = self.layout.corridor_array()
+        self.goals = self.layout.goal_array()
+        self.obs_layout = ObservationLayout(max_nodes=self.config.observation.max_nodes)
+        self.possible_agents = [f"aircraft_{i}" for i in range(self.n_agents)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        clip = self.config.observation.clip
+        obs_space = gymnasium.spaces.Box(-clip, clip, shape=(self.obs_layout.size,), dtype=np.float32)
+        act_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        # One object per agent, returned on every call, as PettingZoo's API test requires.
+        self._obs_spaces = {a: obs_space for a in self.possible_agents}
+        self._act_spaces = {a: act_space for a in self.possible_agents}
+        self._seed = seed
+        self._rng = np.random.default_rng(seed)
+        self._step_count = 0
+
+    # --- PettingZoo API ------------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Box:
+        return self._act_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        n, rng = self.n_agents, self._rng
+        self.routes: list[Route] = list(self.scenario.routes(rng, n))
+        if len(self.routes) != n:
+            raise ValueError(f"scenario {self.scenario.name!r} returned {len(self.routes)} routes for {n} aircraft")
+        check_routes(self.layout, self.routes)
+        spawn = self.scenario.spawn(rng, n, self.config)
+        self.pos = np.array(spawn.pos, dtype=float).reshape(n, 2)
+        self.heading = wrap_angle(np.array(spawn.heading, dtype=float).reshape(n))
+        self.speed = np.clip(np.array(spawn.speed, dtype=float).reshape(n),
+                             self.config.aircraft.v_min_mps, self.config.aircraft.v_max_mps)
+        self.active = np.ones(n, dtype=bool)
+        self.leg = np.zeros(n, dtype=int)
+        self.corridor = np.array([r.corridors[0] for r in self.routes], dtype=int)
+        self.phase = np.ones(n, dtype=int)
+        self.arrival_step = np.full(n, -1, dtype=int)
+        self.last_arrival_s = np.full(len(self.goals), -np.inf)
+        self._step_count = 0
+        self.agents = list(self.possible_agents)
+        obs = self.all_observations()
+        return {a: obs[i] for i, a in enumerate(self.agents)}, {a: {} for a in self.agents}
+
+    def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        cfg = self.config
+        n = self.n_agents
+        u = np.zeros((n, 2))
+        for agent in self.agents:
+            if agent not in actions:
+                raise ValueError(f"no action for {agent}")
+            a = np.asarray(actions[agent], dtype=float)
+            if a.shape != (2,):
+                raise ValueError(f"action for {agent} must have shape (2,), got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"non-finite action for {agent}: {a.tolist()}")
+            u[self._index[agent]] = a
+        counted = self.active.copy()
+        omega, accel = scale_action(u, cfg.aircraft)
+        s0, lat0 = corridor_frame(self.corridors, self.corridor, self.pos)
+        new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
+                                              cfg.aircraft)
+        self.pos = np.where(counted[:, None], new_pos, self.pos)
+        self.heading = np.where(counted, wrap_angle(new_hdg), self.heading)
+        self.speed = np.where(counted, new_spd, self.speed)
+        self._step_count += 1
+        now_s = self._step_count * cfg.dt_s
+
+        gates = self._advance_phases(counted, s0, lat0)
+        arrived = self._accept_arrivals(counted, now_s)
+
+        s, lat = corridor_frame(self.corridors, self.corridor, self.pos)
+        cor = self.corridors[self.corridor]
+        inside = (s >= 0) & (s <= cor[:, 3]) & (np.abs(lat) <= 0.5 * cor[:, 4])
+        reference = self.reference_points()
+        to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
+        events = StepEvents(
+            counted=counted, pos=self.pos, heading=self.heading, reference=reference, gates_crossed=gates,
+            near_entrance=(self.phase == 1) & (to_entrance <= cfg.reward.alignment_radius_m),
+            heading_error=wrap_angle(self.heading - cor[:, 2]),
+            wrong_phase=(self.phase == 1) & inside,
+            out_of_bounds=(self.phase == 2) & ~inside,
+            arrived=arrived,
+        )
+        reward, terms = step_reward(cfg.reward, cfg.separation_m, events)
+
+        self.active &= ~arrived
+        timeout = self._step_count >= cfg.n_steps
+        obs_all = self.all_observations()
+        wait = self.metering_wait(now_s)
+        observations, rewards, terms_out, truncs, infos = {}, {}, {}, {}, {}
+        for agent in self.agents:
+            i = self._index[agent]
+            observations[agent] = obs_all[i]
+            rewards[agent] = float(reward[i])
+            terms_out[agent] = bool(arrived[i])
+            truncs[agent] = bool(timeout and not arrived[i])
+            infos[agent] = {
+                "reward_terms": {k: float(v[i]) for k, v in terms.items()},
+                "phase": int(self.phase[i]),
+                "corridor": int(self.corridor[i]),
+                "arrived": bool(arrived[i]),
+                "metering_hold": bool(self.phase[i] == 3 and not arrived[i] and wait[i] > 0.0
+                                      and self._goal_distance()[i] <= cfg.goal_radius_m),
+            }
+        self.agents = [a for a in self.agents if not (terms_out[a] or truncs[a])]
+        return observations, rewards, terms_out, truncs, infos
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from .rendering import render_rgb
+
+        return render_rgb(self.corridors, self.goals, self.pos, self.heading, self.active,
+                          separation_m=self.config.separation_m, time_s=self._step_count * self.config.dt_s)
+
+    def close(self) -> None:
+        pass
+
+    # --- engine --------------------------------------------------------------------------------------------
+    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray) -> np.ndarray:
+        """Apply gate crossings of the step just integrated; returns gates crossed per aircraft."""
+        s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
+        cor = self.corridors[self.corridor]
+        half = 0.5 * cor[:, 4]
+        entered = counted & (self.phase == 1) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0), half)
+        self.phase[entered] = 2
+        exited = counted & (self.phase == 2) & gate_crossed(s0, s1, lat0, lat1, cor[:, 3], half)
+        for i in np.flatnonzero(exited):
+            route = self.scenario.on_exit(self._rng, int(i), self.routes[i], int(self.corridor[i]))
+            check_routes(self.layout, [route])
+            self.routes[i] = route
+            self.leg[i] += 1
+            if self.leg[i] < len(route.corridors):
+                self.corridor[i] = route.corridors[self.leg[i]]
+                self.phase[i] = 1
+            else:
+                if route.goal is None:
+                    raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i} without a goal "
+                                     "after its last corridor")
+                self.phase[i] = 3
+        return entered.astype(int) + exited.astype(int)
+
+    def _goal_index(self) -> np.ndarray:
+        return np.array([-1 if r.goal is None else r.goal for r in self.routes], dtype=int)
+
+    def _goal_distance(self) -> np.ndarray:
+        g = self._goal_index()
+        d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
+        return np.where(g >= 0, d, np.inf)
+
+    def _accept_arrivals(self, counted: np.ndarray, now_s: float) -> np.ndarray:
+        """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
+        and only if ``metering_interval_s`` has passed since its last accepted arrival."""
+        arrived = np.zeros(self.n_agents, dtype=bool)
+        dist = self._goal_distance()
+        goal = self._goal_index()
+        ready = counted & (self.phase == 3) & (dist <= self.config.goal_radius_m)
+        interval = self.config.metering_interval_s
+        for g in np.unique(goal[ready]):
+            if now_s - self.last_arrival_s[g] < interval - 1e-9:
+                continue
+            cands = np.flatnonzero(ready & (goal == g))
+            first = cands[np.argmin(dist[cands])]
+            arrived[first] = True
+            self.last_arrival_s[g] = now_s
+            self.arrival_step[first] = self._step_count
+        return arrived
+
+    def metering_wait(self, now_s: float) -> np.ndarray:
+        """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
+        interval = self.config.metering_interval_s
+        goal = self._goal_index()
+        if interval <= 0:
+            return np.zeros(self.n_agents)
+        free_at = self.last_arrival_s[np.maximum(goal, 0)] + interval
+        return np.where(goal >= 0, np.clip((free_at - now_s) / interval, 0.0, 1.0), 0.0)
+
+    def reference_points(self) -> np.ndarray:
+        """``(N, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
+        cor = self.corridors[self.corridor]
+        entrance = cor[:, :2]
+        exit_ = entrance + cor[:, 3:4] * np.stack([np.cos(cor[:, 2]), np.sin(cor[:, 2])], axis=-1)
+        goal = self.goals[np.maximum(self._goal_index(), 0)]
+        return np.where((self.phase == 1)[:, None], entrance, np.where((self.phase == 2)[:, None], exit_, goal))
+
+    def targets(self) -> np.ndarray:
+        """``(N, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""
+        cor = self.corridors[self.corridor]
+        exit_ = cor[:, :2] + cor[:, 3:4] * np.stack([np.cos(cor[:, 2]), np.sin(cor[:, 2])], axis=-1)
+        g = self._goal_index()
+        return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], exit_)
+
+    def all_observations(self) -> np.ndarray:
+        """Observations ``(N, size)`` of every aircraft, active or not (a done one is flagged ``done``)."""
+        # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
+        final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
+                              for i, r in enumerate(self.routes)])
+        state = FleetState(
+            pos=self.pos, heading=self.heading, speed=self.speed, active=self.active, corridor=self.corridor,
+            phase=self.phase, final_leg=final_leg, target=self.targets(),
+            metering_wait=self.metering_wait(self._step_count * self.config.dt_s),
+        )
+        return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)
+
+    @property
+    def time_s(self) -> float:
+        return self._step_count * self.config.dt_s
+
+    @property
+    def step_count(self) -> int:
+        return self._step_count
+
+
+def make_env(scenario: str | Scenario, n_agents: int = 3, seed: int | None = None,
+             render_mode: str | None = None, scenario_params: Mapping[str, Any] | None = None,
+             **overrides: Any) -> CorridorEnv:
+    """Build a :class:`CorridorEnv`.
+
+    :param scenario: a registered scenario name (see ``corridorsb3 scenarios``) or a :class:`Scenario`.
+    :param n_agents: number of aircraft.
+    :param seed: seed of the first reset.
+    :param scenario_params: parameters of the scenario's dataclass (for instance ``{"length_m": 1800}``).
+    :param overrides: :class:`EnvConfig` fields; nested ones take dicts, e.g. ``reward={"goal": 5.0}``.
+    :raises UnknownScenarioError: for a name no plugin provides (a ``ValueError``).
+    """
+    if isinstance(scenario, str):
+        from .registry import make_scenario
+
+        scenario = make_scenario(scenario, **dict(scenario_params or {}))
+    elif scenario_params:
+        raise ValueError("scenario_params applies only when the scenario is given by name")
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a name or a corridorsb3.Scenario, got {type(scenario).__name__}")
+    config = merge_config(EnvConfig(), overrides)
+    return CorridorEnv(scenario, n_agents=n_agents, config=config, seed=seed, render_mode=render_mode)

@@ -1,0 +1,111 @@
+"""Plane geometry of corridors and goals. Positions are metres in a flat east-north frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def wrap_angle(angle_rad: np.ndarray | float) -> np.ndarray | float:
+    """Wrap to ``[-pi, pi)``."""
+    return (np.asarray(angle_rad) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def rotate(vectors: np.ndarray, angle_rad: np.ndarray | float) -> np.ndarray:
+    """Rotate 2-vectors ``(..., 2)`` counter-clockwise by ``angle_rad`` (broadcast over the leading axes)."""
+    c = np.cos(angle_rad)
+    s = np.sin(angle_rad)
+    x = vectors[..., 0]
+    y = vectors[..., 1]
+    return np.stack([c * x - s * y, s * x + c * y], axis=-1)
+
+
+def to_body_frame(rel: np.ndarray, heading_rad: np.ndarray) -> np.ndarray:
+    """Express world-frame vectors ``(N, ..., 2)`` in the body frames of ``N`` aircraft (x forward, y left)."""
+    h = np.asarray(heading_rad).reshape((-1,) + (1,) * (rel.ndim - 2))
+    return rotate(rel, -h)
+
+
+@dataclass(frozen=True)
+class Corridor:
+    """A rectangular corridor.
+
+    :param entrance_x_m: x of the entrance gate's centre.
+    :param entrance_y_m: y of the entrance gate's centre.
+    :param heading_rad: direction of its axis, from entrance to exit (0 = east, pi/2 = north).
+    :param length_m: L, along the axis.
+    :param width_m: w, across the axis.
+    """
+
+    entrance_x_m: float
+    entrance_y_m: float
+    heading_rad: float
+    length_m: float
+    width_m: float = 600.0
+
+    def __post_init__(self) -> None:
+        if self.length_m <= 0 or self.width_m <= 0:
+            raise ValueError("corridor length_m and width_m must be positive")
+
+    @property
+    def entrance(self) -> np.ndarray:
+        return np.array([self.entrance_x_m, self.entrance_y_m])
+
+    @property
+    def axis(self) -> np.ndarray:
+        """Unit vector from entrance to exit."""
+        return np.array([np.cos(self.heading_rad), np.sin(self.heading_rad)])
+
+    @property
+    def exit(self) -> np.ndarray:
+        return self.entrance + self.length_m * self.axis
+
+    def as_array(self) -> np.ndarray:
+        """``[entrance x, entrance y, heading, length, width]``, as stored in trajectory files."""
+        return np.array(
+            [self.entrance_x_m, self.entrance_y_m, self.heading_rad, self.length_m, self.width_m]
+        )
+
+    def corners(self) -> np.ndarray:
+        """The rectangle's four corners ``(4, 2)``, counter-clockwise from the entrance's right."""
+        normal = np.array([-self.axis[1], self.axis[0]])
+        half = 0.5 * self.width_m * normal
+        e, x = self.entrance, self.exit
+        return np.stack([e - half, x - half, x + half, e + half])
+
+    def transformed(self, angle_rad: float, offset_m: np.ndarray) -> "Corridor":
+        """The same corridor after rotating the plane by ``angle_rad`` about the origin, then translating."""
+        e = rotate(self.entrance, angle_rad) + np.asarray(offset_m, dtype=float)
+        return Corridor(float(e[0]), float(e[1]), float(wrap_angle(self.heading_rad + angle_rad)),
+                        self.length_m, self.width_m)
+
+
+def corridor_frame(corridors: np.ndarray, index: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Along-axis ``s`` and lateral ``lat`` coordinates of positions in their corridors' frames.
+
+    :param corridors: ``(C, 5)`` corridor array (see :meth:`Corridor.as_array`).
+    :param index: ``(N,)`` corridor index per position.
+    :param pos: ``(N, 2)`` positions in m.
+    :return: ``s`` (0 at the entrance, L at the exit) and ``lat`` (positive to the left of the axis), in m.
+    """
+    c = corridors[index]
+    rel = pos - c[:, :2]
+    cos_h = np.cos(c[:, 2])
+    sin_h = np.sin(c[:, 2])
+    s = rel[:, 0] * cos_h + rel[:, 1] * sin_h
+    lat = -rel[:, 0] * sin_h + rel[:, 1] * cos_h
+    return s, lat
+
+
+def gate_crossed(s_before: np.ndarray, s_after: np.ndarray, lat_before: np.ndarray, lat_after: np.ndarray,
+                 gate_s: np.ndarray, half_width: np.ndarray) -> np.ndarray:
+    """Whether a straight segment crosses the line ``s = gate_s`` forwards within ``|lat| <= half_width``.
+
+    The lateral coordinate is interpolated at the crossing, so a fast aircraft cannot skip the gate.
+    """
+    forward = (s_before < gate_s) & (s_after >= gate_s)
+    denom = np.where(forward, s_after - s_before, 1.0)
+    frac = np.clip((gate_s - s_before) / denom, 0.0, 1.0)
+    lat_at = lat_before + frac * (lat_after - lat_before)
+    return forward & (np.abs(lat_at) <= half_width)

@@ -1,0 +1,68 @@
+"""Reward of Sec. III.B, term by term, for one step. Terms are returned separately so they can be plotted."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import RewardConfig
+from .geometry import to_body_frame
+
+TERMS = ("separation", "phase", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
+
+
+@dataclass
+class StepEvents:
+    """What happened to each of ``N`` aircraft in one step (post-step values).
+
+    ``counted`` marks the aircraft that take part (active at the start of the step): only they are rewarded
+    and only they count as neighbours.
+    """
+
+    counted: np.ndarray        # (N,) bool
+    pos: np.ndarray            # (N, 2) m
+    heading: np.ndarray        # (N,) rad
+    reference: np.ndarray      # (N, 2) m: entrance in phase 1, exit in phase 2, goal after the last exit
+    gates_crossed: np.ndarray  # (N,) int: entrance/exit gates crossed in order this step
+    near_entrance: np.ndarray  # (N,) bool: phase 1 and within the alignment radius of the entrance
+    heading_error: np.ndarray  # (N,) rad, to the current corridor's axis
+    wrong_phase: np.ndarray    # (N,) bool: inside the current corridor without entering through its gate
+    out_of_bounds: np.ndarray  # (N,) bool: phase 2 and beyond a side wall
+    arrived: np.ndarray        # (N,) bool: arrival accepted this step
+
+
+def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance to the nearest counted aircraft in front and behind (body-frame x > 0 / <= 0), and to the
+    nearest of all; ``inf`` where there is none. Shapes ``(N,)``."""
+    n = pos.shape[0]
+    rel = pos[None, :, :] - pos[:, None, :]
+    dist = np.hypot(rel[..., 0], rel[..., 1])
+    others = counted[None, :] & counted[:, None] & ~np.eye(n, dtype=bool)
+    dist = np.where(others, dist, np.inf)
+    ahead = to_body_frame(rel, heading)[..., 0] > 0.0
+    front = np.where(ahead, dist, np.inf).min(axis=1, initial=np.inf)
+    back = np.where(~ahead, dist, np.inf).min(axis=1, initial=np.inf)
+    return front, back, dist.min(axis=1, initial=np.inf)
+
+
+def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Total reward ``(N,)`` (clipped, zero for uncounted aircraft) and each term ``(N,)`` before clipping."""
+    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted)
+    ds = separation_m
+    sep = (np.maximum(0.0, ds - front) + np.maximum(0.0, ds - back)) / ds
+    dist_km = np.hypot(*(ev.reference - ev.pos).T) / 1000.0
+    terms = {
+        "separation": -weights.separation * sep,
+        "phase": -weights.distance_per_km * dist_km,
+        "transition": weights.transition * ev.gates_crossed,
+        "alignment": weights.alignment * np.cos(ev.heading_error) * ev.near_entrance,
+        "wrong_phase": -weights.wrong_phase * ev.wrong_phase,
+        "conflict": -weights.conflict * (nearest < ds),
+        "boundary": -weights.boundary * ev.out_of_bounds,
+        "goal": weights.goal * ev.arrived,
+    }
+    for key in terms:
+        terms[key] = np.where(ev.counted, terms[key], 0.0)
+    total = np.clip(sum(terms.values()), -weights.clip, weights.clip)
+    return np.where(ev.counted, total, 0.0), terms

@@ -1,0 +1,1 @@
+"""The built-in corridor layouts of the paper, registered as ``corridorsb3.scenarios`` plugins."""

@@ -1,0 +1,80 @@
+"""Shared test helpers: scenarios with hand-placed aircraft, built only from the public Scenario hooks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+
+from corridorsb3 import Corridor, Goal, Layout, Scenario, Spawn
+from corridorsb3.geometry import rotate, wrap_angle
+
+
+@dataclass
+class Placed(Scenario):
+    """A given layout with aircraft at given states (``pos`` (N, 2), ``heading`` (N,), ``speed`` (N,))."""
+
+    name = "placed"
+    corridors: tuple = ()
+    goals: tuple = ()
+    pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    heading: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    speed: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def make_layout(self) -> Layout:
+        return Layout(tuple(self.corridors), tuple(self.goals))
+
+    def spawn(self, rng, n_agents, config) -> Spawn:
+        return Spawn(np.array(self.pos, float), np.array(self.heading, float), np.array(self.speed, float))
+
+
+@dataclass
+class Transformed(Scenario):
+    """``base`` with the whole plane rotated by ``angle_rad`` about the origin and then shifted by ``offset_m``."""
+
+    name = "transformed"
+    base: Scenario = None
+    angle_rad: float = 0.0
+    offset_m: tuple = (0.0, 0.0)
+
+    def make_layout(self) -> Layout:
+        lay = self.base.layout()
+        off = np.asarray(self.offset_m, float)
+        cors = tuple(c.transformed(self.angle_rad, off) for c in lay.corridors)
+        goals = tuple(Goal(*(rotate(g.position, self.angle_rad) + off)) for g in lay.goals)
+        return Layout(cors, goals)
+
+    def routes(self, rng, n_agents):
+        return self.base.routes(rng, n_agents)
+
+    def on_exit(self, rng, agent, route, corridor):
+        return self.base.on_exit(rng, agent, route, corridor)
+
+    def spawn(self, rng, n_agents, config) -> Spawn:
+        sp = self.base.spawn(rng, n_agents, config)
+        pos = rotate(sp.pos, self.angle_rad) + np.asarray(self.offset_m, float)
+        return Spawn(pos, wrap_angle(sp.heading + self.angle_rad), sp.speed)
+
+
+def vertical_corridor(length_m: float = 1600.0) -> Corridor:
+    return Corridor(0.0, 0.5 * length_m, -np.pi / 2, length_m, 600.0)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+def random_rollout(env, seed: int, action_seed: int, max_steps: int | None = None):
+    """Positions ``(T+1, N, 2)`` of one episode under seeded random actions."""
+    obs, _ = env.reset(seed=seed)
+    arng = np.random.default_rng(action_seed)
+    traj = [env.pos.copy()]
+    steps = 0
+    while env.agents and (max_steps is None or steps < max_steps):
+        acts = {a: arng.uniform(-1, 1, 2) for a in env.agents}
+        env.step(acts)
+        traj.append(env.pos.copy())
+        steps += 1
+    return np.array(traj)
