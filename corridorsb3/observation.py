@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import EnvConfig
-from .geometry import corridor_frame, to_body_frame
 
 #: Bumped whenever the meaning or order of any feature changes; saved models record it.
 OBS_LAYOUT_VERSION = 1
@@ -54,6 +53,12 @@ def _slices(features: tuple[tuple[str, int], ...], start: int = 0) -> dict[str, 
     return out
 
 
+EGO_SLICES = _slices(EGO_FEATURES)
+NODE_SLICES = _slices(NODE_FEATURES)
+EGO_DIM = sum(w for _, w in EGO_FEATURES)
+NODE_DIM = sum(w for _, w in NODE_FEATURES)
+
+
 @dataclass(frozen=True)
 class ObservationLayout:
     """Where everything lies in the flat observation of length ``size``.
@@ -67,11 +72,11 @@ class ObservationLayout:
 
     @property
     def ego_dim(self) -> int:
-        return sum(w for _, w in EGO_FEATURES)
+        return EGO_DIM
 
     @property
     def node_dim(self) -> int:
-        return sum(w for _, w in NODE_FEATURES)
+        return NODE_DIM
 
     @property
     def ego(self) -> slice:
@@ -92,12 +97,12 @@ class ObservationLayout:
     @property
     def ego_slices(self) -> dict[str, slice]:
         """Named slices into the ego part (and so into the whole vector, which starts with it)."""
-        return _slices(EGO_FEATURES)
+        return EGO_SLICES
 
     @property
     def node_slices(self) -> dict[str, slice]:
         """Named slices into one node's ``node_dim`` features."""
-        return _slices(NODE_FEATURES)
+        return NODE_SLICES
 
     def split(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(..., size)`` -> ego ``(..., ego_dim)``, nodes ``(..., K, node_dim)``, mask ``(..., K)``."""
@@ -125,6 +130,11 @@ class FleetState:
     metering_wait: np.ndarray  # (N,) in [0, 1]
 
 
+def _body(x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame components -> body frame (x forward, y left); ``cos_h``/``sin_h`` broadcast."""
+    return cos_h * x + sin_h * y, cos_h * y - sin_h * x
+
+
 def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: np.ndarray, goals: np.ndarray,
                        state: FleetState) -> np.ndarray:
     """Observations ``(N, layout.size)`` float32 of every aircraft; an inactive one is zeros but its done flag.
@@ -135,74 +145,91 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     oc = config.observation
     ac = config.aircraft
     n = state.pos.shape[0]
-    scale = oc.position_scale_m
-    obs = np.zeros((n, layout.size), dtype=np.float64)
-    es = layout.ego_slices
+    inv_scale = 1.0 / oc.position_scale_m
+    es = EGO_SLICES
+    obs = np.zeros((n, layout.size), dtype=np.float32)
     obs[~state.active, es["done"]] = 1.0
     act = np.flatnonzero(state.active)
-    if act.size == 0:
-        return obs.astype(np.float32)
+    m = act.size
+    if m == 0:
+        return obs
+    ego = np.zeros((m, EGO_DIM))
     pos, hdg = state.pos[act], state.heading[act]
+    cos_h, sin_h = np.cos(hdg), np.sin(hdg)
     cor = corridors[state.corridor[act]]
 
-    obs[act, es["speed"]] = (2.0 * (state.speed[act] - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps) - 1.0)[:, None]
+    ego[:, es["speed"].start] = 2.0 * (state.speed[act] - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps) - 1.0
     rel_hdg = hdg - cor[:, 2]
-    head = rel_hdg if oc.heading_frame == "corridor" else hdg
-    obs[act, es["heading"]] = np.stack([np.cos(head), np.sin(head)], axis=-1)
-    obs[act, es["heading_error"]] = np.stack([np.cos(rel_hdg), np.sin(rel_hdg)], axis=-1)
-    obs[act, es["goal"]] = to_body_frame((state.target[act] - pos)[:, None, :], hdg)[:, 0, :] / scale
+    cos_e, sin_e = np.cos(rel_hdg), np.sin(rel_hdg)
+    if oc.heading_frame == "corridor":
+        ego[:, es["heading"]] = np.stack([cos_e, sin_e], axis=-1)
+    else:
+        ego[:, es["heading"]] = np.stack([cos_h, sin_h], axis=-1)
+    ego[:, es["heading_error"]] = np.stack([cos_e, sin_e], axis=-1)
+    tgt = state.target[act] - pos
+    gx, gy = _body(tgt[:, 0], tgt[:, 1], cos_h, sin_h)
+    ego[:, es["goal"]] = np.stack([gx, gy], axis=-1) * inv_scale
 
-    s, lat = corridor_frame(corridors, state.corridor[act], pos)
-    obs[act, es["d_entrance"]] = (s / cor[:, 3])[:, None]
-    obs[act, es["d_exit"]] = ((cor[:, 3] - s) / cor[:, 3])[:, None]
-    obs[act, es["d_center"]] = (lat / cor[:, 4])[:, None]
-    obs[act, es["phase"]] = np.eye(3)[state.phase[act] - 1]
-    obs[act, es["corridor_size"]] = cor[:, 3:5] / scale
-    obs[act, es["final_leg"]] = state.final_leg[act, None]
-    obs[act, es["metering_wait"]] = state.metering_wait[act, None]
+    # Corridor frame, inline (see geometry.corridor_frame).
+    rx, ry = pos[:, 0] - cor[:, 0], pos[:, 1] - cor[:, 1]
+    cc, sc = np.cos(cor[:, 2]), np.sin(cor[:, 2])
+    s_ax = rx * cc + ry * sc
+    lat = ry * cc - rx * sc
+    ego[:, es["d_entrance"].start] = s_ax / cor[:, 3]
+    ego[:, es["d_exit"].start] = (cor[:, 3] - s_ax) / cor[:, 3]
+    ego[:, es["d_center"].start] = lat / cor[:, 4]
+    ego[np.arange(m), es["phase"].start + state.phase[act] - 1] = 1.0
+    ego[:, es["corridor_size"]] = cor[:, 3:5] * inv_scale
+    ego[:, es["final_leg"].start] = state.final_leg[act]
+    ego[:, es["metering_wait"].start] = state.metering_wait[act]
 
     # Entities: the active aircraft, then the goals.
-    vel = state.speed[act, None] * np.stack([np.cos(hdg), np.sin(hdg)], axis=-1)
+    vx, vy = state.speed[act] * cos_h, state.speed[act] * sin_h
     g = goals.shape[0]
-    ent_pos = np.concatenate([pos, goals])
-    ent_vel = np.concatenate([vel, np.zeros((g, 2))])
-    ent_goal = np.concatenate([state.target[act], goals])
-    ent_type = np.concatenate([np.full(act.size, AGENT), np.full(g, GOAL)])
-    rel = ent_pos[None, :, :] - pos[:, None, :]                      # (M, E, 2)
-    dist = np.hypot(rel[..., 0], rel[..., 1])
-    dist[np.arange(act.size), np.arange(act.size)] = np.inf          # not oneself
+    ex = np.concatenate([pos[:, 0], goals[:, 0]])
+    ey = np.concatenate([pos[:, 1], goals[:, 1]])
+    dx = ex[None, :] - pos[:, 0:1]                                      # (M, E)
+    dy = ey[None, :] - pos[:, 1:2]
+    dist = np.hypot(dx, dy)
+    dist[np.arange(m), np.arange(m)] = np.inf                          # not oneself
+    ch, sh = cos_h[:, None], sin_h[:, None]
 
     # Two nearest aircraft for the ego part.
-    m = act.size
     if m > 1:
-        d_air = dist[:, :m]
         k2 = min(2, m - 1)
-        near = np.argsort(d_air, axis=1, kind="stable")[:, :k2]
-        rel_b = to_body_frame(np.take_along_axis(rel[:, :m], near[..., None], axis=1), hdg) / scale
+        near = np.argsort(dist[:, :m], axis=1, kind="stable")[:, :k2]
+        bx, by = _body(np.take_along_axis(dx, near, 1), np.take_along_axis(dy, near, 1), ch, sh)
         nb = np.zeros((m, 2, 2))
-        nb[:, :k2] = rel_b
-        present = np.zeros((m, 2))
-        present[:, :k2] = 1.0
-        obs[act, es["neighbours"]] = nb.reshape(m, 4)
-        obs[act, es["neighbour_present"]] = present
+        nb[:, :k2, 0], nb[:, :k2, 1] = bx * inv_scale, by * inv_scale
+        ego[:, es["neighbours"]] = nb.reshape(m, 4)
+        ego[:, es["neighbour_present"].start:es["neighbour_present"].start + k2] = 1.0
 
     # Graph: up to K nearest entities within the sensing radius.
     k = layout.max_nodes
     dist_s = np.where(dist <= oc.sensing_radius_m, dist, np.inf)
-    order = np.argsort(dist_s, axis=1, kind="stable")[:, :k]           # (M, k')
-    kk = order.shape[1]
+    kk = min(k, dist.shape[1])
+    order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
     valid = np.isfinite(np.take_along_axis(dist_s, order, axis=1))
-    ns = layout.node_slices
-    nodes = np.zeros((m, k, layout.node_dim))
-    sel_rel = np.take_along_axis(rel, order[..., None], axis=1)
-    nodes[:, :kk, ns["rel_pos"]] = to_body_frame(sel_rel, hdg) / scale
-    nodes[:, :kk, ns["rel_vel"]] = to_body_frame(ent_vel[order] - vel[:, None, :], hdg) / ac.v_max_mps
-    nodes[:, :kk, ns["rel_goal"]] = to_body_frame(ent_goal[order] - pos[:, None, :], hdg) / scale
-    nodes[:, :kk, ns["entity_type"]] = np.eye(2)[ent_type[order]]
+    ns = NODE_SLICES
+    nodes = np.zeros((m, k, NODE_DIM))
+    px, py = _body(np.take_along_axis(dx, order, 1), np.take_along_axis(dy, order, 1), ch, sh)
+    evx = np.concatenate([vx, np.zeros(g)])[order] - vx[:, None]
+    evy = np.concatenate([vy, np.zeros(g)])[order] - vy[:, None]
+    qx, qy = _body(evx, evy, ch, sh)
+    tx = np.concatenate([state.target[act, 0], goals[:, 0]])[order] - pos[:, 0:1]
+    ty = np.concatenate([state.target[act, 1], goals[:, 1]])[order] - pos[:, 1:2]
+    tbx, tby = _body(tx, ty, ch, sh)
+    is_goal = order >= m
+    r0, v0, g0, t0 = ns["rel_pos"].start, ns["rel_vel"].start, ns["rel_goal"].start, ns["entity_type"].start
+    nodes[:, :kk, r0], nodes[:, :kk, r0 + 1] = px * inv_scale, py * inv_scale
+    nodes[:, :kk, v0], nodes[:, :kk, v0 + 1] = qx / ac.v_max_mps, qy / ac.v_max_mps
+    nodes[:, :kk, g0], nodes[:, :kk, g0 + 1] = tbx * inv_scale, tby * inv_scale
+    nodes[:, :kk, t0 + AGENT] = ~is_goal
+    nodes[:, :kk, t0 + GOAL] = is_goal
     nodes[:, :kk] *= valid[..., None]
     mask = np.zeros((m, k))
     mask[:, :kk] = valid
-    obs[act, layout.nodes] = nodes.reshape(m, -1)
-    obs[act, layout.mask] = mask
-    np.clip(obs, -oc.clip, oc.clip, out=obs)
-    return obs.astype(np.float32)
+    full = np.concatenate([ego, nodes.reshape(m, -1), mask], axis=1)
+    np.clip(full, -oc.clip, oc.clip, out=full)
+    obs[act] = full
+    return obs
