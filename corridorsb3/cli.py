@@ -76,6 +76,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from .registry import load_class
+
+    load_class(args.scenario)  # before importing torch: an unknown name fails fast
+    from .training import load_hyperparams, train
+
+    hyper = load_hyperparams(args.scenario, args.config)
+    if args.agents is not None:
+        hyper["n_agents"] = args.agents
+    if args.n_envs is not None:
+        hyper["n_envs"] = args.n_envs
+    out = args.out or f"runs/{args.scenario}.zip"
+    if args.out is None:
+        import os
+
+        os.makedirs("runs", exist_ok=True)
+    result = train(args.scenario, hyper, out=out, seed=args.seed, resume=args.resume,
+                   total_timesteps=args.timesteps, tensorboard=args.tensorboard, progress=not args.no_progress,
+                   log=lambda msg: print(msg, file=sys.stderr))
+    if result.interrupted:
+        return 128 + int(result.signum)  # 130 for Ctrl-C, 143 for SIGTERM
+    best = f"; best evaluation {result.best_score:.1f} in {result.best_path}" if result.best_path else ""
+    print(f"saved {result.path} after {result.timesteps} timesteps, {result.wall_time_s:.0f} s{best}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="corridorsb3", description=__doc__)
     from . import __version__
@@ -91,6 +117,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--agents", type=_positive_int, default=3)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("train", help="train a shared PPO policy on a scenario")
+    p.add_argument("--scenario", required=True)
+    p.add_argument("--agents", type=_positive_int, default=None, help="aircraft per episode (default: YAML)")
+    p.add_argument("--timesteps", type=_positive_int, default=None,
+                   help="total agent-steps to reach (default: YAML, or the resumed run's total)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=_positive_int, default=None, help="env copies (default: YAML)")
+    p.add_argument("--out", default=None, help="model zip (default: runs/SCENARIO.zip)")
+    p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
+    p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
+    p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_train)
     return parser
 
 

@@ -143,11 +143,11 @@ def _reset_copies(venv, base: int):
     raise TypeError(f"unsupported SuperSuit vector {type(venv).__name__}")
 
 
-def make_vec_env(scenario: str, n_agents: int = 3, n_envs: int = 8, seed: int | None = 0, num_cpus: int = 1,
+def make_vec_env(scenario, n_agents: int = 3, n_envs: int = 8, seed: int | None = 0, num_cpus: int = 1,
                  monitor: bool = True, **env_kwargs: Any):
     """A stable-baselines3 VecEnv of ``n_envs`` copies of ``make_env(scenario, n_agents, **env_kwargs)``.
 
-    :param scenario: a registered scenario name.
+    :param scenario: a registered scenario name or a :class:`Scenario` (picklable, for ``num_cpus > 1``).
     :param n_agents: aircraft per copy; each is one sub-env, so ``num_envs = n_envs * n_agents``.
     :param n_envs: env copies.
     :param seed: copy ``k`` is seeded ``seed * SEED_STRIDE + k`` at the first reset (``None``: OS entropy).

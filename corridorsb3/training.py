@@ -1,0 +1,303 @@
+"""Shared-parameter PPO on the corridor vector env, with evaluation, checkpoints, resume and clean interrupts.
+
+Read top to bottom: hyperparameters come from ``corridorsb3/hyperparams/{scenario}.yml`` (merged with the user's
+``--config``), the vector env and the PPO model are built from them, and :class:`TrainingMonitor` evaluates,
+checkpoints and reports progress while PPO learns.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime as _dt
+import math
+import os
+import signal
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch as th
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+
+from . import __version__
+from .modelio import ModelFileError, policy_kwargs, read_meta, save_model
+
+#: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
+HYPERPARAM_KEYS = {
+    "n_agents", "n_envs", "total_timesteps", "policy", "policy_kwargs", "learning_rate", "n_steps", "batch_size",
+    "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "eval_freq",
+    "eval_episodes", "checkpoint_minutes", "torch_threads", "env", "scenario_params",
+}
+
+
+def _deep_merge(base: dict, extra: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in extra.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def load_hyperparams(scenario: str, config_path: str | os.PathLike | None = None) -> dict[str, Any]:
+    """The packaged hyperparameters of ``scenario`` (``consecutive``'s for a plugin without its own), merged
+    with the YAML file ``config_path``. Files are read with ``yaml.safe_load`` only."""
+    pkg = resources.files("corridorsb3") / "hyperparams"
+    name = f"{scenario}.yml" if (pkg / f"{scenario}.yml").is_file() else "consecutive.yml"
+    hyper = yaml.safe_load((pkg / name).read_text())
+    if config_path is not None:
+        try:
+            text = Path(config_path).read_text()
+        except OSError as exc:
+            raise ValueError(f"cannot read config {config_path}: {exc.strerror or exc}") from None
+        try:
+            extra = yaml.safe_load(text) or {}
+        except yaml.YAMLError as exc:
+            raise ValueError(f"config {config_path} is not valid YAML: {str(exc).splitlines()[0]}") from None
+        if not isinstance(extra, dict):
+            raise ValueError(f"config {config_path} must be a mapping of hyperparameters")
+        hyper = _deep_merge(hyper, extra)
+    unknown = set(hyper) - HYPERPARAM_KEYS
+    if unknown:
+        raise ValueError(f"unknown hyperparameter(s) {', '.join(sorted(unknown))}; "
+                         f"valid: {', '.join(sorted(HYPERPARAM_KEYS))}")
+    return hyper
+
+
+def schedule(value: Any) -> float | Callable[[float], float]:
+    """``"lin_X"``: linear from X at the start to 0 at the end (SB3 passes progress remaining, 1 -> 0)."""
+    if isinstance(value, str):
+        if not value.startswith("lin_"):
+            raise ValueError(f"schedule {value!r} must be a number or 'lin_<start>'")
+        start = float(value[4:])
+        return lambda progress_remaining: progress_remaining * start
+    return float(value)
+
+
+@dataclass
+class TrainResult:
+    path: Path
+    timesteps: int
+    wall_time_s: float
+    interrupted: bool
+    signum: int | None
+    best_path: Path | None
+    best_score: float | None
+
+
+class _StopFlag:
+    """SIGINT and SIGTERM during training set a flag instead of killing the process mid-save."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> "_StopFlag":
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        self.signum = signum
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def sibling(path: Path, tag: str) -> Path:
+    """``runs/x.zip`` -> ``runs/x.{tag}.zip``."""
+    return path.with_name(f"{path.stem}.{tag}{path.suffix}")
+
+
+def check_writable_dir(path: Path, what: str) -> None:
+    folder = path.parent if path.parent != Path("") else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"cannot write {what} {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write {what} {path}: folder {folder} is not writable")
+    if path.exists() and (path.is_dir() or not os.access(path, os.W_OK)):
+        raise ValueError(f"cannot write {what} {path}: it is not a writable file")
+
+
+def score(metrics) -> float:
+    """Model selection: success % plus conformance %, each 0..100."""
+    return float(metrics.success_pct) + float(np.nan_to_num(metrics.conformance_pct))
+
+
+def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: int = 0,
+          resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
+          tensorboard: str | os.PathLike | None = None, progress: bool = True,
+          log: Callable[[str], None] = print) -> TrainResult:
+    """Train (or continue) a shared policy; writes ``out``, ``out.best.zip`` and ``out.ckpt.zip`` atomically.
+
+    :param hyper: merged hyperparameters (:func:`load_hyperparams`).
+    :param total_timesteps: the total agent-steps to reach (default ``hyper["total_timesteps"]``, or on resume
+        the resumed run's total).
+    :raises ValueError: on bad input, before anything is written.
+    """
+    from .env import make_env
+    from .registry import load_class
+    from .vec import make_vec_env
+
+    load_class(scenario)  # unknown scenario: one-line error before anything else
+    out = Path(out)
+    if out.suffix != ".zip":
+        raise ValueError(f"--out must end in .zip, got {out}")
+    check_writable_dir(out, "model")
+    resume_meta = None
+    if resume is not None:
+        resume_meta = read_meta(resume)
+        if resume_meta["scenario"] != scenario:
+            raise ModelFileError(f"--resume model {resume} was trained on scenario {resume_meta['scenario']!r}, "
+                                 f"not {scenario!r}")
+        hyper = _deep_merge(resume_meta["hyperparams"], {k: v for k, v in hyper.items()
+                                                         if k in ("n_agents", "n_envs", "eval_freq")})
+    total = int(total_timesteps if total_timesteps is not None else
+                (resume_meta["total_timesteps"] if resume_meta else hyper["total_timesteps"]))
+    if total <= 0:
+        raise ValueError(f"timesteps must be > 0, got {total}")
+    done_before = int(resume_meta["timesteps"]) if resume_meta else 0
+    if done_before >= total:
+        raise ValueError(f"--resume model already has {done_before} timesteps >= the target {total}; "
+                         "pass a larger --timesteps")
+    if tensorboard is not None:
+        try:
+            import tensorboard as _tb  # noqa: F401
+        except ImportError:
+            raise ValueError("--tensorboard needs TensorBoard: pip install 'corridorsb3[tensorboard]'") from None
+        tb = Path(tensorboard)
+        if tb.exists() and not tb.is_dir():
+            raise ValueError(f"--tensorboard {tb} is not a folder")
+        check_writable_dir(tb / "probe", "TensorBoard logs")
+
+    th.set_num_threads(int(hyper.get("torch_threads", 1)))
+    n_agents, n_envs = int(hyper["n_agents"]), int(hyper["n_envs"])
+    env_kwargs = {"scenario_params": hyper.get("scenario_params") or {}, **(hyper.get("env") or {})}
+    probe = make_env(scenario, n_agents=n_agents, **env_kwargs)  # validates the overrides, gives the layout
+    layout = probe.obs_layout
+    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=seed, **env_kwargs)
+    meta = {
+        "format": 1, "scenario": scenario, "n_agents": n_agents, "obs_layout": layout.to_dict(),
+        "obs_clip": float(probe.config.observation.clip),
+        "policy": hyper.get("policy", "graph"), "policy_kwargs": hyper.get("policy_kwargs") or {},
+        "env": hyper.get("env") or {}, "scenario_params": hyper.get("scenario_params") or {},
+        "package_version": __version__, "seed": seed, "hyperparams": hyper, "total_timesteps": total,
+    }
+    if resume_meta and (resume_meta["policy"], resume_meta["policy_kwargs"]) != (meta["policy"],
+                                                                                 meta["policy_kwargs"]):
+        raise ModelFileError(f"--resume model {resume} has another policy architecture")
+    model = PPO(
+        "MlpPolicy", venv, policy_kwargs=policy_kwargs(meta), seed=seed, device="cpu", verbose=0,
+        learning_rate=schedule(hyper["learning_rate"]), n_steps=int(hyper["n_steps"]),
+        batch_size=int(hyper["batch_size"]), n_epochs=int(hyper["n_epochs"]), gamma=float(hyper["gamma"]),
+        gae_lambda=float(hyper["gae_lambda"]), clip_range=schedule(hyper["clip_range"]),
+        ent_coef=float(hyper["ent_coef"]), vf_coef=float(hyper["vf_coef"]),
+        max_grad_norm=float(hyper["max_grad_norm"]),
+        tensorboard_log=str(tensorboard) if tensorboard is not None else None,
+    )
+    wall_before = float(resume_meta.get("wall_time_s", 0.0)) if resume_meta else 0.0
+    if resume_meta:
+        model.set_parameters(str(resume), exact_match=True)  # weights and optimizer, weights_only
+        model.num_timesteps = done_before
+        log(f"resuming {resume} at {done_before} timesteps")
+
+    monitor = TrainingMonitor(scenario, meta, out, hyper, seed, total, wall_before, env_kwargs,
+                              progress=progress, log=log)
+    with _StopFlag() as stop:
+        monitor.stop = stop
+        model.learn(total_timesteps=total - done_before, callback=monitor, reset_num_timesteps=not resume_meta,
+                    tb_log_name=f"{scenario}_seed{seed}")
+    venv.close()
+    interrupted = stop.signum is not None
+    target = sibling(out, "ckpt") if interrupted else out
+    monitor.save(model, target)
+    if interrupted:
+        log(f"interrupted at {model.num_timesteps} timesteps; checkpoint saved to {target}; "
+            f"continue with --resume {target}")
+    return TrainResult(target, int(model.num_timesteps), monitor.wall_time_s(), interrupted, stop.signum,
+                       monitor.best_path, monitor.best_score)
+
+
+class TrainingMonitor(BaseCallback):
+    """SB3 callback: progress bar, periodic evaluation with best-model keeping, timed checkpoints, stop flag."""
+
+    def __init__(self, scenario: str, meta: dict, out: Path, hyper: dict, seed: int, total: int,
+                 wall_before: float, env_kwargs: dict, progress: bool, log: Callable[[str], None]) -> None:
+        super().__init__(verbose=0)
+        self.scenario, self.meta, self.out, self.hyper = scenario, meta, out, hyper
+        self.seed, self.total, self.wall_before, self.env_kwargs = seed, total, wall_before, env_kwargs
+        self.progress, self.log_fn = progress, log
+        self.eval_freq = int(hyper.get("eval_freq", 100_000))
+        self.eval_episodes = int(hyper.get("eval_episodes", 20))
+        self.checkpoint_s = 60.0 * float(hyper.get("checkpoint_minutes", 5.0))
+        self.best_path: Path | None = None
+        self.best_score: float | None = None
+        self.last_metrics = None
+        self.stop = None
+        self._bar = None
+
+    def wall_time_s(self) -> float:
+        return self.wall_before + (time.time() - self._t0)
+
+    def _on_training_start(self) -> None:
+        self._t0 = time.time()
+        self._last_ckpt = self._t0
+        self._start_steps = self.num_timesteps
+        self._next_eval = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(total=self.total, initial=self.num_timesteps, unit="step", dynamic_ncols=True,
+                             desc=f"train {self.scenario}")
+
+    def _on_step(self) -> bool:
+        if self._bar is not None:
+            self._bar.n = self.num_timesteps
+            fps = (self.num_timesteps - self._start_steps) / max(time.time() - self._t0, 1e-9)
+            post = {"fps": f"{fps:.0f}"}
+            if self.last_metrics is not None:
+                post.update(S=f"{self.last_metrics.success_pct:.0f}%",
+                            C=f"{self.last_metrics.conformance_pct:.0f}%")
+            self._bar.set_postfix(post, refresh=False)
+            self._bar.refresh() if self.n_calls % 20 == 0 else None
+        if self.num_timesteps >= self._next_eval:
+            self._next_eval += self.eval_freq
+            self.evaluate()
+        if time.time() - self._last_ckpt >= self.checkpoint_s:
+            self.save(self.model, sibling(self.out, "ckpt"))
+            self._last_ckpt = time.time()
+        return self.stop is None or self.stop.signum is None
+
+    def _on_training_end(self) -> None:
+        if self._bar is not None:
+            self._bar.n = self.num_timesteps
+            self._bar.close()
+
+    def evaluate(self) -> None:
+        from .evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
+        from .metrics import compute_metrics
+
+        policy = self.model.policy
+        policy.set_training_mode(False)
+        tr = run_episodes(SB3Policy(policy), self.scenario, int(self.hyper["n_agents"]), self.eval_episodes,
+                          seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM)
+        m = compute_metrics(tr)
+        self.last_metrics = m
+        for key in ("success_pct", "conformance_pct", "intervention_pct", "completion_s"):
+            self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
+        s = score(m)
+        if self.best_score is None or s > self.best_score:
+            self.best_score = s
+            self.best_path = sibling(self.out, "best")
+            self.save(self.model, self.best_path, extra={"eval": m.to_dict(), "eval_score": s})
+
+    def save(self, model, path: Path, extra: dict | None = None) -> None:
+        meta = dict(self.meta, timesteps=int(model.num_timesteps), wall_time_s=round(self.wall_time_s(), 1),
+                    saved=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), **(extra or {}))
+        if self.best_score is not None and not math.isnan(self.best_score):
+            meta.setdefault("best_eval_score", self.best_score)
+        save_model(model, path, meta)

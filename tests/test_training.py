@@ -1,0 +1,152 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+
+import numpy as np
+import pytest
+
+from corridorsb3.modelio import load_policy, read_meta
+from corridorsb3.training import load_hyperparams, schedule, train
+
+SMALL = {"n_envs": 2, "n_steps": 128, "batch_size": 256, "n_epochs": 2, "eval_freq": 1000, "eval_episodes": 2,
+         "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}}}
+
+
+def _hyper(scenario, **extra):
+    h = load_hyperparams(scenario)
+    h.update(SMALL)
+    h.update(extra)
+    return h
+
+
+@pytest.mark.parametrize("scenario", ["single", "consecutive", "split"])
+def test_smoke_train_save_reload_continue(tmp_path, scenario):
+    out = tmp_path / f"{scenario}.zip"
+    r1 = train(scenario, _hyper(scenario), out=out, seed=1, total_timesteps=1500, progress=False,
+               log=lambda m: None)
+    meta = read_meta(out)
+    assert meta["scenario"] == scenario and meta["timesteps"] == r1.timesteps >= 1500
+    assert meta["n_agents"] == 3 and meta["seed"] == 1 and meta["wall_time_s"] > 0
+    assert meta["obs_layout"]["version"] == 1 and meta["package_version"]
+    assert (tmp_path / f"{scenario}.best.zip").is_file()
+    policy, _ = load_policy(out)
+    obs = np.zeros((5, meta["obs_layout"]["size"]), np.float32)
+    assert policy.predict(obs, deterministic=True)[0].shape == (5, 2)
+    # Continue: the count goes on from where it stopped, towards the new total.
+    out2 = tmp_path / f"{scenario}_more.zip"
+    r2 = train(scenario, _hyper(scenario), out=out2, seed=1, resume=out, total_timesteps=r1.timesteps + 1500,
+               progress=False, log=lambda m: None)
+    assert r2.timesteps >= r1.timesteps + 1500
+    meta2 = read_meta(out2)
+    assert meta2["total_timesteps"] == r1.timesteps + 1500
+    assert meta2["wall_time_s"] > meta["wall_time_s"]
+    # The weights changed in training, so the zips differ.
+    with zipfile.ZipFile(out) as a, zipfile.ZipFile(out2) as b:
+        assert a.read("policy.pth") != b.read("policy.pth")
+
+
+def test_schedules():
+    f = schedule("lin_3e-4")
+    assert f(1.0) == pytest.approx(3e-4) and f(0.5) == pytest.approx(1.5e-4) and f(0.0) == 0.0
+    assert schedule(0.2) == 0.2
+    with pytest.raises(ValueError):
+        schedule("cos_1")
+
+
+def _cli(*args, cwd, timeout=120):
+    return subprocess.run([sys.executable, "-m", "corridorsb3.cli", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _write_small_config(tmp_path):
+    import yaml
+
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text(yaml.safe_dump(SMALL))
+    return cfg
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, code):
+    cfg = _write_small_config(tmp_path)
+    proc = subprocess.Popen([sys.executable, "-m", "corridorsb3.cli", "train", "--scenario", "single",
+                             "--timesteps", "10000000", "--out", "m.zip", "--config", str(cfg)],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Wait until the run is learning (the progress bar has moved), then interrupt it.
+    deadline = time.time() + 60
+    buf = ""
+    while time.time() < deadline and "step/s" not in buf:
+        buf += os.read(proc.stderr.fileno(), 4096).decode(errors="replace")
+    time.sleep(2.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    err = buf + err
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    ckpt = tmp_path / "m.ckpt.zip"
+    meta = read_meta(ckpt)
+    assert meta["timesteps"] > 0 and not (tmp_path / "m.zip").exists()
+    r = _cli("train", "--scenario", "single", "--resume", "m.ckpt.zip", "--timesteps",
+             str(meta["timesteps"] + 600), "--out", "m.zip", "--config", str(cfg), "--no-progress",
+             cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert f"resuming m.ckpt.zip at {meta['timesteps']} timesteps" in r.stderr
+    assert read_meta(tmp_path / "m.zip")["timesteps"] >= meta["timesteps"] + 600
+
+
+def _one_line_exit_2(r):
+    lines = [l for l in r.stderr.splitlines() if l.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    return lines[0]
+
+
+def test_bad_input(tmp_path):
+    cfg = _write_small_config(tmp_path)
+    assert "available: consecutive, single, split" in _one_line_exit_2(
+        _cli("train", "--scenario", "nope", cwd=tmp_path))
+    assert "must be > 0" in _one_line_exit_2(_cli("train", "--scenario", "single", "--timesteps", "0",
+                                                  cwd=tmp_path))
+    assert "does not exist" in _one_line_exit_2(_cli("train", "--scenario", "single", "--out",
+                                                     "no/such/dir/m.zip", cwd=tmp_path))
+    assert "cannot read config" in _one_line_exit_2(_cli("train", "--scenario", "single", "--config",
+                                                         "missing.yaml", cwd=tmp_path))
+    (tmp_path / "bad.yaml").write_text("learning_rat: 1\n")
+    assert "unknown hyperparameter" in _one_line_exit_2(_cli("train", "--scenario", "single", "--config",
+                                                             "bad.yaml", cwd=tmp_path))
+    assert "does not exist" in _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "nope.zip",
+                                                     cwd=tmp_path))
+    # A model of another scenario cannot be resumed, and the existing output is left as it was.
+    r = _cli("train", "--scenario", "single", "--timesteps", "500", "--out", "single.zip", "--config", str(cfg),
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "split.zip").write_bytes(b"precious")
+    line = _one_line_exit_2(_cli("train", "--scenario", "split", "--resume", "single.zip", "--out", "split.zip",
+                                 cwd=tmp_path))
+    assert "trained on scenario 'single'" in line
+    assert (tmp_path / "split.zip").read_bytes() == b"precious"
+    # A zip of another observation layout.
+    with zipfile.ZipFile(tmp_path / "single.zip") as zf:
+        meta = json.loads(zf.read("corridorsb3.json"))
+        entries = {n: zf.read(n) for n in zf.namelist() if n != "corridorsb3.json"}
+    meta["obs_layout"]["version"] = 99
+    with zipfile.ZipFile(tmp_path / "old.zip", "w") as zf:
+        for n, data in entries.items():
+            zf.writestr(n, data)
+        zf.writestr("corridorsb3.json", json.dumps(meta))
+    assert "layout version 99" in _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "old.zip",
+                                                        cwd=tmp_path))
+
+
+def test_missing_tensorboard_is_a_clear_error(tmp_path):
+    pytest.importorskip("pytest")
+    try:
+        import tensorboard  # noqa: F401
+        pytest.skip("tensorboard is installed")
+    except ImportError:
+        pass
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--tensorboard", "tb", cwd=tmp_path))
+    assert "pip install 'corridorsb3[tensorboard]'" in line

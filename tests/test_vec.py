@@ -1,0 +1,121 @@
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+
+from corridorsb3 import Goal
+from corridorsb3.observation import EGO_SLICES
+from corridorsb3.vec import make_vec_env
+
+from conftest import Placed, vertical_corridor
+
+DONE = EGO_SLICES["done"].start
+
+
+def _copy_rollouts(vec, steps, n_agents, seed=0):
+    """Observations ``(steps+1, num_envs, size)`` under seeded random actions."""
+    rng = np.random.default_rng(seed)
+    out = [vec.reset()]
+    for _ in range(steps):
+        obs, *_ = vec.step(rng.uniform(-1, 1, (vec.num_envs, 2)).astype(np.float32))
+        out.append(obs)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("num_cpus", [1, 2])
+def test_every_copy_gets_its_own_episodes(num_cpus):
+    vec = make_vec_env("single", n_agents=3, n_envs=4, seed=0, num_cpus=num_cpus)
+    try:
+        obs = _copy_rollouts(vec, 20, 3)
+    finally:
+        vec.close()
+    per_copy = obs.reshape(obs.shape[0], 4, 3, -1)
+    for a in range(4):
+        for b in range(a + 1, 4):
+            assert not np.allclose(per_copy[:, a], per_copy[:, b]), (a, b)
+
+
+def test_processes_do_not_change_the_episodes():
+    one = make_vec_env("split", n_agents=2, n_envs=4, seed=5, num_cpus=1)
+    two = make_vec_env("split", n_agents=2, n_envs=4, seed=5, num_cpus=2)
+    try:
+        assert np.array_equal(_copy_rollouts(one, 10, 2), _copy_rollouts(two, 10, 2))
+    finally:
+        one.close(), two.close()
+
+
+def _placed_vec(n_far: int):
+    """Aircraft 0 arrives within a few steps; ``n_far`` others fly away from the corridor and never arrive."""
+    cor = vertical_corridor(100.0)
+    pos = [[0.0, 110.0]] + [[3000.0 + 600 * k, 3000.0] for k in range(n_far)]
+    heading = [-np.pi / 2] + [np.pi / 2] * n_far
+    scen = Placed(corridors=(cor,), goals=(Goal(0.0, -300.0),), pos=np.array(pos), heading=np.array(heading),
+                  speed=np.full(len(pos), 60.0))
+    return make_vec_env(scen, n_agents=len(pos), n_envs=1, seed=0, episode_s=20)
+
+
+def test_finished_aircraft_are_frozen_and_time_limit_is_a_truncation():
+    vec = _placed_vec(1)
+    vec.reset()
+    straight = np.tile([0.0, -1.0 / 3.0], (2, 1)).astype(np.float32)
+    arrived_at = None
+    for t in range(20):
+        obs, rew, dones, infos = vec.step(straight)
+        if arrived_at is None and rew[0] > 5:
+            arrived_at = t
+        elif arrived_at is not None and t < 19:
+            assert rew[0] == 0.0 and obs[0, DONE] == 1.0 and not dones[0]
+            assert (obs[0, :DONE] == 0).all()
+        if t < 19:
+            assert not dones.any()
+    assert arrived_at is not None and arrived_at < 10
+    assert dones.all()
+    assert infos[0]["TimeLimit.truncated"] is False       # arrived: a real termination
+    assert infos[1]["TimeLimit.truncated"] is True        # still flying at the limit: bootstrap
+    assert "terminal_observation" in infos[1]
+    assert "episode" in infos[0] and "episode" in infos[1]  # VecMonitor statistics, per aircraft
+
+
+def test_all_arrived_is_a_termination():
+    vec = _placed_vec(0)
+    vec.reset()
+    for t in range(20):
+        _, _, dones, infos = vec.step(np.array([[0.0, -1.0 / 3.0]], np.float32))
+        if dones.any():
+            break
+    assert t < 10 and infos[0]["TimeLimit.truncated"] is False
+
+
+class _Rollouts(BaseCallback):
+    def __init__(self):
+        super().__init__()
+        self.obs = []
+
+    def _on_step(self):
+        return True
+
+    def _on_rollout_end(self):
+        self.obs.append(self.model.rollout_buffer.observations.copy())
+        self.obs.append(self.model.rollout_buffer.actions.copy())
+
+
+def _ppo_rollouts(seed):
+    vec = make_vec_env("consecutive", n_agents=2, n_envs=2, seed=None)
+    model = PPO("MlpPolicy", vec, n_steps=16, batch_size=32, n_epochs=1, seed=seed, device="cpu")
+    cb = _Rollouts()
+    model.learn(10 * 16 * 4, callback=cb)
+    return cb.obs
+
+
+def test_ppo_seed_reproduces_the_first_ten_rollouts():
+    a, b, c = _ppo_rollouts(3), _ppo_rollouts(3), _ppo_rollouts(4)
+    assert len(a) == 20
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.allclose(a[0], c[0])
+
+
+def test_own_seed_argument_reproduces():
+    a = _copy_rollouts(make_vec_env("single", 3, 2, seed=9), 5, 3)
+    b = _copy_rollouts(make_vec_env("single", 3, 2, seed=9), 5, 3)
+    c = _copy_rollouts(make_vec_env("single", 3, 2, seed=10), 5, 3)
+    assert np.array_equal(a, b) and not np.allclose(a, c)
