@@ -102,6 +102,133 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _policy_and_scenario(args: argparse.Namespace):
+    """The policy to fly (a shipped model, safely loaded, or the scripted baseline) and its env settings."""
+    from .env import make_env
+    from .registry import load_class
+
+    if args.policy == "scripted":
+        scenario = args.scenario or "consecutive"
+        load_class(scenario)
+        from .controllers import ScriptedController
+
+        probe = make_env(scenario)
+        return ScriptedController(probe.config, probe.obs_layout), scenario, {}, "scripted"
+    if not args.model:
+        raise UsageError("--model is required unless --policy scripted")
+    from .evaluation import SB3Policy
+    from .modelio import load_policy, read_meta
+
+    meta = read_meta(args.model)  # checks the file before torch is imported
+    scenario = args.scenario or meta["scenario"]
+    load_class(scenario)
+    policy, meta = load_policy(args.model)
+    return SB3Policy(policy), scenario, dict(meta.get("env") or {}), str(args.model)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    import json
+    import os
+    from pathlib import Path
+
+    from . import __version__
+    from .fileio import atomic_path
+    from .training import check_writable_dir
+
+    for flag, path in (("--json", args.json), ("--csv", args.csv)):
+        if path:
+            check_writable_dir(Path(path), flag[2:])
+    if args.trajectories:
+        tdir = Path(args.trajectories)
+        if tdir.exists() and not tdir.is_dir():
+            raise UsageError(f"--trajectories {tdir} is not a folder")
+        # An existing folder must be writable; a new one needs a writable parent.
+        check_writable_dir(tdir / "probe" if tdir.is_dir() else tdir, "trajectories")
+    policy, scenario, env_kwargs, label = _policy_and_scenario(args)
+
+    import torch as th
+    from tqdm.auto import tqdm
+
+    from .evaluation import run_episodes
+    from .metrics import compute_metrics
+
+    th.set_num_threads(1)
+    rows = []
+    bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {scenario}",
+               disable=args.no_progress)
+    for n in args.agents:
+        start = bar.n
+        tr = run_episodes(policy, scenario, n, args.episodes, seed=args.seed, env_kwargs=env_kwargs,
+                          on_batch=lambda k, s=start: bar.update(s + k - bar.n))
+        if args.trajectories:
+            os.makedirs(args.trajectories, exist_ok=True)
+            tr.save_npz(Path(args.trajectories) / f"{scenario}_{n}.npz")
+        m = compute_metrics(tr)
+        rows.append({"scenario": scenario, "agents": n, "episodes": args.episodes, "seed": args.seed,
+                     **m.to_dict()})
+    bar.close()
+    print(format_table(rows, label))
+    doc = {"rows": rows, "model": label, "package_version": __version__}
+    if args.json:
+        with atomic_path(args.json, suffix=".json") as tmp:
+            tmp.write_text(json.dumps(doc, indent=2) + "\n")
+    if args.csv:
+        import csv
+
+        with atomic_path(args.csv, suffix=".csv") as tmp:
+            with open(tmp, "w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+                w.writeheader()
+                w.writerows(rows)
+    return 0
+
+
+def _fmt(v, spec: str) -> str:
+    return "n/a" if v is None else format(v, spec)
+
+
+def format_table(rows: list[dict], label: str) -> str:
+    """Rows laid out like the paper's Table 1, plus M% and the minimum separation."""
+    head = (f"{'scenario':<12} {'N':>3} {'C%':>6} {'S%':>6} {'T s':>6} {'(free s)':>8} {'Δd m':>14} "
+            f"{'(count)':>8} {'I%':>6} {'M%':>6} {'min sep m':>9}")
+    lines = [f"policy: {label}", head]
+    for r in rows:
+        dd = f"{r['delta_d_mean_m']:.0f} ± {r['delta_d_std_m']:.0f}"
+        lines.append(f"{r['scenario']:<12} {r['agents']:>3} {_fmt(r['conformance_pct'], '6.1f')} "
+                     f"{r['success_pct']:6.1f} {r['completion_s']:6.1f} {_fmt(r['free_flight_s'], '8.1f')} "
+                     f"{dd:>14} {r['delta_d_count']:>8} {_fmt(r['intervention_pct'], '6.1f')} "
+                     f"{_fmt(r['metering_pct'], '6.1f')} {_fmt(r['min_separation_m'], '9.0f')}")
+    return "\n".join(lines)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .training import check_writable_dir
+
+    if not args.out.lower().endswith(".png"):
+        raise UsageError(f"--out must be a .png file, got {args.out}")
+    check_writable_dir(Path(args.out), "figure")
+    if args.gif:
+        if not args.gif.lower().endswith(".gif"):
+            raise UsageError(f"--gif must be a .gif file, got {args.gif}")
+        check_writable_dir(Path(args.gif), "animation")
+    policy, scenario, env_kwargs, label = _policy_and_scenario(args)
+    from .evaluation import run_episodes
+    from .plotting import animate_episode, plot_episode
+
+    tr = run_episodes(policy, scenario, args.agents, 1, seed=args.seed, env_kwargs=env_kwargs)
+    arrived = int((tr.arrival_step[0] >= 0).sum())
+    title = (f"{scenario}, {args.agents} aircraft, seed {args.seed}, {label}: "
+             f"{arrived}/{args.agents} arrived")
+    plot_episode(tr, args.out, title=title)
+    print(f"wrote {args.out}")
+    if args.gif:
+        animate_episode(tr, args.gif)
+        print(f"wrote {args.gif}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="corridorsb3", description=__doc__)
     from . import __version__
@@ -131,6 +258,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("eval", help="evaluate a model (or the scripted baseline) on the paper's metrics")
+    p.add_argument("--model", default=None, help="model zip (loaded without unpickling)")
+    p.add_argument("--scenario", default=None, help="default: the model's own scenario")
+    p.add_argument("--agents", type=_positive_int, nargs="+", default=[3, 5, 10])
+    p.add_argument("--episodes", type=_positive_int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", default=None, help="write the rows as JSON")
+    p.add_argument("--csv", default=None, help="write the rows as CSV")
+    p.add_argument("--trajectories", default=None, help="write DIR/{scenario}_{agents}.npz per row")
+    p.add_argument("--policy", choices=["model", "scripted"], default="model")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("plot", help="fly one episode and draw the trajectories to PNG (and GIF)")
+    p.add_argument("--model", default=None)
+    p.add_argument("--scenario", default=None)
+    p.add_argument("--agents", type=_positive_int, default=10)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="PNG file")
+    p.add_argument("--gif", default=None, help="also write an animation")
+    p.add_argument("--policy", choices=["model", "scripted"], default="model")
+    p.set_defaults(func=cmd_plot)
     return parser
 
 

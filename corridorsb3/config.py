@@ -77,20 +77,25 @@ class RewardConfig:
     """Weights of the reward terms of Sec. III.B. The paper gives no numbers; these are ours.
 
     :param separation: weight of ``max(0, d_s - d) / d_s`` for the nearest aircraft in front and behind.
-    :param distance_per_km: weight of the phase-progress term ``-||p_ref - p||`` per km.
+    :param distance_per_km: weight of the paper's phase term ``-||p_ref - p||`` per km.
+    :param progress_per_km: weight of the progress made towards the current reference point in the step,
+        ``||p_ref - p_before|| - ||p_ref - p_after||`` per km (potential-based shaping; our addition). The
+        reference is the one after the step, so a phase change neither rewards nor penalises by itself.
     :param transition: one-time bonus for each gate crossed (entrance or exit) in order.
     :param alignment: heading-alignment reward ``cos(dtheta)`` within ``alignment_radius_m`` of the entrance.
     :param alignment_radius_m: where the alignment reward applies.
     :param wrong_phase: per-step cost C_phase while inside the current corridor without having entered it
         through its entrance gate.
     :param conflict: per-step cost C_conflict while another active aircraft is closer than d_s.
-    :param boundary: per-step cost while in phase 2 but outside the corridor's side walls (our addition).
+    :param boundary: per-step cost while in phase 2, level with the corridor (0 <= s <= L) but outside its side
+        walls (our addition).
     :param goal: one-time reward R_goal for an accepted arrival at the final goal.
     :param clip: the total reward of a step is clipped to ``[-clip, clip]``.
     """
 
     separation: float = 1.0
     distance_per_km: float = 0.1
+    progress_per_km: float = 5.0
     transition: float = 2.0
     alignment: float = 0.05
     alignment_radius_m: float = 600.0

@@ -25,7 +25,7 @@ class ScriptedController:
     :param lookahead_m: carrot distance ahead along the centreline.
     :param turn_gain_rad: heading error at which the turn command saturates.
     :param slow_turn_rad: beyond this heading error the aircraft flies at minimum speed, to turn tighter.
-    :param gap_factor: desired along-axis spacing to the aircraft ahead, in separation minima.
+    :param gap_factor: desired spacing in route progress to the aircraft ahead, in separation minima.
     :param transition_speed_mps: speed held inside a corridor that is not the last of the route, so that the
         turn into the next one is tight enough.
     """
@@ -35,7 +35,7 @@ class ScriptedController:
     lookahead_m: float = 700.0
     turn_gain_rad: float = 0.3
     slow_turn_rad: float = 0.35
-    gap_factor: float = 1.6
+    gap_factor: float = 2.0
     transition_speed_mps: float = 50.0
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -62,20 +62,23 @@ class ScriptedController:
         err = np.where((phase == 3) & final, to_goal, err)
         turn = np.clip(err / self.turn_gain_rad, -1.0, 1.0)
 
-        # Spacing: the nearest aircraft ahead along the axis and roughly in the same lane.
+        # Spacing: yield to any aircraft further along the route by less than the wanted gap. Progress is the
+        # along-axis coordinate once level with the corridor, and minus the distance to the entrance before.
         rel = nodes[..., ns["rel_pos"]] * scale
         is_air = (mask > 0.5) & (nodes[..., ns["entity_type"]][..., AGENT] > 0.5)
-        ds_ = rel[..., 0] * np.cos(psi)[:, None] - rel[..., 1] * np.sin(psi)[:, None]
-        dlat = rel[..., 0] * np.sin(psi)[:, None] + rel[..., 1] * np.cos(psi)[:, None]
-        sep = self.config.separation_m
-        ahead = is_air & (ds_ > 0) & (np.abs(dlat) < 1.5 * sep)
-        gap = np.where(ahead, np.hypot(ds_, dlat), np.inf).min(axis=1, initial=np.inf)
-        want = self.gap_factor * sep
+        c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
+        s_j = s[:, None] + rel[..., 0] * c - rel[..., 1] * sn
+        lat_j = lat[:, None] + rel[..., 0] * sn + rel[..., 1] * c
+        rho_i = np.where(s >= 0, s, -np.hypot(s, lat))
+        rho_j = np.where(s_j >= 0, s_j, -np.hypot(s_j, lat_j))
+        lead = rho_j - rho_i[:, None]
+        want = self.gap_factor * self.config.separation_m
+        yield_ = (is_air & (lead > 0) & (lead < want)).any(axis=1)
         speed = (ego[:, es["speed"]][:, 0] + 1.0) / 2.0
         ac = self.config.aircraft
         v = ac.v_min_mps + speed * (ac.v_max_mps - ac.v_min_mps)
         hold_slow = (phase == 2) & ~final & (v > self.transition_speed_mps)
-        accel = np.where((gap < want) | hold_slow, -1.0, 1.0)
+        accel = np.where(yield_ | hold_slow, -1.0, 1.0)
         accel = np.where(np.abs(err) > self.slow_turn_rad, -1.0, accel)
         return np.stack([turn, accel], axis=1).astype(np.float32)
 

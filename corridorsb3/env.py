@@ -111,6 +111,7 @@ class CorridorEnv(ParallelEnv):
         counted = self.active.copy()
         omega, accel = scale_action(u, cfg.aircraft)
         s0, lat0 = corridor_frame(self.corridors, self.corridor, self.pos)
+        pos_before = self.pos
         new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
                                               cfg.aircraft)
         self.pos = np.where(counted[:, None], new_pos, self.pos)
@@ -124,15 +125,17 @@ class CorridorEnv(ParallelEnv):
 
         s, lat = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
-        inside = (s >= 0) & (s <= cor[:, 3]) & (np.abs(lat) <= 0.5 * cor[:, 4])
+        alongside = (s >= 0) & (s <= cor[:, 3])
+        inside = alongside & (np.abs(lat) <= 0.5 * cor[:, 4])
         reference = self.reference_points()
         to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
         events = StepEvents(
-            counted=counted, pos=self.pos, heading=self.heading, reference=reference, gates_crossed=gates,
+            counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading, reference=reference, gates_crossed=gates,
             near_entrance=(self.phase == 1) & (to_entrance <= cfg.reward.alignment_radius_m),
             heading_error=wrap_angle(self.heading - cor[:, 2]),
             wrong_phase=(self.phase == 1) & inside,
-            out_of_bounds=(self.phase == 2) & ~inside,
+            # Outside the walls while level with the corridor: what the conformance metric counts.
+            out_of_bounds=(self.phase == 2) & alongside & ~inside,
             arrived=arrived,
         )
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events)

@@ -30,10 +30,11 @@ def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
     """SB3 ``policy_kwargs`` for the policy described by ``meta`` (``policy`` and ``policy_kwargs``)."""
     pk = dict(meta.get("policy_kwargs") or {})
     net_arch = pk.pop("net_arch", {"pi": [64], "vf": [64]})
+    common = {"log_std_init": float(pk["log_std_init"])} if "log_std_init" in pk else {}
     if meta.get("policy", "graph") == "graph":
         from .features import GraphAttentionExtractor
 
-        return {
+        return {**common,
             "features_extractor_class": GraphAttentionExtractor,
             "features_extractor_kwargs": {"max_nodes": int(meta["obs_layout"]["max_nodes"]),
                                           "embed_dim": int(pk.get("embed_dim", 32)),
@@ -41,7 +42,7 @@ def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
             "net_arch": net_arch,
         }
     if meta.get("policy") == "mlp":
-        return {"net_arch": net_arch}
+        return {**common, "net_arch": net_arch}
     raise ModelFileError(f"unknown policy type {meta.get('policy')!r}")
 
 
@@ -64,8 +65,11 @@ def read_meta(path: str | os.PathLike) -> dict[str, Any]:
     try:
         with zipfile.ZipFile(path) as zf:
             if META_ENTRY not in zf.namelist():
-                raise ModelFileError(f"{path} has no {META_ENTRY} entry: not a corridorsb3 model "
-                                     "(train one with `corridorsb3 train`)")
+                raise ModelFileError(f"{path} has no {META_ENTRY} entry: not a corridorsb3 model, or a truncated "
+                                     "file (train one with `corridorsb3 train`)")
+            bad = zf.testzip()
+            if bad is not None:
+                raise ModelFileError(f"{path} is corrupt: entry {bad} fails its CRC check")
             meta = json.loads(zf.read(META_ENTRY))
     except ModelFileError:
         raise

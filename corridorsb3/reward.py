@@ -9,7 +9,7 @@ import numpy as np
 from .config import RewardConfig
 from .geometry import to_body_frame
 
-TERMS = ("separation", "phase", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
+TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
 
 
 @dataclass
@@ -22,6 +22,7 @@ class StepEvents:
 
     counted: np.ndarray        # (N,) bool
     pos: np.ndarray            # (N, 2) m
+    pos_before: np.ndarray     # (N, 2) m, at the start of the step
     heading: np.ndarray        # (N,) rad
     reference: np.ndarray      # (N, 2) m: entrance in phase 1, exit in phase 2, goal after the last exit
     gates_crossed: np.ndarray  # (N,) int: entrance/exit gates crossed in order this step
@@ -52,9 +53,11 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents) -> t
     ds = separation_m
     sep = (np.maximum(0.0, ds - front) + np.maximum(0.0, ds - back)) / ds
     dist_km = np.hypot(*(ev.reference - ev.pos).T) / 1000.0
+    before_km = np.hypot(*(ev.reference - ev.pos_before).T) / 1000.0
     terms = {
         "separation": -weights.separation * sep,
         "phase": -weights.distance_per_km * dist_km,
+        "progress": weights.progress_per_km * (before_km - dist_km),
         "transition": weights.transition * ev.gates_crossed,
         "alignment": weights.alignment * np.cos(ev.heading_error) * ev.near_entrance,
         "wrong_phase": -weights.wrong_phase * ev.wrong_phase,

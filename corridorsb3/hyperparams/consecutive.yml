@@ -9,6 +9,7 @@ policy_kwargs:
   embed_dim: 32            # graph only
   n_heads: 2               # graph only
   net_arch: {pi: [64], vf: [64]}
+  log_std_init: -0.5      # initial action std 0.6 of the [-1, 1] range
 learning_rate: lin_3.0e-4
 n_steps: 256               # per sub-env and rollout
 batch_size: 1536
