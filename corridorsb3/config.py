@@ -76,7 +76,10 @@ class ObservationConfig:
 class RewardConfig:
     """Weights of the reward terms of Sec. III.B. The paper gives no numbers; these are ours.
 
-    :param separation: weight of ``max(0, d_s - d) / d_s`` for the nearest aircraft in front and behind.
+    :param separation: weight of ``max(0, d_s + margin - d) / d_s`` for the nearest aircraft in front and behind
+        (the paper's term, with ``separation_margin_m`` = 0).
+    :param separation_margin_m: the separation penalty starts this far outside the minimum, so that the policy
+        feels the gradient before a violation (our addition).
     :param distance_per_km: weight of the paper's phase term ``-||p_ref - p||`` per km.
     :param progress_per_km: weight of the progress made towards the current reference point in the step,
         ``||p_ref - p_before|| - ||p_ref - p_after||`` per km (potential-based shaping; our addition). The
@@ -94,6 +97,7 @@ class RewardConfig:
     """
 
     separation: float = 1.0
+    separation_margin_m: float = 0.0
     distance_per_km: float = 0.1
     progress_per_km: float = 5.0
     transition: float = 2.0

@@ -254,7 +254,7 @@ class CorridorEnv(ParallelEnv):
                               for i, r in enumerate(self.routes)])
         state = FleetState(
             pos=self.pos, heading=self.heading, speed=self.speed, active=self.active, corridor=self.corridor,
-            phase=self.phase, final_leg=final_leg, target=self.targets(),
+            phase=self.phase, final_leg=final_leg, target=self.targets(), reference=self.reference_points(),
             metering_wait=self.metering_wait(self._step_count * self.config.dt_s),
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

@@ -21,6 +21,7 @@ EGO_FEATURES: tuple[tuple[str, int], ...] = (
     ("speed", 1),             # (v - v_min) / (v_max - v_min) * 2 - 1
     ("heading", 2),           # cos, sin of heading (corridor-relative, or global with heading_frame="global")
     ("goal", 2),              # goal position, body frame, / position_scale_m
+    ("reference", 2),         # entrance in phase 1, exit in phase 2, goal in phase 3; body frame, / scale
     ("neighbours", 4),        # two nearest active aircraft, body frame, / position_scale_m
     ("neighbour_present", 2),
     ("d_entrance", 1),        # s / L
@@ -127,6 +128,7 @@ class FleetState:
     phase: np.ndarray          # (N,) int in {1, 2, 3}
     final_leg: np.ndarray      # (N,) bool
     target: np.ndarray         # (N, 2) m, the goal, or the current corridor's exit while the goal is unassigned
+    reference: np.ndarray      # (N, 2) m, the point the phase reward is measured to
     metering_wait: np.ndarray  # (N,) in [0, 1]
 
 
@@ -169,6 +171,9 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     tgt = state.target[act] - pos
     gx, gy = _body(tgt[:, 0], tgt[:, 1], cos_h, sin_h)
     ego[:, es["goal"]] = np.stack([gx, gy], axis=-1) * inv_scale
+    ref = state.reference[act] - pos
+    rx_b, ry_b = _body(ref[:, 0], ref[:, 1], cos_h, sin_h)
+    ego[:, es["reference"]] = np.stack([rx_b, ry_b], axis=-1) * inv_scale
 
     # Corridor frame, inline (see geometry.corridor_frame).
     rx, ry = pos[:, 0] - cor[:, 0], pos[:, 1] - cor[:, 1]

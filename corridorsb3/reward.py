@@ -51,7 +51,8 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents) -> t
     """Total reward ``(N,)`` (clipped, zero for uncounted aircraft) and each term ``(N,)`` before clipping."""
     front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted)
     ds = separation_m
-    sep = (np.maximum(0.0, ds - front) + np.maximum(0.0, ds - back)) / ds
+    reach = ds + weights.separation_margin_m
+    sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
     dist_km = np.hypot(*(ev.reference - ev.pos).T) / 1000.0
     before_km = np.hypot(*(ev.reference - ev.pos_before).T) / 1000.0
     terms = {
