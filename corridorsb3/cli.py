@@ -80,9 +80,17 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .registry import load_class
 
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
-    from .training import load_hyperparams, train
+    from .training import STAGED_KEYS, load_hyperparams, read_config, train
 
-    hyper = load_hyperparams(args.scenario, args.config)
+    if args.resume:
+        # A resumed run keeps its own hyperparameters; the config may change only the staged ones.
+        hyper = read_config(args.config) if args.config else {}
+        fixed = sorted(set(hyper) - set(STAGED_KEYS))
+        if fixed:
+            raise UsageError(f"--resume keeps the run's {', '.join(fixed)}; a resumed config may set only "
+                             f"{', '.join(STAGED_KEYS)}")
+    else:
+        hyper = load_hyperparams(args.scenario, args.config)
     if args.agents is not None:
         hyper["n_agents"] = args.agents
     if args.n_envs is not None:

@@ -42,6 +42,33 @@ def _deep_merge(base: dict, extra: dict) -> dict:
     return out
 
 
+#: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
+STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef")
+
+
+def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
+    """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked for unknown keys."""
+    try:
+        text = Path(config_path).read_text()
+    except OSError as exc:
+        raise ValueError(f"cannot read config {config_path}: {exc.strerror or exc}") from None
+    try:
+        extra = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"config {config_path} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(extra, dict):
+        raise ValueError(f"config {config_path} must be a mapping of hyperparameters")
+    _check_keys(extra)
+    return extra
+
+
+def _check_keys(hyper: dict) -> None:
+    unknown = set(hyper) - HYPERPARAM_KEYS
+    if unknown:
+        raise ValueError(f"unknown hyperparameter(s) {', '.join(sorted(unknown))}; "
+                         f"valid: {', '.join(sorted(HYPERPARAM_KEYS))}")
+
+
 def load_hyperparams(scenario: str, config_path: str | os.PathLike | None = None) -> dict[str, Any]:
     """The packaged hyperparameters of ``scenario`` (``consecutive``'s for a plugin without its own), merged
     with the YAML file ``config_path``. Files are read with ``yaml.safe_load`` only."""
@@ -49,21 +76,8 @@ def load_hyperparams(scenario: str, config_path: str | os.PathLike | None = None
     name = f"{scenario}.yml" if (pkg / f"{scenario}.yml").is_file() else "consecutive.yml"
     hyper = yaml.safe_load((pkg / name).read_text())
     if config_path is not None:
-        try:
-            text = Path(config_path).read_text()
-        except OSError as exc:
-            raise ValueError(f"cannot read config {config_path}: {exc.strerror or exc}") from None
-        try:
-            extra = yaml.safe_load(text) or {}
-        except yaml.YAMLError as exc:
-            raise ValueError(f"config {config_path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-        if not isinstance(extra, dict):
-            raise ValueError(f"config {config_path} must be a mapping of hyperparameters")
-        hyper = _deep_merge(hyper, extra)
-    unknown = set(hyper) - HYPERPARAM_KEYS
-    if unknown:
-        raise ValueError(f"unknown hyperparameter(s) {', '.join(sorted(unknown))}; "
-                         f"valid: {', '.join(sorted(HYPERPARAM_KEYS))}")
+        hyper = _deep_merge(hyper, read_config(config_path))
+    _check_keys(hyper)
     return hyper
 
 
@@ -134,7 +148,8 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
           log: Callable[[str], None] = print) -> TrainResult:
     """Train (or continue) a shared policy; writes ``out``, ``out.best.zip`` and ``out.ckpt.zip`` atomically.
 
-    :param hyper: merged hyperparameters (:func:`load_hyperparams`).
+    :param hyper: merged hyperparameters (:func:`load_hyperparams`); on resume only its
+        :data:`STAGED_KEYS` apply, on top of the resumed run's.
     :param total_timesteps: the total agent-steps to reach (default ``hyper["total_timesteps"]``, or on resume
         the resumed run's total).
     :raises ValueError: on bad input, before anything is written.
@@ -154,8 +169,8 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
         if resume_meta["scenario"] != scenario:
             raise ModelFileError(f"--resume model {resume} was trained on scenario {resume_meta['scenario']!r}, "
                                  f"not {scenario!r}")
-        hyper = _deep_merge(resume_meta["hyperparams"], {k: v for k, v in hyper.items()
-                                                         if k in ("n_agents", "n_envs", "eval_freq")})
+        # The resumed run's settings, except what may change between stages of a curriculum.
+        hyper = _deep_merge(resume_meta["hyperparams"], {k: v for k, v in hyper.items() if k in STAGED_KEYS})
     total = int(total_timesteps if total_timesteps is not None else
                 (resume_meta["total_timesteps"] if resume_meta else hyper["total_timesteps"]))
     if total <= 0:

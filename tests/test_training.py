@@ -91,8 +91,7 @@ def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, 
     meta = read_meta(ckpt)
     assert meta["timesteps"] > 0 and not (tmp_path / "m.zip").exists()
     r = _cli("train", "--scenario", "single", "--resume", "m.ckpt.zip", "--timesteps",
-             str(meta["timesteps"] + 600), "--out", "m.zip", "--config", str(cfg), "--no-progress",
-             cwd=tmp_path)
+             str(meta["timesteps"] + 600), "--out", "m.zip", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert f"resuming m.ckpt.zip at {meta['timesteps']} timesteps" in r.stderr
     assert read_meta(tmp_path / "m.zip")["timesteps"] >= meta["timesteps"] + 600
@@ -150,3 +149,22 @@ def test_missing_tensorboard_is_a_clear_error(tmp_path):
         pass
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--tensorboard", "tb", cwd=tmp_path))
     assert "pip install 'corridorsb3[tensorboard]'" in line
+
+
+def test_resume_stage_may_change_only_staged_keys(tmp_path):
+    import yaml
+
+    cfg = _write_small_config(tmp_path)
+    r = _cli("train", "--scenario", "single", "--timesteps", "300", "--out", "a.zip", "--config", str(cfg),
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "stage2.yaml").write_text(yaml.safe_dump({"env": {"reward": {"conflict": 4.0}}}))
+    r = _cli("train", "--scenario", "single", "--resume", "a.zip", "--timesteps", "900", "--out", "b.zip",
+             "--config", "stage2.yaml", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    meta = read_meta(tmp_path / "b.zip")
+    assert meta["env"] == {"reward": {"conflict": 4.0}} and meta["hyperparams"]["n_envs"] == SMALL["n_envs"]
+    (tmp_path / "lr.yaml").write_text("learning_rate: 0.1\n")
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "a.zip", "--config", "lr.yaml",
+                                 "--timesteps", "900", "--out", "c.zip", cwd=tmp_path))
+    assert "keeps the run's learning_rate" in line and not (tmp_path / "c.zip").exists()
