@@ -3,7 +3,7 @@
 # that decays linearly from X to 0 over training. Timestep counts are agent-steps (one aircraft, one step).
 n_agents: 3                # aircraft per episode
 n_envs: 8                  # env copies; the vector has n_envs * n_agents sub-envs
-total_timesteps: 2000000
+total_timesteps: 1500000
 policy: graph              # graph (GraphAttentionExtractor) or mlp
 policy_kwargs:
   embed_dim: 32            # graph only
@@ -20,7 +20,7 @@ clip_range: 0.2
 ent_coef: 0.0
 vf_coef: 0.5
 max_grad_norm: 0.5
-eval_freq: 100000          # agent-steps between evaluations
+eval_freq: 250000          # agent-steps between evaluations
 eval_episodes: 20
 checkpoint_minutes: 5.0
 torch_threads: 1           # fastest on this 2-core machine (benchmarks/train_speed.py)
