@@ -87,6 +87,7 @@ class CorridorEnv(ParallelEnv):
         self.corridor = np.array([r.corridors[0] for r in self.routes], dtype=int)
         self.phase = np.ones(n, dtype=int)
         self.arrival_step = np.full(n, -1, dtype=int)
+        self._sync_routes()
         self.last_arrival_s = np.full(len(self.goals), -np.inf)
         self._step_count = 0
         self.agents = list(self.possible_agents)
@@ -142,8 +143,11 @@ class CorridorEnv(ParallelEnv):
 
         self.active &= ~arrived
         timeout = self._step_count >= cfg.n_steps
-        obs_all = self.all_observations()
         wait = self.metering_wait(now_s)
+        obs_all = self._observe(reference, wait)
+        hold = (self.phase == 3) & ~arrived & (wait > 0.0) & (self._goal_distance() <= cfg.goal_radius_m)
+        keys = list(terms)
+        term_rows = np.stack([terms[k] for k in keys], axis=1).tolist()
         observations, rewards, terms_out, truncs, infos = {}, {}, {}, {}, {}
         for agent in self.agents:
             i = self._index[agent]
@@ -152,12 +156,11 @@ class CorridorEnv(ParallelEnv):
             terms_out[agent] = bool(arrived[i])
             truncs[agent] = bool(timeout and not arrived[i])
             infos[agent] = {
-                "reward_terms": {k: float(v[i]) for k, v in terms.items()},
+                "reward_terms": dict(zip(keys, term_rows[i])),
                 "phase": int(self.phase[i]),
                 "corridor": int(self.corridor[i]),
                 "arrived": bool(arrived[i]),
-                "metering_hold": bool(self.phase[i] == 3 and not arrived[i] and wait[i] > 0.0
-                                      and self._goal_distance()[i] <= cfg.goal_radius_m),
+                "metering_hold": bool(hold[i]),
             }
         self.agents = [a for a in self.agents if not (terms_out[a] or truncs[a])]
         return observations, rewards, terms_out, truncs, infos
@@ -187,6 +190,7 @@ class CorridorEnv(ParallelEnv):
             check_routes(self.layout, [route])
             self.routes[i] = route
             self.leg[i] += 1
+            self._sync_routes()
             if self.leg[i] < len(route.corridors):
                 self.corridor[i] = route.corridors[self.leg[i]]
                 self.phase[i] = 1
@@ -197,8 +201,15 @@ class CorridorEnv(ParallelEnv):
                 self.phase[i] = 3
         return entered.astype(int) + exited.astype(int)
 
+    def _sync_routes(self) -> None:
+        """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
+        self._goal_idx = np.array([-1 if r.goal is None else r.goal for r in self.routes], dtype=int)
+        # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
+        self._final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
+                                    for i, r in enumerate(self.routes)])
+
     def _goal_index(self) -> np.ndarray:
-        return np.array([-1 if r.goal is None else r.goal for r in self.routes], dtype=int)
+        return self._goal_idx
 
     def _goal_distance(self) -> np.ndarray:
         g = self._goal_index()
@@ -249,13 +260,13 @@ class CorridorEnv(ParallelEnv):
 
     def all_observations(self) -> np.ndarray:
         """Observations ``(N, size)`` of every aircraft, active or not (a done one is flagged ``done``)."""
-        # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
-        final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
-                              for i, r in enumerate(self.routes)])
+        return self._observe(self.reference_points(), self.metering_wait(self.time_s))
+
+    def _observe(self, reference: np.ndarray, wait: np.ndarray) -> np.ndarray:
         state = FleetState(
             pos=self.pos, heading=self.heading, speed=self.speed, active=self.active, corridor=self.corridor,
-            phase=self.phase, final_leg=final_leg, target=self.targets(), reference=self.reference_points(),
-            metering_wait=self.metering_wait(self._step_count * self.config.dt_s),
+            phase=self.phase, final_leg=self._final_leg, target=self.targets(), reference=reference,
+            metering_wait=wait,
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)
 
