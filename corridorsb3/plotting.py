@@ -48,7 +48,8 @@ def _limits(tr: Trajectories, e: int, end: int):
 
 
 def _scale_bar(ax, lo, hi) -> None:
-    x0, y0 = lo[0] + 0.05 * (hi[0] - lo[0]), lo[1] + 0.05 * (hi[1] - lo[1])
+    """A 1 km bar in the bottom-right corner (the built-in layouts keep their goals away from it)."""
+    x0, y0 = hi[0] - 0.05 * (hi[0] - lo[0]) - 1.0, lo[1] + 0.04 * (hi[1] - lo[1])
     ax.plot([x0, x0 + 1.0], [y0, y0], color="k", lw=3)
     ax.text(x0 + 0.5, y0 + 0.04 * (hi[1] - lo[1]), "1 km", ha="center", fontsize=8)
 
