@@ -48,6 +48,7 @@ class CorridorEnv(ParallelEnv):
         self.layout = scenario.layout()
         self.corridors = self.layout.corridor_array()
         self.goals = self.layout.goal_array()
+        self._exits = np.array([c.exit for c in self.layout.corridors])
         self.obs_layout = ObservationLayout(max_nodes=self.config.observation.max_nodes)
         self.possible_agents = [f"aircraft_{i}" for i in range(self.n_agents)]
         self.agents: list[str] = []
@@ -208,11 +209,8 @@ class CorridorEnv(ParallelEnv):
         self._final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
                                     for i, r in enumerate(self.routes)])
 
-    def _goal_index(self) -> np.ndarray:
-        return self._goal_idx
-
     def _goal_distance(self) -> np.ndarray:
-        g = self._goal_index()
+        g = self._goal_idx
         d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
         return np.where(g >= 0, d, np.inf)
 
@@ -221,7 +219,7 @@ class CorridorEnv(ParallelEnv):
         and only if ``metering_interval_s`` has passed since its last accepted arrival."""
         arrived = np.zeros(self.n_agents, dtype=bool)
         dist = self._goal_distance()
-        goal = self._goal_index()
+        goal = self._goal_idx
         ready = counted & (self.phase == 3) & (dist <= self.config.goal_radius_m)
         interval = self.config.metering_interval_s
         for g in np.unique(goal[ready]):
@@ -237,7 +235,7 @@ class CorridorEnv(ParallelEnv):
     def metering_wait(self, now_s: float) -> np.ndarray:
         """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
         interval = self.config.metering_interval_s
-        goal = self._goal_index()
+        goal = self._goal_idx
         if interval <= 0:
             return np.zeros(self.n_agents)
         free_at = self.last_arrival_s[np.maximum(goal, 0)] + interval
@@ -245,18 +243,15 @@ class CorridorEnv(ParallelEnv):
 
     def reference_points(self) -> np.ndarray:
         """``(N, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
-        cor = self.corridors[self.corridor]
-        entrance = cor[:, :2]
-        exit_ = entrance + cor[:, 3:4] * np.stack([np.cos(cor[:, 2]), np.sin(cor[:, 2])], axis=-1)
-        goal = self.goals[np.maximum(self._goal_index(), 0)]
+        entrance = self.corridors[self.corridor, :2]
+        exit_ = self._exits[self.corridor]
+        goal = self.goals[np.maximum(self._goal_idx, 0)]
         return np.where((self.phase == 1)[:, None], entrance, np.where((self.phase == 2)[:, None], exit_, goal))
 
     def targets(self) -> np.ndarray:
         """``(N, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""
-        cor = self.corridors[self.corridor]
-        exit_ = cor[:, :2] + cor[:, 3:4] * np.stack([np.cos(cor[:, 2]), np.sin(cor[:, 2])], axis=-1)
-        g = self._goal_index()
-        return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], exit_)
+        g = self._goal_idx
+        return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], self._exits[self.corridor])
 
     def all_observations(self) -> np.ndarray:
         """Observations ``(N, size)`` of every aircraft, active or not (a done one is flagged ``done``)."""
