@@ -30,17 +30,6 @@ def scale_action(action: np.ndarray, aircraft: AircraftConfig) -> tuple[np.ndarr
     return omega, accel
 
 
-def _segment(x0: np.ndarray, theta0: np.ndarray, v0: np.ndarray, omega: np.ndarray, accel: np.ndarray,
-             t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
-    """Displacement ``(N, 2)`` over ``[t0, t1]`` for ``theta = theta0 + omega t`` and ``v = v0 + accel t``."""
-    h = (t1 - t0)[:, None]
-    t = t0[:, None] + h * _GL_NODES[None, :]
-    theta = theta0[:, None] + omega[:, None] * t
-    v = v0[:, None] + accel[:, None] * t
-    w = h * _GL_WEIGHTS[None, :] * v
-    return x0 + np.stack([(w * np.cos(theta)).sum(axis=1), (w * np.sin(theta)).sum(axis=1)], axis=-1)
-
-
 def integrate(pos: np.ndarray, heading: np.ndarray, speed: np.ndarray, omega: np.ndarray, accel: np.ndarray,
               dt_s: float, aircraft: AircraftConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Advance ``N`` aircraft by ``dt_s`` under constant turn rate and acceleration.
@@ -56,12 +45,14 @@ def integrate(pos: np.ndarray, heading: np.ndarray, speed: np.ndarray, omega: np
     target = np.where(accel >= 0.0, v_hi, v_lo)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_sat = np.where(accel != 0.0, (target - speed) / accel, np.inf)
-    t_sat = np.clip(np.nan_to_num(t_sat, nan=0.0, posinf=dt_s), 0.0, dt_s)
-    zero = np.zeros_like(speed)
-    mid = _segment(pos, heading, speed, omega, accel, zero, t_sat)
-    v_sat = np.clip(speed + accel * t_sat, v_lo, v_hi)
-    # After saturation the speed is constant; the heading keeps turning from where it was at t_sat.
-    new_pos = _segment(mid, heading + omega * t_sat, v_sat, omega, zero, zero, np.full_like(speed, dt_s) - t_sat)
+    t_sat = np.clip(np.nan_to_num(t_sat, nan=0.0, posinf=dt_s), 0.0, dt_s)[:, None]
+    # Both pieces in one quadrature: 4 nodes on [0, t_sat], 4 on [t_sat, dt]; v = v0 + a * min(t, t_sat).
+    t = np.concatenate([t_sat * _GL_NODES, t_sat + (dt_s - t_sat) * _GL_NODES], axis=1)        # (N, 8)
+    w = np.concatenate([t_sat * _GL_WEIGHTS, (dt_s - t_sat) * _GL_WEIGHTS], axis=1)
+    theta = heading[:, None] + omega[:, None] * t
+    v = speed[:, None] + accel[:, None] * np.minimum(t, t_sat)
+    wv = w * v
+    new_pos = pos + np.stack([(wv * np.cos(theta)).sum(axis=1), (wv * np.sin(theta)).sum(axis=1)], axis=-1)
     new_heading = heading + omega * dt_s
     new_speed = np.clip(speed + accel * dt_s, v_lo, v_hi)
     return new_pos, new_heading, new_speed

@@ -101,15 +101,7 @@ class CorridorEnv(ParallelEnv):
         cfg = self.config
         n = self.n_agents
         u = np.zeros((n, 2))
-        for agent in self.agents:
-            if agent not in actions:
-                raise ValueError(f"no action for {agent}")
-            a = np.asarray(actions[agent], dtype=float)
-            if a.shape != (2,):
-                raise ValueError(f"action for {agent} must have shape (2,), got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"non-finite action for {agent}: {a.tolist()}")
-            u[self._index[agent]] = a
+        u[self._active_index()] = self._check_actions(actions)
         counted = self.active.copy()
         omega, accel = scale_action(u, cfg.aircraft)
         s0, lat0 = corridor_frame(self.corridors, self.corridor, self.pos)
@@ -122,10 +114,9 @@ class CorridorEnv(ParallelEnv):
         self._step_count += 1
         now_s = self._step_count * cfg.dt_s
 
-        gates = self._advance_phases(counted, s0, lat0)
+        gates, s, lat = self._advance_phases(counted, s0, lat0)
         arrived = self._accept_arrivals(counted, now_s)
 
-        s, lat = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
         alongside = (s >= 0) & (s <= cor[:, 3])
         inside = alongside & (np.abs(lat) <= 0.5 * cor[:, 4])
@@ -166,6 +157,28 @@ class CorridorEnv(ParallelEnv):
         self.agents = [a for a in self.agents if not (terms_out[a] or truncs[a])]
         return observations, rewards, terms_out, truncs, infos
 
+    def _active_index(self) -> np.ndarray:
+        return np.array([self._index[a] for a in self.agents], dtype=int)
+
+    def _check_actions(self, actions: Mapping[str, Any]) -> np.ndarray:
+        """``(M, 2)`` actions of ``self.agents``; a missing, misshapen or non-finite one raises ValueError."""
+        try:
+            rows = [actions[a] for a in self.agents]
+        except KeyError as exc:
+            raise ValueError(f"no action for {exc.args[0]}") from None
+        try:
+            u = np.asarray(rows, dtype=float)
+        except (ValueError, TypeError):
+            u = None
+        if u is None or u.shape != (len(rows), 2):
+            for agent, a in zip(self.agents, rows):
+                if np.shape(a) != (2,):
+                    raise ValueError(f"action for {agent} must have shape (2,), got {np.shape(a)}")
+        if not np.isfinite(u).all():
+            bad = self.agents[int(np.flatnonzero(~np.isfinite(u).all(axis=1))[0])]
+            raise ValueError(f"non-finite action for {bad}: {np.asarray(actions[bad]).tolist()}")
+        return u
+
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
@@ -178,8 +191,10 @@ class CorridorEnv(ParallelEnv):
         pass
 
     # --- engine --------------------------------------------------------------------------------------------
-    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray) -> np.ndarray:
-        """Apply gate crossings of the step just integrated; returns gates crossed per aircraft."""
+    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray,
+                        lat0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Apply gate crossings of the step just integrated; returns gates crossed per aircraft and the
+        corridor-frame ``s``, ``lat`` of the (possibly new) current corridors."""
         s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
         half = 0.5 * cor[:, 4]
@@ -200,7 +215,9 @@ class CorridorEnv(ParallelEnv):
                     raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i} without a goal "
                                      "after its last corridor")
                 self.phase[i] = 3
-        return entered.astype(int) + exited.astype(int)
+        if exited.any():
+            s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
+        return entered.astype(int) + exited.astype(int), s1, lat1
 
     def _sync_routes(self) -> None:
         """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
@@ -221,6 +238,8 @@ class CorridorEnv(ParallelEnv):
         dist = self._goal_distance()
         goal = self._goal_idx
         ready = counted & (self.phase == 3) & (dist <= self.config.goal_radius_m)
+        if not ready.any():
+            return arrived
         interval = self.config.metering_interval_s
         for g in np.unique(goal[ready]):
             if now_s - self.last_arrival_s[g] < interval - 1e-9:

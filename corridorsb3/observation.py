@@ -163,17 +163,15 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     ego[:, es["speed"].start] = 2.0 * (state.speed[act] - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps) - 1.0
     rel_hdg = hdg - cor[:, 2]
     cos_e, sin_e = np.cos(rel_hdg), np.sin(rel_hdg)
-    if oc.heading_frame == "corridor":
-        ego[:, es["heading"]] = np.stack([cos_e, sin_e], axis=-1)
-    else:
-        ego[:, es["heading"]] = np.stack([cos_h, sin_h], axis=-1)
-    ego[:, es["heading_error"]] = np.stack([cos_e, sin_e], axis=-1)
+    h0, e0 = es["heading"].start, es["heading_error"].start
+    ego[:, h0], ego[:, h0 + 1] = (cos_e, sin_e) if oc.heading_frame == "corridor" else (cos_h, sin_h)
+    ego[:, e0], ego[:, e0 + 1] = cos_e, sin_e
     tgt = state.target[act] - pos
-    gx, gy = _body(tgt[:, 0], tgt[:, 1], cos_h, sin_h)
-    ego[:, es["goal"]] = np.stack([gx, gy], axis=-1) * inv_scale
+    g0 = es["goal"].start
+    ego[:, g0], ego[:, g0 + 1] = _body(tgt[:, 0] * inv_scale, tgt[:, 1] * inv_scale, cos_h, sin_h)
     ref = state.reference[act] - pos
-    rx_b, ry_b = _body(ref[:, 0], ref[:, 1], cos_h, sin_h)
-    ego[:, es["reference"]] = np.stack([rx_b, ry_b], axis=-1) * inv_scale
+    f0 = es["reference"].start
+    ego[:, f0], ego[:, f0 + 1] = _body(ref[:, 0] * inv_scale, ref[:, 1] * inv_scale, cos_h, sin_h)
 
     # Corridor frame, inline (see geometry.corridor_frame).
     rx, ry = pos[:, 0] - cor[:, 0], pos[:, 1] - cor[:, 1]
@@ -197,13 +195,14 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     dy = ey[None, :] - pos[:, 1:2]
     dist = np.hypot(dx, dy)
     dist[np.arange(m), np.arange(m)] = np.inf                          # not oneself
+    rows = np.arange(m)[:, None]
     ch, sh = cos_h[:, None], sin_h[:, None]
 
     # Two nearest aircraft for the ego part.
     if m > 1:
         k2 = min(2, m - 1)
         near = np.argsort(dist[:, :m], axis=1, kind="stable")[:, :k2]
-        bx, by = _body(np.take_along_axis(dx, near, 1), np.take_along_axis(dy, near, 1), ch, sh)
+        bx, by = _body(dx[rows, near], dy[rows, near], ch, sh)
         nb = np.zeros((m, 2, 2))
         nb[:, :k2, 0], nb[:, :k2, 1] = bx * inv_scale, by * inv_scale
         ego[:, es["neighbours"]] = nb.reshape(m, 4)
@@ -214,10 +213,10 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     dist_s = np.where(dist <= oc.sensing_radius_m, dist, np.inf)
     kk = min(k, dist.shape[1])
     order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
-    valid = np.isfinite(np.take_along_axis(dist_s, order, axis=1))
+    valid = np.isfinite(dist_s[rows, order])
     ns = NODE_SLICES
     nodes = np.zeros((m, k, NODE_DIM))
-    px, py = _body(np.take_along_axis(dx, order, 1), np.take_along_axis(dy, order, 1), ch, sh)
+    px, py = _body(dx[rows, order], dy[rows, order], ch, sh)
     evx = np.concatenate([vx, np.zeros(g)])[order] - vx[:, None]
     evy = np.concatenate([vy, np.zeros(g)])[order] - vy[:, None]
     qx, qy = _body(evx, evy, ch, sh)

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import RewardConfig
-from .geometry import to_body_frame
 
 TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
 
@@ -37,13 +36,14 @@ def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarr
     """Distance to the nearest counted aircraft in front and behind (body-frame x > 0 / <= 0), and to the
     nearest of all; ``inf`` where there is none. Shapes ``(N,)``."""
     n = pos.shape[0]
-    rel = pos[None, :, :] - pos[:, None, :]
-    dist = np.hypot(rel[..., 0], rel[..., 1])
-    others = counted[None, :] & counted[:, None] & ~np.eye(n, dtype=bool)
-    dist = np.where(others, dist, np.inf)
-    ahead = to_body_frame(rel, heading)[..., 0] > 0.0
+    dx = pos[None, :, 0] - pos[:, None, 0]
+    dy = pos[None, :, 1] - pos[:, None, 1]
+    others = counted[None, :] & counted[:, None]
+    others[np.arange(n), np.arange(n)] = False
+    dist = np.where(others, np.hypot(dx, dy), np.inf)
+    ahead = dx * np.cos(heading)[:, None] + dy * np.sin(heading)[:, None] > 0.0
     front = np.where(ahead, dist, np.inf).min(axis=1, initial=np.inf)
-    back = np.where(~ahead, dist, np.inf).min(axis=1, initial=np.inf)
+    back = np.where(ahead, np.inf, dist).min(axis=1, initial=np.inf)
     return front, back, dist.min(axis=1, initial=np.inf)
 
 
@@ -55,18 +55,16 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents) -> t
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
     dist_km = np.hypot(*(ev.reference - ev.pos).T) / 1000.0
     before_km = np.hypot(*(ev.reference - ev.pos_before).T) / 1000.0
-    terms = {
-        "separation": -weights.separation * sep,
-        "phase": -weights.distance_per_km * dist_km,
-        "progress": weights.progress_per_km * (before_km - dist_km),
-        "transition": weights.transition * ev.gates_crossed,
-        "alignment": weights.alignment * np.cos(ev.heading_error) * ev.near_entrance,
-        "wrong_phase": -weights.wrong_phase * ev.wrong_phase,
-        "conflict": -weights.conflict * (nearest < ds),
-        "boundary": -weights.boundary * ev.out_of_bounds,
-        "goal": weights.goal * ev.arrived,
-    }
-    for key in terms:
-        terms[key] = np.where(ev.counted, terms[key], 0.0)
-    total = np.clip(sum(terms.values()), -weights.clip, weights.clip)
-    return np.where(ev.counted, total, 0.0), terms
+    rows = np.stack([
+        -weights.separation * sep,
+        -weights.distance_per_km * dist_km,
+        weights.progress_per_km * (before_km - dist_km),
+        weights.transition * ev.gates_crossed,
+        weights.alignment * np.cos(ev.heading_error) * ev.near_entrance,
+        -weights.wrong_phase * ev.wrong_phase,
+        -weights.conflict * (nearest < ds),
+        -weights.boundary * ev.out_of_bounds,
+        weights.goal * ev.arrived,
+    ]) * ev.counted
+    total = np.clip(rows.sum(axis=0), -weights.clip, weights.clip)
+    return total, dict(zip(TERMS, rows))
