@@ -130,6 +130,7 @@ class FleetState:
     target: np.ndarray         # (N, 2) m, the goal, or the current corridor's exit while the goal is unassigned
     reference: np.ndarray      # (N, 2) m, the point the phase reward is measured to
     metering_wait: np.ndarray  # (N,) in [0, 1]
+    group: np.ndarray | None = None  # (N,) episode of each aircraft; aircraft see only their own episode's
 
 
 def _body(x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -195,6 +196,11 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     dy = ey[None, :] - pos[:, 1:2]
     dist = np.hypot(dx, dy)
     dist[np.arange(m), np.arange(m)] = np.inf                          # not oneself
+    if state.group is not None:
+        g_act = state.group[act]
+        if (g_act != g_act[0]).any():
+            d_air = dist[:, :m]                                        # a view: masks dist in place
+            d_air[g_act[:, None] != g_act[None, :]] = np.inf
     rows = np.arange(m)[:, None]
     ch, sh = cos_h[:, None], sin_h[:, None]
 

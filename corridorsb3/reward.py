@@ -32,14 +32,17 @@ class StepEvents:
     arrived: np.ndarray        # (N,) bool: arrival accepted this step
 
 
-def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Distance to the nearest counted aircraft in front and behind (body-frame x > 0 / <= 0), and to the
-    nearest of all; ``inf`` where there is none. Shapes ``(N,)``."""
+def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray,
+                         group: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance to the nearest counted aircraft (of the same ``group``, if given) in front and behind
+    (body-frame x > 0 / <= 0), and to the nearest of all; ``inf`` where there is none. Shapes ``(N,)``."""
     n = pos.shape[0]
     dx = pos[None, :, 0] - pos[:, None, 0]
     dy = pos[None, :, 1] - pos[:, None, 1]
     others = counted[None, :] & counted[:, None]
     others[np.arange(n), np.arange(n)] = False
+    if group is not None:
+        others &= group[None, :] == group[:, None]
     dist = np.where(others, np.hypot(dx, dy), np.inf)
     ahead = dx * np.cos(heading)[:, None] + dy * np.sin(heading)[:, None] > 0.0
     front = np.where(ahead, dist, np.inf).min(axis=1, initial=np.inf)
@@ -47,9 +50,13 @@ def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarr
     return front, back, dist.min(axis=1, initial=np.inf)
 
 
-def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Total reward ``(N,)`` (clipped, zero for uncounted aircraft) and each term ``(N,)`` before clipping."""
-    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted)
+def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
+                group: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Total reward ``(N,)`` (clipped, zero for uncounted aircraft) and each term ``(N,)`` before clipping.
+
+    :param group: ``(N,)`` episode of each aircraft when several episodes are stepped together.
+    """
+    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted, group)
     ds = separation_m
     reach = ds + weights.separation_margin_m
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds

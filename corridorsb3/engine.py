@@ -1,0 +1,231 @@
+"""The simulation engine: ``B`` independent episodes of one scenario, stepped together in numpy.
+
+All per-aircraft state is flat over the ``B * N`` aircraft (aircraft ``i`` of episode ``b`` is row
+``b * N + i``); interactions (neighbours, separation) are masked to aircraft of the same episode. The PettingZoo
+env :class:`corridorsb3.CorridorEnv` is this engine with ``B = 1``; the evaluation runs it with many episodes at
+once, so one policy call serves every aircraft of a batch.
+
+Rules (see the README): a phase changes only through a gate, crossed forwards within the corridor's width; an
+aircraft arrives in phase 3 within ``goal_radius_m`` of its goal when the goal's metering slot is free, and is
+then frozen and invisible to the others.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .config import EnvConfig
+from .dynamics import integrate, scale_action
+from .geometry import corridor_frame, gate_crossed, wrap_angle
+from .observation import FleetState, ObservationLayout, build_observations
+from .reward import StepEvents, step_reward
+from .scenario import Route, Scenario, check_routes
+
+
+class Fleet:
+    """``n_envs`` episodes of ``n_agents`` aircraft each.
+
+    :param scenario: the layout and its hooks (shared by all episodes).
+    :param n_agents: aircraft per episode.
+    :param config: environment configuration.
+    :param n_envs: episodes stepped together.
+    """
+
+    def __init__(self, scenario: Scenario, n_agents: int, config: EnvConfig, n_envs: int = 1) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.n_agents = n_agents
+        self.n_envs = n_envs
+        self.layout = scenario.layout()
+        self.corridors = self.layout.corridor_array()
+        self.goals = self.layout.goal_array()
+        self._exits = np.array([c.exit for c in self.layout.corridors])
+        self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
+        m = n_envs * n_agents
+        self.env_of = np.repeat(np.arange(n_envs), n_agents)            # (M,) episode of each aircraft
+        self.rngs = [np.random.default_rng() for _ in range(n_envs)]
+        self.pos = np.zeros((m, 2))
+        self.heading = np.zeros(m)
+        self.speed = np.full(m, config.aircraft.v_min_mps)
+        self.active = np.zeros(m, dtype=bool)
+        self.leg = np.zeros(m, dtype=int)
+        self.corridor = np.zeros(m, dtype=int)
+        self.phase = np.ones(m, dtype=int)
+        self.arrival_step = np.full(m, -1, dtype=int)
+        self.routes: list[Route] = [Route((0,), 0)] * m
+        self.last_arrival_s = np.full((n_envs, len(self.goals)), -np.inf)
+        self.step_count = np.zeros(n_envs, dtype=int)
+        self._goal_idx = np.zeros(m, dtype=int)
+        self._final_leg = np.zeros(m, dtype=bool)
+
+    # --- episodes ------------------------------------------------------------------------------------------
+    def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
+        """Start new episodes ``envs``; a seed of ``None`` continues that episode slot's generator."""
+        n = self.n_agents
+        for b, seed in zip(envs, seeds):
+            if seed is not None:
+                self.rngs[b] = np.random.default_rng(seed)
+            rng = self.rngs[b]
+            routes = list(self.scenario.routes(rng, n))
+            if len(routes) != n:
+                raise ValueError(f"scenario {self.scenario.name!r} returned {len(routes)} routes for {n} aircraft")
+            check_routes(self.layout, routes)
+            spawn = self.scenario.spawn(rng, n, self.config)
+            rows = slice(b * n, (b + 1) * n)
+            self.pos[rows] = np.array(spawn.pos, dtype=float).reshape(n, 2)
+            self.heading[rows] = wrap_angle(np.array(spawn.heading, dtype=float).reshape(n))
+            self.speed[rows] = np.clip(np.array(spawn.speed, dtype=float).reshape(n),
+                                       self.config.aircraft.v_min_mps, self.config.aircraft.v_max_mps)
+            self.active[rows] = True
+            self.leg[rows] = 0
+            self.corridor[rows] = [r.corridors[0] for r in routes]
+            self.phase[rows] = 1
+            self.arrival_step[rows] = -1
+            self.routes[rows] = routes
+            self.last_arrival_s[b] = -np.inf
+            self.step_count[b] = 0
+        self._sync_routes()
+
+    def time_s(self) -> np.ndarray:
+        """``(M,)`` time of each aircraft's episode."""
+        return self.step_count[self.env_of] * self.config.dt_s
+
+    # --- one step ------------------------------------------------------------------------------------------
+    def step(self, u: np.ndarray, envs: np.ndarray | None = None):
+        """Advance episodes ``envs`` (default: all) by one step under normalised actions ``u`` ``(M, 2)``.
+
+        Rows of other episodes and of inactive aircraft are ignored. Returns ``(reward, terms, arrived)``,
+        each over all ``M`` aircraft (zero / False outside the stepped, active ones).
+        """
+        cfg = self.config
+        stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
+        counted = self.active & stepped[self.env_of]
+        omega, accel = scale_action(u, cfg.aircraft)
+        s0, lat0 = corridor_frame(self.corridors, self.corridor, self.pos)
+        pos_before = self.pos
+        new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
+                                              cfg.aircraft)
+        self.pos = np.where(counted[:, None], new_pos, self.pos)
+        self.heading = np.where(counted, wrap_angle(new_hdg), self.heading)
+        self.speed = np.where(counted, new_spd, self.speed)
+        self.step_count += stepped
+        now_s = self.time_s()
+
+        gates, s, lat = self._advance_phases(counted, s0, lat0)
+        arrived = self._accept_arrivals(counted, now_s)
+
+        cor = self.corridors[self.corridor]
+        alongside = (s >= 0) & (s <= cor[:, 3])
+        inside = alongside & (np.abs(lat) <= 0.5 * cor[:, 4])
+        self.reference = self.reference_points()
+        to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
+        events = StepEvents(
+            counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading,
+            reference=self.reference, gates_crossed=gates,
+            near_entrance=(self.phase == 1) & (to_entrance <= cfg.reward.alignment_radius_m),
+            heading_error=wrap_angle(self.heading - cor[:, 2]),
+            wrong_phase=(self.phase == 1) & inside,
+            # Outside the walls while level with the corridor: what the conformance metric counts.
+            out_of_bounds=(self.phase == 2) & alongside & ~inside,
+            arrived=arrived,
+        )
+        reward, terms = step_reward(cfg.reward, cfg.separation_m, events, group=self.env_of)
+        self.active &= ~arrived
+        return reward, terms, arrived
+
+    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray,
+                        lat0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Apply gate crossings of the step just integrated; returns gates crossed per aircraft and the
+        corridor-frame ``s``, ``lat`` of the (possibly new) current corridors."""
+        s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
+        cor = self.corridors[self.corridor]
+        half = 0.5 * cor[:, 4]
+        entered = counted & (self.phase == 1) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0), half)
+        self.phase[entered] = 2
+        exited = counted & (self.phase == 2) & gate_crossed(s0, s1, lat0, lat1, cor[:, 3], half)
+        for i in np.flatnonzero(exited):
+            b = int(self.env_of[i])
+            route = self.scenario.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i],
+                                          int(self.corridor[i]))
+            check_routes(self.layout, [route])
+            self.routes[i] = route
+            self.leg[i] += 1
+            if self.leg[i] < len(route.corridors):
+                self.corridor[i] = route.corridors[self.leg[i]]
+                self.phase[i] = 1
+            else:
+                if route.goal is None:
+                    raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i - b * self.n_agents} "
+                                     "without a goal after its last corridor")
+                self.phase[i] = 3
+        if exited.any():
+            self._sync_routes()
+            s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
+        return entered.astype(int) + exited.astype(int), s1, lat1
+
+    def _sync_routes(self) -> None:
+        """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
+        self._goal_idx = np.array([-1 if r.goal is None else r.goal for r in self.routes], dtype=int)
+        # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
+        self._final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
+                                    for i, r in enumerate(self.routes)])
+
+    def goal_distance(self) -> np.ndarray:
+        g = self._goal_idx
+        d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
+        return np.where(g >= 0, d, np.inf)
+
+    def _accept_arrivals(self, counted: np.ndarray, now_s: np.ndarray) -> np.ndarray:
+        """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
+        and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
+        arrived = np.zeros(counted.shape[0], dtype=bool)
+        dist = self.goal_distance()
+        ready = counted & (self.phase == 3) & (dist <= self.config.goal_radius_m)
+        if not ready.any():
+            return arrived
+        interval = self.config.metering_interval_s
+        key = self.env_of * len(self.goals) + self._goal_idx
+        for k in np.unique(key[ready]):
+            b, g = divmod(int(k), len(self.goals))
+            now = self.step_count[b] * self.config.dt_s
+            if now - self.last_arrival_s[b, g] < interval - 1e-9:
+                continue
+            cands = np.flatnonzero(ready & (key == k))
+            first = cands[np.argmin(dist[cands])]
+            arrived[first] = True
+            self.last_arrival_s[b, g] = now
+            self.arrival_step[first] = self.step_count[b]
+        return arrived
+
+    def metering_wait(self) -> np.ndarray:
+        """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
+        interval = self.config.metering_interval_s
+        goal = self._goal_idx
+        if interval <= 0:
+            return np.zeros(goal.shape[0])
+        free_at = self.last_arrival_s[self.env_of, np.maximum(goal, 0)] + interval
+        return np.where(goal >= 0, np.clip((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
+
+    def reference_points(self) -> np.ndarray:
+        """``(M, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
+        entrance = self.corridors[self.corridor, :2]
+        exit_ = self._exits[self.corridor]
+        goal = self.goals[np.maximum(self._goal_idx, 0)]
+        return np.where((self.phase == 1)[:, None], entrance, np.where((self.phase == 2)[:, None], exit_, goal))
+
+    def targets(self) -> np.ndarray:
+        """``(M, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""
+        g = self._goal_idx
+        return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], self._exits[self.corridor])
+
+    def observations(self, reference: np.ndarray | None = None, wait: np.ndarray | None = None) -> np.ndarray:
+        """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``)."""
+        state = FleetState(
+            pos=self.pos, heading=self.heading, speed=self.speed, active=self.active, corridor=self.corridor,
+            phase=self.phase, final_leg=self._final_leg, target=self.targets(),
+            reference=self.reference_points() if reference is None else reference,
+            metering_wait=self.metering_wait() if wait is None else wait, group=self.env_of,
+        )
+        return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)
