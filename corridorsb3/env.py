@@ -173,6 +173,22 @@ class CorridorEnv(ParallelEnv):
         return self.fleet.observations()
 
 
+def resolve(scenario: str | Scenario, scenario_params: Mapping[str, Any] | None = None,
+            **overrides: Any) -> tuple[Scenario, EnvConfig]:
+    """The scenario object and the validated config that :func:`make_env` would use."""
+    if isinstance(scenario, str):
+        from .registry import make_scenario
+
+        scenario = make_scenario(scenario, **dict(scenario_params or {}))
+    elif scenario_params:
+        raise ValueError("scenario_params applies only when the scenario is given by name")
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a name or a corridorsb3.Scenario, got {type(scenario).__name__}")
+    config = merge_config(EnvConfig(), overrides)
+    config.validate()
+    return scenario, config
+
+
 def make_env(scenario: str | Scenario, n_agents: int = 3, seed: int | None = None,
              render_mode: str | None = None, scenario_params: Mapping[str, Any] | None = None,
              **overrides: Any) -> CorridorEnv:
@@ -185,13 +201,14 @@ def make_env(scenario: str | Scenario, n_agents: int = 3, seed: int | None = Non
     :param overrides: :class:`EnvConfig` fields; nested ones take dicts, e.g. ``reward={"goal": 5.0}``.
     :raises UnknownScenarioError: for a name no plugin provides (a ``ValueError``).
     """
-    if isinstance(scenario, str):
-        from .registry import make_scenario
-
-        scenario = make_scenario(scenario, **dict(scenario_params or {}))
-    elif scenario_params:
-        raise ValueError("scenario_params applies only when the scenario is given by name")
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a name or a corridorsb3.Scenario, got {type(scenario).__name__}")
-    config = merge_config(EnvConfig(), overrides)
+    scenario, config = resolve(scenario, scenario_params, **overrides)
     return CorridorEnv(scenario, n_agents=n_agents, config=config, seed=seed, render_mode=render_mode)
+
+
+def make_fleet(scenario: str | Scenario, n_agents: int = 3, n_envs: int = 1,
+               scenario_params: Mapping[str, Any] | None = None, **overrides: Any) -> Fleet:
+    """Build a :class:`~corridorsb3.engine.Fleet` of ``n_envs`` episodes, configured as :func:`make_env`."""
+    if not isinstance(n_agents, (int, np.integer)) or n_agents < 1 or n_envs < 1:
+        raise ValueError(f"need n_agents >= 1 and n_envs >= 1, got {n_agents!r}, {n_envs!r}")
+    scenario, config = resolve(scenario, scenario_params, **overrides)
+    return Fleet(scenario, int(n_agents), config, n_envs=int(n_envs))

@@ -6,7 +6,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .env import CorridorEnv, make_env
+from .engine import Fleet
+from .env import make_fleet
 from .scenario import Scenario
 from .trajectories import Trajectories, concatenate
 
@@ -33,76 +34,71 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     """Fly ``episodes`` episodes with ``policy`` and record them.
 
     :param policy: maps observations ``(B, size)`` to actions ``(B, 2)``; called once per step for all active
-        aircraft of all envs of a batch.
-    :param batch_envs: envs stepped together (the policy sees up to ``batch_envs * n_agents`` rows).
+        aircraft of all episodes of a batch.
+    :param batch_envs: episodes stepped together by one :class:`~corridorsb3.engine.Fleet` (the policy sees up
+        to ``batch_envs * n_agents`` rows). The results do not depend on it.
     :param on_batch: called with the number of episodes finished after each batch (for progress bars).
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    kw = dict(env_kwargs or {})
-    envs = [make_env(scenario, n_agents=n_agents, **kw) for _ in range(min(batch_envs, episodes))]
+    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=min(batch_envs, episodes), **dict(env_kwargs or {}))
     parts = []
     done = 0
     while done < episodes:
-        b = min(len(envs), episodes - done)
-        parts.append(_run_batch(policy, envs[:b], [episode_seed(seed, done + k, stream) for k in range(b)]))
+        b = min(fleet.n_envs, episodes - done)
+        seeds = [episode_seed(seed, done + k, stream) for k in range(b)]
+        parts.append(_run_batch(policy, fleet, seeds))
         done += b
         if on_batch is not None:
             on_batch(done)
     return concatenate(parts)
 
 
-def _run_batch(policy: Policy, envs: list[CorridorEnv], seeds: list[int]) -> Trajectories:
-    b, n = len(envs), envs[0].n_agents
-    t_max = envs[0].config.n_steps
-    pos = np.zeros((b, t_max + 1, n, 2))
-    heading = np.zeros((b, t_max + 1, n))
-    speed = np.zeros((b, t_max + 1, n))
-    active = np.zeros((b, t_max + 1, n), dtype=bool)
-    obs = []
-    for k, (env, s) in enumerate(zip(envs, seeds)):
-        o, _ = env.reset(seed=s)
-        obs.append(o)
-    _record(envs, 0, pos, heading, speed, active)
+def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int]) -> Trajectories:
+    b, n = len(seeds), fleet.n_agents
+    rows = b * n  # the first b episode slots are used
+    t_max = fleet.config.n_steps
+    pos = np.zeros((t_max + 1, rows, 2))
+    heading = np.zeros((t_max + 1, rows))
+    speed = np.zeros((t_max + 1, rows))
+    active = np.zeros((t_max + 1, rows), dtype=bool)
+    fleet.reset(range(b), seeds)
+    envs = np.arange(b)
+
+    def record(t: int) -> None:
+        pos[t], heading[t], speed[t], active[t] = (fleet.pos[:rows], fleet.heading[:rows], fleet.speed[:rows],
+                                                   fleet.active[:rows])
+
+    record(0)
+    u = np.zeros((fleet.n_envs * n, 2))
     for t in range(1, t_max + 1):
-        rows, owners = [], []
-        for k, env in enumerate(envs):
-            for a in env.agents:
-                rows.append(obs[k][a])
-                owners.append((k, a))
-        if rows:
-            actions = np.asarray(policy(np.stack(rows)), dtype=float)
-            per_env: list[dict] = [{} for _ in envs]
-            for (k, a), act in zip(owners, actions):
-                per_env[k][a] = act
-            for k, env in enumerate(envs):
-                if env.agents:
-                    obs[k] = env.step(per_env[k])[0]
-        _record(envs, t, pos, heading, speed, active)
-    r = max(len(rt.corridors) for env in envs for rt in env.routes)
-    route = np.full((b, n, r), -1, dtype=int)
-    goal = np.full((b, n, 2), np.nan)
-    for k, env in enumerate(envs):
-        for i, rt in enumerate(env.routes):
-            route[k, i, :len(rt.corridors)] = rt.corridors
-            if rt.goal is not None:
-                goal[k, i] = env.goals[rt.goal]
-    cfg = envs[0].config
+        live = np.flatnonzero(fleet.active[:rows])
+        if live.size:
+            obs = fleet.observations()
+            u[:] = 0.0
+            u[live] = np.asarray(policy(obs[live]), dtype=float)
+            fleet.step(u, envs)
+        record(t)
+    r = max(len(rt.corridors) for rt in fleet.routes[:rows])
+    route = np.full((rows, r), -1, dtype=int)
+    goal = np.full((rows, 2), np.nan)
+    for i, rt in enumerate(fleet.routes[:rows]):
+        route[i, :len(rt.corridors)] = rt.corridors
+        if rt.goal is not None:
+            goal[i] = fleet.goals[rt.goal]
+    cfg = fleet.config
+
+    def per_episode(a: np.ndarray) -> np.ndarray:  # (T+1, B*N, ...) -> (B, T+1, N, ...)
+        return np.moveaxis(a.reshape(t_max + 1, b, n, *a.shape[2:]), 0, 1)
+
     return Trajectories(
         dt=cfg.dt_s, sep_min_m=cfg.separation_m, goal_radius_m=cfg.goal_radius_m,
         metering_interval_s=cfg.metering_interval_s, v_max_mps=cfg.aircraft.v_max_mps,
-        pos=pos, heading=heading, speed=speed, active=active,
-        arrival_step=np.stack([env.arrival_step for env in envs]),
-        corridors=np.stack([env.corridors for env in envs]), route=route, goal=goal,
+        pos=per_episode(pos), heading=per_episode(heading), speed=per_episode(speed), active=per_episode(active),
+        arrival_step=fleet.arrival_step[:rows].reshape(b, n).copy(),
+        corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
+        goal=goal.reshape(b, n, 2),
     )
-
-
-def _record(envs: list[CorridorEnv], t: int, pos, heading, speed, active) -> None:
-    for k, env in enumerate(envs):
-        pos[k, t] = env.pos
-        heading[k, t] = env.heading
-        speed[k, t] = env.speed
-        active[k, t] = env.active
 
 
 class SB3Policy:
