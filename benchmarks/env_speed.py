@@ -38,6 +38,24 @@ def time_parallel_env(env, seconds: float, seed: int = 0) -> tuple[float, float]
     return agents_stepped / wall, 1e6 * wall / steps
 
 
+def time_fleet(fleet, seconds: float, seed: int = 0) -> float:
+    """Agent-steps/s of a batched :class:`Fleet`: random actions, full observations every step, and each
+    episode restarted as soon as it ends (all arrived or time limit)."""
+    rng = np.random.default_rng(seed)
+    b, n = fleet.n_envs, fleet.n_agents
+    fleet.reset(range(b), [seed + k for k in range(b)])
+    agents_stepped = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        fleet.observations()
+        agents_stepped += int(fleet.active.sum())
+        fleet.step(rng.uniform(-1, 1, (b * n, 2)))
+        over = ~fleet.active.reshape(b, n).any(axis=1) | (fleet.step_count >= fleet.config.n_steps)
+        if over.any():
+            fleet.reset(np.flatnonzero(over), [None] * int(over.sum()))
+    return agents_stepped / (time.perf_counter() - start)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0)
@@ -62,9 +80,20 @@ def main() -> int:
         rows.append({"env": "mpe2 simple_spread_v3", "agents": n, "agent_steps_per_s": round(theirs),
                      "us_per_step": round(us, 1)})
         print(rows[-1])
-    ratio = {n: next(r["agent_steps_per_s"] for r in rows if r["env"].startswith("corridorsb3") and r["agents"] == n)
-             / next(r["agent_steps_per_s"] for r in rows if r["env"].startswith("mpe2") and r["agents"] == n)
-             for n in (3, 10)}
+    from corridorsb3.env import make_fleet
+
+    for n in (3, 10, 20):
+        b = 64
+        rate = time_fleet(make_fleet(args.scenario, n_agents=n, n_envs=b), args.seconds)
+        rows.append({"env": f"corridorsb3 {args.scenario}, Fleet engine, {b} episodes at once", "agents": n,
+                     "agent_steps_per_s": round(rate)})
+        print(rows[-1])
+    def rate(prefix: str, n: int) -> float:
+        return next(r["agent_steps_per_s"] for r in rows if r["env"].startswith(prefix) and r["agents"] == n)
+
+    ratio = {f"{kind}_N{n}": rate(prefix, n) / rate("mpe2", n) for n in (3, 10)
+             for kind, prefix in (("parallel_env", f"corridorsb3 {args.scenario}"),
+                                  ("fleet", f"corridorsb3 {args.scenario}, Fleet"))}
     scaling = []
     for n in (3, 5, 10, 20, 30, 50, 75, 100):
         env = make_env(args.scenario, n_agents=n, scenario_params={"spawn_depth_m": 40.0 * n + 1800.0,
@@ -76,7 +105,7 @@ def main() -> int:
     us = np.array([s["us_per_step"] for s in scaling])
     big = ns >= 20
     exponent = float(np.polyfit(np.log(ns[big]), np.log(us[big]), 1)[0])
-    write("env_speed", {"throughput": rows, "ratio_to_mpe": {str(k): round(v, 2) for k, v in ratio.items()},
+    write("env_speed", {"throughput": rows, "ratio_to_mpe": {k: round(v, 2) for k, v in ratio.items()},
                         "scaling": scaling, "scaling_exponent_n_ge_20": round(exponent, 2)})
     return 0
 

@@ -131,7 +131,7 @@ class Fleet:
             out_of_bounds=(self.phase == 2) & alongside & ~inside,
             arrived=arrived,
         )
-        reward, terms = step_reward(cfg.reward, cfg.separation_m, events, group=self.env_of)
+        reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
         self.active &= ~arrived
         return reward, terms, arrived
 
@@ -226,6 +226,6 @@ class Fleet:
             pos=self.pos, heading=self.heading, speed=self.speed, active=self.active, corridor=self.corridor,
             phase=self.phase, final_leg=self._final_leg, target=self.targets(),
             reference=self.reference_points() if reference is None else reference,
-            metering_wait=self.metering_wait() if wait is None else wait, group=self.env_of,
+            metering_wait=self.metering_wait() if wait is None else wait, episodes=self.n_envs,
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

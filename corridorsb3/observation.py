@@ -130,7 +130,7 @@ class FleetState:
     target: np.ndarray         # (N, 2) m, the goal, or the current corridor's exit while the goal is unassigned
     reference: np.ndarray      # (N, 2) m, the point the phase reward is measured to
     metering_wait: np.ndarray  # (N,) in [0, 1]
-    group: np.ndarray | None = None  # (N,) episode of each aircraft; aircraft see only their own episode's
+    episodes: int = 1          # rows are this many equal, contiguous episodes; aircraft see only their own
 
 
 def _body(x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -187,50 +187,74 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     ego[:, es["final_leg"].start] = state.final_leg[act]
     ego[:, es["metering_wait"].start] = state.metering_wait[act]
 
-    # Entities: the active aircraft, then the goals.
-    vx, vy = state.speed[act] * cos_h, state.speed[act] * sin_h
+    nodes, mask, nb, present = _entities(config, layout, goals, state)
+    ego[:, es["neighbours"]] = nb[act]
+    ego[:, es["neighbour_present"]] = present[act]
+    nodes, mask = nodes[act], mask[act]
+    full = np.concatenate([ego, nodes.reshape(m, -1), mask], axis=1)
+    np.clip(full, -oc.clip, oc.clip, out=full)
+    obs[act] = full
+    return obs
+
+
+def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
+              state: FleetState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Graph nodes ``(M, K, F)``, mask ``(M, K)``, the two nearest aircraft ``(M, 4)`` and their presence
+    ``(M, 2)`` for every row, computed episode by episode: entities are the episode's active aircraft, then the
+    goals; inactive aircraft and oneself are at infinite distance."""
+    oc, ac = config.observation, config.aircraft
+    b = state.episodes
+    n = state.pos.shape[0] // b
     g = goals.shape[0]
-    ex = np.concatenate([pos[:, 0], goals[:, 0]])
-    ey = np.concatenate([pos[:, 1], goals[:, 1]])
-    dx = ex[None, :] - pos[:, 0:1]                                      # (M, E)
-    dy = ey[None, :] - pos[:, 1:2]
+    inv_scale = 1.0 / oc.position_scale_m
+    pos = state.pos.reshape(b, n, 2)
+    hdg = state.heading.reshape(b, n)
+    ch, sh = np.cos(hdg)[..., None], np.sin(hdg)[..., None]              # (B, N, 1)
+    ex = np.concatenate([pos[..., 0], np.broadcast_to(goals[:, 0], (b, g))], axis=1)    # (B, E)
+    ey = np.concatenate([pos[..., 1], np.broadcast_to(goals[:, 1], (b, g))], axis=1)
+    dx = ex[:, None, :] - pos[..., 0:1]                                # (B, N, E)
+    dy = ey[:, None, :] - pos[..., 1:2]
     dist = np.hypot(dx, dy)
-    dist[np.arange(m), np.arange(m)] = np.inf                          # not oneself
-    if state.group is not None:
-        g_act = state.group[act]
-        if (g_act != g_act[0]).any():
-            d_air = dist[:, :m]                                        # a view: masks dist in place
-            d_air[g_act[:, None] != g_act[None, :]] = np.inf
+    live = np.concatenate([state.active.reshape(b, n), np.ones((b, g), dtype=bool)], axis=1)
+    dist = np.where(live[:, None, :], dist, np.inf)
+    dist[:, np.arange(n), np.arange(n)] = np.inf                       # not oneself
+    # From here on rows are flat (M = B * N) and per-episode entity arrays are gathered by flat index.
+    m, e = b * n, n + g
+    dist, dx, dy = dist.reshape(m, e), dx.reshape(m, e), dy.reshape(m, e)
+    ch, sh = ch.reshape(m, 1), sh.reshape(m, 1)
     rows = np.arange(m)[:, None]
-    ch, sh = cos_h[:, None], sin_h[:, None]
+    base = (np.arange(m) // n * e)[:, None]                            # first entity of each row's episode
 
-    # Two nearest aircraft for the ego part.
-    if m > 1:
-        k2 = min(2, m - 1)
-        near = np.argsort(dist[:, :m], axis=1, kind="stable")[:, :k2]
+    nb = np.zeros((m, 2, 2))
+    present = np.zeros((m, 2))
+    if n > 1:
+        k2 = min(2, n - 1)
+        near = np.argsort(dist[:, :n], axis=1, kind="stable")[:, :k2]
+        ok = np.isfinite(dist[rows, near])
         bx, by = _body(dx[rows, near], dy[rows, near], ch, sh)
-        nb = np.zeros((m, 2, 2))
-        nb[:, :k2, 0], nb[:, :k2, 1] = bx * inv_scale, by * inv_scale
-        ego[:, es["neighbours"]] = nb.reshape(m, 4)
-        ego[:, es["neighbour_present"].start:es["neighbour_present"].start + k2] = 1.0
+        nb[:, :k2, 0], nb[:, :k2, 1] = bx * inv_scale * ok, by * inv_scale * ok
+        present[:, :k2] = ok
 
-    # Graph: up to K nearest entities within the sensing radius.
     k = layout.max_nodes
     dist_s = np.where(dist <= oc.sensing_radius_m, dist, np.inf)
-    kk = min(k, dist.shape[1])
+    kk = min(k, e)
     order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
     valid = np.isfinite(dist_s[rows, order])
-    ns = NODE_SLICES
-    nodes = np.zeros((m, k, NODE_DIM))
     px, py = _body(dx[rows, order], dy[rows, order], ch, sh)
-    evx = np.concatenate([vx, np.zeros(g)])[order] - vx[:, None]
-    evy = np.concatenate([vy, np.zeros(g)])[order] - vy[:, None]
+    vx, vy = state.speed * ch[:, 0], state.speed * sh[:, 0]
+    flat = base + order
+    zeros = np.zeros((b, g))
+    evx = np.concatenate([vx.reshape(b, n), zeros], axis=1).reshape(-1)[flat] - vx[:, None]
+    evy = np.concatenate([vy.reshape(b, n), zeros], axis=1).reshape(-1)[flat] - vy[:, None]
     qx, qy = _body(evx, evy, ch, sh)
-    tx = np.concatenate([state.target[act, 0], goals[:, 0]])[order] - pos[:, 0:1]
-    ty = np.concatenate([state.target[act, 1], goals[:, 1]])[order] - pos[:, 1:2]
-    tbx, tby = _body(tx, ty, ch, sh)
-    is_goal = order >= m
+    tgt = state.target.reshape(b, n, 2)
+    etx = np.concatenate([tgt[..., 0], np.broadcast_to(goals[:, 0], (b, g))], axis=1).reshape(-1)
+    ety = np.concatenate([tgt[..., 1], np.broadcast_to(goals[:, 1], (b, g))], axis=1).reshape(-1)
+    tbx, tby = _body(etx[flat] - state.pos[:, 0:1], ety[flat] - state.pos[:, 1:2], ch, sh)
+    is_goal = order >= n
+    ns = NODE_SLICES
     r0, v0, g0, t0 = ns["rel_pos"].start, ns["rel_vel"].start, ns["rel_goal"].start, ns["entity_type"].start
+    nodes = np.zeros((m, k, NODE_DIM))
     nodes[:, :kk, r0], nodes[:, :kk, r0 + 1] = px * inv_scale, py * inv_scale
     nodes[:, :kk, v0], nodes[:, :kk, v0 + 1] = qx / ac.v_max_mps, qy / ac.v_max_mps
     nodes[:, :kk, g0], nodes[:, :kk, g0 + 1] = tbx * inv_scale, tby * inv_scale
@@ -239,7 +263,4 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     nodes[:, :kk] *= valid[..., None]
     mask = np.zeros((m, k))
     mask[:, :kk] = valid
-    full = np.concatenate([ego, nodes.reshape(m, -1), mask], axis=1)
-    np.clip(full, -oc.clip, oc.clip, out=full)
-    obs[act] = full
-    return obs
+    return nodes, mask, nb.reshape(m, 4), present

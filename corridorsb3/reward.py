@@ -33,30 +33,33 @@ class StepEvents:
 
 
 def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray,
-                         group: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Distance to the nearest counted aircraft (of the same ``group``, if given) in front and behind
-    (body-frame x > 0 / <= 0), and to the nearest of all; ``inf`` where there is none. Shapes ``(N,)``."""
-    n = pos.shape[0]
-    dx = pos[None, :, 0] - pos[:, None, 0]
-    dy = pos[None, :, 1] - pos[:, None, 1]
-    others = counted[None, :] & counted[:, None]
-    others[np.arange(n), np.arange(n)] = False
-    if group is not None:
-        others &= group[None, :] == group[:, None]
+                         episodes: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance to the nearest counted aircraft of the same episode in front and behind (body-frame x > 0 /
+    <= 0), and to the nearest of all; ``inf`` where there is none. Rows are ``episodes`` equal, contiguous
+    episodes. Shapes ``(M,)``."""
+    m = pos.shape[0]
+    n = m // episodes
+    p = pos.reshape(episodes, n, 2)
+    c = counted.reshape(episodes, n)
+    dx = p[:, None, :, 0] - p[:, :, None, 0]                          # (B, N, N): j relative to i
+    dy = p[:, None, :, 1] - p[:, :, None, 1]
+    others = c[:, None, :] & c[:, :, None]
+    others[:, np.arange(n), np.arange(n)] = False
     dist = np.where(others, np.hypot(dx, dy), np.inf)
-    ahead = dx * np.cos(heading)[:, None] + dy * np.sin(heading)[:, None] > 0.0
-    front = np.where(ahead, dist, np.inf).min(axis=1, initial=np.inf)
-    back = np.where(ahead, np.inf, dist).min(axis=1, initial=np.inf)
-    return front, back, dist.min(axis=1, initial=np.inf)
+    h = heading.reshape(episodes, n)
+    ahead = dx * np.cos(h)[..., None] + dy * np.sin(h)[..., None] > 0.0
+    front = np.where(ahead, dist, np.inf).min(axis=2, initial=np.inf)
+    back = np.where(ahead, np.inf, dist).min(axis=2, initial=np.inf)
+    return front.reshape(m), back.reshape(m), dist.min(axis=2, initial=np.inf).reshape(m)
 
 
 def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
-                group: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Total reward ``(N,)`` (clipped, zero for uncounted aircraft) and each term ``(N,)`` before clipping.
+                episodes: int = 1) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Total reward ``(M,)`` (clipped, zero for uncounted aircraft) and each term ``(M,)`` before clipping.
 
-    :param group: ``(N,)`` episode of each aircraft when several episodes are stepped together.
+    :param episodes: rows are this many equal, contiguous episodes (aircraft interact only within one).
     """
-    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted, group)
+    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted, episodes)
     ds = separation_m
     reach = ds + weights.separation_margin_m
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
