@@ -60,6 +60,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--scenario", default="consecutive")
+    parser.add_argument("--name", default="env_speed", help="results/NAME.json")
     args = parser.parse_args()
     from corridorsb3 import make_env
 
@@ -80,9 +81,11 @@ def main() -> int:
         rows.append({"env": "mpe2 simple_spread_v3", "agents": n, "agent_steps_per_s": round(theirs),
                      "us_per_step": round(us, 1)})
         print(rows[-1])
-    from corridorsb3.env import make_fleet
-
-    for n in (3, 10, 20):
+    try:
+        from corridorsb3.env import make_fleet
+    except ImportError:  # an older checkout without the batched engine (for before/after runs)
+        make_fleet = None
+    for n in (3, 10, 20) if make_fleet else ():
         b = 64
         rate = time_fleet(make_fleet(args.scenario, n_agents=n, n_envs=b), args.seconds)
         rows.append({"env": f"corridorsb3 {args.scenario}, Fleet engine, {b} episodes at once", "agents": n,
@@ -91,9 +94,10 @@ def main() -> int:
     def rate(prefix: str, n: int) -> float:
         return next(r["agent_steps_per_s"] for r in rows if r["env"].startswith(prefix) and r["agents"] == n)
 
-    ratio = {f"{kind}_N{n}": rate(prefix, n) / rate("mpe2", n) for n in (3, 10)
-             for kind, prefix in (("parallel_env", f"corridorsb3 {args.scenario}"),
-                                  ("fleet", f"corridorsb3 {args.scenario}, Fleet"))}
+    kinds = [("parallel_env", f"corridorsb3 {args.scenario}")]
+    if make_fleet:
+        kinds.append(("fleet", f"corridorsb3 {args.scenario}, Fleet"))
+    ratio = {f"{kind}_N{n}": rate(prefix, n) / rate("mpe2", n) for n in (3, 10) for kind, prefix in kinds}
     scaling = []
     for n in (3, 5, 10, 20, 30, 50, 75, 100):
         env = make_env(args.scenario, n_agents=n, scenario_params={"spawn_depth_m": 40.0 * n + 1800.0,
@@ -105,7 +109,9 @@ def main() -> int:
     us = np.array([s["us_per_step"] for s in scaling])
     big = ns >= 20
     exponent = float(np.polyfit(np.log(ns[big]), np.log(us[big]), 1)[0])
-    write("env_speed", {"throughput": rows, "ratio_to_mpe": {k: round(v, 2) for k, v in ratio.items()},
+    import corridorsb3
+
+    write(args.name, {"corridorsb3_path": corridorsb3.__file__,"throughput": rows, "ratio_to_mpe": {k: round(v, 2) for k, v in ratio.items()},
                         "scaling": scaling, "scaling_exponent_n_ge_20": round(exponent, 2)})
     return 0
 

@@ -1,0 +1,57 @@
+"""Pick among candidate model zips on validation episodes that the reported evaluation never uses.
+
+    python scripts/select_model.py SCENARIO CANDIDATE.zip [CANDIDATE.zip ...] [--episodes 60]
+
+Validation episodes come from the training-evaluation seed stream (corridorsb3.evaluation.TRAINING_EVAL_STREAM),
+disjoint from the `corridorsb3 eval --seed S` stream. A candidate scores the number of the paper's Table 1 cells
+(C, S, T, Δd mean, I at 3, 5 and 10 aircraft) it meets; ties go to the larger S + C - I summed over the rows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario")
+    parser.add_argument("candidates", nargs="+")
+    parser.add_argument("--episodes", type=int, default=60)
+    args = parser.parse_args()
+    import torch as th
+
+    from corridorsb3.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
+    from corridorsb3.metrics import compute_metrics
+    from corridorsb3.modelio import load_policy
+
+    th.set_num_threads(1)
+    paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
+             if r["scenario"] == args.scenario}
+    best = None
+    for path in args.candidates:
+        policy, meta = load_policy(path)
+        met, tie, cells = 0, 0.0, []
+        for n in (3, 5, 10):
+            m = compute_metrics(run_episodes(SB3Policy(policy), args.scenario, n, args.episodes, seed=0,
+                                             env_kwargs=meta.get("env") or {}, stream=TRAINING_EVAL_STREAM))
+            p = paper[n]
+            ok = [m.conformance_pct >= p["C"], m.success_pct >= p["S"], m.completion_s <= p["T"],
+                  m.delta_d_mean_m <= p["dd_mean"], m.intervention_pct <= p["I"]]
+            met += sum(ok)
+            tie += m.success_pct + m.conformance_pct - m.intervention_pct
+            cells.append(f"N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
+                         f"dd {m.delta_d_mean_m:.0f} I {m.intervention_pct:.1f}")
+        print(f"{path}: {met}/15 cells, tie-break {tie:.1f}; " + "; ".join(cells))
+        if best is None or (met, tie) > best[0]:
+            best = ((met, tie), path)
+    print(f"selected {best[1]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
