@@ -44,13 +44,16 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timesteps", type=int, default=49152)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--name", default="train_speed", help="results/NAME.json")
     args = parser.parse_args()
     rows = []
     for threads in args.threads:
         for policy in ("graph", "mlp"):
             rows.append(measure(policy, threads, args.timesteps))
             print(rows[-1])
-    write("train_speed", {"rows": rows})
+    import corridorsb3
+
+    write(args.name, {"rows": rows, "corridorsb3_path": corridorsb3.__file__})
     return 0
 
 
