@@ -21,12 +21,6 @@ def rotate(vectors: np.ndarray, angle_rad: np.ndarray | float) -> np.ndarray:
     return np.stack([c * x - s * y, s * x + c * y], axis=-1)
 
 
-def to_body_frame(rel: np.ndarray, heading_rad: np.ndarray) -> np.ndarray:
-    """Express world-frame vectors ``(N, ..., 2)`` in the body frames of ``N`` aircraft (x forward, y left)."""
-    h = np.asarray(heading_rad).reshape((-1,) + (1,) * (rel.ndim - 2))
-    return rotate(rel, -h)
-
-
 @dataclass(frozen=True)
 class Corridor:
     """A rectangular corridor.
