@@ -141,7 +141,6 @@ def test_bad_input(tmp_path):
 
 
 def test_missing_tensorboard_is_a_clear_error(tmp_path):
-    pytest.importorskip("pytest")
     try:
         import tensorboard  # noqa: F401
         pytest.skip("tensorboard is installed")
