@@ -111,10 +111,9 @@ class Fleet:
         self.heading = np.where(counted, wrap_angle(new_hdg), self.heading)
         self.speed = np.where(counted, new_spd, self.speed)
         self.step_count += stepped
-        now_s = self.time_s()
 
         gates, s, lat = self._advance_phases(counted, s0, lat0)
-        arrived = self._accept_arrivals(counted, now_s)
+        arrived = self._accept_arrivals(counted)
 
         cor = self.corridors[self.corridor]
         alongside = (s >= 0) & (s <= cor[:, 3])
@@ -177,7 +176,7 @@ class Fleet:
         d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
         return np.where(g >= 0, d, np.inf)
 
-    def _accept_arrivals(self, counted: np.ndarray, now_s: np.ndarray) -> np.ndarray:
+    def _accept_arrivals(self, counted: np.ndarray) -> np.ndarray:
         """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
         and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
         arrived = np.zeros(counted.shape[0], dtype=bool)

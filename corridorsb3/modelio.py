@@ -81,8 +81,8 @@ def read_meta(path: str | os.PathLike) -> dict[str, Any]:
     if lay.get("version") != OBS_LAYOUT_VERSION:
         raise ModelFileError(f"{path} was trained on observation layout version {lay.get('version')}, "
                              f"this corridorsb3 uses version {OBS_LAYOUT_VERSION}")
-    expect = ObservationLayout(max_nodes=int(lay.get("max_nodes", 0) or 0)).size if lay.get("max_nodes") else None
-    if expect is None or lay.get("size") != expect:
+    k = lay.get("max_nodes")
+    if not isinstance(k, int) or k < 1 or lay.get("size") != ObservationLayout(max_nodes=k).size:
         raise ModelFileError(f"{path}: observation layout {lay} does not match this corridorsb3")
     return meta
 

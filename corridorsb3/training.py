@@ -278,7 +278,8 @@ class TrainingMonitor(BaseCallback):
                 post.update(S=f"{self.last_metrics.success_pct:.0f}%",
                             C=f"{self.last_metrics.conformance_pct:.0f}%")
             self._bar.set_postfix(post, refresh=False)
-            self._bar.refresh() if self.n_calls % 20 == 0 else None
+            if self.n_calls % 20 == 0:  # redrawing every step costs more than the step
+                self._bar.refresh()
         if self.num_timesteps >= self._next_eval:
             self._next_eval += self.eval_freq
             self.evaluate()

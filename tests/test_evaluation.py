@@ -138,21 +138,21 @@ def test_eval_usage_errors(model_zip, tmp_path):
     assert "does not exist" in _one_line_exit_2(_cli("eval", "--model", m, "--json", "no/dir/x.json",
                                                      cwd=tmp_path))
     assert "--model is required" in _one_line_exit_2(_cli("eval", cwd=tmp_path))
-    (tmp_path / "keep.json").write_text("old")
-    (tmp_path / "ro").mkdir()
-    (tmp_path / "ro").chmod(0o500)
-    try:
-        if not (tmp_path / "ro").stat().st_mode & 0o200 and not _root_can_write(tmp_path / "ro"):
-            assert "not writable" in _one_line_exit_2(_cli("eval", "--model", m, "--json", "ro/x.json",
-                                                           cwd=tmp_path))
-    finally:
-        (tmp_path / "ro").chmod(0o700)
 
 
-def _root_can_write(folder):
+def test_unwritable_output_folder(model_zip, tmp_path):
     import os
 
-    return os.access(folder, os.W_OK)
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        if os.access(ro, os.W_OK):
+            pytest.skip("running as root: folder permissions do not stop writes")
+        line = _one_line_exit_2(_cli("eval", "--model", str(model_zip), "--json", "ro/x.json", cwd=tmp_path))
+        assert "not writable" in line and not (ro / "x.json").exists()
+    finally:
+        ro.chmod(0o700)
 
 
 def test_plot_png_and_gif(model_zip, tmp_path):
