@@ -306,6 +306,13 @@ class TrainingMonitor(BaseCallback):
         for key in ("success_pct", "conformance_pct", "intervention_pct", "completion_s"):
             self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
         s = score(m)
+        line = (f"eval at {self.num_timesteps} steps ({self.wall_time_s():.0f} s): S {m.success_pct:.1f} % "
+                f"C {np.nan_to_num(m.conformance_pct):.1f} % I {np.nan_to_num(m.intervention_pct):.1f} % "
+                f"T {m.completion_s:.1f} s")
+        if self._bar is not None:
+            self._bar.write(line)  # above the bar instead of breaking it
+        else:
+            self.log_fn(line)  # background runs (--no-progress) still show how training goes
         if self.best_score is None or s > self.best_score:
             self.best_score = s
             self.best_path = sibling(self.out, "best")

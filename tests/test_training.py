@@ -26,8 +26,11 @@ def _hyper(scenario, **extra):
 @pytest.mark.parametrize("scenario", ["single", "consecutive", "split"])
 def test_smoke_train_save_reload_continue(tmp_path, scenario):
     out = tmp_path / f"{scenario}.zip"
+    lines = []
     r1 = train(scenario, _hyper(scenario), out=out, seed=1, total_timesteps=1500, progress=False,
-               log=lambda m: None)
+               log=lines.append)
+    evals = [line for line in lines if line.startswith("eval at ")]
+    assert len(evals) == 1 and "eval at 1" in evals[0] and " S " in evals[0] and " I " in evals[0]
     meta = read_meta(out)
     assert meta["scenario"] == scenario and meta["timesteps"] == r1.timesteps >= 1500
     assert meta["n_agents"] == 3 and meta["seed"] == 1 and meta["wall_time_s"] > 0
