@@ -194,7 +194,10 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     env_kwargs = {"scenario_params": hyper.get("scenario_params") or {}, **(hyper.get("env") or {})}
     probe = make_env(scenario, n_agents=n_agents, **env_kwargs)  # validates the overrides, gives the layout
     layout = probe.obs_layout
-    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=seed, **env_kwargs)
+    # A resumed stage draws new episodes: with the start's seed it would replay the run's first episodes.
+    run_seed = seed if not resume_meta else int(np.random.SeedSequence([seed, done_before]).generate_state(1)[0]
+                                                 % 2**31)
+    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=run_seed, **env_kwargs)
     meta = {
         "format": 1, "scenario": scenario, "n_agents": n_agents, "obs_layout": layout.to_dict(),
         "obs_clip": float(probe.config.observation.clip),
@@ -206,7 +209,7 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
                                                                                  meta["policy_kwargs"]):
         raise ModelFileError(f"--resume model {resume} has another policy architecture")
     model = PPO(
-        "MlpPolicy", venv, policy_kwargs=policy_kwargs(meta), seed=seed, device="cpu", verbose=0,
+        "MlpPolicy", venv, policy_kwargs=policy_kwargs(meta), seed=run_seed, device="cpu", verbose=0,
         learning_rate=schedule(hyper["learning_rate"]), n_steps=int(hyper["n_steps"]),
         batch_size=int(hyper["batch_size"]), n_epochs=int(hyper["n_epochs"]), gamma=float(hyper["gamma"]),
         gae_lambda=float(hyper["gae_lambda"]), clip_range=schedule(hyper["clip_range"]),

@@ -170,3 +170,26 @@ def test_resume_stage_may_change_only_staged_keys(tmp_path):
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "a.zip", "--config", "lr.yaml",
                                  "--timesteps", "900", "--out", "c.zip", cwd=tmp_path))
     assert "keeps the run's learning_rate" in line and not (tmp_path / "c.zip").exists()
+
+
+def test_resumed_stage_draws_new_episodes(tmp_path, monkeypatch):
+    import corridorsb3.vec as vec
+
+    seeds = []
+    real = vec.make_vec_env
+
+    def recording(*args, **kwargs):
+        seeds.append(kwargs["seed"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(vec, "make_vec_env", recording)  # train() imports it from corridorsb3.vec
+    out = tmp_path / "a.zip"
+    r1 = train("single", _hyper("single"), out=out, seed=3, total_timesteps=700, progress=False,
+               log=lambda m: None)
+    train("single", _hyper("single"), out=tmp_path / "b.zip", seed=3, resume=out,
+          total_timesteps=r1.timesteps + 700, progress=False, log=lambda m: None)
+    train("single", _hyper("single"), out=tmp_path / "c.zip", seed=3, resume=out,
+          total_timesteps=r1.timesteps + 700, progress=False, log=lambda m: None)
+    assert seeds[0] == 3                      # a fresh run uses the seed as given
+    assert seeds[1] != 3 and seeds[1] == seeds[2]  # a resumed stage: new episodes, still reproducible
+    assert read_meta(tmp_path / "b.zip")["seed"] == 3
