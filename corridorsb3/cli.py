@@ -92,7 +92,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     else:
         hyper = load_hyperparams(args.scenario, args.config)
     if args.agents is not None:
-        hyper["n_agents"] = args.agents
+        hyper["n_agents"] = args.agents[0] if len(args.agents) == 1 else args.agents
     if args.n_envs is not None:
         hyper["n_envs"] = args.n_envs
     out = args.out or f"runs/{args.scenario}.zip"
@@ -255,7 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("train", help="train a shared PPO policy on a scenario")
     p.add_argument("--scenario", required=True)
-    p.add_argument("--agents", type=_positive_int, default=None, help="aircraft per episode (default: YAML)")
+    p.add_argument("--agents", type=_positive_int, nargs="+", default=None,
+                   help="aircraft per episode (default: YAML); several sizes mix them over the env copies")
     p.add_argument("--timesteps", type=_positive_int, default=None,
                    help="total agent-steps to reach (default: YAML, or the resumed run's total)")
     p.add_argument("--seed", type=int, default=0)

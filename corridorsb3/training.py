@@ -156,7 +156,7 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     """
     from .env import make_env
     from .registry import load_class
-    from .vec import make_vec_env
+    from .vec import fleet_sizes, make_vec_env
 
     load_class(scenario)  # unknown scenario: one-line error before anything else
     out = Path(out)
@@ -190,9 +190,11 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
         check_writable_dir(tb / "probe", "TensorBoard logs")
 
     th.set_num_threads(int(hyper.get("torch_threads", 1)))
-    n_agents, n_envs = int(hyper["n_agents"]), int(hyper["n_envs"])
+    n_envs = int(hyper["n_envs"])
+    sizes = fleet_sizes(hyper["n_agents"], n_envs)
+    n_agents = sizes[0] if len(set(sizes)) == 1 else sorted(set(sizes))
     env_kwargs = {"scenario_params": hyper.get("scenario_params") or {}, **(hyper.get("env") or {})}
-    probe = make_env(scenario, n_agents=n_agents, **env_kwargs)  # validates the overrides, gives the layout
+    probe = make_env(scenario, n_agents=sizes[0], **env_kwargs)  # validates the overrides, gives the layout
     layout = probe.obs_layout
     # A resumed stage draws new episodes: with the start's seed it would replay the run's first episodes.
     run_seed = seed if not resume_meta else int(np.random.SeedSequence([seed, done_before]).generate_state(1)[0]
@@ -302,16 +304,22 @@ class TrainingMonitor(BaseCallback):
 
         policy = self.model.policy
         policy.set_training_mode(False)
-        tr = run_episodes(SB3Policy(policy), self.scenario, int(self.hyper["n_agents"]), self.eval_episodes,
-                          seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM)
-        m = compute_metrics(tr)
+        n_agents = self.meta["n_agents"]
+        sizes = n_agents if isinstance(n_agents, list) else [n_agents]
+        results, parts = [], []
+        for n in sizes:  # a mixed fleet is evaluated at each of its sizes, and scored by the mean
+            m = compute_metrics(run_episodes(SB3Policy(policy), self.scenario, n, self.eval_episodes,
+                                             seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM))
+            results.append(m)
+            parts.append((f"N={n} " if len(sizes) > 1 else "") +
+                         f"S {m.success_pct:.1f} % C {np.nan_to_num(m.conformance_pct):.1f} % "
+                         f"I {np.nan_to_num(m.intervention_pct):.1f} % T {m.completion_s:.1f} s")
+        m = results[0]
         self.last_metrics = m
         for key in ("success_pct", "conformance_pct", "intervention_pct", "completion_s"):
             self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
-        s = score(m)
-        line = (f"eval at {self.num_timesteps} steps ({self.wall_time_s():.0f} s): S {m.success_pct:.1f} % "
-                f"C {np.nan_to_num(m.conformance_pct):.1f} % I {np.nan_to_num(m.intervention_pct):.1f} % "
-                f"T {m.completion_s:.1f} s")
+        s = float(np.mean([score(r) for r in results]))
+        line = f"eval at {self.num_timesteps} steps ({self.wall_time_s():.0f} s): " + "; ".join(parts)
         if self._bar is not None:
             self._bar.write(line)  # above the bar instead of breaking it
         else:
@@ -319,7 +327,9 @@ class TrainingMonitor(BaseCallback):
         if self.best_score is None or s > self.best_score:
             self.best_score = s
             self.best_path = sibling(self.out, "best")
-            self.save(self.model, self.best_path, extra={"eval": m.to_dict(), "eval_score": s})
+            self.save(self.model, self.best_path, extra={"eval": m.to_dict(), "eval_score": s,
+                                                         "eval_by_size": {str(n): r.to_dict()
+                                                                          for n, r in zip(sizes, results)}})
 
     def save(self, model, path: Path, extra: dict | None = None) -> None:
         meta = dict(self.meta, timesteps=int(model.num_timesteps), wall_time_s=round(self.wall_time_s(), 1),

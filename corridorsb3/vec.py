@@ -14,6 +14,7 @@ Built as ``pettingzoo_env_to_vec_env_v1`` -> ``concat_vec_envs_v1(base_class="st
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,7 @@ from stable_baselines3.common.vec_env import VecMonitor
 from supersuit.vector.concat_vec_env import ConcatVecEnv
 from supersuit.vector.multiproc_vec import ProcConcatVec, decompress_info, numpy_deepcopy
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
+from supersuit.vector.vector_constructors import vec_env_args
 
 from .env import CorridorEnv, make_env
 
@@ -92,7 +94,7 @@ class FrozenAgentsAdapter(ParallelEnv):
 class CorridorVecEnv(SB3VecEnvWrapper):
     """SuperSuit's SB3 wrapper, seeded and with time-limit truncation marked. ``num_envs`` = copies x aircraft."""
 
-    def __init__(self, venv, n_agents: int, seed: int | None = None) -> None:
+    def __init__(self, venv, n_agents: int | list[int], seed: int | None = None) -> None:
         super().__init__(venv)
         self.n_agents = n_agents
         self._pending_seed = seed
@@ -143,12 +145,24 @@ def _reset_copies(venv, base: int):
     raise TypeError(f"unsupported SuperSuit vector {type(venv).__name__}")
 
 
-def make_vec_env(scenario, n_agents: int = 3, n_envs: int = 8, seed: int | None = 0, num_cpus: int = 1,
-                 monitor: bool = True, **env_kwargs: Any):
+def fleet_sizes(n_agents: int | Sequence[int], n_envs: int) -> list[int]:
+    """Aircraft in each of ``n_envs`` copies: ``n_agents`` everywhere, or a list's sizes taken in turn."""
+    sizes = [int(n_agents)] if isinstance(n_agents, (int, np.integer)) else [int(n) for n in n_agents]
+    if not sizes or min(sizes) < 1:
+        raise ValueError(f"n_agents must be a positive number or a list of them, got {n_agents!r}")
+    if len(sizes) > n_envs:
+        raise ValueError(f"{len(sizes)} fleet sizes need at least as many env copies, got n_envs={n_envs}")
+    return [sizes[k % len(sizes)] for k in range(n_envs)]
+
+
+def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, seed: int | None = 0,
+                 num_cpus: int = 1, monitor: bool = True, **env_kwargs: Any):
     """A stable-baselines3 VecEnv of ``n_envs`` copies of ``make_env(scenario, n_agents, **env_kwargs)``.
 
     :param scenario: a registered scenario name or a :class:`Scenario` (picklable, for ``num_cpus > 1``).
-    :param n_agents: aircraft per copy; each is one sub-env, so ``num_envs = n_envs * n_agents``.
+    :param n_agents: aircraft per copy; each is one sub-env, so ``num_envs = n_envs * n_agents``. A list
+        (e.g. ``[3, 5]``) gives copy ``k`` the size ``n_agents[k % len]``: one policy trained on mixed traffic
+        densities (in one process only).
     :param n_envs: env copies.
     :param seed: copy ``k`` is seeded ``seed * SEED_STRIDE + k`` at the first reset (``None``: OS entropy).
     :param num_cpus: processes that step the copies (0 or 1: in this process).
@@ -157,6 +171,10 @@ def make_vec_env(scenario, n_agents: int = 3, n_envs: int = 8, seed: int | None 
     """
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+    sizes = fleet_sizes(n_agents, n_envs)
+    if len(set(sizes)) > 1:
+        return _mixed_vec_env(scenario, sizes, seed, num_cpus, monitor, env_kwargs)
+    n_agents = sizes[0]
     env = make_env(scenario, n_agents=n_agents, **env_kwargs)
     par = FrozenAgentsAdapter(env)
     markov = ss.pettingzoo_env_to_vec_env_v1(par)
@@ -166,3 +184,21 @@ def make_vec_env(scenario, n_agents: int = 3, n_envs: int = 8, seed: int | None 
         inner.render_mode = env.render_mode  # ProcConcatVec lacks it; SB3 warns
     vec = CorridorVecEnv(inner, n_agents=n_agents, seed=seed)
     return VecMonitor(vec) if monitor else vec
+
+
+def _mixed_vec_env(scenario, sizes: list[int], seed: int | None, num_cpus: int, monitor: bool,
+                   env_kwargs: dict[str, Any]):
+    """Copies of different fleet sizes in one ``ConcatVecEnv`` (the observation size does not depend on N)."""
+    if num_cpus > 1:
+        raise ValueError("a mixed fleet (n_agents a list) runs in one process: num_cpus must be 0 or 1")
+    markov = {n: ss.pettingzoo_env_to_vec_env_v1(FrozenAgentsAdapter(make_env(scenario, n_agents=n, **env_kwargs)))
+              for n in sorted(set(sizes))}
+    space = markov[sizes[0]]
+    inner = ConcatVecEnv([vec_env_copier(markov[n]) for n in sizes], space.observation_space, space.action_space)
+    vec = CorridorVecEnv(inner, n_agents=sizes, seed=seed)
+    return VecMonitor(vec) if monitor else vec
+
+
+def vec_env_copier(markov):
+    """A constructor of independent copies of ``markov``, as SuperSuit's ``concat_vec_envs_v1`` makes them."""
+    return vec_env_args(markov, 1)[0][0]

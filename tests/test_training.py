@@ -193,3 +193,17 @@ def test_resumed_stage_draws_new_episodes(tmp_path, monkeypatch):
     assert seeds[0] == 3                      # a fresh run uses the seed as given
     assert seeds[1] != 3 and seeds[1] == seeds[2]  # a resumed stage: new episodes, still reproducible
     assert read_meta(tmp_path / "b.zip")["seed"] == 3
+
+
+def test_mixed_fleet_training_evaluates_each_size(tmp_path):
+    lines = []
+    out = tmp_path / "mixed.zip"
+    train("single", _hyper("single", n_agents=[2, 3], n_envs=2), out=out, seed=0, total_timesteps=1200,
+          progress=False, log=lines.append)
+    meta = read_meta(out)
+    assert meta["n_agents"] == [2, 3]
+    evals = [line for line in lines if line.startswith("eval at ")]
+    assert evals and "N=2 S" in evals[0] and "N=3 S" in evals[0]
+    best = read_meta(tmp_path / "mixed.best.zip")
+    assert sorted(best["eval_by_size"]) == ["2", "3"]
+    assert all("success_pct" in best["eval_by_size"][n] for n in ("2", "3"))

@@ -119,3 +119,35 @@ def test_own_seed_argument_reproduces():
     b = _copy_rollouts(make_vec_env("single", 3, 2, seed=9), 5, 3)
     c = _copy_rollouts(make_vec_env("single", 3, 2, seed=10), 5, 3)
     assert np.array_equal(a, b) and not np.allclose(a, c)
+
+
+def test_mixed_fleet_sizes_share_one_vector():
+    from corridorsb3 import make_env
+
+    vec = make_vec_env("single", n_agents=[2, 4], n_envs=3, seed=7)
+    try:
+        assert vec.num_envs == 2 + 4 + 2
+        obs = _copy_rollouts(vec, 5, None)
+        # Each copy is the env of its size seeded like copy k of a single-size vector: seed * stride + k.
+        from corridorsb3.vec import SEED_STRIDE
+        starts = [0, 2, 6]
+        for k, (n, start) in enumerate(zip([2, 4, 2], starts)):
+            ref, _ = make_env("single", n_agents=n).reset(seed=7 * SEED_STRIDE + k)
+            assert np.allclose(obs[0, start:start + n], np.array([ref[a] for a in sorted(ref)]), atol=1e-6), k
+        assert not np.allclose(obs[:, 0:2], obs[:, 6:8])  # same size, different copy: different episodes
+    finally:
+        vec.close()
+    again = make_vec_env("single", n_agents=[2, 4], n_envs=3, seed=7)
+    try:
+        assert np.array_equal(obs, _copy_rollouts(again, 5, None))
+    finally:
+        again.close()
+
+
+def test_mixed_fleet_bad_input():
+    with pytest.raises(ValueError, match="one process"):
+        make_vec_env("single", n_agents=[2, 3], n_envs=2, num_cpus=2)
+    with pytest.raises(ValueError, match="at least as many env copies"):
+        make_vec_env("single", n_agents=[2, 3, 4], n_envs=2)
+    with pytest.raises(ValueError, match="positive"):
+        make_vec_env("single", n_agents=[0, 3], n_envs=2)
