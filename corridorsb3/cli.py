@@ -13,6 +13,16 @@ class UsageError(Exception):
     """Bad input from the user: reported in one line, exit status 2."""
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -102,10 +112,13 @@ def cmd_train(args: argparse.Namespace) -> int:
         os.makedirs("runs", exist_ok=True)
     result = train(args.scenario, hyper, out=out, seed=args.seed, resume=args.resume,
                    total_timesteps=args.timesteps, tensorboard=args.tensorboard, progress=not args.no_progress,
-                   log=lambda msg: print(msg, file=sys.stderr))
+                   log=lambda msg: print(msg, file=sys.stderr),
+                   max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
     if result.interrupted:
         return 128 + int(result.signum)  # 130 for Ctrl-C, 143 for SIGTERM
     best = f"; best evaluation {result.best_score:.1f} in {result.best_path}" if result.best_path else ""
+    if result.limit_reached:
+        best += f" (stopped at --max-minutes {args.max_minutes:g})"
     print(f"saved {result.path} after {result.timesteps} timesteps, {result.wall_time_s:.0f} s{best}")
     return 0
 
@@ -265,6 +278,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
     p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
+    p.add_argument("--max-minutes", type=_positive_float, default=None,
+                   help="stop and save once the run (all resumed stages included) has trained this long")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
 

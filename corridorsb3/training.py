@@ -100,6 +100,7 @@ class TrainResult:
     signum: int | None
     best_path: Path | None
     best_score: float | None
+    limit_reached: bool = False
 
 
 class _StopFlag:
@@ -145,11 +146,13 @@ def score(metrics) -> float:
 def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: int = 0,
           resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
           tensorboard: str | os.PathLike | None = None, progress: bool = True,
-          log: Callable[[str], None] = print) -> TrainResult:
+          log: Callable[[str], None] = print, max_wall_s: float | None = None) -> TrainResult:
     """Train (or continue) a shared policy; writes ``out``, ``out.best.zip`` and ``out.ckpt.zip`` atomically.
 
     :param hyper: merged hyperparameters (:func:`load_hyperparams`); on resume only its
         :data:`STAGED_KEYS` apply, on top of the resumed run's.
+    :param max_wall_s: stop (and save ``out`` as at a normal end) once the run's wall time, all resumed stages
+        included, reaches this many seconds: a training budget. ``None``: no limit.
     :param total_timesteps: the total agent-steps to reach (default ``hyper["total_timesteps"]``, or on resume
         the resumed run's total).
     :raises ValueError: on bad input, before anything is written.
@@ -176,6 +179,10 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     if total <= 0:
         raise ValueError(f"timesteps must be > 0, got {total}")
     done_before = int(resume_meta["timesteps"]) if resume_meta else 0
+    wall_before = float(resume_meta.get("wall_time_s", 0.0)) if resume_meta else 0.0
+    if max_wall_s is not None and (max_wall_s <= 0 or wall_before >= max_wall_s):
+        raise ValueError(f"the wall-time limit of {max_wall_s / 60:g} min must be > 0 and above the "
+                         f"{wall_before / 60:.1f} min the resumed run already took")
     if done_before >= total:
         raise ValueError(f"--resume model already has {done_before} timesteps >= the target {total}; "
                          "pass a larger --timesteps")
@@ -219,14 +226,13 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
         max_grad_norm=float(hyper["max_grad_norm"]),
         tensorboard_log=str(tensorboard) if tensorboard is not None else None,
     )
-    wall_before = float(resume_meta.get("wall_time_s", 0.0)) if resume_meta else 0.0
     if resume_meta:
         model.set_parameters(str(resume), exact_match=True)  # weights and optimizer, weights_only
         model.num_timesteps = done_before
         log(f"resuming {resume} at {done_before} timesteps")
 
     monitor = TrainingMonitor(scenario, meta, out, hyper, seed, total, wall_before, env_kwargs,
-                              progress=progress, log=log)
+                              progress=progress, log=log, max_wall_s=max_wall_s)
     with _StopFlag() as stop:
         monitor.stop = stop
         model.learn(total_timesteps=total - done_before, callback=monitor, reset_num_timesteps=not resume_meta,
@@ -238,19 +244,23 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     if interrupted:
         log(f"interrupted at {model.num_timesteps} timesteps; checkpoint saved to {target}; "
             f"continue with --resume {target}")
+    if monitor.limit_reached:
+        log(f"stopped at the wall-time limit ({max_wall_s / 60:g} min) after {model.num_timesteps} timesteps")
     return TrainResult(target, int(model.num_timesteps), monitor.wall_time_s(), interrupted, stop.signum,
-                       monitor.best_path, monitor.best_score)
+                       monitor.best_path, monitor.best_score, monitor.limit_reached)
 
 
 class TrainingMonitor(BaseCallback):
     """SB3 callback: progress bar, periodic evaluation with best-model keeping, timed checkpoints, stop flag."""
 
     def __init__(self, scenario: str, meta: dict, out: Path, hyper: dict, seed: int, total: int,
-                 wall_before: float, env_kwargs: dict, progress: bool, log: Callable[[str], None]) -> None:
+                 wall_before: float, env_kwargs: dict, progress: bool, log: Callable[[str], None],
+                 max_wall_s: float | None = None) -> None:
         super().__init__(verbose=0)
         self.scenario, self.meta, self.out, self.hyper = scenario, meta, out, hyper
         self.seed, self.total, self.wall_before, self.env_kwargs = seed, total, wall_before, env_kwargs
         self.progress, self.log_fn = progress, log
+        self.max_wall_s, self.limit_reached = max_wall_s, False
         self.eval_freq = int(hyper.get("eval_freq", 100_000))
         self.eval_episodes = int(hyper.get("eval_episodes", 20))
         self.checkpoint_s = 60.0 * float(hyper.get("checkpoint_minutes", 5.0))
@@ -291,6 +301,9 @@ class TrainingMonitor(BaseCallback):
         if time.time() - self._last_ckpt >= self.checkpoint_s:
             self.save(self.model, sibling(self.out, "ckpt"))
             self._last_ckpt = time.time()
+        if self.max_wall_s is not None and self.wall_time_s() >= self.max_wall_s:
+            self.limit_reached = True
+            return False
         return self.stop is None or self.stop.signum is None
 
     def _on_training_end(self) -> None:

@@ -1,9 +1,12 @@
 """Copy trained models into models/ and record them in models/MANIFEST.json.
 
-    python scripts/manifest.py --commit SHA --run NAME=RUN_ZIP "COMMAND" ["COMMAND" ...] [--run ...]
+    python scripts/manifest.py SPEC.json
 
-Each shipped zip gets the exact command(s) that made it, the seed, the timesteps, the training wall time read
-from its own corridorsb3.json, the commit it was trained from and its sha256.
+SPEC.json maps each model name to ``{"zip": RUN_ZIP, "stages": [{"commit": SHA, "command": "..."}, ...],
+"selected_by": "..."}``: the stages are the commands, in order, that made the zip (a curriculum resumes the
+previous stage), each with the commit it ran from. Each shipped zip gets those stages, the seed, the timesteps,
+the training wall time of all its stages read from its own corridorsb3.json, the commit of its last stage and
+its sha256. Models the spec does not name keep their entries.
 """
 
 from __future__ import annotations
@@ -20,28 +23,29 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--commit", required=True)
-    parser.add_argument("--run", nargs="+", action="append", required=True, metavar="NAME=ZIP COMMAND")
+    parser.add_argument("spec")
     args = parser.parse_args()
     sys.path.insert(0, str(ROOT))
     from corridorsb3.fileio import atomic_path
     from corridorsb3.modelio import read_meta
 
+    spec = json.loads(Path(args.spec).read_text())
     manifest_path = ROOT / "models" / "MANIFEST.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
-    for name_zip, *commands in args.run:
-        name, src = name_zip.split("=", 1)
+    for name, entry in spec.items():
+        src, stages = entry["zip"], entry["stages"]
+        if not stages or not all({"commit", "command"} <= set(s) for s in stages):
+            raise SystemExit(f"{name}: every stage needs a commit and a command")
         meta = read_meta(src)
         dst = ROOT / "models" / f"{name}.zip"
         with atomic_path(dst, suffix=".zip") as tmp:
             shutil.copyfile(src, tmp)
         manifest[name] = {
-            "path": f"models/{name}.zip", "scenario": meta["scenario"], "commands": commands,
+            "path": f"models/{name}.zip", "scenario": meta["scenario"], "stages": stages,
+            "commands": [s["command"] for s in stages], "commit": stages[-1]["commit"],
             "seed": meta["seed"], "timesteps": meta["timesteps"], "wall_time_s": meta["wall_time_s"],
-            "commit": args.commit, "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
-            "selected_by": "best periodic evaluation during training (success % + conformance %, on the "
-                           "training-evaluation seed stream, never the `eval --seed` stream)"
-            if meta.get("eval_score") is not None else "end of training",
+            "n_agents": meta["n_agents"], "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
+            "selected_by": entry["selected_by"],
         }
     with atomic_path(manifest_path, suffix=".json") as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")

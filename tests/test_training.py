@@ -207,3 +207,18 @@ def test_mixed_fleet_training_evaluates_each_size(tmp_path):
     best = read_meta(tmp_path / "mixed.best.zip")
     assert sorted(best["eval_by_size"]) == ["2", "3"]
     assert all("success_pct" in best["eval_by_size"][n] for n in ("2", "3"))
+
+
+def test_wall_time_limit_stops_and_saves(tmp_path):
+    out = tmp_path / "a.zip"
+    r = train("single", _hyper("single"), out=out, seed=0, total_timesteps=10_000_000, progress=False,
+              log=lambda m: None, max_wall_s=3.0)
+    assert r.limit_reached and not r.interrupted and r.path == out
+    meta = read_meta(out)
+    assert 0 < meta["timesteps"] < 10_000_000 and 3.0 <= meta["wall_time_s"] < 30.0
+    # A resumed stage counts the earlier stages' time: a limit already spent is an error, not a silent no-op.
+    with pytest.raises(ValueError, match="wall-time limit"):
+        train("single", _hyper("single"), out=tmp_path / "b.zip", seed=0, resume=out,
+              total_timesteps=20_000_000, progress=False, log=lambda m: None, max_wall_s=2.0)
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--max-minutes", "0", cwd=tmp_path))
+    assert "--max-minutes" in line and "must be" in line
