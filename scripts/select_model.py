@@ -27,14 +27,18 @@ def main() -> int:
 
     from corridorsb3.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
     from corridorsb3.metrics import compute_metrics
-    from corridorsb3.modelio import load_policy
+    from corridorsb3.modelio import ModelFileError, load_policy
 
     th.set_num_threads(1)
     paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
              if r["scenario"] == args.scenario}
     best = None
     for path in args.candidates:
-        policy, meta = load_policy(path)
+        try:
+            policy, meta = load_policy(path)
+        except ModelFileError as exc:
+            print(f"select_model.py: error: {exc}", file=sys.stderr)
+            return 2
         met, tie, cells = 0, 0.0, []
         for n in (3, 5, 10):
             m = compute_metrics(run_episodes(SB3Policy(policy), args.scenario, n, args.episodes, seed=0,
