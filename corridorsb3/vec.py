@@ -172,33 +172,21 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
     sizes = fleet_sizes(n_agents, n_envs)
-    if len(set(sizes)) > 1:
-        return _mixed_vec_env(scenario, sizes, seed, num_cpus, monitor, env_kwargs)
-    n_agents = sizes[0]
-    env = make_env(scenario, n_agents=n_agents, **env_kwargs)
-    par = FrozenAgentsAdapter(env)
-    markov = ss.pettingzoo_env_to_vec_env_v1(par)
-    inner = ss.concat_vec_envs_v1(markov, n_envs, num_cpus=num_cpus, base_class="stable_baselines3").venv
-    if isinstance(inner, ProcConcatVec):
-        inner._agents_per_copy = n_agents
-        inner.render_mode = env.render_mode  # ProcConcatVec lacks it; SB3 warns
-    vec = CorridorVecEnv(inner, n_agents=n_agents, seed=seed)
-    return VecMonitor(vec) if monitor else vec
-
-
-def _mixed_vec_env(scenario, sizes: list[int], seed: int | None, num_cpus: int, monitor: bool,
-                   env_kwargs: dict[str, Any]):
-    """Copies of different fleet sizes in one ``ConcatVecEnv`` (the observation size does not depend on N)."""
-    if num_cpus > 1:
-        raise ValueError("a mixed fleet (n_agents a list) runs in one process: num_cpus must be 0 or 1")
     markov = {n: ss.pettingzoo_env_to_vec_env_v1(FrozenAgentsAdapter(make_env(scenario, n_agents=n, **env_kwargs)))
               for n in sorted(set(sizes))}
-    space = markov[sizes[0]]
-    inner = ConcatVecEnv([vec_env_copier(markov[n]) for n in sizes], space.observation_space, space.action_space)
-    vec = CorridorVecEnv(inner, n_agents=sizes, seed=seed)
+    if len(markov) == 1:
+        n_agents = sizes[0]
+        inner = ss.concat_vec_envs_v1(markov[n_agents], n_envs, num_cpus=num_cpus,
+                                      base_class="stable_baselines3").venv
+        if isinstance(inner, ProcConcatVec):
+            inner._agents_per_copy = n_agents
+            inner.render_mode = markov[n_agents].par_env.render_mode  # ProcConcatVec lacks it; SB3 warns
+    else:  # copies of different sizes, concatenated as SuperSuit's one-process constructor would
+        if num_cpus > 1:
+            raise ValueError("a mixed fleet (n_agents a list) runs in one process: num_cpus must be 0 or 1")
+        space = markov[sizes[0]]
+        inner = ConcatVecEnv([vec_env_args(markov[n], 1)[0][0] for n in sizes], space.observation_space,
+                             space.action_space)
+        n_agents = sizes
+    vec = CorridorVecEnv(inner, n_agents=n_agents, seed=seed)
     return VecMonitor(vec) if monitor else vec
-
-
-def vec_env_copier(markov):
-    """A constructor of independent copies of ``markov``, as SuperSuit's ``concat_vec_envs_v1`` makes them."""
-    return vec_env_args(markov, 1)[0][0]

@@ -206,7 +206,16 @@ def test_mixed_fleet_training_evaluates_each_size(tmp_path):
     assert evals and "N=2 S" in evals[0] and "N=3 S" in evals[0]
     best = read_meta(tmp_path / "mixed.best.zip")
     assert sorted(best["eval_by_size"]) == ["2", "3"]
-    assert all("success_pct" in best["eval_by_size"][n] for n in ("2", "3"))
+    # Each entry is that size's evaluation of the saved policy, not one size's figures under two labels.
+    from corridorsb3.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
+    from corridorsb3.metrics import compute_metrics
+
+    policy, _ = load_policy(tmp_path / "mixed.best.zip")
+    for n in (2, 3):
+        m = compute_metrics(run_episodes(SB3Policy(policy), "single", n, SMALL["eval_episodes"], seed=0,
+                                         stream=TRAINING_EVAL_STREAM))
+        assert json.loads(json.dumps(m.to_dict())) == best["eval_by_size"][str(n)], n
+    assert best["eval_by_size"]["2"] != best["eval_by_size"]["3"]
 
 
 def test_wall_time_limit_stops_and_saves(tmp_path):
