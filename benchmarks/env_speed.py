@@ -3,8 +3,9 @@
     python benchmarks/env_speed.py [--seconds 3]
 
 Agent-steps/s = aircraft stepped per second of wall time (reset time included). MPE runs in the same process,
-same conditions (continuous actions, a reset when its episode ends). Also measures how the cost of one step
-grows with the number of aircraft, from 3 to 100, and fits the growth exponent.
+same conditions (continuous actions, a reset when its episode ends). Also measures the training vectors
+(SB3 VecEnvs, one sub-env per aircraft: both corridorsb3 backends, and MPE flattened through SuperSuit the same
+way, 64 copies each), and how the cost of one step grows with the number of aircraft, from 3 to 100.
 """
 
 from __future__ import annotations
@@ -56,6 +57,35 @@ def time_fleet(fleet, seconds: float, seed: int = 0) -> float:
     return agents_stepped / (time.perf_counter() - start)
 
 
+def time_vec(vec, seconds: float, seed: int = 0) -> float:
+    """Sub-env steps per second of an SB3 VecEnv under random actions in its action space (auto-resets
+    included): what PPO's rollout pays for the env."""
+    rng = np.random.default_rng(seed)
+    low, high = vec.action_space.low, vec.action_space.high
+    acts = rng.uniform(low, high, (64, vec.num_envs, *vec.action_space.shape)).astype(np.float32)
+    vec.reset()
+    steps = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        vec.step(acts[steps % 64])
+        steps += 1
+    rate = steps * vec.num_envs / (time.perf_counter() - start)
+    vec.close()
+    return rate
+
+
+def _mpe_spread():
+    import importlib
+
+    # mpe2 renamed the environment's version (v3 up to 0.0.x, v4 since 1.x); the task is the same.
+    for name in ("simple_spread_v4", "simple_spread_v3"):
+        try:
+            return importlib.import_module(f"mpe2.{name}"), name
+        except ImportError:
+            continue
+    raise ImportError("mpe2 has no simple_spread")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0)
@@ -65,7 +95,7 @@ def main() -> int:
     from corridorsb3 import make_env
 
     try:
-        from mpe2 import simple_spread_v3
+        simple_spread, mpe_name = _mpe_spread()
     except ImportError:
         print("benchmarks/env_speed.py needs mpe2: pip install -c constraints.txt -e '.[bench]'", file=sys.stderr)
         return 2
@@ -76,9 +106,9 @@ def main() -> int:
                      "us_per_step": round(us, 1)})
         print(rows[-1])
     for n in (3, 10):
-        mpe = simple_spread_v3.parallel_env(N=n, max_cycles=25, continuous_actions=True)
+        mpe = simple_spread.parallel_env(N=n, max_cycles=25, continuous_actions=True)
         theirs, us = time_parallel_env(mpe, args.seconds)
-        rows.append({"env": "mpe2 simple_spread_v3", "agents": n, "agent_steps_per_s": round(theirs),
+        rows.append({"env": f"mpe2 {mpe_name}", "agents": n, "agent_steps_per_s": round(theirs),
                      "us_per_step": round(us, 1)})
         print(rows[-1])
     try:
@@ -91,6 +121,33 @@ def main() -> int:
         rows.append({"env": f"corridorsb3 {args.scenario}, Fleet engine, {b} episodes at once", "agents": n,
                      "agent_steps_per_s": round(rate)})
         print(rows[-1])
+    import supersuit as ss
+
+    from corridorsb3.vec import make_vec_env
+
+    vectors = []
+    for n in (3, 10):
+        copies = 64
+        for backend in ("batched", "supersuit"):
+            r = time_vec(make_vec_env(args.scenario, n_agents=n, n_envs=copies, seed=0, backend=backend),
+                         args.seconds)
+            vectors.append({"vector": f"corridorsb3 {args.scenario}, {backend}", "copies": copies, "agents": n,
+                            "agent_steps_per_s": round(r)})
+            print(vectors[-1])
+        mpe = simple_spread.parallel_env(N=n, max_cycles=25, continuous_actions=True)
+        vec = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(mpe), copies, num_cpus=1,
+                                    base_class="stable_baselines3")
+        vectors.append({"vector": f"mpe2 {mpe_name}, supersuit", "copies": copies, "agents": n,
+                        "agent_steps_per_s": round(time_vec(vec, args.seconds))})
+        print(vectors[-1])
+
+    def vec_rate(prefix: str, n: int) -> float:
+        return next(v["agent_steps_per_s"] for v in vectors if v["vector"].startswith(prefix) and v["agents"] == n)
+
+    vec_ratio = {f"{backend}_N{n}": round(vec_rate(f"corridorsb3 {args.scenario}, {backend}", n)
+                                          / vec_rate("mpe2", n), 2)
+                 for n in (3, 10) for backend in ("batched", "supersuit")}
+
     def rate(prefix: str, n: int) -> float:
         return next(r["agent_steps_per_s"] for r in rows if r["env"].startswith(prefix) and r["agents"] == n)
 
@@ -112,6 +169,7 @@ def main() -> int:
     import corridorsb3
 
     write(args.name, {"corridorsb3_path": corridorsb3.__file__,"throughput": rows, "ratio_to_mpe": {k: round(v, 2) for k, v in ratio.items()},
+                        "training_vectors": vectors, "training_vector_ratio_to_mpe": vec_ratio,
                         "scaling": scaling, "scaling_exponent_n_ge_20": round(exponent, 2)})
     return 0
 

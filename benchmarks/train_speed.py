@@ -1,10 +1,12 @@
-"""PPO training throughput: the graph-attention policy against MlpPolicy on the same vector env.
+"""PPO training throughput on both vector backends, with the graph-attention policy (and optionally MlpPolicy).
 
-    python benchmarks/train_speed.py [--timesteps 49152] [--threads 1 2]
+    python benchmarks/train_speed.py [--timesteps 49152] [--threads 1] [--policies graph] \
+        [--vectors 8x256 64x32] [--backends supersuit batched]
 
 Agent-steps/s = PPO timesteps (one aircraft, one step) per second of ``model.learn`` wall time, rollouts and
-updates included, with the packaged ``consecutive`` hyperparameters (8 copies x 3 aircraft, n_steps 256,
-batch 1536, 8 epochs).
+updates included, with the packaged ``consecutive`` hyperparameters (3 aircraft per copy, batch 1536, 8 epochs)
+except the vector: ``CxS`` is C env copies with ``n_steps`` S, so 8x256 and 64x32 both collect 6,144
+agent-steps per rollout. A vector of ``--null`` costs nothing to step: it gives the PPO-only ceiling.
 """
 
 from __future__ import annotations
@@ -13,10 +15,51 @@ import argparse
 import sys
 import time
 
+import numpy as np
+
 from _common import write
 
 
-def measure(policy: str, threads: int, timesteps: int) -> dict:
+class NullVec:
+    """A vector env of ``num_envs`` sub-envs whose step costs nothing: PPO's own cost, for the ceiling."""
+
+    def __new__(cls, like):
+        from stable_baselines3.common.vec_env import VecEnv
+
+        class _Null(VecEnv):
+            def __init__(self):
+                super().__init__(like.num_envs, like.observation_space, like.action_space)
+                self._obs = like.reset()
+
+            def reset(self):
+                return self._obs.copy()
+
+            def step_async(self, actions):
+                pass
+
+            def step_wait(self):
+                n = self.num_envs
+                return self._obs.copy(), np.zeros(n, np.float32), np.zeros(n, bool), [{} for _ in range(n)]
+
+            def close(self):
+                pass
+
+            def get_attr(self, name, indices=None):
+                return [None] * self.num_envs
+
+            def set_attr(self, name, value, indices=None):
+                raise AttributeError(name)
+
+            def env_method(self, name, *a, indices=None, **k):
+                raise AttributeError(name)
+
+            def env_is_wrapped(self, wrapper_class, indices=None):
+                return [False] * self.num_envs
+
+        return _Null()
+
+
+def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int, n_steps: int) -> dict:
     import torch as th
     from stable_baselines3 import PPO
 
@@ -26,9 +69,12 @@ def measure(policy: str, threads: int, timesteps: int) -> dict:
 
     th.set_num_threads(threads)
     h = load_hyperparams("consecutive")
-    vec = make_vec_env("consecutive", n_agents=h["n_agents"], n_envs=h["n_envs"], seed=0)
+    vec = make_vec_env("consecutive", n_agents=h["n_agents"], n_envs=n_envs, seed=0,
+                       backend="batched" if backend == "null" else backend)
+    if backend == "null":
+        vec = NullVec(vec)
     meta = {"policy": policy, "policy_kwargs": h["policy_kwargs"], "obs_layout": {"max_nodes": 8}}
-    model = PPO("MlpPolicy", vec, policy_kwargs=policy_kwargs(meta), n_steps=h["n_steps"],
+    model = PPO("MlpPolicy", vec, policy_kwargs=policy_kwargs(meta), n_steps=n_steps,
                 batch_size=h["batch_size"], n_epochs=h["n_epochs"], learning_rate=schedule(h["learning_rate"]),
                 seed=0, device="cpu")
     params = sum(p.numel() for p in model.policy.parameters())
@@ -36,21 +82,29 @@ def measure(policy: str, threads: int, timesteps: int) -> dict:
     model.learn(timesteps)
     wall = time.perf_counter() - start
     vec.close()
-    return {"policy": policy, "torch_threads": threads, "parameters": params, "timesteps": model.num_timesteps,
+    return {"policy": policy, "backend": backend, "copies": n_envs, "aircraft": h["n_agents"], "n_steps": n_steps,
+            "torch_threads": threads, "parameters": params, "timesteps": model.num_timesteps,
             "wall_s": round(wall, 2), "agent_steps_per_s": round(model.num_timesteps / wall)}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timesteps", type=int, default=49152)
-    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--threads", type=int, nargs="+", default=[1])
+    parser.add_argument("--policies", nargs="+", choices=["graph", "mlp"], default=["graph"])
+    parser.add_argument("--backends", nargs="+", choices=["supersuit", "batched", "null"],
+                        default=["supersuit", "batched", "null"])
+    parser.add_argument("--vectors", nargs="+", default=["8x256", "64x32"], help="COPIESxN_STEPS")
     parser.add_argument("--name", default="train_speed", help="results/NAME.json")
     args = parser.parse_args()
     rows = []
-    for threads in args.threads:
-        for policy in ("graph", "mlp"):
-            rows.append(measure(policy, threads, args.timesteps))
-            print(rows[-1])
+    for spec in args.vectors:
+        n_envs, n_steps = (int(x) for x in spec.split("x"))
+        for threads in args.threads:
+            for policy in args.policies:
+                for backend in args.backends:
+                    rows.append(measure(policy, threads, args.timesteps, backend, n_envs, n_steps))
+                    print(rows[-1], flush=True)
     import corridorsb3
 
     write(args.name, {"rows": rows, "corridorsb3_path": corridorsb3.__file__})

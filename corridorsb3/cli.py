@@ -105,6 +105,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         hyper["n_agents"] = args.agents[0] if len(args.agents) == 1 else args.agents
     if args.n_envs is not None:
         hyper["n_envs"] = args.n_envs
+    if args.vec is not None:
+        hyper["vec"] = args.vec
     out = args.out or f"runs/{args.scenario}.zip"
     if args.out is None:
         import os
@@ -209,15 +211,20 @@ def _fmt(v, spec: str) -> str:
 
 
 def format_table(rows: list[dict], label: str) -> str:
-    """Rows laid out like the paper's Table 1, plus M% and the minimum separation."""
-    head = (f"{'scenario':<12} {'N':>3} {'C%':>6} {'S%':>6} {'T s':>6} {'(free s)':>8} {'Δd m':>14} "
-            f"{'(count)':>8} {'I%':>6} {'M%':>6} {'min sep m':>9}")
+    """Rows laid out like the paper's Table 1, plus M% and the minimum separation. Δd is given in both forms:
+    per episode (median, mean ± std over episodes, and the share of clean episodes) and pooled over every
+    violating pair-step (mean ± std, count)."""
+    head = (f"{'scenario':<12} {'N':>3} {'C%':>6} {'S%':>6} {'T s':>6} {'(free s)':>8} {'Δd ep. med':>10} "
+            f"{'Δd ep. m±sd':>12} {'clean%':>6} {'Δd pooled':>10} {'(count)':>8} {'I%':>6} {'M%':>6} "
+            f"{'min sep m':>9}")
     lines = [f"policy: {label}", head]
     for r in rows:
         dd = f"{r['delta_d_mean_m']:.0f} ± {r['delta_d_std_m']:.0f}"
+        de = f"{r['delta_d_episode_mean_m']:.0f} ± {r['delta_d_episode_std_m']:.0f}"
         lines.append(f"{r['scenario']:<12} {r['agents']:>3} {_fmt(r['conformance_pct'], '6.1f')} "
                      f"{r['success_pct']:6.1f} {r['completion_s']:6.1f} {_fmt(r['free_flight_s'], '8.1f')} "
-                     f"{dd:>14} {r['delta_d_count']:>8} {_fmt(r['intervention_pct'], '6.1f')} "
+                     f"{r['delta_d_episode_median_m']:10.0f} {de:>12} {r['clean_episodes_pct']:6.0f} "
+                     f"{dd:>10} {r['delta_d_count']:>8} {_fmt(r['intervention_pct'], '6.1f')} "
                      f"{_fmt(r['metering_pct'], '6.1f')} {_fmt(r['min_separation_m'], '9.0f')}")
     return "\n".join(lines)
 
@@ -274,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="total agent-steps to reach (default: YAML, or the resumed run's total)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=_positive_int, default=None, help="env copies (default: YAML)")
+    p.add_argument("--vec", choices=["batched", "supersuit"], default=None,
+                   help="training vector: batched (on the Fleet engine) or supersuit (default: YAML, batched)")
     p.add_argument("--out", default=None, help="model zip (default: runs/SCENARIO.zip)")
     p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")

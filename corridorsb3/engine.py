@@ -22,6 +22,7 @@ from .geometry import corridor_frame, gate_crossed, wrap_angle
 from .observation import FleetState, ObservationLayout, build_observations
 from .reward import StepEvents, step_reward
 from .scenario import Route, Scenario, check_routes
+from .state import StateLayout, build_state
 
 
 class Fleet:
@@ -43,6 +44,7 @@ class Fleet:
         self.goals = self.layout.goal_array()
         self._exits = np.array([c.exit for c in self.layout.corridors])
         self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
+        self.state_layout = StateLayout(n_agents, len(self.corridors), len(self.goals))
         m = n_envs * n_agents
         self.env_of = np.repeat(np.arange(n_envs), n_agents)            # (M,) episode of each aircraft
         self.rngs = [np.random.default_rng() for _ in range(n_envs)]
@@ -207,6 +209,19 @@ class Fleet:
         free_at = self.last_arrival_s[self.env_of, np.maximum(goal, 0)] + interval
         return np.where(goal >= 0, np.clip((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
 
+    def goal_clocks(self) -> np.ndarray:
+        """``(B, G)``: per episode and goal, the time until it accepts the next arrival, over the interval."""
+        interval = self.config.metering_interval_s
+        if interval <= 0:
+            return np.zeros(self.last_arrival_s.shape)
+        now = (self.step_count * self.config.dt_s)[:, None]
+        return np.clip((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
+
+    def state(self) -> np.ndarray:
+        """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.state`)."""
+        return build_state(self.config, self.state_layout, self.corridors, self.pos, self.heading, self.speed,
+                           self.phase, self.corridor, self.active, self.goal_clocks())
+
     def reference_points(self) -> np.ndarray:
         """``(M, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
         entrance = self.corridors[self.corridor, :2]
@@ -219,12 +234,27 @@ class Fleet:
         g = self._goal_idx
         return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], self._exits[self.corridor])
 
-    def observations(self, reference: np.ndarray | None = None, wait: np.ndarray | None = None) -> np.ndarray:
-        """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``)."""
+    def observations(self, reference: np.ndarray | None = None, wait: np.ndarray | None = None,
+                     envs: np.ndarray | None = None) -> np.ndarray:
+        """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``).
+
+        :param reference: ``(M, 2)`` :meth:`reference_points`, when the caller has them already.
+        :param wait: ``(M,)`` :meth:`metering_wait`, likewise.
+        :param envs: only these episodes: ``(len(envs) * n_agents, size)``, rows in the order of ``envs``
+            (aircraft see only their own episode, so a subset gives the same rows as the whole).
+        """
+        reference = self.reference_points() if reference is None else reference
+        wait = self.metering_wait() if wait is None else wait
+        target = self.targets()
+        if envs is None:
+            rows, episodes = slice(None), self.n_envs
+        else:
+            envs = np.asarray(envs, dtype=int)
+            rows = (envs[:, None] * self.n_agents + np.arange(self.n_agents)).reshape(-1)
+            episodes = envs.size
         state = FleetState(
-            pos=self.pos, heading=self.heading, speed=self.speed, active=self.active, corridor=self.corridor,
-            phase=self.phase, final_leg=self._final_leg, target=self.targets(),
-            reference=self.reference_points() if reference is None else reference,
-            metering_wait=self.metering_wait() if wait is None else wait, episodes=self.n_envs,
+            pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
+            corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
+            target=target[rows], reference=reference[rows], metering_wait=wait[rows], episodes=episodes,
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

@@ -27,22 +27,29 @@ class CorridorEnv(ParallelEnv):
     :param n_agents: number of aircraft, at least 1.
     :param config: environment configuration (defaults: the paper's values).
     :param seed: seed of the first :meth:`reset` when that is called without one.
-    :param render_mode: ``None`` or ``"rgb_array"``.
+    :param render_mode: ``None``, ``"rgb_array"`` or ``"human"`` (the same picture in a matplotlib window,
+        redrawn at each :meth:`render` and paced at ``render_fps``; needs a display and an interactive
+        matplotlib backend, else a one-line ``RuntimeError`` here).
     """
 
-    metadata = {"name": "corridorsb3_v0", "render_modes": ["rgb_array"], "render_fps": 5}
+    metadata = {"name": "corridorsb3_v0", "render_modes": ["rgb_array", "human"], "render_fps": 5}
 
     def __init__(self, scenario: Scenario, n_agents: int = 3, config: EnvConfig | None = None,
                  seed: int | None = None, render_mode: str | None = None) -> None:
         if not isinstance(n_agents, (int, np.integer)) or isinstance(n_agents, bool) or n_agents < 1:
             raise ValueError(f"n_agents must be an integer >= 1, got {n_agents!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if render_mode not in (None, "rgb_array", "human"):
+            raise ValueError(f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
         config = config if config is not None else EnvConfig()
         config.validate()
         self.scenario = scenario
         self.n_agents = int(n_agents)
         self.render_mode = render_mode
+        self._window = None
+        if render_mode == "human":
+            from .rendering import HumanWindow
+
+            self._window = HumanWindow(fps=self.metadata["render_fps"])  # fails fast on a headless machine
         self.fleet = Fleet(scenario, self.n_agents, config, n_envs=1)
         self.fleet.rngs[0] = np.random.default_rng(seed)
         self.layout = self.fleet.layout
@@ -58,6 +65,9 @@ class CorridorEnv(ParallelEnv):
         # One object per agent, returned on every call, as PettingZoo's API test requires.
         self._obs_spaces = {a: obs_space for a in self.possible_agents}
         self._act_spaces = {a: act_space for a in self.possible_agents}
+        self.state_layout = self.fleet.state_layout
+        #: The global state's space (:meth:`state`; layout in :mod:`corridorsb3.state`).
+        self.state_space = gymnasium.spaces.Box(-clip, clip, shape=(self.state_layout.size,), dtype=np.float32)
 
     # --- state, read from the engine ----------------------------------------------------------------------
     config = property(lambda self: self.fleet.config, lambda self, c: setattr(self.fleet, "config", c))
@@ -144,16 +154,26 @@ class CorridorEnv(ParallelEnv):
             raise ValueError(f"non-finite action for {bad}: {np.asarray(actions[bad]).tolist()}")
         return u
 
+    def state(self) -> np.ndarray:
+        """The global state ``(state_space.shape)``: every aircraft slot and the metering clocks, in the first
+        corridor's frame (see :mod:`corridorsb3.state`). For centralised critics; the policy never sees it."""
+        return self.fleet.state()[0]
+
     def render(self) -> np.ndarray | None:
-        if self.render_mode != "rgb_array":
+        if self.render_mode is None:
             return None
         from .rendering import render_rgb
 
-        return render_rgb(self.corridors, self.goals, self.pos, self.heading, self.active,
-                          separation_m=self.config.separation_m, time_s=self.time_s)
+        frame = render_rgb(self.corridors, self.goals, self.pos, self.heading, self.active,
+                           separation_m=self.config.separation_m, time_s=self.time_s)
+        if self.render_mode == "human":
+            self._window.show(frame)
+            return None
+        return frame
 
     def close(self) -> None:
-        pass
+        if self._window is not None:
+            self._window.close()
 
     # --- derived quantities --------------------------------------------------------------------------------
     def metering_wait(self) -> np.ndarray:

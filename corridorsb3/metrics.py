@@ -5,14 +5,19 @@ positions and route with the same gate rule as the env (entry and exit count onl
 
 Definitions (README, *Metrics*):
 
-- traversal samples of aircraft i: the steps where i is active and its current corridor's along-axis
-  coordinate s is in [0, L];
+- traversal samples of aircraft i: the steps where i is active, has a current corridor (it has not yet left
+  the last corridor of its route: phase 3 has none) and that corridor's along-axis coordinate s is in [0, L];
 - C%: per aircraft, in-bounds (|lateral| <= w/2) traversal samples over traversal samples; mean over aircraft
   (that have any) and episodes;
 - S%: share of all aircraft that arrive within the episode having entered and exited every corridor of their
   route through its gates;
 - T: per episode, the time of the last arrival, or the episode length if some aircraft does not arrive; mean;
-- delta d: for every pair of active aircraft at every step closer than d_s, d_s - d; mean and std pooled;
+- delta d, pooled: for every pair of active aircraft at every step closer than d_s, d_s - d; mean and std
+  over all such pair-steps of all episodes;
+- delta d, per episode (the form of the authors' evaluation code): V_e is the set of (pair, step) of episode e
+  in which both aircraft are active, closer than d_s, and at least one of them is in a traversal sample;
+  dd_e = mean of d_s - d over V_e, or 0 when V_e is empty; median, mean and std over the episodes, and the
+  share of episodes with V_e empty (clean episodes);
 - I%: per aircraft, traversal samples in which another active aircraft is closer than d_s, over traversal
   samples; mean over aircraft and episodes;
 - M%: share of consecutive arrivals at one goal spaced at least the metering interval apart.
@@ -39,6 +44,10 @@ class Metrics:
     delta_d_mean_m: float
     delta_d_std_m: float
     delta_d_count: int
+    delta_d_episode_median_m: float
+    delta_d_episode_mean_m: float
+    delta_d_episode_std_m: float
+    clean_episodes_pct: float
     intervention_pct: float
     metering_pct: float
     min_separation_m: float
@@ -55,8 +64,9 @@ def _frame(rows: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
-    """Current corridor ``(E, T+1, N)`` at every sample, and ``(E, N)`` whether the whole route was flown
-    through its gates (every corridor entered through its entrance and left through its exit, in order)."""
+    """Current corridor ``(E, T+1, N)`` at every sample, ``-1`` from the exit of the route's last corridor on
+    (phase 3 has no current corridor), and ``(E, N)`` whether the whole route was flown through its gates
+    (every corridor entered through its entrance and left through its exit, in order)."""
     e, t1, n = tr.active.shape
     m = e * n
     pos = tr.pos.transpose(1, 0, 2, 3).reshape(t1, m, 2)
@@ -85,7 +95,7 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
         advance = exited & (leg < n_legs)
         cur[advance] = route[advance, leg[advance]]
         inside[advance] = False
-        current[t] = cur
+        current[t] = np.where(finished, -1, cur)
     return current.reshape(t1, e, n).transpose(1, 0, 2), finished.reshape(e, n)
 
 
@@ -126,10 +136,12 @@ def compute_metrics(tr: Trajectories) -> Metrics:
     completion = float(np.mean(last))
 
     iu = np.triu_indices(n, k=1)
-    pair_d = dist[:, :, iu[0], iu[1]]
-    viol = pair_d[pair_d < tr.sep_min_m]
-    dd = tr.sep_min_m - viol
+    pair_d = dist[:, :, iu[0], iu[1]]                                           # (E, T+1, P)
+    violating = pair_d < tr.sep_min_m
+    dd = tr.sep_min_m - pair_d[violating]
     finite = pair_d[np.isfinite(pair_d)]
+    in_corridor = violating & (traversal[:, :, iu[0]] | traversal[:, :, iu[1]])  # V_e, episode by episode
+    per_episode = episode_delta_d(pair_d, in_corridor, tr.sep_min_m)
     return Metrics(
         conformance_pct=conformance,
         success_pct=success,
@@ -138,10 +150,22 @@ def compute_metrics(tr: Trajectories) -> Metrics:
         delta_d_mean_m=float(dd.mean()) if dd.size else 0.0,
         delta_d_std_m=float(dd.std()) if dd.size else 0.0,
         delta_d_count=int(dd.size),
+        delta_d_episode_median_m=float(np.median(per_episode)),
+        delta_d_episode_mean_m=float(per_episode.mean()),
+        delta_d_episode_std_m=float(per_episode.std()),
+        clean_episodes_pct=float(100.0 * np.mean(~in_corridor.any(axis=(1, 2)))),
         intervention_pct=intervention,
         metering_pct=metering_conformance(tr),
         min_separation_m=float(finite.min()) if finite.size else float("nan"),
     )
+
+
+def episode_delta_d(pair_d: np.ndarray, counted: np.ndarray, sep_min_m: float) -> np.ndarray:
+    """``(E,)`` per-episode shortfall: the mean of ``sep_min_m - d`` over the pair-steps ``counted``
+    ``(E, T+1, P)`` of each episode, 0 for an episode without any."""
+    shortfall = np.where(counted, sep_min_m - np.where(counted, pair_d, sep_min_m), 0.0)
+    k = counted.sum(axis=(1, 2))
+    return np.where(k > 0, shortfall.sum(axis=(1, 2)) / np.maximum(k, 1), 0.0)
 
 
 def free_flight_time(tr: Trajectories) -> float:

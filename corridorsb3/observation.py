@@ -206,22 +206,27 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     b = state.episodes
     n = state.pos.shape[0] // b
     g = goals.shape[0]
-    inv_scale = 1.0 / oc.position_scale_m
-    pos = state.pos.reshape(b, n, 2)
-    hdg = state.heading.reshape(b, n)
-    ch, sh = np.cos(hdg)[..., None], np.sin(hdg)[..., None]              # (B, N, 1)
-    ex = np.concatenate([pos[..., 0], np.broadcast_to(goals[:, 0], (b, g))], axis=1)    # (B, E)
-    ey = np.concatenate([pos[..., 1], np.broadcast_to(goals[:, 1], (b, g))], axis=1)
-    dx = ex[:, None, :] - pos[..., 0:1]                                # (B, N, E)
-    dy = ey[:, None, :] - pos[..., 1:2]
-    dist = np.hypot(dx, dy)
-    live = np.concatenate([state.active.reshape(b, n), np.ones((b, g), dtype=bool)], axis=1)
-    dist = np.where(live[:, None, :], dist, np.inf)
-    dist[:, np.arange(n), np.arange(n)] = np.inf                       # not oneself
-    # From here on rows are flat (M = B * N) and per-episode entity arrays are gathered by flat index.
     m, e = b * n, n + g
-    dist, dx, dy = dist.reshape(m, e), dx.reshape(m, e), dy.reshape(m, e)
-    ch, sh = ch.reshape(m, 1), sh.reshape(m, 1)
+    inv_scale = 1.0 / oc.position_scale_m
+    hdg = state.heading
+    ch, sh = np.cos(hdg)[:, None], np.sin(hdg)[:, None]                # (M, 1)
+    # Per-episode entity table (B, E, 5): x, y, vx, vy of the aircraft then the goals, and each one's target.
+    ent = np.empty((b, e, 6))
+    ent[:, :n, 0:2] = state.pos.reshape(b, n, 2)
+    ent[:, n:, 0:2] = goals
+    ent[:, :n, 2] = (state.speed * ch[:, 0]).reshape(b, n)
+    ent[:, :n, 3] = (state.speed * sh[:, 0]).reshape(b, n)
+    ent[:, n:, 2:4] = 0.0
+    ent[:, :n, 4:6] = state.target.reshape(b, n, 2)
+    ent[:, n:, 4:6] = goals
+    pos = state.pos.reshape(b, n, 1, 2)
+    dx = (ent[:, None, :, 0] - pos[..., 0]).reshape(m, e)              # (M, E)
+    dy = (ent[:, None, :, 1] - pos[..., 1]).reshape(m, e)
+    dist = np.hypot(dx, dy)
+    live = np.ones((b, 1, e), dtype=bool)
+    live[:, 0, :n] = state.active.reshape(b, n)
+    dead = ~live | np.eye(n, e, dtype=bool)                            # inactive, or oneself
+    dist[np.broadcast_to(dead, (b, n, e)).reshape(m, e)] = np.inf
     rows = np.arange(m)[:, None]
     base = (np.arange(m) // n * e)[:, None]                            # first entity of each row's episode
 
@@ -241,26 +246,20 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
     valid = np.isfinite(dist_s[rows, order])
     px, py = _body(dx[rows, order], dy[rows, order], ch, sh)
-    vx, vy = state.speed * ch[:, 0], state.speed * sh[:, 0]
-    flat = base + order
-    zeros = np.zeros((b, g))
-    evx = np.concatenate([vx.reshape(b, n), zeros], axis=1).reshape(-1)[flat] - vx[:, None]
-    evy = np.concatenate([vy.reshape(b, n), zeros], axis=1).reshape(-1)[flat] - vy[:, None]
-    qx, qy = _body(evx, evy, ch, sh)
-    tgt = state.target.reshape(b, n, 2)
-    etx = np.concatenate([tgt[..., 0], np.broadcast_to(goals[:, 0], (b, g))], axis=1).reshape(-1)
-    ety = np.concatenate([tgt[..., 1], np.broadcast_to(goals[:, 1], (b, g))], axis=1).reshape(-1)
-    tbx, tby = _body(etx[flat] - state.pos[:, 0:1], ety[flat] - state.pos[:, 1:2], ch, sh)
+    sel = ent.reshape(b * e, 6)[base + order]                          # (M, kk, 6)
+    vx, vy = state.speed[:, None] * ch, state.speed[:, None] * sh
+    qx, qy = _body(sel[..., 2] - vx, sel[..., 3] - vy, ch, sh)
+    tbx, tby = _body(sel[..., 4] - state.pos[:, 0:1], sel[..., 5] - state.pos[:, 1:2], ch, sh)
     is_goal = order >= n
     ns = NODE_SLICES
-    r0, v0, g0, t0 = ns["rel_pos"].start, ns["rel_vel"].start, ns["rel_goal"].start, ns["entity_type"].start
+    parts = {ns["rel_pos"].start: px * inv_scale, ns["rel_pos"].start + 1: py * inv_scale,
+             ns["rel_vel"].start: qx / ac.v_max_mps, ns["rel_vel"].start + 1: qy / ac.v_max_mps,
+             ns["rel_goal"].start: tbx * inv_scale, ns["rel_goal"].start + 1: tby * inv_scale,
+             ns["entity_type"].start + AGENT: ~is_goal, ns["entity_type"].start + GOAL: is_goal}
+    near_nodes = np.stack([parts[j] for j in range(NODE_DIM)], axis=-1)
+    near_nodes *= valid[..., None]
     nodes = np.zeros((m, k, NODE_DIM))
-    nodes[:, :kk, r0], nodes[:, :kk, r0 + 1] = px * inv_scale, py * inv_scale
-    nodes[:, :kk, v0], nodes[:, :kk, v0 + 1] = qx / ac.v_max_mps, qy / ac.v_max_mps
-    nodes[:, :kk, g0], nodes[:, :kk, g0 + 1] = tbx * inv_scale, tby * inv_scale
-    nodes[:, :kk, t0 + AGENT] = ~is_goal
-    nodes[:, :kk, t0 + GOAL] = is_goal
-    nodes[:, :kk] *= valid[..., None]
+    nodes[:, :kk] = near_nodes
     mask = np.zeros((m, k))
     mask[:, :kk] = valid
     return nodes, mask, nb.reshape(m, 4), present

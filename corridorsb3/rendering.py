@@ -1,4 +1,5 @@
-"""Drawing of the airspace with matplotlib's Agg backend (no display needed). Displays are in km."""
+"""Drawing of the airspace with matplotlib's Agg backend (no display needed), and a window for
+``render_mode="human"``. Displays are in km."""
 
 from __future__ import annotations
 
@@ -74,3 +75,62 @@ def render_rgb(corridors: np.ndarray, goals: np.ndarray, pos: np.ndarray, headin
     ax.set_title(f"t = {time_s:.0f} s")
     fig.canvas.draw()
     return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+def _non_interactive_backends() -> set[str]:
+    try:
+        from matplotlib.backends import BackendFilter, backend_registry
+
+        return set(backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE))
+    except ImportError:  # matplotlib < 3.9
+        from matplotlib import rcsetup
+
+        return {b.lower() for b in rcsetup.non_interactive_bk}
+
+
+class HumanWindow:
+    """A matplotlib window that shows :func:`render_rgb` frames, at most ``fps`` per second.
+
+    :raises RuntimeError: (one line) on a machine without a display, or when matplotlib's backend is not an
+        interactive one: there is no window to open, and waiting for one would hang.
+    """
+
+    def __init__(self, fps: float) -> None:
+        import os
+        import sys
+
+        if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise RuntimeError("render_mode='human' needs a display, and DISPLAY is not set on this machine; "
+                               "use render_mode='rgb_array' (or `corridorsb3 plot`) here")
+        import matplotlib.pyplot as plt
+
+        backend = str(plt.get_backend()).lower()
+        if backend in _non_interactive_backends() or "inline" in backend:
+            raise RuntimeError(f"render_mode='human' needs an interactive matplotlib backend, and the backend is "
+                               f"{backend!r}; set MPLBACKEND (e.g. TkAgg) or use render_mode='rgb_array'")
+        self._plt = plt
+        self.period_s = 1.0 / float(fps)
+        self._fig = self._image = None
+        self._last = None
+
+    def show(self, frame: np.ndarray) -> None:
+        import time
+
+        plt = self._plt
+        if self._fig is None or not plt.fignum_exists(self._fig.number):  # first frame, or closed by the user
+            self._fig, ax = plt.subplots(figsize=(6, 6))
+            ax.set_axis_off()
+            self._image = ax.imshow(frame)
+            self._fig.tight_layout()
+            plt.show(block=False)
+        else:
+            self._image.set_data(frame)
+        self._fig.canvas.draw_idle()
+        wait = self.period_s if self._last is None else self.period_s - (time.perf_counter() - self._last)
+        plt.pause(max(wait, 1e-3))  # also runs the window's event loop
+        self._last = time.perf_counter()
+
+    def close(self) -> None:
+        if self._fig is not None:
+            self._plt.close(self._fig)
+            self._fig = self._image = None

@@ -31,7 +31,7 @@ from .modelio import ModelFileError, policy_kwargs, read_meta, save_model
 HYPERPARAM_KEYS = {
     "n_agents", "n_envs", "total_timesteps", "policy", "policy_kwargs", "learning_rate", "n_steps", "batch_size",
     "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "eval_freq",
-    "eval_episodes", "checkpoint_minutes", "torch_threads", "env", "scenario_params",
+    "eval_episodes", "checkpoint_minutes", "torch_threads", "env", "scenario_params", "vec",
 }
 
 
@@ -43,7 +43,7 @@ def _deep_merge(base: dict, extra: dict) -> dict:
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
-STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef")
+STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec")
 
 
 def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
@@ -159,7 +159,7 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     """
     from .env import make_env
     from .registry import load_class
-    from .vec import fleet_sizes, make_vec_env
+    from .vec import BACKENDS, fleet_sizes, make_vec_env
 
     load_class(scenario)  # unknown scenario: one-line error before anything else
     out = Path(out)
@@ -174,6 +174,9 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
                                  f"not {scenario!r}")
         # The resumed run's settings, except what may change between stages of a curriculum.
         hyper = _deep_merge(resume_meta["hyperparams"], {k: v for k, v in hyper.items() if k in STAGED_KEYS})
+    backend = hyper.get("vec", "batched")
+    if backend not in BACKENDS:
+        raise ValueError(f"vec must be one of {', '.join(BACKENDS)}, got {backend!r}")
     total = int(total_timesteps if total_timesteps is not None else
                 (resume_meta["total_timesteps"] if resume_meta else hyper["total_timesteps"]))
     if total <= 0:
@@ -206,7 +209,7 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     # A resumed stage draws new episodes: with the start's seed it would replay the run's first episodes.
     run_seed = seed if not resume_meta else int(np.random.SeedSequence([seed, done_before]).generate_state(1)[0]
                                                  % 2**31)
-    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=run_seed, **env_kwargs)
+    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=run_seed, backend=backend, **env_kwargs)
     meta = {
         "format": 1, "scenario": scenario, "n_agents": n_agents, "obs_layout": layout.to_dict(),
         "obs_clip": float(probe.config.observation.clip),

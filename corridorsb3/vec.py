@@ -1,6 +1,10 @@
 """The training vector: every aircraft of every env copy is one sub-env of one shared policy.
 
-Built as ``pettingzoo_env_to_vec_env_v1`` -> ``concat_vec_envs_v1(base_class="stable_baselines3")`` ->
+:func:`make_vec_env` builds it on one of two backends with the same transitions:
+
+- ``"batched"`` (default): :class:`corridorsb3.fleet_vec.FleetVecEnv`, an SB3 ``VecEnv`` written directly on
+  the batched engine; one ``Fleet.step`` per vector step.
+- ``"supersuit"``: the reference path, and the way to train on any other PettingZoo ``ParallelEnv``. Built as ``pettingzoo_env_to_vec_env_v1`` -> ``concat_vec_envs_v1(base_class="stable_baselines3")`` ->
 ``VecMonitor``, with the fixes that today's releases need (``../shared/notes/stack-pitfalls.md``):
 
 - :class:`FrozenAgentsAdapter` keeps finished aircraft in the vector as frozen sub-envs (zero reward, an
@@ -26,11 +30,11 @@ from supersuit.vector.multiproc_vec import ProcConcatVec, decompress_info, numpy
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
 from supersuit.vector.vector_constructors import vec_env_args
 
-from .env import CorridorEnv, make_env
+from .env import CorridorEnv, make_env, resolve
+from .fleet_vec import SEED_STRIDE, FleetVecEnv
 
-#: Copies of one vector are seeded ``seed * SEED_STRIDE + copy index``, so vectors of different seeds never
-#: share a copy's episodes (for fewer than SEED_STRIDE copies).
-SEED_STRIDE = 100_003
+#: The vector backends of :func:`make_vec_env`.
+BACKENDS = ("batched", "supersuit")
 
 
 class FrozenAgentsAdapter(ParallelEnv):
@@ -156,7 +160,7 @@ def fleet_sizes(n_agents: int | Sequence[int], n_envs: int) -> list[int]:
 
 
 def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, seed: int | None = 0,
-                 num_cpus: int = 1, monitor: bool = True, **env_kwargs: Any):
+                 num_cpus: int = 1, monitor: bool = True, backend: str = "batched", **env_kwargs: Any):
     """A stable-baselines3 VecEnv of ``n_envs`` copies of ``make_env(scenario, n_agents, **env_kwargs)``.
 
     :param scenario: a registered scenario name or a :class:`Scenario` (picklable, for ``num_cpus > 1``).
@@ -165,13 +169,24 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
         densities (in one process only).
     :param n_envs: env copies.
     :param seed: copy ``k`` is seeded ``seed * SEED_STRIDE + k`` at the first reset (``None``: OS entropy).
-    :param num_cpus: processes that step the copies (0 or 1: in this process).
+    :param num_cpus: processes that step the copies (0 or 1: in this process); ``"supersuit"`` only.
     :param monitor: wrap in ``VecMonitor`` for episode statistics (per aircraft).
+    :param backend: ``"batched"`` (:class:`~corridorsb3.fleet_vec.FleetVecEnv`, default) or ``"supersuit"``
+        (PettingZoo env -> SuperSuit flattening); both give the same transitions for the same seed.
     :param env_kwargs: passed to :func:`corridorsb3.make_env` (``scenario_params`` and config overrides).
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown vector backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
     sizes = fleet_sizes(n_agents, n_envs)
+    if backend == "batched":
+        if num_cpus > 1:
+            raise ValueError("the batched backend steps every copy in one process: num_cpus must be 0 or 1 "
+                             "(num_cpus applies to backend='supersuit')")
+        scen, config = resolve(scenario, env_kwargs.pop("scenario_params", None), **env_kwargs)
+        vec = FleetVecEnv(scen, sizes, config, seed=seed)
+        return VecMonitor(vec) if monitor else vec
     markov = {n: ss.pettingzoo_env_to_vec_env_v1(FrozenAgentsAdapter(make_env(scenario, n_agents=n, **env_kwargs)))
               for n in sorted(set(sizes))}
     if len(markov) == 1:

@@ -4,7 +4,8 @@
 
 Validation episodes come from the training-evaluation seed stream (corridorsb3.evaluation.TRAINING_EVAL_STREAM),
 disjoint from the `corridorsb3 eval --seed S` stream. A candidate scores the number of the paper's Table 1 cells
-(C, S, T, Δd mean, I at 3, 5 and 10 aircraft) it meets; ties go to the larger S + C - I summed over the rows.
+(C, S, T, Δd, I at 3, 5 and 10 aircraft) it meets, by corridorsb3.paper.cells_met (Δd: the per-episode median);
+ties go to the larger S + C - I summed over the rows.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ def main() -> int:
     from corridorsb3.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
     from corridorsb3.metrics import compute_metrics
     from corridorsb3.modelio import ModelFileError, load_policy
+    from corridorsb3.paper import cells_met
 
     th.set_num_threads(1)
     paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
@@ -43,13 +45,11 @@ def main() -> int:
         for n in (3, 5, 10):
             m = compute_metrics(run_episodes(SB3Policy(policy), args.scenario, n, args.episodes, seed=0,
                                              env_kwargs=meta.get("env") or {}, stream=TRAINING_EVAL_STREAM))
-            p = paper[n]
-            ok = [m.conformance_pct >= p["C"], m.success_pct >= p["S"], m.completion_s <= p["T"],
-                  m.delta_d_mean_m <= p["dd_mean"], m.intervention_pct <= p["I"]]
-            met += sum(ok)
+            met += sum(cells_met(m.to_dict(), paper[n]).values())
             tie += m.success_pct + m.conformance_pct - m.intervention_pct
             cells.append(f"N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
-                         f"dd {m.delta_d_mean_m:.0f} I {m.intervention_pct:.1f}")
+                         f"dd {m.delta_d_episode_median_m:.0f} (pooled {m.delta_d_mean_m:.0f}) "
+                         f"I {m.intervention_pct:.1f}")
         print(f"{path}: {met}/15 cells, tie-break {tie:.1f}; " + "; ".join(cells))
         if best is None or (met, tie) > best[0]:
             best = ((met, tie), path)

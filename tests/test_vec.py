@@ -22,9 +22,9 @@ def _copy_rollouts(vec, steps, n_agents, seed=0):
     return np.array(out)
 
 
-@pytest.mark.parametrize("num_cpus", [1, 2])
-def test_every_copy_gets_its_own_episodes(num_cpus):
-    vec = make_vec_env("single", n_agents=3, n_envs=4, seed=0, num_cpus=num_cpus)
+@pytest.mark.parametrize("backend, num_cpus", [("supersuit", 1), ("supersuit", 2), ("batched", 1)])
+def test_every_copy_gets_its_own_episodes(backend, num_cpus):
+    vec = make_vec_env("single", n_agents=3, n_envs=4, seed=0, num_cpus=num_cpus, backend=backend)
     try:
         obs = _copy_rollouts(vec, 20, 3)
     finally:
@@ -36,26 +36,27 @@ def test_every_copy_gets_its_own_episodes(num_cpus):
 
 
 def test_processes_do_not_change_the_episodes():
-    one = make_vec_env("split", n_agents=2, n_envs=4, seed=5, num_cpus=1)
-    two = make_vec_env("split", n_agents=2, n_envs=4, seed=5, num_cpus=2)
+    one = make_vec_env("split", n_agents=2, n_envs=4, seed=5, num_cpus=1, backend="supersuit")
+    two = make_vec_env("split", n_agents=2, n_envs=4, seed=5, num_cpus=2, backend="supersuit")
     try:
         assert np.array_equal(_copy_rollouts(one, 10, 2), _copy_rollouts(two, 10, 2))
     finally:
         one.close(), two.close()
 
 
-def _placed_vec(n_far: int):
+def _placed_vec(n_far: int, backend: str = "batched"):
     """Aircraft 0 arrives within a few steps; ``n_far`` others fly away from the corridor and never arrive."""
     cor = vertical_corridor(100.0)
     pos = [[0.0, 110.0]] + [[3000.0 + 600 * k, 3000.0] for k in range(n_far)]
     heading = [-np.pi / 2] + [np.pi / 2] * n_far
     scen = Placed(corridors=(cor,), goals=(Goal(0.0, -300.0),), pos=np.array(pos), heading=np.array(heading),
                   speed=np.full(len(pos), 60.0))
-    return make_vec_env(scen, n_agents=len(pos), n_envs=1, seed=0, episode_s=20)
+    return make_vec_env(scen, n_agents=len(pos), n_envs=1, seed=0, episode_s=20, backend=backend)
 
 
-def test_finished_aircraft_are_frozen_and_time_limit_is_a_truncation():
-    vec = _placed_vec(1)
+@pytest.mark.parametrize("backend", ["supersuit", "batched"])
+def test_finished_aircraft_are_frozen_and_time_limit_is_a_truncation(backend):
+    vec = _placed_vec(1, backend)
     vec.reset()
     straight = np.tile([0.0, -1.0 / 3.0], (2, 1)).astype(np.float32)
     arrived_at = None
@@ -76,8 +77,9 @@ def test_finished_aircraft_are_frozen_and_time_limit_is_a_truncation():
     assert "episode" in infos[0] and "episode" in infos[1]  # VecMonitor statistics, per aircraft
 
 
-def test_all_arrived_is_a_termination():
-    vec = _placed_vec(0)
+@pytest.mark.parametrize("backend", ["supersuit", "batched"])
+def test_all_arrived_is_a_termination(backend):
+    vec = _placed_vec(0, backend)
     vec.reset()
     for t in range(20):
         _, _, dones, infos = vec.step(np.array([[0.0, -1.0 / 3.0]], np.float32))
@@ -99,32 +101,35 @@ class _Rollouts(BaseCallback):
         self.obs.append(self.model.rollout_buffer.actions.copy())
 
 
-def _ppo_rollouts(seed):
-    vec = make_vec_env("consecutive", n_agents=2, n_envs=2, seed=None)
+def _ppo_rollouts(seed, backend):
+    vec = make_vec_env("consecutive", n_agents=2, n_envs=2, seed=None, backend=backend)
     model = PPO("MlpPolicy", vec, n_steps=16, batch_size=32, n_epochs=1, seed=seed, device="cpu")
     cb = _Rollouts()
     model.learn(10 * 16 * 4, callback=cb)
     return cb.obs
 
 
-def test_ppo_seed_reproduces_the_first_ten_rollouts():
-    a, b, c = _ppo_rollouts(3), _ppo_rollouts(3), _ppo_rollouts(4)
+@pytest.mark.parametrize("backend", ["supersuit", "batched"])
+def test_ppo_seed_reproduces_the_first_ten_rollouts(backend):
+    a, b, c = _ppo_rollouts(3, backend), _ppo_rollouts(3, backend), _ppo_rollouts(4, backend)
     assert len(a) == 20
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not np.allclose(a[0], c[0])
 
 
-def test_own_seed_argument_reproduces():
-    a = _copy_rollouts(make_vec_env("single", 3, 2, seed=9), 5, 3)
-    b = _copy_rollouts(make_vec_env("single", 3, 2, seed=9), 5, 3)
-    c = _copy_rollouts(make_vec_env("single", 3, 2, seed=10), 5, 3)
+@pytest.mark.parametrize("backend", ["supersuit", "batched"])
+def test_own_seed_argument_reproduces(backend):
+    a = _copy_rollouts(make_vec_env("single", 3, 2, seed=9, backend=backend), 5, 3)
+    b = _copy_rollouts(make_vec_env("single", 3, 2, seed=9, backend=backend), 5, 3)
+    c = _copy_rollouts(make_vec_env("single", 3, 2, seed=10, backend=backend), 5, 3)
     assert np.array_equal(a, b) and not np.allclose(a, c)
 
 
-def test_mixed_fleet_sizes_share_one_vector():
+@pytest.mark.parametrize("backend", ["supersuit", "batched"])
+def test_mixed_fleet_sizes_share_one_vector(backend):
     from corridorsb3 import make_env
 
-    vec = make_vec_env("single", n_agents=[2, 4], n_envs=3, seed=7)
+    vec = make_vec_env("single", n_agents=[2, 4], n_envs=3, seed=7, backend=backend)
     try:
         assert vec.num_envs == 2 + 4 + 2
         obs = _copy_rollouts(vec, 5, None)
@@ -137,7 +142,7 @@ def test_mixed_fleet_sizes_share_one_vector():
         assert not np.allclose(obs[:, 0:2], obs[:, 6:8])  # same size, different copy: different episodes
     finally:
         vec.close()
-    again = make_vec_env("single", n_agents=[2, 4], n_envs=3, seed=7)
+    again = make_vec_env("single", n_agents=[2, 4], n_envs=3, seed=7, backend=backend)
     try:
         assert np.array_equal(obs, _copy_rollouts(again, 5, None))
     finally:
@@ -146,7 +151,11 @@ def test_mixed_fleet_sizes_share_one_vector():
 
 def test_mixed_fleet_bad_input():
     with pytest.raises(ValueError, match="one process"):
-        make_vec_env("single", n_agents=[2, 3], n_envs=2, num_cpus=2)
+        make_vec_env("single", n_agents=[2, 3], n_envs=2, num_cpus=2, backend="supersuit")
+    with pytest.raises(ValueError, match="one process"):
+        make_vec_env("single", n_agents=3, n_envs=2, num_cpus=2, backend="batched")
+    with pytest.raises(ValueError, match="unknown vector backend"):
+        make_vec_env("single", n_agents=3, n_envs=2, backend="gym")
     with pytest.raises(ValueError, match="at least as many env copies"):
         make_vec_env("single", n_agents=[2, 3, 4], n_envs=2)
     with pytest.raises(ValueError, match="positive"):

@@ -3,6 +3,7 @@
 # that decays linearly from X to 0 over training. Timestep counts are agent-steps (one aircraft, one step).
 n_agents: 3                # aircraft per episode
 n_envs: 8                  # env copies; the vector has n_envs * n_agents sub-envs
+vec: batched               # training vector: batched (FleetVecEnv on the engine) or supersuit (reference)
 total_timesteps: 4500000
 policy: graph              # graph (GraphAttentionExtractor) or mlp
 policy_kwargs:
