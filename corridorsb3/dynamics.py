@@ -45,7 +45,8 @@ def integrate(pos: np.ndarray, heading: np.ndarray, speed: np.ndarray, omega: np
     target = np.where(accel >= 0.0, v_hi, v_lo)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_sat = np.where(accel != 0.0, (target - speed) / accel, np.inf)
-    t_sat = np.clip(np.nan_to_num(t_sat, nan=0.0, posinf=dt_s), 0.0, dt_s)[:, None]
+    # Speeds lie within the limits, so t_sat >= 0 and only accel == 0 gives inf (never saturates: dt).
+    t_sat = np.minimum(np.maximum(t_sat, 0.0), dt_s)[:, None]
     # Both pieces in one quadrature: 4 nodes on [0, t_sat], 4 on [t_sat, dt]; v = v0 + a * min(t, t_sat).
     t = np.concatenate([t_sat * _GL_NODES, t_sat + (dt_s - t_sat) * _GL_NODES], axis=1)        # (N, 8)
     w = np.concatenate([t_sat * _GL_WEIGHTS, (dt_s - t_sat) * _GL_WEIGHTS], axis=1)

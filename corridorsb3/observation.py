@@ -7,6 +7,7 @@ the observation unchanged. Its size depends on ``K`` only, never on the number o
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -197,6 +198,14 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     return obs
 
 
+@functools.lru_cache(maxsize=64)
+def _eye(n: int, e: int) -> np.ndarray:
+    """``(n, e)``: True where entity ``j`` is aircraft ``i`` itself."""
+    out = np.eye(n, e, dtype=bool)
+    out.flags.writeable = False
+    return out
+
+
 def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
               state: FleetState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Graph nodes ``(M, K, F)``, mask ``(M, K)``, the two nearest aircraft ``(M, 4)`` and their presence
@@ -223,10 +232,9 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     dx = (ent[:, None, :, 0] - pos[..., 0]).reshape(m, e)              # (M, E)
     dy = (ent[:, None, :, 1] - pos[..., 1]).reshape(m, e)
     dist = np.hypot(dx, dy)
-    live = np.ones((b, 1, e), dtype=bool)
-    live[:, 0, :n] = state.active.reshape(b, n)
-    dead = ~live | np.eye(n, e, dtype=bool)                            # inactive, or oneself
-    dist[np.broadcast_to(dead, (b, n, e)).reshape(m, e)] = np.inf
+    dead = np.zeros((b, 1, e), dtype=bool)
+    dead[:, 0, :n] = ~state.active.reshape(b, n)
+    np.copyto(dist.reshape(b, n, e), np.inf, where=dead | _eye(n, e))  # inactive, or oneself
     rows = np.arange(m)[:, None]
     base = (np.arange(m) // n * e)[:, None]                            # first entity of each row's episode
 
@@ -245,21 +253,22 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     kk = min(k, e)
     order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
     valid = np.isfinite(dist_s[rows, order])
-    px, py = _body(dx[rows, order], dy[rows, order], ch, sh)
+    # Relative position, velocity and goal of each node, rotated into the body frame in one pass.
     sel = ent.reshape(b * e, 6)[base + order]                          # (M, kk, 6)
-    vx, vy = state.speed[:, None] * ch, state.speed[:, None] * sh
-    qx, qy = _body(sel[..., 2] - vx, sel[..., 3] - vy, ch, sh)
-    tbx, tby = _body(sel[..., 4] - state.pos[:, 0:1], sel[..., 5] - state.pos[:, 1:2], ch, sh)
-    is_goal = order >= n
+    wx = np.stack([dx[rows, order], sel[..., 2] - state.speed[:, None] * ch, sel[..., 4] - state.pos[:, 0:1]],
+                  axis=-1)                                             # (M, kk, 3)
+    wy = np.stack([dy[rows, order], sel[..., 3] - state.speed[:, None] * sh, sel[..., 5] - state.pos[:, 1:2]],
+                  axis=-1)
+    c3, s3 = ch[:, :, None], sh[:, :, None]
+    scale = np.array([inv_scale, 1.0 / ac.v_max_mps, inv_scale]) * valid[..., None]
     ns = NODE_SLICES
-    parts = {ns["rel_pos"].start: px * inv_scale, ns["rel_pos"].start + 1: py * inv_scale,
-             ns["rel_vel"].start: qx / ac.v_max_mps, ns["rel_vel"].start + 1: qy / ac.v_max_mps,
-             ns["rel_goal"].start: tbx * inv_scale, ns["rel_goal"].start + 1: tby * inv_scale,
-             ns["entity_type"].start + AGENT: ~is_goal, ns["entity_type"].start + GOAL: is_goal}
-    near_nodes = np.stack([parts[j] for j in range(NODE_DIM)], axis=-1)
-    near_nodes *= valid[..., None]
+    cols = [ns["rel_pos"].start, ns["rel_vel"].start, ns["rel_goal"].start]
+    is_goal = order >= n
     nodes = np.zeros((m, k, NODE_DIM))
-    nodes[:, :kk] = near_nodes
+    nodes[:, :kk, cols] = (c3 * wx + s3 * wy) * scale
+    nodes[:, :kk, [c + 1 for c in cols]] = (c3 * wy - s3 * wx) * scale
+    nodes[:, :kk, ns["entity_type"].start + AGENT] = ~is_goal & valid
+    nodes[:, :kk, ns["entity_type"].start + GOAL] = is_goal & valid
     mask = np.zeros((m, k))
     mask[:, :kk] = valid
     return nodes, mask, nb.reshape(m, 4), present

@@ -231,3 +231,29 @@ def test_wall_time_limit_stops_and_saves(tmp_path):
               total_timesteps=20_000_000, progress=False, log=lambda m: None, max_wall_s=2.0)
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--max-minutes", "0", cwd=tmp_path))
     assert "--max-minutes" in line and "must be" in line
+
+
+def test_vector_backend_is_chosen_by_the_config(tmp_path, monkeypatch):
+    import corridorsb3.vec as vec
+    from corridorsb3.fleet_vec import FleetVecEnv
+
+    built = []
+    real = vec.make_vec_env
+
+    def recording(*args, **kwargs):
+        v = real(*args, **kwargs)
+        built.append((kwargs["backend"], type(v.venv)))
+        return v
+
+    monkeypatch.setattr(vec, "make_vec_env", recording)
+    train("single", _hyper("single"), out=tmp_path / "a.zip", seed=0, total_timesteps=600, progress=False,
+          log=lambda m: None)
+    train("single", _hyper("single", vec="supersuit"), out=tmp_path / "b.zip", seed=0, total_timesteps=600,
+          progress=False, log=lambda m: None)
+    assert built[0] == ("batched", FleetVecEnv)                      # the packaged default
+    assert built[1][0] == "supersuit" and built[1][1] is not FleetVecEnv
+    assert read_meta(tmp_path / "b.zip")["hyperparams"]["vec"] == "supersuit"
+    with pytest.raises(ValueError, match="vec must be one of"):
+        train("single", _hyper("single", vec="ray"), out=tmp_path / "c.zip", total_timesteps=600,
+              progress=False, log=lambda m: None)
+    assert not (tmp_path / "c.zip").exists()
