@@ -1,7 +1,7 @@
 """PPO training throughput on both vector backends, with the graph-attention policy (and optionally MlpPolicy).
 
     python benchmarks/train_speed.py [--timesteps 49152] [--threads 1] [--policies graph] \
-        [--vectors 8x256 64x32] [--backends supersuit batched]
+        [--vectors 8x256 64x32] [--backends supersuit batched null] [--n-epochs 8] [--batch-sizes 1536]
 
 Agent-steps/s = PPO timesteps (one aircraft, one step) per second of ``model.learn`` wall time, rollouts and
 updates included, with the packaged ``consecutive`` hyperparameters (3 aircraft per copy, batch 1536, 8 epochs)
@@ -59,7 +59,8 @@ class NullVec:
         return _Null()
 
 
-def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int, n_steps: int) -> dict:
+def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int, n_steps: int,
+            n_epochs: int | None = None, batch_size: int | None = None) -> dict:
     import torch as th
     from stable_baselines3 import PPO
 
@@ -74,8 +75,10 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     if backend == "null":
         vec = NullVec(vec)
     meta = {"policy": policy, "policy_kwargs": h["policy_kwargs"], "obs_layout": {"max_nodes": 8}}
+    n_epochs = int(n_epochs or h["n_epochs"])
+    batch_size = int(batch_size or h["batch_size"])
     model = PPO("MlpPolicy", vec, policy_kwargs=policy_kwargs(meta), n_steps=n_steps,
-                batch_size=h["batch_size"], n_epochs=h["n_epochs"], learning_rate=schedule(h["learning_rate"]),
+                batch_size=batch_size, n_epochs=n_epochs, learning_rate=schedule(h["learning_rate"]),
                 seed=0, device="cpu")
     params = sum(p.numel() for p in model.policy.parameters())
     start = time.perf_counter()
@@ -83,7 +86,7 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     wall = time.perf_counter() - start
     vec.close()
     return {"policy": policy, "backend": backend, "copies": n_envs, "aircraft": h["n_agents"], "n_steps": n_steps,
-            "torch_threads": threads, "parameters": params, "timesteps": model.num_timesteps,
+            "n_epochs": n_epochs, "batch_size": batch_size, "torch_threads": threads, "parameters": params, "timesteps": model.num_timesteps,
             "wall_s": round(wall, 2), "agent_steps_per_s": round(model.num_timesteps / wall)}
 
 
@@ -95,6 +98,8 @@ def main() -> int:
     parser.add_argument("--backends", nargs="+", choices=["supersuit", "batched", "null"],
                         default=["supersuit", "batched", "null"])
     parser.add_argument("--vectors", nargs="+", default=["8x256", "64x32"], help="COPIESxN_STEPS")
+    parser.add_argument("--n-epochs", type=int, nargs="+", default=[None], help="default: the YAML's")
+    parser.add_argument("--batch-sizes", type=int, nargs="+", default=[None], help="default: the YAML's")
     parser.add_argument("--name", default="train_speed", help="results/NAME.json")
     args = parser.parse_args()
     rows = []
@@ -103,8 +108,11 @@ def main() -> int:
         for threads in args.threads:
             for policy in args.policies:
                 for backend in args.backends:
-                    rows.append(measure(policy, threads, args.timesteps, backend, n_envs, n_steps))
-                    print(rows[-1], flush=True)
+                    for epochs in args.n_epochs:
+                        for batch in args.batch_sizes:
+                            rows.append(measure(policy, threads, args.timesteps, backend, n_envs, n_steps,
+                                                epochs, batch))
+                            print(rows[-1], flush=True)
     import corridorsb3
 
     write(args.name, {"rows": rows, "corridorsb3_path": corridorsb3.__file__})

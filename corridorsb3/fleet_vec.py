@@ -128,6 +128,17 @@ class FleetVecEnv(VecEnv):
             dones[g.rows[ended_rows]] = True
         return obs, rewards, dones, infos
 
+    def state(self) -> np.ndarray:
+        """``(num_envs, state_size)``: for each sub-env, the global state of its episode (the same row for all
+        aircraft of a copy; :mod:`corridorsb3.state`), e.g. for a centralised critic. Single fleet size only:
+        the state's size depends on the number of aircraft."""
+        if len(self.groups) > 1:
+            raise ValueError("state() needs one fleet size: a mixed vector's episodes have states of different sizes")
+        g = self.groups[0]
+        out = np.empty((self.num_envs, g.fleet.state_layout.size), dtype=np.float32)
+        out[g.rows] = np.repeat(g.fleet.state(), g.fleet.n_agents, axis=0)
+        return out
+
     def close(self) -> None:
         pass
 

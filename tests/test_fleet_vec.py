@@ -85,3 +85,19 @@ def test_seed_method_and_infos():
     assert vec.get_attr("render_mode") == [None] * 6 and vec.env_is_wrapped(object) == [False] * 6
     with pytest.raises(AttributeError, match="batched engine"):
         vec.env_method("render")
+
+
+def test_vector_state_is_each_copys_episode_state():
+    from corridorsb3 import make_env
+
+    vec = make_vec_env("consecutive", 3, 2, seed=6, monitor=False)
+    vec.reset()
+    st = vec.state()
+    assert st.shape == (6, make_env("consecutive", n_agents=3).state_space.shape[0])
+    for k in range(2):
+        env = make_env("consecutive", n_agents=3)
+        env.reset(seed=6 * 100_003 + k)
+        for i in range(3):
+            np.testing.assert_array_equal(st[3 * k + i], env.state())
+    with pytest.raises(ValueError, match="one fleet size"):
+        make_vec_env("single", [2, 3], 2, monitor=False).state()
