@@ -126,7 +126,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def _policy_and_scenario(args: argparse.Namespace):
-    """The policy to fly (a shipped model, safely loaded, or the scripted baseline) and its env settings."""
+    """The policy to fly (a shipped model, safely loaded, or the scripted baseline), its scenario, its env
+    settings (the model's env overrides and, on its own scenario, its scenario parameters) and a label."""
     from .env import make_env
     from .registry import load_class
 
@@ -145,17 +146,36 @@ def _policy_and_scenario(args: argparse.Namespace):
     meta = read_meta(args.model)  # checks the file before torch is imported
     scenario = args.scenario or meta["scenario"]
     load_class(scenario)
+    env_kwargs = dict(meta.get("env") or {})
+    params = meta.get("scenario_params") or {}
+    if params and scenario == meta["scenario"]:
+        env_kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
+    elif params:
+        print(f"note: the model's scenario_params {params} belong to {meta['scenario']!r}, not applied to "
+              f"{scenario!r}", file=sys.stderr)
+    make_env(scenario, **env_kwargs)  # a model's env or scenario parameters this package refuses: one line
     policy, meta = load_policy(args.model)
-    return SB3Policy(policy), scenario, dict(meta.get("env") or {}), str(args.model)
+    return SB3Policy(policy), scenario, env_kwargs, str(args.model)
+
+
+def _check_sizes(scenario: str, sizes: Sequence[int], env_kwargs: dict) -> None:
+    """Every requested fleet size can be flown (bounds, spawn area) before any episode runs."""
+    from .env import make_fleet
+
+    for n in sizes:
+        fleet = make_fleet(scenario, n_agents=n, n_envs=1, **env_kwargs)
+        try:
+            fleet.reset([0], [0])
+        except ValueError as exc:
+            raise UsageError(f"--agents {n}: {exc}") from None
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
     import json
-    import os
     from pathlib import Path
 
     from . import __version__
-    from .fileio import atomic_path
+    from .fileio import atomic_paths
     from .training import check_writable_dir
 
     for flag, path in (("--json", args.json), ("--csv", args.csv)):
@@ -168,6 +188,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         # An existing folder must be writable; a new one needs a writable parent.
         check_writable_dir(tdir / "probe" if tdir.is_dir() else tdir, "trajectories")
     policy, scenario, env_kwargs, label = _policy_and_scenario(args)
+    _check_sizes(scenario, args.agents, env_kwargs)
 
     import torch as th
     from tqdm.auto import tqdm
@@ -176,34 +197,45 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from .metrics import compute_metrics
 
     th.set_num_threads(1)
-    rows = []
+    rows, trajectories = [], []
     bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {scenario}",
                disable=args.no_progress)
     for n in args.agents:
         start = bar.n
         tr = run_episodes(policy, scenario, n, args.episodes, seed=args.seed, env_kwargs=env_kwargs,
                           on_batch=lambda k, s=start: bar.update(s + k - bar.n))
-        if args.trajectories:
-            os.makedirs(args.trajectories, exist_ok=True)
-            tr.save_npz(Path(args.trajectories) / f"{scenario}_{n}.npz")
+        trajectories.append(tr)
         m = compute_metrics(tr)
         rows.append({"scenario": scenario, "agents": n, "episodes": args.episodes, "seed": args.seed,
                      **m.to_dict()})
     bar.close()
-    print(format_table(rows, label))
-    doc = {"rows": rows, "model": label, "package_version": __version__}
+    params = env_kwargs.get("scenario_params")
+    print(format_table(rows, label + (f" (scenario_params {params})" if params else "")))
+    # Every output of the run is written together, or none is.
+    outputs = []
     if args.json:
-        with atomic_path(args.json, suffix=".json") as tmp:
-            tmp.write_text(json.dumps(doc, indent=2) + "\n")
+        doc = {"rows": rows, "model": label, "package_version": __version__}
+        outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(doc, indent=2) + "\n")))
     if args.csv:
-        import csv
-
-        with atomic_path(args.csv, suffix=".csv") as tmp:
-            with open(tmp, "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-                w.writeheader()
-                w.writerows(rows)
+        outputs.append((Path(args.csv), lambda p: _write_csv(p, rows)))
+    if args.trajectories:
+        Path(args.trajectories).mkdir(parents=True, exist_ok=True)
+        for n, tr in zip(args.agents, trajectories):
+            outputs.append((Path(args.trajectories) / f"{scenario}_{n}.npz", tr.write_npz))
+    if outputs:
+        with atomic_paths([p for p, _ in outputs]) as tmps:
+            for (_, write), tmp in zip(outputs, tmps):
+                write(tmp)
     return 0
+
+
+def _write_csv(path, rows: list[dict]) -> None:
+    import csv
+
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
 
 
 def _fmt(v, spec: str) -> str:
@@ -242,6 +274,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
             raise UsageError(f"--gif must be a .gif file, got {args.gif}")
         check_writable_dir(Path(args.gif), "animation")
     policy, scenario, env_kwargs, label = _policy_and_scenario(args)
+    _check_sizes(scenario, [args.agents], env_kwargs)
     from .evaluation import run_episodes
     from .plotting import animate_episode, plot_episode
 

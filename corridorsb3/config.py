@@ -7,8 +7,25 @@ The defaults are the paper's values (Sec. IV.A), in SI units. A user overrides a
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
+
+#: Bounds on what any config (a user's, a YAML's or a model zip's) may ask for; far above any real use.
+MAX_EPISODE_S = 3600.0
+MIN_DT_S, MAX_DT_S = 0.05, 10.0
+MAX_NODES = 256
+MAX_AGENTS = 100
+
+
+def check_finite(obj: Any) -> None:
+    """Every numeric field of dataclass ``obj`` is a finite number; raises ``ValueError`` naming the field."""
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        if not math.isfinite(v):
+            raise ValueError(f"{type(obj).__name__}.{f.name} must be a finite number, got {v!r}")
 
 KT_TO_MPS = 1852.0 / 3600.0
 KMH_TO_MPS = 1000.0 / 3600.0
@@ -32,8 +49,9 @@ class AircraftConfig:
     omega_max_radps: float = 0.075
 
     def validate(self) -> None:
-        if not 0.0 < self.v_min_mps < self.v_max_mps:
-            raise ValueError("aircraft speeds need 0 < v_min_mps < v_max_mps")
+        check_finite(self)
+        if not 0.0 < self.v_min_mps < self.v_max_mps <= 1000.0:
+            raise ValueError("aircraft speeds need 0 < v_min_mps < v_max_mps <= 1000")
         if not self.a_min_mps2 < 0.0 < self.a_max_mps2:
             raise ValueError("aircraft accelerations need a_min_mps2 < 0 < a_max_mps2")
         if self.omega_max_radps <= 0.0:
@@ -64,8 +82,10 @@ class ObservationConfig:
     clip: float = 10.0
 
     def validate(self) -> None:
-        if self.max_nodes < 1:
-            raise ValueError("max_nodes must be at least 1")
+        check_finite(self)
+        if isinstance(self.max_nodes, bool) or not isinstance(self.max_nodes, int) or \
+                not 1 <= self.max_nodes <= MAX_NODES:
+            raise ValueError(f"max_nodes must be an integer in 1..{MAX_NODES}, got {self.max_nodes!r}")
         if self.sensing_radius_m <= 0 or self.position_scale_m <= 0 or self.clip <= 0:
             raise ValueError("sensing_radius_m, position_scale_m and clip must be positive")
         if self.heading_frame not in ("corridor", "global"):
@@ -109,6 +129,13 @@ class RewardConfig:
     goal: float = 10.0
     clip: float = 20.0
 
+    def validate(self) -> None:
+        check_finite(self)
+        if self.clip <= 0:
+            raise ValueError("RewardConfig.clip must be > 0")
+        if self.separation_margin_m < 0 or self.alignment_radius_m < 0:
+            raise ValueError("RewardConfig.separation_margin_m and alignment_radius_m must be >= 0")
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -141,38 +168,51 @@ class EnvConfig:
         return 60.0 / self.metering_per_min if self.metering_per_min > 0 else 0.0
 
     def validate(self) -> None:
-        if self.dt_s <= 0 or self.episode_s < self.dt_s:
-            raise ValueError("need dt_s > 0 and episode_s >= dt_s")
+        check_finite(self)
+        if not MIN_DT_S <= self.dt_s <= MAX_DT_S:
+            raise ValueError(f"dt_s must be in [{MIN_DT_S:g}, {MAX_DT_S:g}] s, got {self.dt_s!r}")
+        if not self.dt_s <= self.episode_s <= MAX_EPISODE_S:
+            raise ValueError(f"episode_s must be in [dt_s, {MAX_EPISODE_S:g}] s, got {self.episode_s!r}")
         if self.separation_m <= 0 or self.goal_radius_m <= 0:
             raise ValueError("separation_m and goal_radius_m must be positive")
-        if self.metering_per_min < 0:
-            raise ValueError("metering_per_min must be >= 0 (0 disables metering)")
+        if not 0 <= self.metering_per_min <= 600:
+            raise ValueError("metering_per_min must be in [0, 600] (0 disables metering)")
         self.aircraft.validate()
         self.observation.validate()
+        self.reward.validate()
 
 
-def merge_config(base: Any, overrides: Mapping[str, Any] | None) -> Any:
+def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = "") -> Any:
     """Return a copy of dataclass ``base`` with ``overrides`` applied; nested dataclasses take dicts.
 
     :raises ValueError: on a key that is not a field, naming the valid ones.
     """
     if not overrides:
         return base
+    if not isinstance(overrides, Mapping):
+        raise ValueError(f"{_path.rstrip('.') or type(base).__name__} takes a mapping of options, got {overrides!r}")
     fields = {f.name: f for f in dataclasses.fields(base)}
     changes: dict[str, Any] = {}
     for key, value in overrides.items():
+        name = f"{_path}{key}"
         if key not in fields:
             raise ValueError(
-                f"unknown {type(base).__name__} option {key!r}; valid: {', '.join(sorted(fields))}"
+                f"unknown {type(base).__name__} option {name!r}; valid: {', '.join(sorted(fields))}"
             )
         current = getattr(base, key)
         if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
-            value = merge_config(current, value)
+            value = merge_config(current, value, _path=f"{name}.")
         elif dataclasses.is_dataclass(current) and not dataclasses.is_dataclass(value):
-            raise ValueError(f"option {key!r} takes a mapping of {type(current).__name__} fields")
+            raise ValueError(f"option {name!r} takes a mapping of {type(current).__name__} fields")
         elif isinstance(current, (int, float)) and not isinstance(current, bool):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"option {key!r} takes a number, got {value!r}")
+                raise ValueError(f"option {name!r} takes a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"option {name!r} must be a finite number, got {value!r}")
+            if isinstance(current, int) and value != int(value):
+                raise ValueError(f"option {name!r} takes an integer, got {value!r}")
             value = type(current)(value)
+        elif isinstance(current, str) and not isinstance(value, str):
+            raise ValueError(f"option {name!r} takes a string, got {value!r}")
         changes[key] = value
     return dataclasses.replace(base, **changes)

@@ -8,7 +8,7 @@ import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from .config import EnvConfig, merge_config
+from .config import MAX_AGENTS, EnvConfig, merge_config
 from .engine import Fleet
 from .scenario import Scenario
 
@@ -36,8 +36,7 @@ class CorridorEnv(ParallelEnv):
 
     def __init__(self, scenario: Scenario, n_agents: int = 3, config: EnvConfig | None = None,
                  seed: int | None = None, render_mode: str | None = None) -> None:
-        if not isinstance(n_agents, (int, np.integer)) or isinstance(n_agents, bool) or n_agents < 1:
-            raise ValueError(f"n_agents must be an integer >= 1, got {n_agents!r}")
+        check_n_agents(n_agents)
         if render_mode not in (None, "rgb_array", "human"):
             raise ValueError(f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
         config = config if config is not None else EnvConfig()
@@ -136,23 +135,35 @@ class CorridorEnv(ParallelEnv):
         return np.array([self._index[a] for a in self.agents], dtype=int)
 
     def _check_actions(self, actions: Mapping[str, Any]) -> np.ndarray:
-        """``(M, 2)`` actions of ``self.agents``; a missing, misshapen or non-finite one raises ValueError."""
-        try:
-            rows = [actions[a] for a in self.agents]
-        except KeyError as exc:
-            raise ValueError(f"no action for {exc.args[0]}") from None
-        try:
-            u = np.asarray(rows, dtype=float)
-        except (ValueError, TypeError):
-            u = None
-        if u is None or u.shape != (len(rows), 2):
-            for agent, a in zip(self.agents, rows):
-                if np.shape(a) != (2,):
-                    raise ValueError(f"action for {agent} must have shape (2,), got {np.shape(a)}")
-        if not np.isfinite(u).all():
-            bad = self.agents[int(np.flatnonzero(~np.isfinite(u).all(axis=1))[0])]
-            raise ValueError(f"non-finite action for {bad}: {np.asarray(actions[bad]).tolist()}")
-        return u
+        """``(M, 2)`` actions of ``self.agents``.
+
+        The rule: every aircraft still flying needs an action of shape ``(2,)`` made of finite real numbers
+        (ints or floats; strings, booleans, complex numbers and objects are refused); an action for an aircraft
+        that already finished is ignored (PettingZoo's AEC conversion passes them); a name that is not one of
+        ``possible_agents`` is refused. Every refusal is a one-line ``ValueError``.
+        """
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a mapping of agent name to action, got {type(actions).__name__}")
+        unknown = [a for a in actions if a not in self._index]
+        if unknown:
+            raise ValueError(f"action for unknown agent {unknown[0]!r}; agents are {self.possible_agents[0]!r}.."
+                             f"{self.possible_agents[-1]!r}")
+        rows = []
+        for agent in self.agents:
+            if agent not in actions:
+                raise ValueError(f"no action for {agent}")
+            try:
+                a = np.asarray(actions[agent])
+            except Exception:  # an object numpy cannot even look at
+                raise ValueError(f"action for {agent} is not an array of numbers") from None
+            if a.dtype.kind not in "iuf":
+                raise ValueError(f"action for {agent} must be real numbers (int or float), got dtype {a.dtype}")
+            if a.shape != (2,):
+                raise ValueError(f"action for {agent} must have shape (2,), got {a.shape}")
+            if not np.isfinite(a).all():
+                raise ValueError(f"non-finite action for {agent}: {a.tolist()}")
+            rows.append(a)
+        return np.array(rows, dtype=float).reshape(len(rows), 2)
 
     def state(self) -> np.ndarray:
         """The global state ``(state_space.shape)``: every aircraft slot and the metering clocks, in the first
@@ -193,6 +204,12 @@ class CorridorEnv(ParallelEnv):
         return self.fleet.observations()
 
 
+def check_n_agents(n_agents: Any) -> None:
+    """An episode has 1 to :data:`~corridorsb3.config.MAX_AGENTS` aircraft; anything else is a ``ValueError``."""
+    if not isinstance(n_agents, (int, np.integer)) or isinstance(n_agents, bool) or not 1 <= n_agents <= MAX_AGENTS:
+        raise ValueError(f"n_agents (aircraft per episode) must be an integer in 1..{MAX_AGENTS}, got {n_agents!r}")
+
+
 def resolve(scenario: str | Scenario, scenario_params: Mapping[str, Any] | None = None,
             **overrides: Any) -> tuple[Scenario, EnvConfig]:
     """The scenario object and the validated config that :func:`make_env` would use."""
@@ -204,6 +221,7 @@ def resolve(scenario: str | Scenario, scenario_params: Mapping[str, Any] | None 
         raise ValueError("scenario_params applies only when the scenario is given by name")
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a name or a corridorsb3.Scenario, got {type(scenario).__name__}")
+    scenario.validate()
     config = merge_config(EnvConfig(), overrides)
     config.validate()
     return scenario, config
@@ -228,7 +246,8 @@ def make_env(scenario: str | Scenario, n_agents: int = 3, seed: int | None = Non
 def make_fleet(scenario: str | Scenario, n_agents: int = 3, n_envs: int = 1,
                scenario_params: Mapping[str, Any] | None = None, **overrides: Any) -> Fleet:
     """Build a :class:`~corridorsb3.engine.Fleet` of ``n_envs`` episodes, configured as :func:`make_env`."""
-    if not isinstance(n_agents, (int, np.integer)) or n_agents < 1 or n_envs < 1:
-        raise ValueError(f"need n_agents >= 1 and n_envs >= 1, got {n_agents!r}, {n_envs!r}")
+    check_n_agents(n_agents)
+    if not isinstance(n_envs, (int, np.integer)) or isinstance(n_envs, bool) or n_envs < 1:
+        raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
     scenario, config = resolve(scenario, scenario_params, **overrides)
     return Fleet(scenario, int(n_agents), config, n_envs=int(n_envs))

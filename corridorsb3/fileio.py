@@ -6,7 +6,7 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Sequence
 
 
 def _default_mode() -> int:
@@ -15,19 +15,40 @@ def _default_mode() -> int:
     return 0o666 & ~umask
 
 
+def _mode_for(path: Path) -> int:
+    """The mode a replaced file keeps, or normal permissions for a new one."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        return _default_mode()
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
-    """Yield a temp path beside ``path``; on success it replaces ``path`` (with normal permissions), on any
-    error it is removed and ``path`` is untouched."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.",
-                               suffix=suffix)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    """Yield a temp path beside ``path``; on success it replaces ``path`` (keeping the mode of a file it
+    replaces, else normal permissions), on any error it is removed and ``path`` is untouched."""
+    with atomic_paths([path], suffix=suffix) as (tmp,):
+        yield tmp
+
+
+@contextmanager
+def atomic_paths(paths: Sequence[str | os.PathLike], suffix: str = "") -> Iterator[list[Path]]:
+    """:func:`atomic_path` for several files written together: every temp file is written first, and only
+    when all are written are they renamed into place; on any error none of ``paths`` is touched."""
+    paths = [Path(p) for p in paths]
+    tmps: list[Path] = []
     try:
-        yield tmp_path
-        os.chmod(tmp_path, _default_mode())
-        os.replace(tmp_path, path)
+        for path in paths:
+            fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.",
+                                       suffix=suffix or path.suffix)
+            os.close(fd)
+            tmps.append(Path(tmp))
+        yield tmps
+        for path, tmp in zip(paths, tmps):
+            os.chmod(tmp, _mode_for(path))
+        for path, tmp in zip(paths, tmps):
+            os.replace(tmp, path)
     except BaseException:
-        tmp_path.unlink(missing_ok=True)
+        for tmp in tmps:
+            tmp.unlink(missing_ok=True)
         raise

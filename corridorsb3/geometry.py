@@ -39,6 +39,9 @@ class Corridor:
     width_m: float = 600.0
 
     def __post_init__(self) -> None:
+        if not np.isfinite([self.entrance_x_m, self.entrance_y_m, self.heading_rad, self.length_m,
+                            self.width_m]).all():
+            raise ValueError("a corridor's position, heading, length_m and width_m must be finite")
         if self.length_m <= 0 or self.width_m <= 0:
             raise ValueError("corridor length_m and width_m must be positive")
 

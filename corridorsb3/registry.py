@@ -58,9 +58,11 @@ def make_scenario(name: str, **params: Any) -> Scenario:
     """Instantiate scenario ``name`` with its dataclass parameters ``params``."""
     cls = load_class(name)
     try:
-        return cls(**params)
+        scenario = cls(**params)
     except TypeError as exc:
         raise ValueError(f"bad parameters for scenario {name!r}: {exc}") from None
+    scenario.validate()
+    return scenario
 
 
 def describe() -> list[ScenarioInfo]:

@@ -118,6 +118,29 @@ class Scenario:
         speed = rng.uniform(ac.v_min_mps, ac.v_max_mps, n_agents)
         return Spawn(pos, np.asarray(heading, dtype=float), speed)
 
+    def validate(self) -> None:
+        """Every numeric parameter is finite, the spawn area is not negative, and the layout can be built.
+
+        :raises ValueError: naming the parameter (called by ``make_scenario`` and ``make_env``).
+        """
+        import dataclasses
+        import math
+
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name.startswith("_") or isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            if not math.isfinite(v):
+                raise ValueError(f"scenario {self.name!r}: {f.name} must be a finite number, got {v!r}")
+        if min(self.spawn_depth_m, self.spawn_gap_m, self.spawn_width_m, self.spawn_heading_noise_rad) < 0:
+            raise ValueError(f"scenario {self.name!r}: the spawn_* parameters must be >= 0")
+        try:
+            lay = self.layout()
+        except (ValueError, TypeError, ArithmeticError) as exc:
+            raise ValueError(f"scenario {self.name!r} cannot build its layout: {exc}") from None
+        if not (np.isfinite(lay.corridor_array()).all() and np.isfinite(lay.goal_array()).all()):
+            raise ValueError(f"scenario {self.name!r} has a corridor or goal that is not finite")
+
     # --- engine-facing helpers -----------------------------------------------------------------------------
     def layout(self) -> Layout:
         if self._layout is None:

@@ -46,8 +46,120 @@ def _deep_merge(base: dict, extra: dict) -> dict:
 STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec")
 
 
+#: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
+#: would otherwise expand to gigabytes when the config is saved into the model zip).
+MAX_CONFIG_NODES = 10_000
+
+
+def _count_nodes(obj: Any, limit: int) -> int:
+    """Values in ``obj`` with every alias expanded, stopping as soon as ``limit`` is passed."""
+    count, stack = 0, [obj]
+    while stack:
+        item = stack.pop()
+        count += 1
+        if count > limit:
+            return count
+        if isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, (list, tuple)):
+            stack.extend(item)
+    return count
+
+
+def _number(value: Any, key: str, lo: float, hi: float, lo_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"hyperparameter {key} must be a finite number, got {value!r}")
+    if value < lo or value > hi or (lo_open and value == lo):
+        raise ValueError(f"hyperparameter {key} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {value!r}")
+    return float(value)
+
+
+def _integer(value: Any, key: str, lo: int, hi: int) -> int:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)  # YAML's 1e6
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ValueError(f"hyperparameter {key} must be an integer in {lo}..{hi:,}, got {value!r}")
+    return value
+
+
+def _schedule_value(value: Any, key: str, hi: float) -> None:
+    if isinstance(value, str):
+        if not value.startswith("lin_"):
+            raise ValueError(f"hyperparameter {key} must be a number or 'lin_<start>', got {value!r}")
+        try:
+            start = float(value[4:])
+        except ValueError:
+            raise ValueError(f"hyperparameter {key}: cannot read the start of {value!r}") from None
+        _number(start, key, 0.0, hi, lo_open=True)
+    else:
+        _number(value, key, 0.0, hi, lo_open=True)
+
+
+def _one_of(value: Any, key: str, choices: tuple[str, ...]) -> None:
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _mapping(value: Any, key: str) -> None:
+    if not isinstance(value or {}, dict):
+        raise ValueError(f"{key} must be a mapping, got {value!r}")
+
+
+def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
+    """Every key of a training config is known, of the right type and in range, before anything runs.
+
+    :param partial: check only the keys present (a ``--resume`` stage's config); otherwise all are required.
+    :raises ValueError: one line naming the key.
+    """
+    from .config import EnvConfig, merge_config
+    from .modelio import check_policy_kwargs
+    from .vec import BACKENDS, fleet_sizes
+
+    _check_keys(hyper)
+    if not partial:
+        missing = sorted(HYPERPARAM_KEYS - set(hyper) - {"vec"})
+        if missing:
+            raise ValueError(f"missing hyperparameter(s) {', '.join(missing)}")
+    h = hyper.get
+    checks = {
+        "n_envs": lambda v: _integer(v, "n_envs", 1, 4096),
+        "total_timesteps": lambda v: _integer(v, "total_timesteps", 1, 10**11),
+        "n_steps": lambda v: _integer(v, "n_steps", 1, 1_000_000),
+        "batch_size": lambda v: _integer(v, "batch_size", 2, 10_000_000),
+        "n_epochs": lambda v: _integer(v, "n_epochs", 1, 1000),
+        "eval_freq": lambda v: _integer(v, "eval_freq", 1, 10**11),
+        "eval_episodes": lambda v: _integer(v, "eval_episodes", 1, 10_000),
+        "torch_threads": lambda v: _integer(v, "torch_threads", 1, 256),
+        "gamma": lambda v: _number(v, "gamma", 0.0, 1.0, lo_open=True),
+        "gae_lambda": lambda v: _number(v, "gae_lambda", 0.0, 1.0),
+        "ent_coef": lambda v: _number(v, "ent_coef", 0.0, 100.0),
+        "vf_coef": lambda v: _number(v, "vf_coef", 0.0, 100.0),
+        "max_grad_norm": lambda v: _number(v, "max_grad_norm", 0.0, 1e6, lo_open=True),
+        "checkpoint_minutes": lambda v: _number(v, "checkpoint_minutes", 0.0, 1e6, lo_open=True),
+        "learning_rate": lambda v: _schedule_value(v, "learning_rate", 1.0),
+        "clip_range": lambda v: _schedule_value(v, "clip_range", 10.0),
+        "n_agents": lambda v: fleet_sizes(v, len(v) if isinstance(v, list) else 1),
+        "vec": lambda v: _one_of(v, "vec", BACKENDS),
+        "env": lambda v: merge_config(EnvConfig(), v or {}).validate(),
+        "scenario_params": lambda v: _mapping(v, "scenario_params"),
+    }
+    for key, check in checks.items():
+        if key in hyper:
+            check(hyper[key])
+    if "policy" in hyper or "policy_kwargs" in hyper:
+        check_policy_kwargs(h("policy", "graph"), h("policy_kwargs"))
+    if not partial:
+        sizes = fleet_sizes(hyper["n_agents"], _integer(hyper["n_envs"], "n_envs", 1, 4096))
+        rollout = sum(sizes) * int(hyper["n_steps"])
+        if int(hyper["batch_size"]) > rollout:
+            raise ValueError(f"hyperparameter batch_size ({hyper['batch_size']}) exceeds the rollout of "
+                             f"{rollout} agent-steps (n_envs x n_agents x n_steps)")
+
+
 def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
-    """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked for unknown keys."""
+    """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked: unknown keys, types and
+    ranges of the keys it sets, and alias expansion (:data:`MAX_CONFIG_NODES`)."""
     try:
         text = Path(config_path).read_text()
     except OSError as exc:
@@ -58,12 +170,17 @@ def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
         raise ValueError(f"config {config_path} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(extra, dict):
         raise ValueError(f"config {config_path} must be a mapping of hyperparameters")
-    _check_keys(extra)
+    if _count_nodes(extra, MAX_CONFIG_NODES) > MAX_CONFIG_NODES:
+        raise ValueError(f"config {config_path} expands to more than {MAX_CONFIG_NODES:,} values (YAML aliases?)")
+    try:
+        check_hyperparams(extra, partial=True)
+    except ValueError as exc:
+        raise ValueError(f"config {config_path}: {exc}") from None
     return extra
 
 
 def _check_keys(hyper: dict) -> None:
-    unknown = set(hyper) - HYPERPARAM_KEYS
+    unknown = {str(k) for k in hyper} - HYPERPARAM_KEYS
     if unknown:
         raise ValueError(f"unknown hyperparameter(s) {', '.join(sorted(unknown))}; "
                          f"valid: {', '.join(sorted(HYPERPARAM_KEYS))}")
@@ -77,7 +194,7 @@ def load_hyperparams(scenario: str, config_path: str | os.PathLike | None = None
     hyper = yaml.safe_load((pkg / name).read_text())
     if config_path is not None:
         hyper = _deep_merge(hyper, read_config(config_path))
-    _check_keys(hyper)
+    check_hyperparams(hyper)
     return hyper
 
 
@@ -159,7 +276,7 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     """
     from .env import make_env
     from .registry import load_class
-    from .vec import BACKENDS, fleet_sizes, make_vec_env
+    from .vec import fleet_sizes, make_vec_env
 
     load_class(scenario)  # unknown scenario: one-line error before anything else
     out = Path(out)
@@ -174,15 +291,23 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
                                  f"not {scenario!r}")
         # The resumed run's settings, except what may change between stages of a curriculum.
         hyper = _deep_merge(resume_meta["hyperparams"], {k: v for k, v in hyper.items() if k in STAGED_KEYS})
+    check_hyperparams(hyper)  # every key, before anything is built or written
     backend = hyper.get("vec", "batched")
-    if backend not in BACKENDS:
-        raise ValueError(f"vec must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if resume_meta:
+        try:
+            done_before = _integer(resume_meta.get("timesteps"), "timesteps of the resumed model", 0, 10**11)
+            resumed_total = _integer(resume_meta.get("total_timesteps"), "total_timesteps of the resumed model",
+                                     1, 10**11)
+            wall_before = _number(resume_meta.get("wall_time_s", 0.0), "wall_time_s of the resumed model", 0.0,
+                                  1e9)
+        except ValueError as exc:
+            raise ModelFileError(f"--resume model {resume}: {exc}") from None
+    else:
+        done_before, resumed_total, wall_before = 0, None, 0.0
     total = int(total_timesteps if total_timesteps is not None else
-                (resume_meta["total_timesteps"] if resume_meta else hyper["total_timesteps"]))
+                (resumed_total if resume_meta else hyper["total_timesteps"]))
     if total <= 0:
         raise ValueError(f"timesteps must be > 0, got {total}")
-    done_before = int(resume_meta["timesteps"]) if resume_meta else 0
-    wall_before = float(resume_meta.get("wall_time_s", 0.0)) if resume_meta else 0.0
     if max_wall_s is not None and (max_wall_s <= 0 or wall_before >= max_wall_s):
         raise ValueError(f"the wall-time limit of {max_wall_s / 60:g} min must be > 0 and above the "
                          f"{wall_before / 60:.1f} min the resumed run already took")
@@ -230,7 +355,15 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
         tensorboard_log=str(tensorboard) if tensorboard is not None else None,
     )
     if resume_meta:
-        model.set_parameters(str(resume), exact_match=True)  # weights and optimizer, weights_only
+        from .modelio import check_weights_fit, read_weights
+
+        check_weights_fit(Path(resume), read_weights(resume), model.policy.state_dict())
+        read_weights(resume, "policy.optimizer.pth")  # under its size cap, weights only
+        try:
+            model.set_parameters(str(resume), exact_match=True)  # weights and optimizer, weights_only
+        except Exception as exc:  # an optimizer state of another shape: one line, not torch's text
+            raise ModelFileError(f"--resume model {resume}: its optimizer state does not fit this policy "
+                                 f"({type(exc).__name__}: {str(exc).strip().splitlines()[0][:200]})") from None
         model.num_timesteps = done_before
         log(f"resuming {resume} at {done_before} timesteps")
 
@@ -243,7 +376,12 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     venv.close()
     interrupted = stop.signum is not None
     target = sibling(out, "ckpt") if interrupted else out
-    monitor.save(model, target)
+    try:
+        monitor.save(model, target)
+    except OSError as exc:
+        kept = monitor.rescue(model)
+        raise ValueError(f"could not write {target} ({exc.strerror or exc}); the trained model is kept in "
+                         f"{kept}") from None
     if interrupted:
         log(f"interrupted at {model.num_timesteps} timesteps; checkpoint saved to {target}; "
             f"continue with --resume {target}")
@@ -302,7 +440,11 @@ class TrainingMonitor(BaseCallback):
             self._next_eval += self.eval_freq
             self.evaluate()
         if time.time() - self._last_ckpt >= self.checkpoint_s:
-            self.save(self.model, sibling(self.out, "ckpt"))
+            try:
+                self.save(self.model, sibling(self.out, "ckpt"))
+            except OSError as exc:  # a folder that became unwritable must not end the run
+                self._say(f"could not write the checkpoint {sibling(self.out, 'ckpt')}: {exc.strerror or exc}; "
+                          "training goes on")
             self._last_ckpt = time.time()
         if self.max_wall_s is not None and self.wall_time_s() >= self.max_wall_s:
             self.limit_reached = True
@@ -336,16 +478,35 @@ class TrainingMonitor(BaseCallback):
             self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
         s = float(np.mean([score(r) for r in results]))
         line = f"eval at {self.num_timesteps} steps ({self.wall_time_s():.0f} s): " + "; ".join(parts)
-        if self._bar is not None:
-            self._bar.write(line)  # above the bar instead of breaking it
-        else:
-            self.log_fn(line)  # background runs (--no-progress) still show how training goes
+        self._say(line)  # above the bar, or to the log: background runs (--no-progress) still show progress
         if self.best_score is None or s > self.best_score:
             self.best_score = s
             self.best_path = sibling(self.out, "best")
-            self.save(self.model, self.best_path, extra={"eval": m.to_dict(), "eval_score": s,
-                                                         "eval_by_size": {str(n): r.to_dict()
-                                                                          for n, r in zip(sizes, results)}})
+            try:
+                self.save(self.model, self.best_path, extra={"eval": m.to_dict(), "eval_score": s,
+                                                             "eval_by_size": {str(n): r.to_dict()
+                                                                              for n, r in zip(sizes, results)}})
+            except OSError as exc:
+                self._say(f"could not write {self.best_path}: {exc.strerror or exc}; training goes on")
+
+    def _say(self, line: str) -> None:
+        if self._bar is not None:
+            self._bar.write(line)
+        else:
+            self.log_fn(line)
+
+    def rescue(self, model) -> Path:
+        """Save the model somewhere writable after ``--out``'s folder refused it: its checkpoint name, else
+        the system's temporary folder. Returns where it went."""
+        import tempfile
+
+        for path in (sibling(self.out, "ckpt"), Path(tempfile.gettempdir()) / self.out.name):
+            try:
+                self.save(model, path)
+                return path
+            except OSError:
+                continue
+        raise ValueError(f"could not write {self.out} nor any fallback; the run is lost")
 
     def save(self, model, path: Path, extra: dict | None = None) -> None:
         meta = dict(self.meta, timesteps=int(model.num_timesteps), wall_time_s=round(self.wall_time_s(), 1),

@@ -60,10 +60,14 @@ class Trajectories:
 
     def save_npz(self, path: str | os.PathLike) -> None:
         """Write atomically (temp file, then rename)."""
-        arrays = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
         with atomic_path(path, suffix=".npz") as tmp:
-            with open(tmp, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
+            self.write_npz(tmp)
+
+    def write_npz(self, path: str | os.PathLike) -> None:
+        """Write to ``path`` directly (the caller makes it atomic, e.g. with several files at once)."""
+        arrays = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        with open(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike) -> "Trajectories":

@@ -151,9 +151,17 @@ def _reset_copies(venv, base: int):
 
 def fleet_sizes(n_agents: int | Sequence[int], n_envs: int) -> list[int]:
     """Aircraft in each of ``n_envs`` copies: ``n_agents`` everywhere, or a list's sizes taken in turn."""
-    sizes = [int(n_agents)] if isinstance(n_agents, (int, np.integer)) else [int(n) for n in n_agents]
-    if not sizes or min(sizes) < 1:
-        raise ValueError(f"n_agents must be a positive number or a list of them, got {n_agents!r}")
+    from .env import check_n_agents
+
+    if isinstance(n_agents, (list, tuple)):
+        if not n_agents:
+            raise ValueError("n_agents must be a positive number or a non-empty list of them, got []")
+        sizes = list(n_agents)
+    else:
+        sizes = [n_agents]
+    for n in sizes:
+        check_n_agents(n)
+    sizes = [int(n) for n in sizes]
     if len(sizes) > n_envs:
         raise ValueError(f"{len(sizes)} fleet sizes need at least as many env copies, got n_envs={n_envs}")
     return [sizes[k % len(sizes)] for k in range(n_envs)]
