@@ -193,21 +193,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
     import torch as th
     from tqdm.auto import tqdm
 
-    from .evaluation import run_episodes
-    from .metrics import compute_metrics
+    from .evaluation import evaluate_rows
 
     th.set_num_threads(1)
-    rows, trajectories = [], []
     bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {scenario}",
                disable=args.no_progress)
-    for n in args.agents:
-        start = bar.n
-        tr = run_episodes(policy, scenario, n, args.episodes, seed=args.seed, env_kwargs=env_kwargs,
-                          on_batch=lambda k, s=start: bar.update(s + k - bar.n))
-        trajectories.append(tr)
-        m = compute_metrics(tr)
-        rows.append({"scenario": scenario, "agents": n, "episodes": args.episodes, "seed": args.seed,
-                     **m.to_dict()})
+    rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
+                                       env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n))
     bar.close()
     params = env_kwargs.get("scenario_params")
     print(format_table(rows, label + (f" (scenario_params {params})" if params else "")))
@@ -290,6 +282,29 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .sweep import load_spec
+
+    spec = load_spec(args.spec)  # every trial validated before Ray is even imported
+    try:
+        import ray  # noqa: F401
+        from ray import tune  # noqa: F401
+    except ImportError:
+        raise UsageError("corridorsb3 sweep needs Ray Tune: pip install 'corridorsb3[sweep]'") from None
+    from .sweep import run_sweep
+
+    out = Path(args.out)
+    results = run_sweep(spec, out, address=args.address, cpus_per_trial=args.cpus_per_trial,
+                        max_concurrent=args.max_concurrent, resume=args.resume, storage=args.storage,
+                        log=lambda m: print(m, file=sys.stderr))
+    failed = sum(t["status"] != "ok" for t in results["trials"])
+    print(f"wrote {out / 'results.json'} and {out / 'results.md'}: {len(results['trials'])} trials, "
+          f"{failed} failed")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="corridorsb3", description=__doc__)
     from . import __version__
@@ -347,6 +362,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", default=None, help="also write an animation")
     p.add_argument("--policy", choices=["model", "scripted"], default="model")
     p.set_defaults(func=cmd_plot)
+
+    p = sub.add_parser("sweep", help="train and evaluate a grid of configurations on Ray Tune")
+    p.add_argument("spec", help="sweep YAML: grid, fixed, eval")
+    p.add_argument("--out", required=True, help="folder for the trials, results.json and results.md")
+    p.add_argument("--address", default=None, help="join this Ray cluster (default: start a local Ray)")
+    p.add_argument("--cpus-per-trial", type=_positive_float, default=1.0)
+    p.add_argument("--max-concurrent", type=_positive_int, default=None, help="default: as the CPUs allow")
+    p.add_argument("--storage", default=None,
+                   help="Tune's storage path or URI (default OUT/ray); shared by all nodes of a cluster")
+    p.add_argument("--resume", action="store_true", help="continue OUT's sweep; recorded trials are kept")
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 

@@ -113,3 +113,21 @@ class SB3Policy:
         with th.no_grad():
             act = self.policy._predict(th.as_tensor(obs, dtype=th.float32), deterministic=True)
         return np.clip(act.cpu().numpy(), -1.0, 1.0)
+
+
+def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], episodes: int, seed: int = 0,
+                  env_kwargs: Mapping[str, Any] | None = None,
+                  on_batch: Callable[[int], None] | None = None) -> tuple[list[dict], list[Trajectories]]:
+    """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of :func:`~corridorsb3.metrics.compute_metrics`)
+    and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes."""
+    from .metrics import compute_metrics
+
+    name = scenario if isinstance(scenario, str) else scenario.name
+    rows, trajectories = [], []
+    for k, n in enumerate(sizes):
+        tr = run_episodes(policy, scenario, n, episodes, seed=seed, env_kwargs=env_kwargs,
+                          on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)))
+        trajectories.append(tr)
+        rows.append({"scenario": name, "agents": n, "episodes": episodes, "seed": seed,
+                     **compute_metrics(tr).to_dict()})
+    return rows, trajectories

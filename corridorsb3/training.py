@@ -228,6 +228,10 @@ class _StopFlag:
         self._old: dict[int, Any] = {}
 
     def __enter__(self) -> "_StopFlag":
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return self  # e.g. a Ray Tune trial's thread: signals belong to its runner there
         for sig in (signal.SIGINT, signal.SIGTERM):
             self._old[sig] = signal.signal(sig, self._handle)
         return self
