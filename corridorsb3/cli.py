@@ -107,6 +107,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         hyper["n_envs"] = args.n_envs
     if args.vec is not None:
         hyper["vec"] = args.vec
+    if args.deconfliction is not None:
+        hyper["deconfliction"] = args.deconfliction
+    if args.deconfliction_penalty is not None:
+        hyper["deconfliction_penalty"] = args.deconfliction_penalty
     out = args.out or f"runs/{args.scenario}.zip"
     if args.out is None:
         import os
@@ -199,10 +203,12 @@ def cmd_eval(args: argparse.Namespace) -> int:
     bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {scenario}",
                disable=args.no_progress)
     rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
-                                       env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n))
+                                       env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
+                                       deconfliction=args.deconfliction)
     bar.close()
     params = env_kwargs.get("scenario_params")
-    print(format_table(rows, label + (f" (scenario_params {params})" if params else "")))
+    print(format_table(rows, label + (f" (scenario_params {params})" if params else "")
+                       + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")))
     # Every output of the run is written together, or none is.
     outputs = []
     if args.json:
@@ -249,7 +255,8 @@ def format_table(rows: list[dict], label: str) -> str:
                      f"{r['success_pct']:6.1f} {r['completion_s']:6.1f} {_fmt(r['free_flight_s'], '8.1f')} "
                      f"{r['delta_d_episode_median_m']:10.0f} {de:>12} {r['clean_episodes_pct']:6.0f} "
                      f"{dd:>10} {r['delta_d_count']:>8} {_fmt(r['intervention_pct'], '6.1f')} "
-                     f"{_fmt(r['metering_pct'], '6.1f')} {_fmt(r['min_separation_m'], '9.0f')}")
+                     f"{_fmt(r['metering_pct'], '6.1f')} {_fmt(r['min_separation_m'], '9.0f')} "
+                     f"{r['los_episodes_pct']:7.0f} {r['filter_active_pct']:7.1f}")
     return "\n".join(lines)
 
 
@@ -270,10 +277,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from .evaluation import run_episodes
     from .plotting import animate_episode, plot_episode
 
-    tr = run_episodes(policy, scenario, args.agents, 1, seed=args.seed, env_kwargs=env_kwargs)
+    tr = run_episodes(policy, scenario, args.agents, 1, seed=args.seed, env_kwargs=env_kwargs,
+                      deconfliction=args.deconfliction)
     arrived = int((tr.arrival_step[0] >= 0).sum())
-    title = (f"{scenario}, {args.agents} aircraft, seed {args.seed}, {label}: "
-             f"{arrived}/{args.agents} arrived")
+    title = (f"{scenario}, {args.agents} aircraft, seed {args.seed}, {label}"
+             + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")
+             + f": {arrived}/{args.agents} arrived")
     plot_episode(tr, args.out, title=title)
     print(f"wrote {args.out}")
     if args.gif:
@@ -331,6 +340,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=_positive_int, default=None, help="env copies (default: YAML)")
     p.add_argument("--vec", choices=["batched", "supersuit"], default=None,
                    help="training vector: batched (on the Fleet engine) or supersuit (default: YAML, batched)")
+    p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default=None,
+                   help="train with this tactical layer in the loop (batched vector; default: YAML, none)")
+    p.add_argument("--deconfliction-penalty", type=float, default=None,
+                   help="reward cost of the layer's squared correction per step (default: YAML, 0)")
     p.add_argument("--out", default=None, help="model zip (default: runs/SCENARIO.zip)")
     p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
@@ -350,6 +363,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", default=None, help="write the rows as CSV")
     p.add_argument("--trajectories", default=None, help="write DIR/{scenario}_{agents}.npz per row")
     p.add_argument("--policy", choices=["model", "scripted"], default="model")
+    p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
+                   help="tactical safety layer under the policy (metrics are of the flown trajectories)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_eval)
 
@@ -361,6 +376,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="PNG file")
     p.add_argument("--gif", default=None, help="also write an animation")
     p.add_argument("--policy", choices=["model", "scripted"], default="model")
+    p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
+                   help="tactical safety layer under the policy; the plot marks where it intervened")
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("sweep", help="train and evaluate a grid of configurations on Ray Tune")

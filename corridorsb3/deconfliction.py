@@ -158,11 +158,11 @@ class CBF(Layer):
     :param turn_weight: cost of a turn-rate change relative to an acceleration change (both normalised).
     """
 
-    alpha: float = 0.5
-    margin: float = 1.15
+    alpha: float = 1.0
+    margin: float = 1.1
     lookahead_s: float = 60.0
     grid: int = 9
-    turn_weight: float = 4.0
+    turn_weight: float = 20.0
     name = "cbf"
 
     def __call__(self, config, sensed, proposed, active):

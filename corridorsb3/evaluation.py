@@ -30,7 +30,8 @@ def episode_seed(seed: int, episode: int, stream: int = EVAL_STREAM) -> int:
 
 def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episodes: int, seed: int = 0,
                  batch_envs: int = 20, env_kwargs: Mapping[str, Any] | None = None,
-                 stream: int = EVAL_STREAM, on_batch: Callable[[int], None] | None = None) -> Trajectories:
+                 stream: int = EVAL_STREAM, on_batch: Callable[[int], None] | None = None,
+                 deconfliction: str = "none") -> Trajectories:
     """Fly ``episodes`` episodes with ``policy`` and record them.
 
     :param policy: maps observations ``(B, size)`` to actions ``(B, 2)``; called once per step for all active
@@ -38,7 +39,12 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     :param batch_envs: episodes stepped together by one :class:`~corridorsb3.engine.Fleet` (the policy sees up
         to ``batch_envs * n_agents`` rows). The results do not depend on it.
     :param on_batch: called with the number of episodes finished after each batch (for progress bars).
+    :param deconfliction: a layer of :mod:`corridorsb3.deconfliction` between the policy and the aircraft; the
+        trajectories are the flown ones, with ``intervened`` marking where it changed an action.
     """
+    from .deconfliction import make_layer
+
+    layer = make_layer(deconfliction)
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     fleet = make_fleet(scenario, n_agents=n_agents, n_envs=min(batch_envs, episodes), **dict(env_kwargs or {}))
@@ -47,14 +53,16 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     while done < episodes:
         b = min(fleet.n_envs, episodes - done)
         seeds = [episode_seed(seed, done + k, stream) for k in range(b)]
-        parts.append(_run_batch(policy, fleet, seeds))
+        parts.append(_run_batch(policy, fleet, seeds, layer))
         done += b
         if on_batch is not None:
             on_batch(done)
     return concatenate(parts)
 
 
-def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int]) -> Trajectories:
+def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Trajectories:
+    from .deconfliction import filter_fleet
+
     b, n = len(seeds), fleet.n_agents
     rows = b * n  # the first b episode slots are used
     t_max = fleet.config.n_steps
@@ -62,6 +70,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int]) -> Trajectories:
     heading = np.zeros((t_max + 1, rows))
     speed = np.zeros((t_max + 1, rows))
     active = np.zeros((t_max + 1, rows), dtype=bool)
+    intervened = np.zeros((t_max + 1, rows), dtype=bool)
     fleet.reset(range(b), seeds)
     envs = np.arange(b)
 
@@ -77,6 +86,9 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int]) -> Trajectories:
             obs = fleet.observations()
             u[:] = 0.0
             u[live] = np.asarray(policy(obs[live]), dtype=float)
+            if layer is not None and layer.name != "none":
+                u, hit = filter_fleet(layer, fleet, u)
+                intervened[t] = hit[:rows]
             fleet.step(u, envs)
         record(t)
     r = max(len(rt.corridors) for rt in fleet.routes[:rows])
@@ -97,7 +109,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int]) -> Trajectories:
         pos=per_episode(pos), heading=per_episode(heading), speed=per_episode(speed), active=per_episode(active),
         arrival_step=fleet.arrival_step[:rows].reshape(b, n).copy(),
         corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
-        goal=goal.reshape(b, n, 2),
+        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened),
     )
 
 
@@ -116,8 +128,8 @@ class SB3Policy:
 
 
 def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], episodes: int, seed: int = 0,
-                  env_kwargs: Mapping[str, Any] | None = None,
-                  on_batch: Callable[[int], None] | None = None) -> tuple[list[dict], list[Trajectories]]:
+                  env_kwargs: Mapping[str, Any] | None = None, on_batch: Callable[[int], None] | None = None,
+                  deconfliction: str = "none") -> tuple[list[dict], list[Trajectories]]:
     """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of :func:`~corridorsb3.metrics.compute_metrics`)
     and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes."""
     from .metrics import compute_metrics
@@ -126,8 +138,9 @@ def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], ep
     rows, trajectories = [], []
     for k, n in enumerate(sizes):
         tr = run_episodes(policy, scenario, n, episodes, seed=seed, env_kwargs=env_kwargs,
-                          on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)))
+                          on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)),
+                          deconfliction=deconfliction)
         trajectories.append(tr)
         rows.append({"scenario": name, "agents": n, "episodes": episodes, "seed": seed,
-                     **compute_metrics(tr).to_dict()})
+                     "deconfliction": deconfliction, **compute_metrics(tr).to_dict()})
     return rows, trajectories

@@ -49,11 +49,19 @@ class FleetVecEnv(VecEnv):
     :param config: environment configuration (validated).
     :param seed: copy ``k`` is seeded ``seed * SEED_STRIDE + k`` at the first reset (``None``: OS entropy);
         later episodes of a copy continue its generator, as ``CorridorEnv.reset()`` without a seed does.
+    :param deconfliction: a layer of :mod:`corridorsb3.deconfliction` between the policy and the aircraft
+        (training with the layer in the loop; ``"none"``: the policy's actions are flown).
+    :param deconfliction_penalty: reward cost per step of the squared size of the layer's correction (in
+        normalised action units), so that the policy learns to need it less.
     """
 
     def __init__(self, scenario: Scenario, sizes: Sequence[int], config: EnvConfig,
-                 seed: int | None = None) -> None:
+                 seed: int | None = None, deconfliction: str = "none", deconfliction_penalty: float = 0.0) -> None:
+        from .deconfliction import make_layer
+
         config.validate()
+        self.layer = make_layer(deconfliction)
+        self.penalty = float(deconfliction_penalty)
         self.sizes = [int(n) for n in sizes]
         self.config = config
         starts = np.concatenate([[0], np.cumsum(self.sizes)])
@@ -102,8 +110,17 @@ class FleetVecEnv(VecEnv):
         infos = list(self._no_info)
         for g in self.groups:
             fleet, n = g.fleet, g.fleet.n_agents
-            u = actions if g.contiguous and len(self.groups) == 1 else actions[g.rows]
-            reward, _, _ = fleet.step(np.asarray(u, dtype=float))
+            u = np.asarray(actions if g.contiguous and len(self.groups) == 1 else actions[g.rows], dtype=float)
+            if self.layer.name != "none":
+                from .deconfliction import filter_fleet
+
+                flying = fleet.active.copy()
+                flown, _ = filter_fleet(self.layer, fleet, u)
+                cost = self.penalty * ((flown - np.clip(u, -1.0, 1.0)) ** 2).sum(axis=1) * flying
+                u = flown
+            reward, _, _ = fleet.step(u)
+            if self.layer.name != "none" and self.penalty > 0:
+                reward = reward - cost
             wait = fleet.metering_wait()
             ob = fleet.observations(fleet.reference, wait)
             over = (fleet.step_count >= self.config.n_steps) | ~fleet.active.reshape(-1, n).any(axis=1)

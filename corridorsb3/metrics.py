@@ -20,7 +20,9 @@ Definitions (README, *Metrics*):
   share of episodes with V_e empty (clean episodes);
 - I%: per aircraft, traversal samples in which another active aircraft is closer than d_s, over traversal
   samples; mean over aircraft and episodes;
-- M%: share of consecutive arrivals at one goal spaced at least the metering interval apart.
+- M%: share of consecutive arrivals at one goal spaced at least the metering interval apart;
+- losses of separation: the pooled count above (pair-steps under d_s) and the share of episodes with any;
+- filter-active %: share of active aircraft-steps in which a deconfliction layer changed the action.
 """
 
 from __future__ import annotations
@@ -51,6 +53,8 @@ class Metrics:
     intervention_pct: float
     metering_pct: float
     min_separation_m: float
+    los_episodes_pct: float
+    filter_active_pct: float
 
     def to_dict(self) -> dict:
         return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in asdict(self).items()}
@@ -157,7 +161,17 @@ def compute_metrics(tr: Trajectories) -> Metrics:
         intervention_pct=intervention,
         metering_pct=metering_conformance(tr),
         min_separation_m=float(finite.min()) if finite.size else float("nan"),
+        los_episodes_pct=float(100.0 * np.mean(violating.any(axis=(1, 2)))),
+        filter_active_pct=filter_active_share(tr),
     )
+
+
+def filter_active_share(tr: Trajectories) -> float:
+    """Share (%) of active aircraft-steps (steps that began with the aircraft active) in which the
+    deconfliction layer changed the action."""
+    acted = tr.active[:, :-1]
+    n = int(acted.sum())
+    return float(100.0 * (tr.intervened[:, 1:] & acted).sum() / n) if n else 0.0
 
 
 def episode_delta_d(pair_d: np.ndarray, counted: np.ndarray, sep_min_m: float) -> np.ndarray:

@@ -80,6 +80,11 @@ def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, ti
     viol = _violations(tr, e, end) / 1000.0
     if len(viol):
         ax.plot(viol[:, 0], viol[:, 1], "x", color="red", ms=5, mew=1.5, zorder=5)
+    hit = tr.intervened[e, :end + 1]
+    if hit.any():  # where the deconfliction layer changed an aircraft's action
+        t_idx, i_idx = np.nonzero(hit)
+        where = tr.pos[e, t_idx, i_idx] / 1000.0
+        ax.plot(where[:, 0], where[:, 1], "o", mfc="none", mec="#e67e22", ms=6, mew=1.2, zorder=5)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     _scale_bar(ax, lo, hi)
@@ -88,6 +93,9 @@ def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, ti
                Line2D([], [], marker="*", color="#8e44ad", ls="none", ms=10, label="goal / metering point"),
                Line2D([], [], marker="x", color="red", ls="none", label=f"separation < {tr.sep_min_m:.0f} m"),
                Line2D([], [], marker="o", color="grey", ls="none", ms=4, label="start")]
+    if hit.any():
+        handles.append(Line2D([], [], marker="o", mfc="none", mec="#e67e22", ls="none", ms=6,
+                              label="deconfliction intervened"))
     handles += [Line2D([], [], color=colors[i], lw=1.5, label=f"aircraft {i}") for i in range(min(tr.n_agents, 10))]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_title(title or f"episode {e}: {tr.n_agents} aircraft, {end * tr.dt:.0f} s")

@@ -31,7 +31,8 @@ from .modelio import ModelFileError, policy_kwargs, read_meta, save_model
 HYPERPARAM_KEYS = {
     "n_agents", "n_envs", "total_timesteps", "policy", "policy_kwargs", "learning_rate", "n_steps", "batch_size",
     "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "eval_freq",
-    "eval_episodes", "checkpoint_minutes", "torch_threads", "env", "scenario_params", "vec",
+    "eval_episodes", "checkpoint_minutes", "torch_threads", "env", "scenario_params", "vec", "deconfliction",
+    "deconfliction_penalty",
 }
 
 
@@ -43,7 +44,8 @@ def _deep_merge(base: dict, extra: dict) -> dict:
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
-STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec")
+STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
+               "deconfliction", "deconfliction_penalty")
 
 
 #: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
@@ -113,12 +115,13 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
     :raises ValueError: one line naming the key.
     """
     from .config import EnvConfig, merge_config
+    from .deconfliction import LAYERS
     from .modelio import check_policy_kwargs
     from .vec import BACKENDS, fleet_sizes
 
     _check_keys(hyper)
     if not partial:
-        missing = sorted(HYPERPARAM_KEYS - set(hyper) - {"vec"})
+        missing = sorted(HYPERPARAM_KEYS - set(hyper) - {"vec", "deconfliction", "deconfliction_penalty"})
         if missing:
             raise ValueError(f"missing hyperparameter(s) {', '.join(missing)}")
     h = hyper.get
@@ -141,6 +144,8 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "clip_range": lambda v: _schedule_value(v, "clip_range", 10.0),
         "n_agents": lambda v: fleet_sizes(v, len(v) if isinstance(v, list) else 1),
         "vec": lambda v: _one_of(v, "vec", BACKENDS),
+        "deconfliction": lambda v: _one_of(v, "deconfliction", LAYERS),
+        "deconfliction_penalty": lambda v: _number(v, "deconfliction_penalty", 0.0, 1e6),
         "env": lambda v: merge_config(EnvConfig(), v or {}).validate(),
         "scenario_params": lambda v: _mapping(v, "scenario_params"),
     }
@@ -338,7 +343,11 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     # A resumed stage draws new episodes: with the start's seed it would replay the run's first episodes.
     run_seed = seed if not resume_meta else int(np.random.SeedSequence([seed, done_before]).generate_state(1)[0]
                                                  % 2**31)
-    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=run_seed, backend=backend, **env_kwargs)
+    if hyper.get("deconfliction", "none") != "none" and backend != "batched":
+        raise ValueError("training with a deconfliction layer needs the batched vector (vec: batched)")
+    venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=run_seed, backend=backend,
+                        deconfliction=hyper.get("deconfliction", "none"),
+                        deconfliction_penalty=float(hyper.get("deconfliction_penalty", 0.0)), **env_kwargs)
     meta = {
         "format": 1, "scenario": scenario, "n_agents": n_agents, "obs_layout": layout.to_dict(),
         "obs_clip": float(probe.config.observation.clip),
@@ -471,7 +480,8 @@ class TrainingMonitor(BaseCallback):
         results, parts = [], []
         for n in sizes:  # a mixed fleet is evaluated at each of its sizes, and scored by the mean
             m = compute_metrics(run_episodes(SB3Policy(policy), self.scenario, n, self.eval_episodes,
-                                             seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM))
+                                             seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM,
+                                             deconfliction=self.hyper.get("deconfliction", "none")))
             results.append(m)
             parts.append((f"N={n} " if len(sizes) > 1 else "") +
                          f"S {m.success_pct:.1f} % C {np.nan_to_num(m.conformance_pct):.1f} % "

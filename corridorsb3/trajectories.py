@@ -30,6 +30,8 @@ class Trajectories:
     :param corridors: ``(E, C, 5)``: entrance x, entrance y, axis heading (rad), length (m), width (m).
     :param route: ``(E, N, R)`` corridor indices in order, padded with -1.
     :param goal: ``(E, N, 2)`` m; NaN where no goal was ever assigned.
+    :param intervened: ``(E, T+1, N)`` bool: the deconfliction layer changed the action of the step that ended
+        at this sample (always False at sample 0, and without a layer).
     """
 
     dt: float
@@ -45,6 +47,11 @@ class Trajectories:
     corridors: np.ndarray
     route: np.ndarray
     goal: np.ndarray
+    intervened: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.intervened is None:
+            self.intervened = np.zeros(np.shape(self.active), dtype=bool)
 
     @property
     def n_episodes(self) -> int:
@@ -74,6 +81,8 @@ class Trajectories:
         with np.load(path, allow_pickle=False) as data:
             kw = {}
             for f in fields(cls):
+                if f.name not in data.files and f.default is None:
+                    continue  # written before the field existed
                 value = data[f.name]
                 kw[f.name] = value.item() if value.ndim == 0 else value
         return cls(**kw)
@@ -99,4 +108,5 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         corridors=np.concatenate([pad(p.corridors, 1, c, np.nan) for p in parts]),
         route=np.concatenate([pad(p.route, 2, r, -1) for p in parts]),
         goal=np.concatenate([p.goal for p in parts]),
+        intervened=np.concatenate([p.intervened for p in parts]),
     )

@@ -103,3 +103,82 @@ def test_only_sensed_neighbours_count():
 def test_unknown_layer():
     with pytest.raises(ValueError, match="unknown deconfliction layer"):
         make_layer("tcas")
+
+
+def test_evaluation_flies_the_filtered_actions_and_records_them():
+    from corridorsb3.controllers import ScriptedController
+    from corridorsb3.evaluation import run_episodes
+    from corridorsb3.metrics import compute_metrics
+
+    probe = make_fleet("single", n_agents=5)
+    ctrl = ScriptedController(probe.config, probe.obs_layout)
+    plain = run_episodes(ctrl, "single", 5, 6, seed=3)
+    safe = run_episodes(ctrl, "single", 5, 6, seed=3, deconfliction="cbf")
+    assert not plain.intervened.any() and safe.intervened.any()
+    assert not safe.intervened[:, 0].any()
+    m0, m1 = compute_metrics(plain), compute_metrics(safe)
+    assert m0.filter_active_pct == 0.0 and 0.0 < m1.filter_active_pct < 100.0
+    assert m1.delta_d_count < m0.delta_d_count
+    # The share counts intervened steps over steps that began with the aircraft active.
+    acted = safe.active[:, :-1]
+    assert m1.filter_active_pct == pytest.approx(100 * (safe.intervened[:, 1:] & acted).sum() / acted.sum())
+
+
+def test_training_vector_with_the_layer_and_its_penalty():
+    from corridorsb3.vec import make_vec_env
+
+    rng = np.random.default_rng(0)
+    acts = [rng.uniform(-1, 1, (15, 2)).astype(np.float32) for _ in range(60)]
+
+    def run(**kw):
+        vec = make_vec_env("single", n_agents=5, n_envs=3, seed=1, monitor=False, **kw)
+        vec.reset()
+        return [vec.step(a)[1] for a in acts], vec
+
+    plain, _ = run()
+    free, _ = run(deconfliction="cbf")
+    paid, vec = run(deconfliction="cbf", deconfliction_penalty=2.0)
+    assert any(not np.array_equal(a, b) for a, b in zip(plain, free))       # the layer changed the flight
+    diffs = np.concatenate([f - p for f, p in zip(free, paid)])
+    assert (diffs >= -1e-6).all() and (diffs > 1e-4).any()                  # the penalty only ever costs
+    with pytest.raises(ValueError, match="batched"):
+        make_vec_env("single", n_agents=3, n_envs=2, backend="supersuit", deconfliction="cbf")
+
+
+def test_training_with_the_layer_in_the_loop(tmp_path):
+    from corridorsb3.modelio import read_meta
+    from corridorsb3.training import load_hyperparams, train
+
+    h = load_hyperparams("single")
+    h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, deconfliction="cbf",
+             deconfliction_penalty=0.5)
+    train("single", h, out=tmp_path / "m.zip", total_timesteps=400, progress=False, log=lambda m: None)
+    hyper = read_meta(tmp_path / "m.zip")["hyperparams"]
+    assert hyper["deconfliction"] == "cbf" and hyper["deconfliction_penalty"] == 0.5
+    h.update(vec="supersuit")
+    with pytest.raises(ValueError, match="batched"):
+        train("single", h, out=tmp_path / "n.zip", total_timesteps=400, progress=False, log=lambda m: None)
+    h.update(vec="batched", deconfliction="tcas")
+    with pytest.raises(ValueError, match="deconfliction"):
+        train("single", h, out=tmp_path / "n.zip", total_timesteps=400, progress=False, log=lambda m: None)
+
+
+def test_eval_and_plot_cli_with_the_layer(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from pathlib import Path
+
+    model = Path(__file__).resolve().parent.parent / "models" / "single.zip"
+    r = subprocess.run([sys.executable, "-m", "corridorsb3.cli", "eval", "--model", str(model), "--agents", "5",
+                        "--episodes", "3", "--deconfliction", "cbf", "--json", "o.json", "--no-progress"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    row = json.loads((tmp_path / "o.json").read_text())["rows"][0]
+    assert row["deconfliction"] == "cbf" and row["filter_active_pct"] > 0 and "deconfliction cbf" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "corridorsb3.cli", "plot", "--model", str(model), "--agents", "5",
+                        "--deconfliction", "mvp", "--out", "p.png"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "p.png").stat().st_size > 10_000

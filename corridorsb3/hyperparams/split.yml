@@ -4,6 +4,8 @@
 n_agents: 3                # aircraft per episode
 n_envs: 8                  # env copies; the vector has n_envs * n_agents sub-envs
 vec: batched               # training vector: batched (FleetVecEnv on the engine) or supersuit (reference)
+deconfliction: none        # tactical layer in the training loop: none, mvp or cbf (batched vector only)
+deconfliction_penalty: 0.0 # reward cost of the layer's squared correction per step
 total_timesteps: 4500000
 policy: graph              # graph (GraphAttentionExtractor) or mlp
 policy_kwargs:

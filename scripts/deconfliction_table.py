@@ -1,0 +1,60 @@
+"""The README's deconfliction table: each shipped model at 3, 5 and 10 aircraft with each layer.
+
+    python scripts/deconfliction_table.py [--episodes 100] [--seed 0] [--out models/results/deconfliction.json]
+
+Runs what `corridorsb3 eval --model models/NAME.zip --agents 3 5 10 --episodes 100 --seed 0 --deconfliction L`
+runs, times each (model, layer) evaluation of all three sizes, and prints the table in Markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=str(ROOT / "models" / "results" / "deconfliction.json"))
+    args = parser.parse_args()
+    import torch as th
+
+    from corridorsb3.deconfliction import LAYERS
+    from corridorsb3.evaluation import SB3Policy, evaluate_rows
+    from corridorsb3.fileio import atomic_path
+    from corridorsb3.modelio import load_policy
+
+    th.set_num_threads(1)
+    runs = []
+    for name in ("single", "consecutive", "split"):
+        policy, meta = load_policy(ROOT / "models" / f"{name}.zip")
+        for layer in LAYERS:
+            start = time.perf_counter()
+            rows, _ = evaluate_rows(SB3Policy(policy), name, [3, 5, 10], args.episodes, seed=args.seed,
+                                    env_kwargs=meta.get("env") or {}, deconfliction=layer)
+            runs.append({"model": name, "deconfliction": layer, "eval_s": round(time.perf_counter() - start, 2),
+                         "rows": rows})
+            print(f"{name} {layer}: {runs[-1]['eval_s']} s", file=sys.stderr, flush=True)
+    with atomic_path(args.out, suffix=".json") as tmp:
+        tmp.write_text(json.dumps({"episodes": args.episodes, "seed": args.seed, "runs": runs}, indent=2) + "\n")
+    print("| model | N | layer | LoS pair-steps | LoS episodes % | min sep m | C % | S % | T s | I % | filter % "
+          "| eval s (3 sizes) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for n in (3, 5, 10):
+        for run in runs:
+            r = next(x for x in run["rows"] if x["agents"] == n)
+            print(f"| {run['model']} | {n} | {run['deconfliction']} | {r['delta_d_count']:,} | "
+                  f"{r['los_episodes_pct']:.0f} | {r['min_separation_m']:.0f} | {r['conformance_pct']:.1f} | "
+                  f"{r['success_pct']:.1f} | {r['completion_s']:.1f} | {r['intervention_pct']:.1f} | "
+                  f"{r['filter_active_pct']:.1f} | {run['eval_s']:.1f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
