@@ -59,12 +59,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
         agents = list(env.agents)
         acts = ctrl(np.stack([obs[a] for a in agents]))
         obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
-        act = np.flatnonzero(env.active | (env.arrival_step == env.step_count))
-        if act.size > 1:
-            p = env.pos[act]
-            d = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1))
-            np.fill_diagonal(d, np.inf)
-            min_sep[act] = np.minimum(min_sep[act], d.min(axis=1))
+        from .geometry import pairwise
+
+        present = env.active | (env.arrival_step == env.step_count)   # those that arrived this step count
+        _, _, d = pairwise(env.pos, present)
+        min_sep = np.minimum(min_sep, d.min(axis=1))
         legs = np.maximum(legs, env.leg)
     print(f"scenario {args.scenario}, {n} aircraft, seed {args.seed}, scripted controller, "
           f"{env.time_s:.0f} s flown")

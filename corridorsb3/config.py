@@ -27,7 +27,6 @@ def check_finite(obj: Any) -> None:
         if not math.isfinite(v):
             raise ValueError(f"{type(obj).__name__}.{f.name} must be a finite number, got {v!r}")
 
-KT_TO_MPS = 1852.0 / 3600.0
 KMH_TO_MPS = 1000.0 / 3600.0
 
 
@@ -56,10 +55,6 @@ class AircraftConfig:
             raise ValueError("aircraft accelerations need a_min_mps2 < 0 < a_max_mps2")
         if self.omega_max_radps <= 0.0:
             raise ValueError("omega_max_radps must be positive")
-
-    def turn_radius_m(self, speed_mps: float) -> float:
-        """Tightest turn radius at ``speed_mps``: v / omega_max."""
-        return speed_mps / self.omega_max_radps
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import EnvConfig
+from .geometry import wrap_angle
 from .observation import AGENT, ObservationLayout
+from .scenario import Phase
 
 
 @dataclass
@@ -54,12 +56,13 @@ class ScriptedController:
 
         carrot = s + np.maximum(self.lookahead_m, np.abs(lat))
         # Far off the axis before entry: aim at the entrance itself rather than a point inside.
-        carrot = np.where((phase == 1) & (np.abs(lat) > 0.25 * width), np.minimum(carrot, 0.0), carrot)
+        carrot = np.where((phase == Phase.APPROACH) & (np.abs(lat) > 0.25 * width), np.minimum(carrot, 0.0),
+                          carrot)
         desired = np.arctan2(-lat, carrot - s)
-        err = _wrap(desired - psi)
+        err = wrap_angle(desired - psi)
         goal = ego[:, es["goal"]]
         to_goal = np.arctan2(goal[:, 1], goal[:, 0])
-        err = np.where((phase == 3) & final, to_goal, err)
+        err = np.where((phase == Phase.DEPARTED) & final, to_goal, err)
         turn = np.clip(err / self.turn_gain_rad, -1.0, 1.0)
 
         # Spacing: yield to any aircraft further along the route by less than the wanted gap. Progress is the
@@ -77,11 +80,8 @@ class ScriptedController:
         speed = (ego[:, es["speed"]][:, 0] + 1.0) / 2.0
         ac = self.config.aircraft
         v = ac.v_min_mps + speed * (ac.v_max_mps - ac.v_min_mps)
-        hold_slow = (phase == 2) & ~final & (v > self.transition_speed_mps)
+        hold_slow = (phase == Phase.INSIDE) & ~final & (v > self.transition_speed_mps)
         accel = np.where(yield_ | hold_slow, -1.0, 1.0)
         accel = np.where(np.abs(err) > self.slow_turn_rad, -1.0, accel)
         return np.stack([turn, accel], axis=1).astype(np.float32)
 
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi

@@ -18,10 +18,10 @@ import numpy as np
 
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
-from .geometry import corridor_frame, gate_crossed, wrap_angle
+from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, wrap_angle
 from .observation import FleetState, ObservationLayout, build_observations
 from .reward import StepEvents, step_reward
-from .scenario import Route, Scenario, check_routes
+from .scenario import Phase, Route, Scenario, check_routes
 from .state import StateLayout, build_state
 
 
@@ -83,7 +83,7 @@ class Fleet:
             self.active[rows] = True
             self.leg[rows] = 0
             self.corridor[rows] = [r.corridors[0] for r in routes]
-            self.phase[rows] = 1
+            self.phase[rows] = Phase.APPROACH
             self.arrival_step[rows] = -1
             self.routes[rows] = routes
             self.last_arrival_s[b] = -np.inf
@@ -118,18 +118,18 @@ class Fleet:
         arrived = self._accept_arrivals(counted)
 
         cor = self.corridors[self.corridor]
-        alongside = (s >= 0) & (s <= cor[:, 3])
-        inside = alongside & (np.abs(lat) <= 0.5 * cor[:, 4])
+        alongside = (s >= 0) & (s <= cor[:, CLENGTH])
+        inside = alongside & (np.abs(lat) <= 0.5 * cor[:, CWIDTH])
         self.reference = self.reference_points()
         to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
         events = StepEvents(
             counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading,
             reference=self.reference, gates_crossed=gates,
-            near_entrance=(self.phase == 1) & (to_entrance <= cfg.reward.alignment_radius_m),
-            heading_error=wrap_angle(self.heading - cor[:, 2]),
-            wrong_phase=(self.phase == 1) & inside,
+            near_entrance=(self.phase == Phase.APPROACH) & (to_entrance <= cfg.reward.alignment_radius_m),
+            heading_error=wrap_angle(self.heading - cor[:, CHEADING]),
+            wrong_phase=(self.phase == Phase.APPROACH) & inside,
             # Outside the walls while level with the corridor: what the conformance metric counts.
-            out_of_bounds=(self.phase == 2) & alongside & ~inside,
+            out_of_bounds=(self.phase == Phase.INSIDE) & alongside & ~inside,
             arrived=arrived,
         )
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
@@ -142,10 +142,12 @@ class Fleet:
         corridor-frame ``s``, ``lat`` of the (possibly new) current corridors."""
         s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
-        half = 0.5 * cor[:, 4]
-        entered = counted & (self.phase == 1) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0), half)
-        self.phase[entered] = 2
-        exited = counted & (self.phase == 2) & gate_crossed(s0, s1, lat0, lat1, cor[:, 3], half)
+        half = 0.5 * cor[:, CWIDTH]
+        entered = counted & (self.phase == Phase.APPROACH) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0),
+                                                                          half)
+        self.phase[entered] = Phase.INSIDE
+        exited = counted & (self.phase == Phase.INSIDE) & gate_crossed(s0, s1, lat0, lat1, cor[:, CLENGTH],
+                                                                       half)
         for i in np.flatnonzero(exited):
             b = int(self.env_of[i])
             route = self.scenario.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i],
@@ -155,12 +157,12 @@ class Fleet:
             self.leg[i] += 1
             if self.leg[i] < len(route.corridors):
                 self.corridor[i] = route.corridors[self.leg[i]]
-                self.phase[i] = 1
+                self.phase[i] = Phase.APPROACH
             else:
                 if route.goal is None:
                     raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i - b * self.n_agents} "
                                      "without a goal after its last corridor")
-                self.phase[i] = 3
+                self.phase[i] = Phase.DEPARTED
         if exited.any():
             self._sync_routes()
             s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
@@ -183,7 +185,7 @@ class Fleet:
         and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
         arrived = np.zeros(counted.shape[0], dtype=bool)
         dist = self.goal_distance()
-        ready = counted & (self.phase == 3) & (dist <= self.config.goal_radius_m)
+        ready = counted & (self.phase == Phase.DEPARTED) & (dist <= self.config.goal_radius_m)
         if not ready.any():
             return arrived
         interval = self.config.metering_interval_s
@@ -227,7 +229,8 @@ class Fleet:
         entrance = self.corridors[self.corridor, :2]
         exit_ = self._exits[self.corridor]
         goal = self.goals[np.maximum(self._goal_idx, 0)]
-        return np.where((self.phase == 1)[:, None], entrance, np.where((self.phase == 2)[:, None], exit_, goal))
+        return np.where((self.phase == Phase.APPROACH)[:, None], entrance,
+                        np.where((self.phase == Phase.INSIDE)[:, None], exit_, goal))
 
     def targets(self) -> np.ndarray:
         """``(M, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""

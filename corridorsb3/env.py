@@ -10,7 +10,7 @@ from pettingzoo import ParallelEnv
 
 from .config import MAX_AGENTS, EnvConfig, merge_config
 from .engine import Fleet
-from .scenario import Scenario
+from .scenario import Phase, Scenario
 
 
 class CorridorEnv(ParallelEnv):
@@ -69,7 +69,14 @@ class CorridorEnv(ParallelEnv):
         self.state_space = gymnasium.spaces.Box(-clip, clip, shape=(self.state_layout.size,), dtype=np.float32)
 
     # --- state, read from the engine ----------------------------------------------------------------------
-    config = property(lambda self: self.fleet.config, lambda self, c: setattr(self.fleet, "config", c))
+    @property
+    def config(self) -> EnvConfig:
+        return self.fleet.config
+
+    @config.setter
+    def config(self, config: EnvConfig) -> None:
+        config.validate()  # a replaced config is checked like a new one
+        self.fleet.config = config
     pos = property(lambda self: self.fleet.pos, doc="(N, 2) positions in m")
     heading = property(lambda self: self.fleet.heading, doc="(N,) headings in rad")
     speed = property(lambda self: self.fleet.speed, doc="(N,) speeds in m/s")
@@ -111,7 +118,8 @@ class CorridorEnv(ParallelEnv):
         timeout = self.step_count >= cfg.n_steps
         wait = fleet.metering_wait()
         obs_all = fleet.observations(fleet.reference, wait)
-        hold = (fleet.phase == 3) & ~arrived & (wait > 0.0) & (fleet.goal_distance() <= cfg.goal_radius_m)
+        hold = (fleet.phase == Phase.DEPARTED) & ~arrived & (wait > 0.0) & \
+            (fleet.goal_distance() <= cfg.goal_radius_m)
         keys = list(terms)
         term_rows = np.stack([terms[k] for k in keys], axis=1).tolist()
         observations, rewards, terms_out, truncs, infos = {}, {}, {}, {}, {}
@@ -187,17 +195,9 @@ class CorridorEnv(ParallelEnv):
             self._window.close()
 
     # --- derived quantities --------------------------------------------------------------------------------
-    def metering_wait(self) -> np.ndarray:
-        """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
-        return self.fleet.metering_wait()
-
-    def reference_points(self) -> np.ndarray:
-        """``(N, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
-        return self.fleet.reference_points()
-
-    def targets(self) -> np.ndarray:
-        """``(N, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""
-        return self.fleet.targets()
+    def agent_index(self, agent: str) -> int:
+        """The row of ``agent`` in the engine's arrays (``pos``, ``active``, ...)."""
+        return self._index[agent]
 
     def all_observations(self) -> np.ndarray:
         """Observations ``(N, size)`` of every aircraft, active or not (a done one is flagged ``done``)."""

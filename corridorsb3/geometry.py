@@ -7,6 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 
 
+#: Columns of the ``(C, 5)`` corridor array (:meth:`Corridor.as_array`, ``Layout.corridor_array``).
+CX, CY, CHEADING, CLENGTH, CWIDTH = range(5)
+
+
 def wrap_angle(angle_rad: np.ndarray | float) -> np.ndarray | float:
     """Wrap to ``[-pi, pi)``."""
     return (np.asarray(angle_rad) + np.pi) % (2.0 * np.pi) - np.pi
@@ -86,13 +90,26 @@ def corridor_frame(corridors: np.ndarray, index: np.ndarray, pos: np.ndarray) ->
     :param pos: ``(N, 2)`` positions in m.
     :return: ``s`` (0 at the entrance, L at the exit) and ``lat`` (positive to the left of the axis), in m.
     """
-    c = corridors[index]
-    rel = pos - c[:, :2]
-    cos_h = np.cos(c[:, 2])
-    sin_h = np.sin(c[:, 2])
-    s = rel[:, 0] * cos_h + rel[:, 1] * sin_h
-    lat = -rel[:, 0] * sin_h + rel[:, 1] * cos_h
-    return s, lat
+    return frame_of_rows(corridors[index], pos)
+
+
+def frame_of_rows(rows: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`corridor_frame` with the corridor rows ``(N, 5)`` already gathered, one per position."""
+    rx, ry = pos[:, 0] - rows[:, CX], pos[:, 1] - rows[:, CY]
+    cos_h, sin_h = np.cos(rows[:, CHEADING]), np.sin(rows[:, CHEADING])
+    return rx * cos_h + ry * sin_h, ry * cos_h - rx * sin_h
+
+
+def pairwise(pos: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Offsets and distances between the aircraft of each group: ``pos`` ``(..., N, 2)`` m and ``active``
+    ``(..., N)`` give ``dx``, ``dy`` of ``j`` relative to ``i`` and ``dist`` ``(..., N, N)``, the distance
+    being ``inf`` unless both are active and ``i != j``. The one home of the separation geometry (reward,
+    metrics, rendering, plots)."""
+    dx = pos[..., None, :, 0] - pos[..., :, None, 0]
+    dy = pos[..., None, :, 1] - pos[..., :, None, 1]
+    n = pos.shape[-2]
+    both = active[..., None, :] & active[..., :, None] & ~np.eye(n, dtype=bool)
+    return dx, dy, np.where(both, np.hypot(dx, dy), np.inf)
 
 
 def gate_crossed(s_before: np.ndarray, s_after: np.ndarray, lat_before: np.ndarray, lat_after: np.ndarray,

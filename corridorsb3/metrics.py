@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .geometry import gate_crossed
+from .geometry import CLENGTH, CWIDTH, frame_of_rows as _frame, gate_crossed, pairwise
 from .trajectories import Trajectories
 
 
@@ -60,13 +60,6 @@ class Metrics:
         return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in asdict(self).items()}
 
 
-def _frame(rows: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``s``, ``lat`` of positions ``(M, 2)`` in corridors given row by row ``(M, 5)``."""
-    rx, ry = pos[:, 0] - rows[:, 0], pos[:, 1] - rows[:, 1]
-    c, s = np.cos(rows[:, 2]), np.sin(rows[:, 2])
-    return rx * c + ry * s, ry * c - rx * s
-
-
 def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     """Current corridor ``(E, T+1, N)`` at every sample, ``-1`` from the exit of the route's last corridor on
     (phase 3 has no current corridor), and ``(E, N)`` whether the whole route was flown through its gates
@@ -90,10 +83,10 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
         s0, l0 = _frame(rows, pos[t - 1])
         s1, l1 = _frame(rows, pos[t])
         moving = active[t - 1] & ~finished & (cur >= 0)
-        half = 0.5 * rows[:, 4]
+        half = 0.5 * rows[:, CWIDTH]
         entered = moving & ~inside & gate_crossed(s0, s1, l0, l1, np.zeros(m), half)
         inside |= entered
-        exited = moving & inside & gate_crossed(s0, s1, l0, l1, rows[:, 3], half)
+        exited = moving & inside & gate_crossed(s0, s1, l0, l1, rows[:, CLENGTH], half)
         leg += exited
         finished |= exited & (leg >= n_legs)
         advance = exited & (leg < n_legs)
@@ -105,11 +98,7 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
 
 def pairwise_distances(tr: Trajectories) -> np.ndarray:
     """``(E, T+1, N, N)`` distances between aircraft active at the same sample; ``inf`` otherwise."""
-    d = np.linalg.norm(tr.pos[:, :, :, None, :] - tr.pos[:, :, None, :, :], axis=-1)
-    both = tr.active[:, :, :, None] & tr.active[:, :, None, :]
-    n = tr.n_agents
-    both &= ~np.eye(n, dtype=bool)
-    return np.where(both, d, np.inf)
+    return pairwise(tr.pos, tr.active)[2]
 
 
 def _mean_of_ratios(num: np.ndarray, den: np.ndarray) -> float:
@@ -125,8 +114,8 @@ def compute_metrics(tr: Trajectories) -> Metrics:
     flat_rows = rows.reshape(-1, 5)
     s, lat = _frame(flat_rows, tr.pos.reshape(-1, 2))
     s, lat = s.reshape(e, t1, n), lat.reshape(e, t1, n)
-    traversal = tr.active & (current >= 0) & (s >= 0) & (s <= rows[..., 3])
-    in_bounds = traversal & (np.abs(lat) <= 0.5 * rows[..., 4])
+    traversal = tr.active & (current >= 0) & (s >= 0) & (s <= rows[..., CLENGTH])
+    in_bounds = traversal & (np.abs(lat) <= 0.5 * rows[..., CWIDTH])
 
     dist = pairwise_distances(tr)
     nearest = dist.min(axis=3)                                                  # (E, T+1, N)

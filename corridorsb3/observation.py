@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import EnvConfig
+from .geometry import CHEADING, CLENGTH, CWIDTH, frame_of_rows
 
 #: Bumped whenever the meaning or order of any feature changes; saved models record it.
 OBS_LAYOUT_VERSION = 1
@@ -163,7 +164,7 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     cor = corridors[state.corridor[act]]
 
     ego[:, es["speed"].start] = 2.0 * (state.speed[act] - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps) - 1.0
-    rel_hdg = hdg - cor[:, 2]
+    rel_hdg = hdg - cor[:, CHEADING]
     cos_e, sin_e = np.cos(rel_hdg), np.sin(rel_hdg)
     h0, e0 = es["heading"].start, es["heading_error"].start
     ego[:, h0], ego[:, h0 + 1] = (cos_e, sin_e) if oc.heading_frame == "corridor" else (cos_h, sin_h)
@@ -175,16 +176,12 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     f0 = es["reference"].start
     ego[:, f0], ego[:, f0 + 1] = _body(ref[:, 0] * inv_scale, ref[:, 1] * inv_scale, cos_h, sin_h)
 
-    # Corridor frame, inline (see geometry.corridor_frame).
-    rx, ry = pos[:, 0] - cor[:, 0], pos[:, 1] - cor[:, 1]
-    cc, sc = np.cos(cor[:, 2]), np.sin(cor[:, 2])
-    s_ax = rx * cc + ry * sc
-    lat = ry * cc - rx * sc
-    ego[:, es["d_entrance"].start] = s_ax / cor[:, 3]
-    ego[:, es["d_exit"].start] = (cor[:, 3] - s_ax) / cor[:, 3]
-    ego[:, es["d_center"].start] = lat / cor[:, 4]
+    s_ax, lat = frame_of_rows(cor, pos)
+    ego[:, es["d_entrance"].start] = s_ax / cor[:, CLENGTH]
+    ego[:, es["d_exit"].start] = (cor[:, CLENGTH] - s_ax) / cor[:, CLENGTH]
+    ego[:, es["d_center"].start] = lat / cor[:, CWIDTH]
     ego[np.arange(m), es["phase"].start + state.phase[act] - 1] = 1.0
-    ego[:, es["corridor_size"]] = cor[:, 3:5] * inv_scale
+    ego[:, es["corridor_size"]] = cor[:, CLENGTH:CWIDTH + 1] * inv_scale
     ego[:, es["final_leg"].start] = state.final_leg[act]
     ego[:, es["metering_wait"].start] = state.metering_wait[act]
 

@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from .fileio import atomic_path
+from .geometry import pairwise
 from .rendering import _figure, draw_aircraft, draw_airspace
 from .trajectories import Trajectories
 
@@ -26,16 +27,10 @@ def _last_sample(tr: Trajectories, e: int) -> int:
 
 def _violations(tr: Trajectories, e: int, end: int) -> np.ndarray:
     """Midpoints ``(V, 2)`` m of pairs of active aircraft closer than the separation minimum, per sample."""
-    pts = []
-    for t in range(end + 1):
-        act = np.flatnonzero(tr.active[e, t])
-        p = tr.pos[e, t]
-        for a in range(len(act)):
-            for b in range(a + 1, len(act)):
-                i, j = act[a], act[b]
-                if np.hypot(*(p[i] - p[j])) < tr.sep_min_m:
-                    pts.append(0.5 * (p[i] + p[j]))
-    return np.array(pts).reshape(-1, 2)
+    p = tr.pos[e, :end + 1]
+    _, _, dist = pairwise(p, tr.active[e, :end + 1])                          # (T, N, N)
+    t, i, j = np.nonzero(np.triu(dist < tr.sep_min_m, k=1))
+    return (0.5 * (p[t, i] + p[t, j])).reshape(-1, 2)
 
 
 def _limits(tr: Trajectories, e: int, end: int):

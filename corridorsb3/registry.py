@@ -51,6 +51,7 @@ def load_class(name: str) -> type[Scenario]:
     cls = eps[name].load()
     if not (isinstance(cls, type) and issubclass(cls, Scenario)):
         raise TypeError(f"entry point {name!r} ({eps[name].value}) is not a corridorsb3.Scenario subclass")
+    cls.name = name  # the entry point's name is the scenario's name: written once, in the plugin's metadata
     return cls
 
 

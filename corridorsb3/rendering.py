@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Corridor
+from .geometry import Corridor, pairwise
 
 
 def _figure(size_in: tuple[float, float] = (6.0, 6.0), dpi: int = 100):
@@ -62,12 +62,9 @@ def render_rgb(corridors: np.ndarray, goals: np.ndarray, pos: np.ndarray, headin
     ax = fig.add_subplot(1, 1, 1)
     draw_airspace(ax, corridors, goals)
     draw_aircraft(ax, pos, heading, active)
-    act = np.flatnonzero(active)
-    for a in range(len(act)):
-        for b in range(a + 1, len(act)):
-            p, q = pos[act[a]], pos[act[b]]
-            if np.hypot(*(p - q)) < separation_m:
-                ax.plot(*np.stack([p, q]).T / 1000.0, color="red", lw=2, zorder=5)
+    _, _, dist = pairwise(pos, np.asarray(active, dtype=bool))
+    for i, j in zip(*np.nonzero(np.triu(dist < separation_m, k=1))):
+        ax.plot(*np.stack([pos[i], pos[j]]).T / 1000.0, color="red", lw=2, zorder=5)
     pts = np.concatenate([corridors[:, :2], goals, pos]) / 1000.0
     lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
     ax.set_xlim(lo[0], hi[0])

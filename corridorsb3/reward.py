@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import RewardConfig
+from .geometry import pairwise
 
 TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
 
@@ -39,13 +40,7 @@ def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarr
     episodes. Shapes ``(M,)``."""
     m = pos.shape[0]
     n = m // episodes
-    p = pos.reshape(episodes, n, 2)
-    c = counted.reshape(episodes, n)
-    dx = p[:, None, :, 0] - p[:, :, None, 0]                          # (B, N, N): j relative to i
-    dy = p[:, None, :, 1] - p[:, :, None, 1]
-    others = c[:, None, :] & c[:, :, None]
-    others[:, np.arange(n), np.arange(n)] = False
-    dist = np.where(others, np.hypot(dx, dy), np.inf)
+    dx, dy, dist = pairwise(pos.reshape(episodes, n, 2), counted.reshape(episodes, n))  # (B, N, N): j rel. i
     h = heading.reshape(episodes, n)
     ahead = dx * np.cos(h)[..., None] + dy * np.sin(h)[..., None] > 0.0
     front = np.where(ahead, dist, np.inf).min(axis=2, initial=np.inf)

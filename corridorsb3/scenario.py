@@ -1,19 +1,30 @@
 """Scenarios: the corridor and goal layout, spawning and route assignment, behind a few hooks.
 
 A scenario is a small class (in the spirit of PettingZoo MPE's ``Scenario``); the engine in
-:mod:`corridorsb3.env` does everything else. A subclass is a dataclass whose fields are its parameters, and it
-overrides :meth:`Scenario.layout` and, where needed, :meth:`Scenario.routes` and :meth:`Scenario.on_exit`.
+:mod:`corridorsb3.engine` does everything else. A subclass is a dataclass whose fields are its parameters, and
+it implements :meth:`Scenario.make_layout` and, where needed, overrides :meth:`Scenario.routes`,
+:meth:`Scenario.on_exit` and :meth:`Scenario.spawn`.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import ClassVar, Sequence
 
 import numpy as np
 
 from .config import EnvConfig
 from .geometry import Corridor, rotate, wrap_angle
+
+
+class Phase(IntEnum):
+    """Where an aircraft is on the current leg of its route (paper Sec. II.B)."""
+
+    APPROACH = 1   # before the current corridor's entrance gate
+    INSIDE = 2     # entered through the entrance, not yet out through the exit
+    DEPARTED = 3   # out of the route's last corridor: flying to the goal
 
 
 @dataclass(frozen=True)
@@ -70,8 +81,9 @@ class Spawn:
 
 
 @dataclass
-class Scenario:
-    """Base class of all scenarios. Subclasses set ``name`` and ``description`` and override the hooks.
+class Scenario(ABC):
+    """Base class of all scenarios. Subclasses implement :meth:`make_layout`, may override the other hooks,
+    and set ``description``; a registered scenario's ``name`` is its entry point's name.
 
     :param spawn_depth_m: aircraft spawn between ``spawn_gap_m`` and ``spawn_gap_m + spawn_depth_m`` upstream
         of the first corridor's entrance, along its axis.
@@ -90,9 +102,15 @@ class Scenario:
     _layout: Layout | None = field(default=None, init=False, repr=False, compare=False)
 
     # --- hooks ---------------------------------------------------------------------------------------------
+    @classmethod
+    def default_hyperparams(cls) -> dict:
+        """The scenario's changes to the packaged training defaults (``corridorsb3/hyperparams/defaults.yml``),
+        as HighwayEnv's ``default_config()``; a user's ``--config`` comes on top. Default: none."""
+        return {}
+
+    @abstractmethod
     def make_layout(self) -> Layout:
         """Corridors and goals. Called once; the result is cached by :meth:`layout`."""
-        raise NotImplementedError(f"{type(self).__name__} must implement make_layout()")
 
     def routes(self, rng: np.random.Generator, n_agents: int) -> list[Route]:
         """Initial routes. Default: every corridor in order, then goal 0."""

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import EnvConfig
+from .geometry import CHEADING, CX, CY
 
 #: Per aircraft slot, in order, with widths (``C`` is the number of corridors).
 SLOT_FEATURES: tuple[tuple[str, str], ...] = (
@@ -76,7 +77,7 @@ def build_state(config: EnvConfig, layout: StateLayout, corridors: np.ndarray, p
     ac, oc = config.aircraft, config.observation
     m = pos.shape[0]
     b = m // layout.n_agents
-    x0, y0, h0 = corridors[0, 0], corridors[0, 1], corridors[0, 2]
+    x0, y0, h0 = corridors[0, CX], corridors[0, CY], corridors[0, CHEADING]
     c, s = np.cos(h0), np.sin(h0)
     rx, ry = pos[:, 0] - x0, pos[:, 1] - y0
     sl = layout.slot_slices

@@ -1,6 +1,7 @@
 """Shared-parameter PPO on the corridor vector env, with evaluation, checkpoints, resume and clean interrupts.
 
-Read top to bottom: hyperparameters come from ``corridorsb3/hyperparams/{scenario}.yml`` (merged with the user's
+Read top to bottom: hyperparameters come from ``corridorsb3/hyperparams/defaults.yml`` and the scenario's
+``default_hyperparams()`` hook (merged with the user's
 ``--config``), the vector env and the PPO model are built from them, and :class:`TrainingMonitor` evaluates,
 checkpoints and reports progress while PPO learns.
 """
@@ -192,11 +193,13 @@ def _check_keys(hyper: dict) -> None:
 
 
 def load_hyperparams(scenario: str, config_path: str | os.PathLike | None = None) -> dict[str, Any]:
-    """The packaged hyperparameters of ``scenario`` (``consecutive``'s for a plugin without its own), merged
-    with the YAML file ``config_path``. Files are read with ``yaml.safe_load`` only."""
+    """The packaged defaults, then ``scenario``'s own changes (:meth:`Scenario.default_hyperparams`), then the
+    YAML file ``config_path``. Files are read with ``yaml.safe_load`` only."""
+    from .registry import load_class
+
     pkg = resources.files("corridorsb3") / "hyperparams"
-    name = f"{scenario}.yml" if (pkg / f"{scenario}.yml").is_file() else "consecutive.yml"
-    hyper = yaml.safe_load((pkg / name).read_text())
+    hyper = yaml.safe_load((pkg / "defaults.yml").read_text())
+    hyper = _deep_merge(hyper, load_class(scenario).default_hyperparams())
     if config_path is not None:
         hyper = _deep_merge(hyper, read_config(config_path))
     check_hyperparams(hyper)
@@ -208,8 +211,10 @@ def schedule(value: Any) -> float | Callable[[float], float]:
     if isinstance(value, str):
         if not value.startswith("lin_"):
             raise ValueError(f"schedule {value!r} must be a number or 'lin_<start>'")
-        start = float(value[4:])
-        return lambda progress_remaining: progress_remaining * start
+        from stable_baselines3.common.utils import LinearSchedule
+
+        # SB3's own linear schedule (get_linear_fn's successor), from the start to 0 over the whole run.
+        return LinearSchedule(float(value[4:]), 0.0, 1.0)
     return float(value)
 
 
@@ -435,7 +440,10 @@ class TrainingMonitor(BaseCallback):
         if self.progress:
             from tqdm.auto import tqdm
 
-            self._bar = tqdm(total=self.total, initial=self.num_timesteps, unit="step", dynamic_ncols=True,
+            # PPO runs whole rollouts, so the run ends at the first rollout boundary past the target.
+            rollout = int(self.model.n_steps) * int(self.model.n_envs)
+            end = self.num_timesteps + -(-(self.total - self.num_timesteps) // rollout) * rollout
+            self._bar = tqdm(total=end, initial=self.num_timesteps, unit="step", dynamic_ncols=True,
                              desc=f"train {self.scenario}")
 
     def _on_step(self) -> bool:

@@ -4,8 +4,9 @@
 
 - ``"batched"`` (default): :class:`corridorsb3.fleet_vec.FleetVecEnv`, an SB3 ``VecEnv`` written directly on
   the batched engine; one ``Fleet.step`` per vector step.
-- ``"supersuit"``: the reference path, and the way to train on any other PettingZoo ``ParallelEnv``. Built as ``pettingzoo_env_to_vec_env_v1`` -> ``concat_vec_envs_v1(base_class="stable_baselines3")`` ->
-``VecMonitor``, with the fixes that today's releases need (``../shared/notes/stack-pitfalls.md``):
+- ``"supersuit"``: the reference path, and the way to train on any other PettingZoo ``ParallelEnv``. Built as
+  ``pettingzoo_env_to_vec_env_v1`` -> ``concat_vec_envs_v1(base_class="stable_baselines3")`` ->
+  ``VecMonitor``, with the fixes that today's releases need (``docs/stack-pitfalls.md``):
 
 - :class:`FrozenAgentsAdapter` keeps finished aircraft in the vector as frozen sub-envs (zero reward, an
   observation flagged ``done``, never terminated before the episode ends), so SuperSuit sees a fixed agent set
@@ -74,7 +75,7 @@ class FrozenAgentsAdapter(ParallelEnv):
         obs, rew, term, trunc, info = self.env.step(live)
         for a, t in term.items():
             if t:
-                self._arrived[self.env._index[a]] = True
+                self._arrived[self.env.agent_index(a)] = True
         over = not self.env.agents
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         for i, a in enumerate(self.possible_agents):
@@ -98,9 +99,8 @@ class FrozenAgentsAdapter(ParallelEnv):
 class CorridorVecEnv(SB3VecEnvWrapper):
     """SuperSuit's SB3 wrapper, seeded and with time-limit truncation marked. ``num_envs`` = copies x aircraft."""
 
-    def __init__(self, venv, n_agents: int | list[int], seed: int | None = None) -> None:
+    def __init__(self, venv, seed: int | None = None) -> None:
         super().__init__(venv)
-        self.n_agents = n_agents
         self._pending_seed = seed
 
     def seed(self, seed: int | None = None):  # called by PPO(seed=...)
@@ -216,6 +216,5 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
         space = markov[sizes[0]]
         inner = ConcatVecEnv([vec_env_args(markov[n], 1)[0][0] for n in sizes], space.observation_space,
                              space.action_space)
-        n_agents = sizes
-    vec = CorridorVecEnv(inner, n_agents=n_agents, seed=seed)
+    vec = CorridorVecEnv(inner, seed=seed)
     return VecMonitor(vec) if monitor else vec

@@ -21,7 +21,6 @@ class Consecutive(Scenario):
     :param goal_after_exit_m: distance from corridor 2's exit to the goal.
     """
 
-    name = "consecutive"
     description = "a 2.0 km southbound corridor, a quarter turn, then a 1.2 km eastbound corridor"
 
     length1_m: float = 2000.0

@@ -17,12 +17,15 @@ class Single(Scenario):
     :param goal_after_exit_m: distance from the exit to the metering point, along the axis.
     """
 
-    name = "single"
     description = "one 1.6 km corridor, then a metering point 1 km past the exit"
 
     length_m: float = 1600.0
     width_m: float = 600.0
     goal_after_exit_m: float = 1000.0
+
+    @classmethod
+    def default_hyperparams(cls) -> dict:
+        return {"total_timesteps": 1_500_000}  # one corridor is learnt in a third of the others' budget
 
     def make_layout(self) -> Layout:
         top = 0.5 * self.length_m

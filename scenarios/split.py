@@ -21,7 +21,6 @@ class Split(Scenario):
     :param east_probability: chance of being assigned the eastbound branch.
     """
 
-    name = "split"
     description = "a 2.0 km southbound corridor that splits into 1.2 km east- and westbound branches"
 
     trunk_length_m: float = 2000.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -78,3 +80,20 @@ def random_rollout(env, seed: int, action_seed: int, max_steps: int | None = Non
         traj.append(env.pos.copy())
         steps += 1
     return np.array(traj)
+
+
+def run_cli(*args, cwd, timeout: float = 300, env=None) -> subprocess.CompletedProcess:
+    """``corridorsb3 ARGS`` in a fresh process, as a user runs it, with its output captured."""
+    return subprocess.run([sys.executable, "-m", "corridorsb3.cli", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout, env=env)
+
+
+def one_line_exit_2(r: subprocess.CompletedProcess, *words: str) -> str:
+    """Assert the CLI's contract for bad input: exit status 2, one line on stderr, no traceback, no advice to
+    load unsafely; and that the line names each of ``words``. Returns the line."""
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr[-3000:]
+    assert "Traceback" not in r.stderr and "weights_only=False" not in r.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]

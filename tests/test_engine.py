@@ -22,7 +22,7 @@ def test_episodes_stepped_together_do_not_interact(name):
         u[::2] = [0.2, 1.0]  # some aircraft fly on, so that episodes meet corridors and each other
         for k, env in enumerate(envs):
             if env.agents:
-                env.step({a: u[k * n + env._index[a]] for a in env.agents})
+                env.step({a: u[k * n + env.agent_index(a)] for a in env.agents})
         fleet.step(u)
         for k, env in enumerate(envs):
             rows = slice(k * n, (k + 1) * n)

@@ -3,13 +3,13 @@ import pytest
 from pettingzoo.test import parallel_api_test
 
 import corridorsb3
-from corridorsb3 import Goal, make_env
+from corridorsb3 import Goal, available, make_env
 from corridorsb3.env import CorridorEnv
 from corridorsb3.geometry import corridor_frame
 
 from conftest import Placed, Transformed, random_rollout, vertical_corridor
 
-SCENARIOS = ["single", "consecutive", "split"]
+SCENARIOS = available()          # every installed scenario, from the registry
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -14,6 +14,9 @@ from corridorsb3.controllers import ScriptedController
 from corridorsb3.evaluation import run_episodes
 from corridorsb3.trajectories import Trajectories
 from corridorsb3.training import load_hyperparams, train
+from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
+
+pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 
 
 @pytest.fixture(scope="module")
@@ -26,15 +29,6 @@ def model_zip(tmp_path_factory):
     return d / "m.zip"
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "corridorsb3.cli", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=300)
-
-
-def _one_line_exit_2(r):
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
-    assert r.returncode == 2 and len(lines) == 1, r.stderr
-    return lines[0]
 
 
 def test_eval_cli_table_json_csv_trajectories(model_zip, tmp_path):

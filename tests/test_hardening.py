@@ -17,23 +17,14 @@ import torch as th
 import yaml
 
 from corridorsb3 import make_env
+from conftest import one_line_exit_2 as _refused, run_cli as _cli
+
+pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "models" / "single.zip"
 
 
-def _cli(*args, cwd, timeout=120):
-    return subprocess.run([sys.executable, "-m", "corridorsb3.cli", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def _refused(r, *words):
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert r.returncode == 2 and len(lines) == 1, r.stderr[-3000:]
-    assert "Traceback" not in r.stderr and "weights_only=False" not in r.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-    return lines[0]
 
 
 def _rewrite(src: Path, dst: Path, replace: dict | None = None, drop=(), compress=zipfile.ZIP_DEFLATED):

@@ -46,7 +46,7 @@ def plugin_path(tmp_path, monkeypatch):
 def test_builtins_are_entry_points():
     assert {"single", "consecutive", "split"} <= set(corridorsb3.available())
     mods = {i.name: i.module for i in describe()}
-    assert mods["split"] == "scenarios.split"
+    assert mods["split"] == "corridorsb3_scenarios.split"
 
 
 def test_external_plugin_is_discovered_and_flies(plugin_path):

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from corridorsb3 import Goal, make_env
+from corridorsb3 import Goal, available, make_env
 from corridorsb3.state import StateLayout
 
 from conftest import Placed, Transformed, random_rollout, vertical_corridor
@@ -61,7 +61,7 @@ def test_state_after_an_arrival_and_metering_clock():
     assert env.state()[lay.metering][0] == pytest.approx(5.0 / 6.0, abs=1e-6)   # 1 s later
 
 
-@pytest.mark.parametrize("scenario", ["single", "consecutive", "split"])
+@pytest.mark.parametrize("scenario", available())
 def test_state_is_invariant_under_rotation_and_translation(scenario):
     from corridorsb3 import make_scenario
 

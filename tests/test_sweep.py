@@ -9,6 +9,7 @@ import textwrap
 import pytest
 
 from corridorsb3.sweep import summarise
+from conftest import one_line_exit_2 as _one_line_exit_2
 
 pytest.importorskip("ray.tune", reason="the sweep tests need Ray Tune: pip install 'corridorsb3[sweep]'")
 
@@ -32,11 +33,6 @@ def _sweep(tmp_path, spec_text, *args, env=None):
     return subprocess.run([sys.executable, "-m", "corridorsb3.cli", "sweep", "spec.yaml", *args], cwd=tmp_path,
                           capture_output=True, text=True, timeout=600, env=env)
 
-
-def _one_line_exit_2(r):
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    assert r.returncode == 2 and len(lines) == 1 and "Traceback" not in r.stderr, r.stderr[-2000:]
-    return lines[0]
 
 
 @pytest.mark.slow

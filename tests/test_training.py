@@ -11,6 +11,9 @@ import pytest
 
 from corridorsb3.modelio import load_policy, read_meta
 from corridorsb3.training import load_hyperparams, schedule, train
+from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
+
+pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 
 SMALL = {"n_envs": 2, "n_steps": 128, "batch_size": 256, "n_epochs": 2, "eval_freq": 1000, "eval_episodes": 2,
          "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}}}
@@ -60,10 +63,6 @@ def test_schedules():
         schedule("cos_1")
 
 
-def _cli(*args, cwd, timeout=120):
-    return subprocess.run([sys.executable, "-m", "corridorsb3.cli", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
-
 
 def _write_small_config(tmp_path):
     import yaml
@@ -99,11 +98,6 @@ def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, 
     assert f"resuming m.ckpt.zip at {meta['timesteps']} timesteps" in r.stderr
     assert read_meta(tmp_path / "m.zip")["timesteps"] >= meta["timesteps"] + 600
 
-
-def _one_line_exit_2(r):
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
-    assert r.returncode == 2 and len(lines) == 1, r.stderr
-    return lines[0]
 
 
 def test_bad_input(tmp_path):
@@ -257,3 +251,21 @@ def test_vector_backend_is_chosen_by_the_config(tmp_path, monkeypatch):
         train("single", _hyper("single", vec="ray"), out=tmp_path / "c.zip", total_timesteps=600,
               progress=False, log=lambda m: None)
     assert not (tmp_path / "c.zip").exists()
+
+
+def test_a_scenario_hook_changes_the_packaged_defaults(monkeypatch):
+    import corridorsb3.registry as registry
+    from corridorsb3 import make_scenario
+
+    assert load_hyperparams("single")["total_timesteps"] == 1_500_000       # Single.default_hyperparams
+    assert load_hyperparams("consecutive")["total_timesteps"] == 4_500_000  # the shared defaults
+    base = type(make_scenario("split"))
+
+    class Plugin(base):
+        @classmethod
+        def default_hyperparams(cls):
+            return {"n_envs": 4, "env": {"reward": {"goal": 5.0}}}
+
+    monkeypatch.setattr(registry, "load_class", lambda name: Plugin)
+    h = load_hyperparams("plugin")
+    assert h["n_envs"] == 4 and h["env"]["reward"]["goal"] == 5.0 and h["n_steps"] == 256

@@ -1,5 +1,6 @@
-# PPO hyperparameters for the 'split' scenario, rl-baselines3-zoo style. Every value is used by
-# corridorsb3.training; `corridorsb3 train --config FILE.yaml` overrides any of them. "lin_X" is a schedule
+# PPO hyperparameters shared by every scenario, rl-baselines3-zoo style; a scenario changes some of them through
+# its `default_hyperparams()` hook (single: total_timesteps 1.5M). Every value is used by corridorsb3.training;
+# `corridorsb3 train --config FILE.yaml` overrides any of them. "lin_X" is a schedule
 # that decays linearly from X to 0 over training. Timestep counts are agent-steps (one aircraft, one step).
 n_agents: 3                # aircraft per episode
 n_envs: 8                  # env copies; the vector has n_envs * n_agents sub-envs

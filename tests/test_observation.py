@@ -1,0 +1,74 @@
+"""The observation's features on hand-placed aircraft, with values computed by hand (signs and scales pinned)."""
+
+import numpy as np
+import pytest
+
+from corridorsb3 import Goal, make_env
+from corridorsb3.observation import EGO_SLICES, NODE_SLICES, ObservationLayout
+
+from conftest import Placed, vertical_corridor
+
+ES = EGO_SLICES
+
+
+def _env(pos, heading, speed, length_m=1600.0, **kw):
+    # The corridor's entrance is at (0, L/2) and it is flown south; the goal 1 km past its exit.
+    scen = Placed(corridors=(vertical_corridor(length_m),), goals=(Goal(0.0, -length_m / 2 - 1000.0),),
+                  pos=np.array(pos, float), heading=np.array(heading, float), speed=np.array(speed, float))
+    env = make_env(scen, n_agents=len(pos), **kw)
+    obs, _ = env.reset(seed=0)
+    return env, obs
+
+
+def test_corridor_features():
+    # 400 m past the entrance (s = 400 of 1600), 150 m east of the axis. Facing south, east is on the left, so
+    # d_center (positive to the left of the axis) is +150 / 600.
+    env, obs = _env([[150.0, 400.0]], [-np.pi / 2], [60.0])
+    o = obs["aircraft_0"]
+    assert o[ES["d_entrance"]][0] == pytest.approx(0.25) and o[ES["d_exit"]][0] == pytest.approx(0.75)
+    assert o[ES["d_center"]][0] == pytest.approx(0.25)
+    assert o[ES["corridor_size"]].tolist() == pytest.approx([1600 / 2000, 600 / 2000])
+    assert o[ES["heading"]].tolist() == pytest.approx([1.0, 0.0], abs=1e-6)     # along the axis
+    assert o[ES["phase"]].tolist() == [1, 0, 0] and o[ES["final_leg"]][0] == 1.0
+    ac = env.config.aircraft
+    assert o[ES["speed"]][0] == pytest.approx(2 * (60 - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps) - 1,
+                                              abs=1e-6)
+
+
+def test_body_frame_signs():
+    # Ego flies north at the origin; a neighbour 500 m west (its left) and 100 m ahead: body x = 100, y = +500.
+    env, obs = _env([[0.0, 3000.0], [-500.0, 3100.0]], [np.pi / 2, np.pi / 2], [60.0, 80.0])
+    o = obs["aircraft_0"]
+    assert o[ES["neighbours"]][:2].tolist() == pytest.approx([100 / 2000, 500 / 2000], abs=1e-6)
+    assert o[ES["neighbour_present"]].tolist() == [1.0, 0.0]
+    lay = env.obs_layout
+    _, nodes, mask = lay.split(o)
+    ns = NODE_SLICES
+    first = nodes[0]
+    assert mask[0] == 1.0 and first[ns["entity_type"]].tolist() == [1.0, 0.0]  # the nearest entity: the aircraft
+    assert first[ns["rel_pos"]].tolist() == pytest.approx([100 / 2000, 500 / 2000], abs=1e-6)
+    # It is 20 m/s faster in the same direction: +20 along the body x, over v_max.
+    assert first[ns["rel_vel"]].tolist() == pytest.approx([20 / env.config.aircraft.v_max_mps, 0.0], abs=1e-6)
+    # The reference (the entrance at (0, 800), 2.2 km behind): body x = -2200.
+    assert o[ES["reference"]].tolist() == pytest.approx([-2200 / 2000, 0.0], abs=1e-6)
+
+
+def test_metering_wait_after_an_arrival():
+    # Aircraft 0 arrives at once; aircraft 1 shares the goal: its wait is (6 - 1) / 6 one step later.
+    cor = vertical_corridor(100.0)
+    scen = Placed(corridors=(cor,), goals=(Goal(0.0, -300.0),), pos=np.array([[0.0, 110.0], [3000.0, 3000.0]]),
+                  heading=np.array([-np.pi / 2, np.pi / 2]), speed=np.full(2, 60.0))
+    env = make_env(scen, n_agents=2)
+    env.reset(seed=0)
+    for _ in range(10):
+        obs, *_ = env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
+        if not env.active[0]:
+            break
+    assert obs["aircraft_1"][ES["metering_wait"]][0] == pytest.approx(1.0)
+    obs, *_ = env.step({a: np.array([0.0, 0.0]) for a in env.agents})
+    assert obs["aircraft_1"][ES["metering_wait"]][0] == pytest.approx(5 / 6)
+
+
+def test_layout_sizes():
+    lay = ObservationLayout(max_nodes=8)
+    assert (lay.ego_dim, lay.node_dim, lay.size) == (26, 8, 26 + 64 + 8)
