@@ -11,7 +11,7 @@ from .env import CorridorEnv, make_env
 from .geometry import Corridor
 from .observation import OBS_LAYOUT_VERSION, ObservationLayout
 from .registry import UnknownScenarioError, available, make_scenario
-from .scenario import Goal, Layout, Route, Scenario, Spawn
+from .scenario import Goal, Layout, Phase, Route, Scenario, Spawn
 
 # Names that need torch or stable-baselines3 load on first use, so that `corridorsb3 scenarios` stays fast.
 _LAZY = {
@@ -21,7 +21,7 @@ _LAZY = {
 
 __all__ = [
     "AircraftConfig", "Corridor", "CorridorEnv", "EnvConfig", "Goal", "Layout", "OBS_LAYOUT_VERSION",
-    "ObservationConfig", "ObservationLayout", "RewardConfig", "Route", "Scenario", "Spawn",
+    "ObservationConfig", "ObservationLayout", "Phase", "RewardConfig", "Route", "Scenario", "Spawn",
     "UnknownScenarioError", "available", "make_env", "make_scenario", "merge_config", *_LAZY,
 ]
 
