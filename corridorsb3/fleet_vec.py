@@ -114,9 +114,9 @@ class FleetVecEnv(VecEnv):
             if self.layer.name != "none":
                 from .deconfliction import filter_fleet
 
-                flying = fleet.active.copy()
+                acting = fleet.active.copy()  # the aircraft that fly this step pay for their correction
                 flown, _ = filter_fleet(self.layer, fleet, u)
-                cost = self.penalty * ((flown - np.clip(u, -1.0, 1.0)) ** 2).sum(axis=1) * flying
+                cost = self.penalty * ((flown - np.clip(u, -1.0, 1.0)) ** 2).sum(axis=1) * acting
                 u = flown
             reward, _, _ = fleet.step(u)
             if self.layer.name != "none" and self.penalty > 0:
