@@ -24,6 +24,9 @@ from .reward import StepEvents, step_reward
 from .scenario import Phase, Route, Scenario, check_routes
 from .state import StateLayout, build_state
 
+# Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
+_APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, Phase.DEPARTED))
+
 
 class Fleet:
     """``n_envs`` episodes of ``n_agents`` aircraft each.
@@ -83,7 +86,7 @@ class Fleet:
             self.active[rows] = True
             self.leg[rows] = 0
             self.corridor[rows] = [r.corridors[0] for r in routes]
-            self.phase[rows] = Phase.APPROACH
+            self.phase[rows] = _APPROACH
             self.arrival_step[rows] = -1
             self.routes[rows] = routes
             self.last_arrival_s[b] = -np.inf
@@ -125,11 +128,11 @@ class Fleet:
         events = StepEvents(
             counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading,
             reference=self.reference, gates_crossed=gates,
-            near_entrance=(self.phase == Phase.APPROACH) & (to_entrance <= cfg.reward.alignment_radius_m),
+            near_entrance=(self.phase == _APPROACH) & (to_entrance <= cfg.reward.alignment_radius_m),
             heading_error=wrap_angle(self.heading - cor[:, CHEADING]),
-            wrong_phase=(self.phase == Phase.APPROACH) & inside,
+            wrong_phase=(self.phase == _APPROACH) & inside,
             # Outside the walls while level with the corridor: what the conformance metric counts.
-            out_of_bounds=(self.phase == Phase.INSIDE) & alongside & ~inside,
+            out_of_bounds=(self.phase == _INSIDE) & alongside & ~inside,
             arrived=arrived,
         )
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
@@ -143,10 +146,10 @@ class Fleet:
         s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
         half = 0.5 * cor[:, CWIDTH]
-        entered = counted & (self.phase == Phase.APPROACH) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0),
+        entered = counted & (self.phase == _APPROACH) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0),
                                                                           half)
-        self.phase[entered] = Phase.INSIDE
-        exited = counted & (self.phase == Phase.INSIDE) & gate_crossed(s0, s1, lat0, lat1, cor[:, CLENGTH],
+        self.phase[entered] = _INSIDE
+        exited = counted & (self.phase == _INSIDE) & gate_crossed(s0, s1, lat0, lat1, cor[:, CLENGTH],
                                                                        half)
         for i in np.flatnonzero(exited):
             b = int(self.env_of[i])
@@ -157,12 +160,12 @@ class Fleet:
             self.leg[i] += 1
             if self.leg[i] < len(route.corridors):
                 self.corridor[i] = route.corridors[self.leg[i]]
-                self.phase[i] = Phase.APPROACH
+                self.phase[i] = _APPROACH
             else:
                 if route.goal is None:
                     raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i - b * self.n_agents} "
                                      "without a goal after its last corridor")
-                self.phase[i] = Phase.DEPARTED
+                self.phase[i] = _DEPARTED
         if exited.any():
             self._sync_routes()
             s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
@@ -185,7 +188,7 @@ class Fleet:
         and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
         arrived = np.zeros(counted.shape[0], dtype=bool)
         dist = self.goal_distance()
-        ready = counted & (self.phase == Phase.DEPARTED) & (dist <= self.config.goal_radius_m)
+        ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
         if not ready.any():
             return arrived
         interval = self.config.metering_interval_s
@@ -229,8 +232,8 @@ class Fleet:
         entrance = self.corridors[self.corridor, :2]
         exit_ = self._exits[self.corridor]
         goal = self.goals[np.maximum(self._goal_idx, 0)]
-        return np.where((self.phase == Phase.APPROACH)[:, None], entrance,
-                        np.where((self.phase == Phase.INSIDE)[:, None], exit_, goal))
+        return np.where((self.phase == _APPROACH)[:, None], entrance,
+                        np.where((self.phase == _INSIDE)[:, None], exit_, goal))
 
     def targets(self) -> np.ndarray:
         """``(M, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""

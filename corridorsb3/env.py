@@ -118,7 +118,7 @@ class CorridorEnv(ParallelEnv):
         timeout = self.step_count >= cfg.n_steps
         wait = fleet.metering_wait()
         obs_all = fleet.observations(fleet.reference, wait)
-        hold = (fleet.phase == Phase.DEPARTED) & ~arrived & (wait > 0.0) & \
+        hold = (fleet.phase == int(Phase.DEPARTED)) & ~arrived & (wait > 0.0) & \
             (fleet.goal_distance() <= cfg.goal_radius_m)
         keys = list(terms)
         term_rows = np.stack([terms[k] for k in keys], axis=1).tolist()
@@ -156,10 +156,18 @@ class CorridorEnv(ParallelEnv):
         if unknown:
             raise ValueError(f"action for unknown agent {unknown[0]!r}; agents are {self.possible_agents[0]!r}.."
                              f"{self.possible_agents[-1]!r}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action for {missing[0]}")
+        given = [actions[a] for a in self.agents]
+        # The common case (numpy rows of real numbers, as policies and vectors pass them) in one array; anything
+        # else is checked agent by agent below, so that its message names the aircraft.
+        if all(isinstance(r, np.ndarray) and r.dtype.kind in "iuf" and r.shape == (2,) for r in given):
+            u = np.array(given, dtype=float).reshape(len(given), 2)
+            if np.isfinite(u).all():
+                return u
         rows = []
         for agent in self.agents:
-            if agent not in actions:
-                raise ValueError(f"no action for {agent}")
             try:
                 a = np.asarray(actions[agent])
             except Exception:  # an object numpy cannot even look at

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,6 +101,13 @@ def frame_of_rows(rows: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.nda
     return rx * cos_h + ry * sin_h, ry * cos_h - rx * sin_h
 
 
+@functools.lru_cache(maxsize=64)
+def _not_self(n: int) -> np.ndarray:
+    out = ~np.eye(n, dtype=bool)
+    out.flags.writeable = False
+    return out
+
+
 def pairwise(pos: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Offsets and distances between the aircraft of each group: ``pos`` ``(..., N, 2)`` m and ``active``
     ``(..., N)`` give ``dx``, ``dy`` of ``j`` relative to ``i`` and ``dist`` ``(..., N, N)``, the distance
@@ -107,8 +115,7 @@ def pairwise(pos: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarra
     metrics, rendering, plots)."""
     dx = pos[..., None, :, 0] - pos[..., :, None, 0]
     dy = pos[..., None, :, 1] - pos[..., :, None, 1]
-    n = pos.shape[-2]
-    both = active[..., None, :] & active[..., :, None] & ~np.eye(n, dtype=bool)
+    both = active[..., None, :] & active[..., :, None] & _not_self(pos.shape[-2])
     return dx, dy, np.where(both, np.hypot(dx, dy), np.inf)
 
 

@@ -70,24 +70,11 @@ def load_spec(path: str | os.PathLike) -> Spec:
 
     :raises ValueError: one line, naming what is wrong (unknown key, unknown scenario, bad value).
     """
-    import yaml
-
     from .env import check_n_agents
     from .registry import load_class
-    from .training import MAX_CONFIG_NODES, _count_nodes, _deep_merge, check_hyperparams, load_hyperparams
+    from .training import _deep_merge, check_hyperparams, load_hyperparams, read_yaml_mapping
 
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ValueError(f"cannot read sweep spec {path}: {exc.strerror or exc}") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f"sweep spec {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    if not isinstance(doc, dict):
-        raise ValueError(f"sweep spec {path} must be a mapping with the keys {', '.join(SPEC_KEYS)}")
-    if _count_nodes(doc, MAX_CONFIG_NODES) > MAX_CONFIG_NODES:
-        raise ValueError(f"sweep spec {path} expands to more than {MAX_CONFIG_NODES:,} values")
+    doc, text = read_yaml_mapping(path, "sweep spec")
     unknown = sorted(set(map(str, doc)) - set(SPEC_KEYS))
     if unknown:
         raise ValueError(f"sweep spec: unknown key(s) {', '.join(unknown)}; valid: {', '.join(SPEC_KEYS)}")

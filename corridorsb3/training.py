@@ -163,21 +163,28 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
                              f"{rollout} agent-steps (n_envs x n_agents x n_steps)")
 
 
+def read_yaml_mapping(path: str | os.PathLike, what: str) -> tuple[dict[str, Any], str]:
+    """A YAML file that must hold a mapping, read with ``yaml.safe_load``, with its alias expansion bounded
+    (:data:`MAX_CONFIG_NODES`); returns the mapping and the file's text. Errors are one line naming ``what``."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ValueError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    try:
+        doc = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{what} {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{what} {path} must be a mapping")
+    if _count_nodes(doc, MAX_CONFIG_NODES) > MAX_CONFIG_NODES:
+        raise ValueError(f"{what} {path} expands to more than {MAX_CONFIG_NODES:,} values (YAML aliases?)")
+    return doc, text
+
+
 def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
     """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked: unknown keys, types and
     ranges of the keys it sets, and alias expansion (:data:`MAX_CONFIG_NODES`)."""
-    try:
-        text = Path(config_path).read_text()
-    except OSError as exc:
-        raise ValueError(f"cannot read config {config_path}: {exc.strerror or exc}") from None
-    try:
-        extra = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"config {config_path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    if not isinstance(extra, dict):
-        raise ValueError(f"config {config_path} must be a mapping of hyperparameters")
-    if _count_nodes(extra, MAX_CONFIG_NODES) > MAX_CONFIG_NODES:
-        raise ValueError(f"config {config_path} expands to more than {MAX_CONFIG_NODES:,} values (YAML aliases?)")
+    extra, _ = read_yaml_mapping(config_path, "config")
     try:
         check_hyperparams(extra, partial=True)
     except ValueError as exc:
