@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import gymnasium
 import numpy as np
@@ -216,6 +216,22 @@ def check_n_agents(n_agents: Any) -> None:
     """An episode has 1 to :data:`~corridorsb3.config.MAX_AGENTS` aircraft; anything else is a ``ValueError``."""
     if not isinstance(n_agents, (int, np.integer)) or isinstance(n_agents, bool) or not 1 <= n_agents <= MAX_AGENTS:
         raise ValueError(f"n_agents (aircraft per episode) must be an integer in 1..{MAX_AGENTS}, got {n_agents!r}")
+
+
+def fleet_sizes(n_agents: int | Sequence[int], n_envs: int) -> list[int]:
+    """Aircraft in each of ``n_envs`` copies: ``n_agents`` everywhere, or a list's sizes taken in turn."""
+    if isinstance(n_agents, (list, tuple)):
+        if not n_agents:
+            raise ValueError("n_agents must be a positive number or a non-empty list of them, got []")
+        sizes = list(n_agents)
+    else:
+        sizes = [n_agents]
+    for n in sizes:
+        check_n_agents(n)
+    sizes = [int(n) for n in sizes]
+    if len(sizes) > n_envs:
+        raise ValueError(f"{len(sizes)} fleet sizes need at least as many env copies, got n_envs={n_envs}")
+    return [sizes[k % len(sizes)] for k in range(n_envs)]
 
 
 def resolve(scenario: str | Scenario, scenario_params: Mapping[str, Any] | None = None,

@@ -19,6 +19,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
 from .config import EnvConfig
+from .deconfliction import filter_fleet, make_layer
 from .engine import Fleet
 from .scenario import Scenario
 
@@ -57,8 +58,6 @@ class FleetVecEnv(VecEnv):
 
     def __init__(self, scenario: Scenario, sizes: Sequence[int], config: EnvConfig,
                  seed: int | None = None, deconfliction: str = "none", deconfliction_penalty: float = 0.0) -> None:
-        from .deconfliction import make_layer
-
         config.validate()
         self.layer = make_layer(deconfliction)
         self.penalty = float(deconfliction_penalty)
@@ -112,8 +111,6 @@ class FleetVecEnv(VecEnv):
             fleet, n = g.fleet, g.fleet.n_agents
             u = np.asarray(actions if g.contiguous and len(self.groups) == 1 else actions[g.rows], dtype=float)
             if self.layer.name != "none":
-                from .deconfliction import filter_fleet
-
                 acting = fleet.active.copy()  # the aircraft that fly this step pay for their correction
                 flown, _ = filter_fleet(self.layer, fleet, u)
                 cost = self.penalty * ((flown - np.clip(u, -1.0, 1.0)) ** 2).sum(axis=1) * acting

@@ -177,7 +177,7 @@ def check_meta(meta: Any, path: Path) -> dict[str, Any]:
     if isinstance(clip, bool) or not isinstance(clip, (int, float)) or not 0 < clip <= 1e6:
         raise ModelFileError(f"{path}: obs_clip must be a number in (0, 1e6], got {clip!r}")
     try:
-        from .vec import fleet_sizes
+        from .env import fleet_sizes
 
         n = meta.get("n_agents", 3)
         fleet_sizes(n, len(n) if isinstance(n, list) else 1)

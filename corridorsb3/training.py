@@ -118,7 +118,8 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
     from .config import EnvConfig, merge_config
     from .deconfliction import LAYERS
     from .modelio import check_policy_kwargs
-    from .vec import BACKENDS, fleet_sizes
+    from .env import fleet_sizes
+    from .vec import BACKENDS
 
     _check_keys(hyper)
     if not partial:
@@ -297,7 +298,8 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
     """
     from .env import make_env
     from .registry import load_class
-    from .vec import fleet_sizes, make_vec_env
+    from .env import fleet_sizes
+    from .vec import make_vec_env
 
     load_class(scenario)  # unknown scenario: one-line error before anything else
     out = Path(out)

@@ -31,7 +31,7 @@ from supersuit.vector.multiproc_vec import ProcConcatVec, decompress_info, numpy
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
 from supersuit.vector.vector_constructors import vec_env_args
 
-from .env import CorridorEnv, make_env, resolve
+from .env import CorridorEnv, fleet_sizes, make_env, resolve  # noqa: F401 (fleet_sizes: its old home)
 from .fleet_vec import SEED_STRIDE, FleetVecEnv
 
 #: The vector backends of :func:`make_vec_env`.
@@ -147,24 +147,6 @@ def _reset_copies(venv, base: int):
         infos = decompress_info(venv.num_envs, venv.idx_starts, venv._receive_info())
         return numpy_deepcopy(venv.observations_buffers), infos
     raise TypeError(f"unsupported SuperSuit vector {type(venv).__name__}")
-
-
-def fleet_sizes(n_agents: int | Sequence[int], n_envs: int) -> list[int]:
-    """Aircraft in each of ``n_envs`` copies: ``n_agents`` everywhere, or a list's sizes taken in turn."""
-    from .env import check_n_agents
-
-    if isinstance(n_agents, (list, tuple)):
-        if not n_agents:
-            raise ValueError("n_agents must be a positive number or a non-empty list of them, got []")
-        sizes = list(n_agents)
-    else:
-        sizes = [n_agents]
-    for n in sizes:
-        check_n_agents(n)
-    sizes = [int(n) for n in sizes]
-    if len(sizes) > n_envs:
-        raise ValueError(f"{len(sizes)} fleet sizes need at least as many env copies, got n_envs={n_envs}")
-    return [sizes[k % len(sizes)] for k in range(n_envs)]
 
 
 def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, seed: int | None = 0,

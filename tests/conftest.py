@@ -68,6 +68,23 @@ def rng():
     return np.random.default_rng(12345)
 
 
+def first_arrives(other_pos=(3000.0, 3000.0)):
+    """An env where aircraft 0 arrives within a few steps at the goal that aircraft 1 (at ``other_pos``, flying
+    away) shares; stepped until the arrival. Returns the env and the observations of that step."""
+    from corridorsb3 import make_env
+
+    scen = Placed(corridors=(vertical_corridor(100.0),), goals=(Goal(0.0, -300.0),),
+                  pos=np.array([[0.0, 110.0], other_pos]), heading=np.array([-np.pi / 2, np.pi / 2]),
+                  speed=np.full(2, 60.0))
+    env = make_env(scen, n_agents=2)
+    env.reset(seed=0)
+    for _ in range(10):
+        obs, *_ = env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
+        if not env.active[0]:
+            return env, obs
+    raise AssertionError("aircraft 0 did not arrive")
+
+
 def random_rollout(env, seed: int, action_seed: int, max_steps: int | None = None):
     """Positions ``(T+1, N, 2)`` of one episode under seeded random actions."""
     obs, _ = env.reset(seed=seed)

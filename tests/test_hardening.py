@@ -310,3 +310,11 @@ def test_a_failing_final_save_keeps_the_model(tmp_path, monkeypatch):
                        log=lambda m: None)
     kept = Path(str(exc.value).rsplit("kept in ", 1)[1])
     assert kept == tmp_path / "o.ckpt.zip" and read_meta(kept)["timesteps"] >= 300
+
+
+def test_reading_a_description_imports_no_torch():
+    # The CLI checks a zip's description before it pays for torch: read_meta must stay light.
+    code = ("import sys\nfrom corridorsb3.modelio import read_meta\nread_meta(sys.argv[1])\n"
+            "print(sorted(m for m in ('torch', 'stable_baselines3', 'supersuit') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code, str(SHIPPED)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr

@@ -6,7 +6,7 @@ import pytest
 from corridorsb3 import Goal, make_env
 from corridorsb3.observation import EGO_SLICES, NODE_SLICES, ObservationLayout
 
-from conftest import Placed, vertical_corridor
+from conftest import Placed, first_arrives, vertical_corridor
 
 ES = EGO_SLICES
 
@@ -55,15 +55,7 @@ def test_body_frame_signs():
 
 def test_metering_wait_after_an_arrival():
     # Aircraft 0 arrives at once; aircraft 1 shares the goal: its wait is (6 - 1) / 6 one step later.
-    cor = vertical_corridor(100.0)
-    scen = Placed(corridors=(cor,), goals=(Goal(0.0, -300.0),), pos=np.array([[0.0, 110.0], [3000.0, 3000.0]]),
-                  heading=np.array([-np.pi / 2, np.pi / 2]), speed=np.full(2, 60.0))
-    env = make_env(scen, n_agents=2)
-    env.reset(seed=0)
-    for _ in range(10):
-        obs, *_ = env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
-        if not env.active[0]:
-            break
+    env, obs = first_arrives()
     assert obs["aircraft_1"][ES["metering_wait"]][0] == pytest.approx(1.0)
     obs, *_ = env.step({a: np.array([0.0, 0.0]) for a in env.agents})
     assert obs["aircraft_1"][ES["metering_wait"]][0] == pytest.approx(5 / 6)

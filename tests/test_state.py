@@ -11,7 +11,7 @@ import pytest
 from corridorsb3 import Goal, available, make_env
 from corridorsb3.state import StateLayout
 
-from conftest import Placed, Transformed, random_rollout, vertical_corridor
+from conftest import Placed, Transformed, first_arrives, random_rollout, vertical_corridor
 
 
 def test_state_hand_computed():
@@ -43,15 +43,7 @@ def test_state_hand_computed():
 
 def test_state_after_an_arrival_and_metering_clock():
     # Aircraft 0 arrives at once; its slot becomes zeros and the goal's clock starts (6 s interval, dt 1 s).
-    cor = vertical_corridor(100.0)
-    scen = Placed(corridors=(cor,), goals=(Goal(0.0, -300.0),), pos=np.array([[0.0, 110.0], [5000.0, 5000.0]]),
-                  heading=np.array([-np.pi / 2, np.pi / 2]), speed=np.full(2, 60.0))
-    env = make_env(scen, n_agents=2)
-    env.reset(seed=0)
-    for _ in range(10):
-        env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
-        if not env.active[0]:
-            break
+    env, _ = first_arrives((5000.0, 5000.0))
     assert not env.active[0]
     st = env.state()
     lay = env.state_layout
