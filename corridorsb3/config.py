@@ -68,6 +68,9 @@ class ObservationConfig:
         so the observation is invariant to rotating the whole scene; ``"global"`` gives the paper's
         global-frame heading.
     :param clip: every feature is clipped to ``[-clip, clip]``.
+    :param sequencing: fill each sensed aircraft's sequencing features (route progress relative to the ego,
+        closing speed, time and distance of closest approach); ``False`` leaves them zero (an ablation).
+    :param cpa_horizon_s: the time to closest approach is clipped to ``[0, cpa_horizon_s]``.
     """
 
     max_nodes: int = 8
@@ -75,6 +78,8 @@ class ObservationConfig:
     position_scale_m: float = 2000.0
     heading_frame: str = "corridor"
     clip: float = 10.0
+    sequencing: bool = True
+    cpa_horizon_s: float = 60.0
 
     def validate(self) -> None:
         check_finite(self)
@@ -85,6 +90,10 @@ class ObservationConfig:
             raise ValueError("sensing_radius_m, position_scale_m and clip must be positive")
         if self.heading_frame not in ("corridor", "global"):
             raise ValueError("heading_frame must be 'corridor' or 'global'")
+        if not isinstance(self.sequencing, bool):
+            raise ValueError(f"sequencing must be true or false, got {self.sequencing!r}")
+        if not 0 < self.cpa_horizon_s <= 3600:
+            raise ValueError(f"cpa_horizon_s must be in (0, 3600] s, got {self.cpa_horizon_s!r}")
 
 
 @dataclass(frozen=True)

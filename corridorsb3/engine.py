@@ -22,7 +22,7 @@ from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, w
 from .observation import FleetState, ObservationLayout, build_observations
 from .reward import StepEvents, step_reward
 from .scenario import Phase, Route, Scenario, check_routes
-from .state import StateLayout, build_state
+from .state import CriticLayout, StateLayout, build_critic_block, build_state
 
 # Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
 _APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, Phase.DEPARTED))
@@ -64,6 +64,8 @@ class Fleet:
         self.step_count = np.zeros(n_envs, dtype=int)
         self._goal_idx = np.zeros(m, dtype=int)
         self._final_leg = np.zeros(m, dtype=bool)
+        self._leg_start_m = np.zeros(m)
+        self._route_starts: dict[tuple[int, ...], np.ndarray] = {}
 
     # --- episodes ------------------------------------------------------------------------------------------
     def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
@@ -177,6 +179,27 @@ class Fleet:
         # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
         self._final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
                                     for i, r in enumerate(self.routes)])
+        self._leg_start_m = np.array([self._starts_of(r.corridors)[min(self.leg[i], len(r.corridors) - 1)]
+                                      for i, r in enumerate(self.routes)])
+
+    def _starts_of(self, corridors: tuple[int, ...]) -> np.ndarray:
+        """Route distance (m) from the first entrance to each corridor's entrance: the corridors' lengths plus
+        the straight gaps from one exit to the next entrance."""
+        starts = self._route_starts.get(corridors)
+        if starts is None:
+            starts = np.zeros(len(corridors))
+            for k in range(1, len(corridors)):
+                prev, here = corridors[k - 1], corridors[k]
+                gap = np.hypot(*(self.corridors[here, :2] - self._exits[prev]))
+                starts[k] = starts[k - 1] + self.corridors[prev, CLENGTH] + gap
+            self._route_starts[corridors] = starts
+        return starts
+
+    def route_progress(self) -> np.ndarray:
+        """``(M,)`` m along each aircraft's route: its current corridor's start on the route plus its
+        along-axis coordinate there (negative before the entrance, past the length after the last exit)."""
+        s, _ = corridor_frame(self.corridors, self.corridor, self.pos)
+        return self._leg_start_m + s
 
     def goal_distance(self) -> np.ndarray:
         g = self._goal_idx
@@ -227,6 +250,13 @@ class Fleet:
         return build_state(self.config, self.state_layout, self.corridors, self.pos, self.heading, self.speed,
                            self.phase, self.corridor, self.active, self.goal_clocks())
 
+    def critic_blocks(self, layout: CriticLayout, wait: np.ndarray | None = None) -> np.ndarray:
+        """``(M, layout.size)``: what a centralised critic sees of each aircraft's episode
+        (:func:`corridorsb3.state.build_critic_block`). Never part of an observation."""
+        wait = self.metering_wait() if wait is None else wait
+        return build_critic_block(self.config, layout, self.n_agents, self.pos, self.heading, self.speed,
+                                  self.phase, self.active, self.targets(), self.route_progress(), wait)
+
     def reference_points(self) -> np.ndarray:
         """``(M, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
         entrance = self.corridors[self.corridor, :2]
@@ -261,6 +291,7 @@ class Fleet:
         state = FleetState(
             pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
             corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
-            target=target[rows], reference=reference[rows], metering_wait=wait[rows], episodes=episodes,
+            target=target[rows], reference=reference[rows], metering_wait=wait[rows],
+            progress=self.route_progress()[rows], episodes=episodes,
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

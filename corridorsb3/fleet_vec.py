@@ -22,6 +22,7 @@ from .config import EnvConfig
 from .deconfliction import filter_fleet, make_layer
 from .engine import Fleet
 from .scenario import Scenario
+from .state import CriticLayout
 
 #: Copies of one vector are seeded ``seed * SEED_STRIDE + copy index`` (both backends), so vectors of
 #: different seeds never share a copy's episodes (for fewer than SEED_STRIDE copies).
@@ -54,10 +55,14 @@ class FleetVecEnv(VecEnv):
         (training with the layer in the loop; ``"none"``: the policy's actions are flown).
     :param deconfliction_penalty: reward cost per step of the squared size of the layer's correction (in
         normalised action units), so that the policy learns to need it less.
+    :param critic_slots: ``> 0``: each observation is followed by a :class:`~corridorsb3.state.CriticLayout`
+        block of this many slots (every aircraft of the episode relative to the ego) for a centralised critic;
+        it must hold the largest fleet size. The actor never reads it. ``0``: local observations only.
     """
 
     def __init__(self, scenario: Scenario, sizes: Sequence[int], config: EnvConfig,
-                 seed: int | None = None, deconfliction: str = "none", deconfliction_penalty: float = 0.0) -> None:
+                 seed: int | None = None, deconfliction: str = "none", deconfliction_penalty: float = 0.0,
+                 critic_slots: int = 0) -> None:
         config.validate()
         self.layer = make_layer(deconfliction)
         self.penalty = float(deconfliction_penalty)
@@ -70,8 +75,12 @@ class FleetVecEnv(VecEnv):
             rows = np.concatenate([np.arange(starts[k], starts[k] + n) for k in copies])
             self.groups.append(_Group(Fleet(scenario, n, config, n_envs=len(copies)), copies, rows))
         layout = self.groups[0].fleet.obs_layout
+        if critic_slots and critic_slots < max(self.sizes):
+            raise ValueError(f"critic_slots ({critic_slots}) must hold the largest fleet ({max(self.sizes)})")
+        self.critic_layout = CriticLayout(int(critic_slots)) if critic_slots else None
+        self.size = layout.size + (self.critic_layout.size if self.critic_layout else 0)
         clip = config.observation.clip
-        obs_space = gymnasium.spaces.Box(-clip, clip, shape=(layout.size,), dtype=np.float32)
+        obs_space = gymnasium.spaces.Box(-clip, clip, shape=(self.size,), dtype=np.float32)
         act_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.obs_layout = layout
         self._pending_seed = seed
@@ -87,11 +96,11 @@ class FleetVecEnv(VecEnv):
 
     def reset(self) -> np.ndarray:
         seed, self._pending_seed = self._pending_seed, None
-        obs = np.empty((self.num_envs, self.obs_layout.size), dtype=np.float32)
+        obs = np.empty((self.num_envs, self.size), dtype=np.float32)
         for g in self.groups:
             seeds = [None if seed is None else seed * SEED_STRIDE + int(k) for k in g.copies]
             g.fleet.reset(range(g.fleet.n_envs), seeds)
-            obs[g.rows] = g.fleet.observations()
+            obs[g.rows] = self._with_critic(g.fleet, g.fleet.observations())
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
 
@@ -103,7 +112,7 @@ class FleetVecEnv(VecEnv):
             raise RuntimeError("step_wait() without step_async()")
         actions, self._actions = self._actions, None
         num = self.num_envs
-        obs = np.empty((num, self.obs_layout.size), dtype=np.float32)
+        obs = np.empty((num, self.size), dtype=np.float32)
         rewards = np.empty(num, dtype=np.float32)
         dones = np.zeros(num, dtype=bool)
         infos = list(self._no_info)
@@ -119,7 +128,7 @@ class FleetVecEnv(VecEnv):
             if self.layer.name != "none" and self.penalty > 0:
                 reward = reward - cost
             wait = fleet.metering_wait()
-            ob = fleet.observations(fleet.reference, wait)
+            ob = self._with_critic(fleet, fleet.observations(fleet.reference, wait), wait)
             over = (fleet.step_count >= self.config.n_steps) | ~fleet.active.reshape(-1, n).any(axis=1)
             if len(self.groups) == 1 and g.contiguous:
                 obs[:] = ob
@@ -136,11 +145,18 @@ class FleetVecEnv(VecEnv):
             terminal = ob[ended_rows]
             fleet.reset(ended, [None] * ended.size)
             fresh = fleet.observations(envs=ended)
+            if self.critic_layout is not None:
+                fresh = np.concatenate([fresh, fleet.critic_blocks(self.critic_layout)[ended_rows]], axis=1)
             for j, r in enumerate(g.rows[ended_rows]):
                 infos[r] = {"terminal_observation": terminal[j], "TimeLimit.truncated": bool(flying[j])}
             obs[g.rows[ended_rows]] = fresh
             dones[g.rows[ended_rows]] = True
         return obs, rewards, dones, infos
+
+    def _with_critic(self, fleet: Fleet, local: np.ndarray, wait: np.ndarray | None = None) -> np.ndarray:
+        if self.critic_layout is None:
+            return local
+        return np.concatenate([local, fleet.critic_blocks(self.critic_layout, wait)], axis=1)
 
     def state(self) -> np.ndarray:
         """``(num_envs, state_size)``: for each sub-env, the global state of its episode (the same row for all

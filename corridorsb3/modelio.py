@@ -35,7 +35,7 @@ MAX_EMBED_DIM = 1024
 MAX_HEADS = 64
 MAX_PARAMETERS = 10_000_000
 
-POLICY_KWARGS_KEYS = {"graph": ("embed_dim", "n_heads", "net_arch", "log_std_init"),
+POLICY_KWARGS_KEYS = {"graph": ("embed_dim", "n_heads", "net_arch", "log_std_init", "critic"),
                       "mlp": ("net_arch", "log_std_init")}
 
 
@@ -82,7 +82,32 @@ def check_policy_kwargs(policy: Any, pk: Any) -> dict[str, Any]:
         h = _int_in(pk.get("n_heads", 2), 1, MAX_HEADS, "policy_kwargs.n_heads")
         if d % h:
             raise ValueError(f"policy_kwargs.n_heads ({h}) must divide embed_dim ({d})")
+        if pk.get("critic", "local") not in CRITICS:
+            raise ValueError(f"policy_kwargs.critic must be one of {', '.join(CRITICS)}, got {pk.get('critic')!r}")
     return pk
+
+
+#: ``policy_kwargs.critic`` of the graph policy: ``local`` (the value function sees what the actor sees) or
+#: ``central`` (:class:`~corridorsb3.features.CentralCriticPolicy`: it also sees every aircraft of the episode).
+CRITICS = ("local", "central")
+
+
+def critic_slots(meta: dict[str, Any]) -> int:
+    """Slots of the critic block the policy described by ``meta`` was trained with (0: a local critic)."""
+    if meta.get("policy", "graph") != "graph" or (meta.get("policy_kwargs") or {}).get("critic") != "central":
+        return 0
+    return _int_in(meta.get("critic_slots"), 1, 100, "critic_slots of a central critic")
+
+
+def policy_class(meta: dict[str, Any]):
+    """The SB3 policy class of the policy ``meta`` describes."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    if critic_slots(meta):
+        from .features import CentralCriticPolicy
+
+        return CentralCriticPolicy
+    return ActorCriticPolicy
 
 
 def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
@@ -97,11 +122,15 @@ def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
     if policy == "graph":
         from .features import GraphAttentionExtractor
 
+        try:
+            slots = critic_slots(meta)
+        except ValueError as exc:
+            raise ModelFileError(str(exc)) from None
         return {**common,
             "features_extractor_class": GraphAttentionExtractor,
             "features_extractor_kwargs": {"max_nodes": int(meta["obs_layout"]["max_nodes"]),
                                           "embed_dim": int(pk.get("embed_dim", 32)),
-                                          "n_heads": int(pk.get("n_heads", 2))},
+                                          "n_heads": int(pk.get("n_heads", 2)), "critic_slots": slots},
             "net_arch": net_arch,
         }
     return {**common, "net_arch": net_arch}
@@ -182,6 +211,7 @@ def check_meta(meta: Any, path: Path) -> dict[str, Any]:
         n = meta.get("n_agents", 3)
         fleet_sizes(n, len(n) if isinstance(n, list) else 1)
         check_policy_kwargs(meta["policy"], meta.get("policy_kwargs"))
+        critic_slots(meta)
         for key in ("env", "scenario_params", "hyperparams"):
             if not isinstance(meta.get(key) or {}, dict):
                 raise ValueError(f"{key} must be a mapping")
@@ -279,8 +309,12 @@ def _policy_spaces(meta: dict[str, Any]):
     import gymnasium
     import numpy as np
 
+    from .state import CriticLayout
+
     clip = float(meta.get("obs_clip", 10.0))
-    obs_space = gymnasium.spaces.Box(-clip, clip, shape=(int(meta["obs_layout"]["size"]),), dtype=np.float32)
+    slots = critic_slots(meta)
+    size = int(meta["obs_layout"]["size"]) + (CriticLayout(slots).size if slots else 0)
+    obs_space = gymnasium.spaces.Box(-clip, clip, shape=(size,), dtype=np.float32)
     act_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
     return obs_space, act_space
 
@@ -292,11 +326,11 @@ def described_shapes(meta: dict[str, Any]) -> dict[str, Any]:
     :raises ModelFileError: over :data:`MAX_PARAMETERS` parameters.
     """
     import torch as th
-    from stable_baselines3.common.policies import ActorCriticPolicy
 
     obs_space, act_space = _policy_spaces(meta)
+    cls = policy_class(meta)
     with th.device("meta"):
-        ghost = ActorCriticPolicy(obs_space, act_space, lr_schedule=lambda _: 0.0, **policy_kwargs(meta))
+        ghost = cls(obs_space, act_space, lr_schedule=lambda _: 0.0, **policy_kwargs(meta))
     shapes = ghost.state_dict()
     n = sum(t.numel() for t in shapes.values())
     if n > MAX_PARAMETERS:
@@ -310,14 +344,12 @@ def load_policy(path: str | os.PathLike):
     Only ``corridorsb3.json`` and ``policy.pth`` (``weights_only``) are read, each under its size cap; the
     weights' shapes are checked against the described architecture before it is built.
     """
-    from stable_baselines3.common.policies import ActorCriticPolicy
-
     path = Path(path)
     meta = read_meta(path)
     state = read_weights(path, "policy.pth")
     check_weights_fit(path, state, described_shapes(meta))
     obs_space, act_space = _policy_spaces(meta)
-    policy = ActorCriticPolicy(obs_space, act_space, lr_schedule=lambda _: 0.0, **policy_kwargs(meta))
+    policy = policy_class(meta)(obs_space, act_space, lr_schedule=lambda _: 0.0, **policy_kwargs(meta))
     policy.load_state_dict(state)
     policy.set_training_mode(False)
     return policy, meta

@@ -16,7 +16,7 @@ from .config import EnvConfig
 from .geometry import CHEADING, CLENGTH, CWIDTH, frame_of_rows
 
 #: Bumped whenever the meaning or order of any feature changes; saved models record it.
-OBS_LAYOUT_VERSION = 1
+OBS_LAYOUT_VERSION = 2  # 2: the sequencing features of each node (route_ahead .. d_cpa)
 
 #: Ego features in order, with their widths. See the README for each one's definition.
 EGO_FEATURES: tuple[tuple[str, int], ...] = (
@@ -42,6 +42,11 @@ NODE_FEATURES: tuple[tuple[str, int], ...] = (
     ("rel_pos", 2),           # body frame, / position_scale_m
     ("rel_vel", 2),           # body frame, / v_max
     ("rel_goal", 2),          # the entity's goal (a goal's is itself), body frame, / position_scale_m
+    # Sequencing features (zero for a goal, and everywhere with ObservationConfig.sequencing false):
+    ("route_ahead", 1),       # (its route progress - ego's) / position_scale_m: > 0 ahead of the ego on the route
+    ("closing_speed", 1),     # rate at which the distance shrinks, / v_max (< 0: opening)
+    ("t_cpa", 1),             # time to closest approach at current velocities, clipped to [0, H], / H
+    ("d_cpa", 1),             # distance at that closest approach, / position_scale_m
     ("entity_type", 2),       # one-hot: aircraft, goal
 )
 
@@ -132,6 +137,7 @@ class FleetState:
     target: np.ndarray         # (N, 2) m, the goal, or the current corridor's exit while the goal is unassigned
     reference: np.ndarray      # (N, 2) m, the point the phase reward is measured to
     metering_wait: np.ndarray  # (N,) in [0, 1]
+    progress: np.ndarray | None = None  # (N,) m along the route (engine.Fleet.route_progress); None: zeros
     episodes: int = 1          # rows are this many equal, contiguous episodes; aircraft see only their own
 
 
@@ -216,8 +222,9 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     inv_scale = 1.0 / oc.position_scale_m
     hdg = state.heading
     ch, sh = np.cos(hdg)[:, None], np.sin(hdg)[:, None]                # (M, 1)
-    # Per-episode entity table (B, E, 5): x, y, vx, vy of the aircraft then the goals, and each one's target.
-    ent = np.empty((b, e, 6))
+    # Per-episode entity table (B, E, 7): x, y, vx, vy of the aircraft then the goals, each one's target, and
+    # its route progress (0 for a goal).
+    ent = np.empty((b, e, 7))
     ent[:, :n, 0:2] = state.pos.reshape(b, n, 2)
     ent[:, n:, 0:2] = goals
     ent[:, :n, 2] = (state.speed * ch[:, 0]).reshape(b, n)
@@ -225,6 +232,9 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     ent[:, n:, 2:4] = 0.0
     ent[:, :n, 4:6] = state.target.reshape(b, n, 2)
     ent[:, n:, 4:6] = goals
+    progress = np.zeros(m) if state.progress is None else state.progress
+    ent[:, :n, 6] = progress.reshape(b, n)
+    ent[:, n:, 6] = 0.0
     pos = state.pos.reshape(b, n, 1, 2)
     dx = (ent[:, None, :, 0] - pos[..., 0]).reshape(m, e)              # (M, E)
     dy = (ent[:, None, :, 1] - pos[..., 1]).reshape(m, e)
@@ -251,7 +261,7 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
     valid = np.isfinite(dist_s[rows, order])
     # Relative position, velocity and goal of each node, rotated into the body frame in one pass.
-    sel = ent.reshape(b * e, 6)[base + order]                          # (M, kk, 6)
+    sel = ent.reshape(b * e, 7)[base + order]                          # (M, kk, 7)
     wx = np.stack([dx[rows, order], sel[..., 2] - state.speed[:, None] * ch, sel[..., 4] - state.pos[:, 0:1]],
                   axis=-1)                                             # (M, kk, 3)
     wy = np.stack([dy[rows, order], sel[..., 3] - state.speed[:, None] * sh, sel[..., 5] - state.pos[:, 1:2]],
@@ -264,8 +274,36 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     nodes = np.zeros((m, k, NODE_DIM))
     nodes[:, :kk, cols] = (c3 * wx + s3 * wy) * scale
     nodes[:, :kk, [c + 1 for c in cols]] = (c3 * wy - s3 * wx) * scale
+    if oc.sequencing:
+        _sequencing(nodes[:, :kk], wx[..., :2], wy[..., :2], sel[..., 6] - progress[:, None], ~is_goal & valid,
+                    oc, ac.v_max_mps)
     nodes[:, :kk, ns["entity_type"].start + AGENT] = ~is_goal & valid
     nodes[:, :kk, ns["entity_type"].start + GOAL] = is_goal & valid
     mask = np.zeros((m, k))
     mask[:, :kk] = valid
     return nodes, mask, nb.reshape(m, 4), present
+
+
+def _sequencing(nodes: np.ndarray, wx: np.ndarray, wy: np.ndarray, ahead_m: np.ndarray, aircraft: np.ndarray,
+                oc, v_max_mps: float) -> None:
+    """Fill the sequencing features of aircraft nodes in place (frame-free, so no rotation is needed).
+
+    :param nodes: ``(M, k, F)`` node features, written in the sequencing columns.
+    :param wx: ``(M, k, 2)`` world-frame x of the relative position (m) and relative velocity (m/s).
+    :param wy: the same for y.
+    :param ahead_m: ``(M, k)`` route progress of the node minus the ego's, m.
+    :param aircraft: ``(M, k)`` True for a real aircraft node.
+    """
+    ns = NODE_SLICES
+    px, py, vx, vy = wx[..., 0], wy[..., 0], wx[..., 1], wy[..., 1]
+    dist = np.maximum(np.hypot(px, py), 1e-6)
+    pv = px * vx + py * vy
+    vv = vx * vx + vy * vy
+    horizon = oc.cpa_horizon_s
+    t = np.clip(np.divide(-pv, vv, out=np.zeros_like(pv), where=vv > 1e-9), 0.0, horizon)
+    d = np.hypot(px + vx * t, py + vy * t)
+    inv_scale = 1.0 / oc.position_scale_m
+    nodes[..., ns["route_ahead"].start] = ahead_m * inv_scale * aircraft
+    nodes[..., ns["closing_speed"].start] = -pv / dist / v_max_mps * aircraft
+    nodes[..., ns["t_cpa"].start] = t / horizon * aircraft
+    nodes[..., ns["d_cpa"].start] = d * inv_scale * aircraft

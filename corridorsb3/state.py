@@ -92,3 +92,92 @@ def build_state(config: EnvConfig, layout: StateLayout, corridors: np.ndarray, p
     out = np.concatenate([slot.reshape(b, -1), metering_wait], axis=1)
     np.clip(out, -oc.clip, oc.clip, out=out)
     return out.astype(np.float32)
+
+
+#: Per aircraft of the episode, what the centralised critic sees relative to the ego (the ego included, flagged).
+CRITIC_FEATURES: tuple[tuple[str, int], ...] = (
+    ("rel_pos", 2),           # ego body frame, / position_scale_m
+    ("rel_vel", 2),           # ego body frame, / v_max
+    ("rel_target", 2),        # the aircraft's goal (or current exit), ego body frame, / position_scale_m
+    ("route_ahead", 1),       # (its route progress - ego's) / position_scale_m
+    ("phase", 3),             # one-hot of phase 1, 2, 3
+    ("metering_wait", 1),     # its goal's clock, as in its own observation
+    ("is_ego", 1),
+)
+CRITIC_SLICES = {}
+_start = 0
+for _name, _w in CRITIC_FEATURES:
+    CRITIC_SLICES[_name] = slice(_start, _start + _w)
+    _start += _w
+CRITIC_DIM = _start
+
+
+@dataclass(frozen=True)
+class CriticLayout:
+    """The block a centralised critic sees after an aircraft's local observation (training only).
+
+    ``slots`` aircraft rows of :data:`CRITIC_FEATURES` (``(slots, CRITIC_DIM)``, flattened), then a mask
+    ``(slots,)``: 1 for an aircraft of the episode that still flies. Rows beyond the episode's aircraft are
+    zero padding, so one block size serves every fleet size up to ``slots``.
+    """
+
+    slots: int
+
+    @property
+    def rows(self) -> slice:
+        return slice(0, self.slots * CRITIC_DIM)
+
+    @property
+    def mask(self) -> slice:
+        return slice(self.rows.stop, self.rows.stop + self.slots)
+
+    @property
+    def size(self) -> int:
+        return self.mask.stop
+
+
+def build_critic_block(config: EnvConfig, layout: CriticLayout, n_agents: int, pos: np.ndarray,
+                       heading: np.ndarray, speed: np.ndarray, phase: np.ndarray, active: np.ndarray,
+                       target: np.ndarray, progress: np.ndarray, metering_wait: np.ndarray) -> np.ndarray:
+    """Critic blocks ``(B * N, layout.size)`` float32: for every aircraft, every aircraft of its episode
+    relative to it. An arrived aircraft's own block is zeros (it is frozen; its value is not used).
+
+    :param pos: ``(B * N, 2)`` m; the other arrays ``(B * N,)`` or ``(B * N, 2)`` (``target``), in the order of
+        :class:`~corridorsb3.engine.Fleet`'s rows.
+    """
+    n = n_agents
+    if n > layout.slots:
+        raise ValueError(f"{n} aircraft per episode do not fit a critic block of {layout.slots} slots")
+    ac, oc = config.aircraft, config.observation
+    m = pos.shape[0]
+    b = m // n
+    inv_scale = 1.0 / oc.position_scale_m
+    p = pos.reshape(b, 1, n, 2) - pos.reshape(b, n, 1, 2)                      # (B, ego, other, 2)
+    vel = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
+    v = vel.reshape(b, 1, n, 2) - vel.reshape(b, n, 1, 2)
+    t = target.reshape(b, 1, n, 2) - pos.reshape(b, n, 1, 2)
+    c = np.cos(heading).reshape(b, n, 1, 1)
+    s = np.sin(heading).reshape(b, n, 1, 1)
+    world = np.stack([p, v, t], axis=3)                                        # (B, n, n, 3, 2)
+    bx = c * world[..., 0] + s * world[..., 1]
+    by = c * world[..., 1] - s * world[..., 0]
+    scale = np.array([inv_scale, 1.0 / ac.v_max_mps, inv_scale])
+    sl = CRITIC_SLICES
+    rows = np.zeros((b, n, layout.slots, CRITIC_DIM))
+    for k, name in enumerate(("rel_pos", "rel_vel", "rel_target")):
+        rows[:, :, :n, sl[name].start] = bx[..., k] * scale[k]
+        rows[:, :, :n, sl[name].start + 1] = by[..., k] * scale[k]
+    prog = progress.reshape(b, n)
+    rows[:, :, :n, sl["route_ahead"].start] = (prog[:, None, :] - prog[:, :, None]) * inv_scale
+    ph = np.zeros((b, n, 3))
+    np.put_along_axis(ph, (phase.reshape(b, n, 1) - 1), 1.0, axis=2)
+    rows[:, :, :n, sl["phase"]] = ph[:, None, :, :]
+    rows[:, :, :n, sl["metering_wait"].start] = metering_wait.reshape(b, 1, n)
+    rows[:, :, :n, sl["is_ego"].start] = np.eye(n)
+    flying = active.reshape(b, n)
+    mask = np.zeros((b, n, layout.slots))
+    mask[:, :, :n] = flying[:, None, :]
+    rows *= mask[..., None]
+    out = np.concatenate([rows.reshape(m, -1), mask.reshape(m, -1)], axis=1) * active[:, None]
+    np.clip(out, -oc.clip, oc.clip, out=out)
+    return out.astype(np.float32)

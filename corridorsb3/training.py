@@ -26,7 +26,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 from . import __version__
-from .modelio import ModelFileError, policy_kwargs, read_meta, save_model
+from .modelio import ModelFileError, policy_class, policy_kwargs, read_meta, save_model
 
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
 HYPERPARAM_KEYS = {
@@ -359,13 +359,20 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
                                                  % 2**31)
     if hyper.get("deconfliction", "none") != "none" and backend != "batched":
         raise ValueError("training with a deconfliction layer needs the batched vector (vec: batched)")
+    central = hyper.get("policy", "graph") == "graph" and (hyper.get("policy_kwargs") or {}).get("critic") == "central"
+    if central and backend != "batched":
+        raise ValueError("the centralised critic (policy_kwargs.critic: central) needs the batched vector "
+                         "(vec: batched)")
+    slots = max(sizes) if central else 0  # the critic block holds the stage's largest fleet
     venv = make_vec_env(scenario, n_agents=n_agents, n_envs=n_envs, seed=run_seed, backend=backend,
                         deconfliction=hyper.get("deconfliction", "none"),
-                        deconfliction_penalty=float(hyper.get("deconfliction_penalty", 0.0)), **env_kwargs)
+                        deconfliction_penalty=float(hyper.get("deconfliction_penalty", 0.0)), critic_slots=slots,
+                        **env_kwargs)
     meta = {
         "format": 1, "scenario": scenario, "n_agents": n_agents, "obs_layout": layout.to_dict(),
         "obs_clip": float(probe.config.observation.clip),
         "policy": hyper.get("policy", "graph"), "policy_kwargs": hyper.get("policy_kwargs") or {},
+        "critic_slots": slots,
         "env": hyper.get("env") or {}, "scenario_params": hyper.get("scenario_params") or {},
         "package_version": __version__, "seed": seed, "hyperparams": hyper, "total_timesteps": total,
     }
@@ -373,7 +380,7 @@ def train(scenario: str, hyper: dict[str, Any], out: str | os.PathLike, seed: in
                                                                                  meta["policy_kwargs"]):
         raise ModelFileError(f"--resume model {resume} has another policy architecture")
     model = PPO(
-        "MlpPolicy", venv, policy_kwargs=policy_kwargs(meta), seed=run_seed, device="cpu", verbose=0,
+        policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=run_seed, device="cpu", verbose=0,
         learning_rate=schedule(hyper["learning_rate"]), n_steps=int(hyper["n_steps"]),
         batch_size=int(hyper["batch_size"]), n_epochs=int(hyper["n_epochs"]), gamma=float(hyper["gamma"]),
         gae_lambda=float(hyper["gae_lambda"]), clip_range=schedule(hyper["clip_range"]),

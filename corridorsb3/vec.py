@@ -151,7 +151,7 @@ def _reset_copies(venv, base: int):
 
 def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, seed: int | None = 0,
                  num_cpus: int = 1, monitor: bool = True, backend: str = "batched", deconfliction: str = "none",
-                 deconfliction_penalty: float = 0.0, **env_kwargs: Any):
+                 deconfliction_penalty: float = 0.0, critic_slots: int = 0, **env_kwargs: Any):
     """A stable-baselines3 VecEnv of ``n_envs`` copies of ``make_env(scenario, n_agents, **env_kwargs)``.
 
     :param scenario: a registered scenario name or a :class:`Scenario` (picklable, for ``num_cpus > 1``).
@@ -166,10 +166,15 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
         (PettingZoo env -> SuperSuit flattening); both give the same transitions for the same seed.
     :param deconfliction: a tactical layer under the policy (``"batched"`` only), see
         :class:`~corridorsb3.fleet_vec.FleetVecEnv`; ``deconfliction_penalty`` its correction cost.
+    :param critic_slots: append a centralised critic's block to each observation (``"batched"`` only), see
+        :class:`~corridorsb3.fleet_vec.FleetVecEnv`.
     :param env_kwargs: passed to :func:`corridorsb3.make_env` (``scenario_params`` and config overrides).
     """
     if deconfliction != "none" and backend != "batched":
         raise ValueError("training with a deconfliction layer needs the batched vector (vec: batched)")
+    if critic_slots and backend != "batched":
+        raise ValueError("the centralised critic needs the batched vector (vec: batched): the SuperSuit path "
+                         "carries local observations only")
     if backend not in BACKENDS:
         raise ValueError(f"unknown vector backend {backend!r}; valid: {', '.join(BACKENDS)}")
     if n_envs < 1:
@@ -181,7 +186,7 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
                              "(num_cpus applies to backend='supersuit')")
         scen, config = resolve(scenario, env_kwargs.pop("scenario_params", None), **env_kwargs)
         vec = FleetVecEnv(scen, sizes, config, seed=seed, deconfliction=deconfliction,
-                          deconfliction_penalty=deconfliction_penalty)
+                          deconfliction_penalty=deconfliction_penalty, critic_slots=critic_slots)
         return VecMonitor(vec) if monitor else vec
     markov = {n: ss.pettingzoo_env_to_vec_env_v1(FrozenAgentsAdapter(make_env(scenario, n_agents=n, **env_kwargs)))
               for n in sorted(set(sizes))}

@@ -63,4 +63,4 @@ def test_metering_wait_after_an_arrival():
 
 def test_layout_sizes():
     lay = ObservationLayout(max_nodes=8)
-    assert (lay.ego_dim, lay.node_dim, lay.size) == (26, 8, 26 + 64 + 8)
+    assert (lay.ego_dim, lay.node_dim, lay.size) == (26, 12, 26 + 96 + 8)
