@@ -65,7 +65,7 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     from stable_baselines3 import PPO
 
     from corridorsb3.modelio import policy_kwargs
-    from corridorsb3.training import load_hyperparams, schedule
+    from corridorsb3.train_config import load_hyperparams, schedule
     from corridorsb3.vec import make_vec_env
 
     th.set_num_threads(threads)

@@ -89,8 +89,13 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .registry import load_class
 
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
-    from .training import STAGED_KEYS, load_hyperparams, read_config, train
+    from .train_config import STAGED_KEYS, load_config, read_config
+    from .training import train
 
+    flags = {key: value for key, value in (
+        ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
+        ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
+        ("deconfliction_penalty", args.deconfliction_penalty)) if value is not None}
     if args.resume:
         # A resumed run keeps its own hyperparameters; the config may change only the staged ones.
         hyper = read_config(args.config) if args.config else {}
@@ -98,18 +103,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         if fixed:
             raise UsageError(f"--resume keeps the run's {', '.join(fixed)}; a resumed config may set only "
                              f"{', '.join(STAGED_KEYS)}")
+        hyper.update(flags)
     else:
-        hyper = load_hyperparams(args.scenario, args.config)
-    if args.agents is not None:
-        hyper["n_agents"] = args.agents[0] if len(args.agents) == 1 else args.agents
-    if args.n_envs is not None:
-        hyper["n_envs"] = args.n_envs
-    if args.vec is not None:
-        hyper["vec"] = args.vec
-    if args.deconfliction is not None:
-        hyper["deconfliction"] = args.deconfliction
-    if args.deconfliction_penalty is not None:
-        hyper["deconfliction_penalty"] = args.deconfliction_penalty
+        hyper = load_config(args.scenario, args.config).merged(flags)
     out = args.out or f"runs/{args.scenario}.zip"
     if args.out is None:
         import os

@@ -6,8 +6,12 @@ The defaults are the paper's values (Sec. IV.A), in SI units. A user overrides a
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import math
+import types
+import typing
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -189,6 +193,9 @@ class EnvConfig:
 def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = "") -> Any:
     """Return a copy of dataclass ``base`` with ``overrides`` applied; nested dataclasses take dicts.
 
+    A field typed as a ``dict`` is merged key by key (:func:`deep_merge`); a field typed as a union
+    (``int | list[int]``) takes any of its member types.
+
     :raises ValueError: on a key that is not a field, naming the valid ones.
     """
     if not overrides:
@@ -204,7 +211,18 @@ def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = ""
                 f"unknown {type(base).__name__} option {name!r}; valid: {', '.join(sorted(fields))}"
             )
         current = getattr(base, key)
-        if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
+        hint = _hints(type(base)).get(key)
+        kinds = _union_types(hint)
+        if hint is dict or typing.get_origin(hint) is dict:  # a free-form mapping: merged key by key
+            if not isinstance(value, Mapping):
+                raise ValueError(f"option {name!r} takes a mapping, got {value!r}")
+            value = deep_merge(current or {}, value)
+        elif kinds is not None:  # e.g. ``int | list[int]``: any member type, checked by the owner's validate()
+            if float in kinds:
+                kinds += (int,)
+            if isinstance(value, bool) or not isinstance(value, kinds):
+                raise ValueError(f"option {name!r} takes a {' or '.join(k.__name__ for k in kinds)}, got {value!r}")
+        elif dataclasses.is_dataclass(current) and isinstance(value, Mapping):
             value = merge_config(current, value, _path=f"{name}.")
         elif dataclasses.is_dataclass(current) and not dataclasses.is_dataclass(value):
             raise ValueError(f"option {name!r} takes a mapping of {type(current).__name__} fields")
@@ -220,3 +238,23 @@ def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = ""
             raise ValueError(f"option {name!r} takes a string, got {value!r}")
         changes[key] = value
     return dataclasses.replace(base, **changes)
+
+
+
+def deep_merge(base: Mapping, extra: Mapping) -> dict:
+    """A copy of ``base`` with ``extra`` on top; nested mappings are merged, anything else replaced."""
+    out = copy.deepcopy(dict(base))
+    for k, v in extra.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else v
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _union_types(hint: Any) -> tuple[type, ...] | None:
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return tuple(typing.get_origin(a) or a for a in typing.get_args(hint))
+    return None

@@ -72,7 +72,7 @@ def load_spec(path: str | os.PathLike) -> Spec:
     """
     from .env import check_n_agents
     from .registry import load_class
-    from .training import _deep_merge, check_hyperparams, load_hyperparams, read_yaml_mapping
+    from .train_config import load_config, read_yaml_mapping
 
     doc, text = read_yaml_mapping(path, "sweep spec")
     unknown = sorted(set(map(str, doc)) - set(SPEC_KEYS))
@@ -119,8 +119,7 @@ def load_spec(path: str | os.PathLike) -> Spec:
             for key, value in config.items():
                 if key not in ("scenario", "seed"):
                     _set_dotted(extra, str(key), value)
-            hyper = _deep_merge(load_hyperparams(scenario), extra)
-            check_hyperparams(hyper)
+            hyper = load_config(scenario).merged(extra).to_dict()
             from .env import make_env
 
             sizes = hyper["n_agents"] if isinstance(hyper["n_agents"], list) else [hyper["n_agents"]]

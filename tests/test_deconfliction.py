@@ -147,7 +147,8 @@ def test_training_vector_with_the_layer_and_its_penalty():
 
 def test_training_with_the_layer_in_the_loop(tmp_path):
     from corridorsb3.modelio import read_meta
-    from corridorsb3.training import load_hyperparams, train
+    from corridorsb3.train_config import load_hyperparams
+    from corridorsb3.training import train
 
     h = load_hyperparams("single")
     h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, deconfliction="cbf",

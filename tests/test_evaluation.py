@@ -12,8 +12,10 @@ import pytest
 from corridorsb3 import make_env
 from corridorsb3.controllers import ScriptedController
 from corridorsb3.evaluation import run_episodes
+from corridorsb3.observation import OBS_LAYOUT_VERSION
 from corridorsb3.trajectories import Trajectories
-from corridorsb3.training import load_hyperparams, train
+from corridorsb3.train_config import load_hyperparams
+from corridorsb3.training import train
 from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
 
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
@@ -127,7 +129,7 @@ def test_bad_model_files(model_zip, tmp_path):
             zf.writestr(n, json.dumps(meta) if n == "corridorsb3.json" else b)
     (tmp_path / "text.zip").write_text("not a zip")
     expect = {"nojson.zip": "no corridorsb3.json entry", "trunc.zip": "truncated",
-              "old.zip": "layout version 0", "text.zip": "cannot read model", "missing.zip": "does not exist"}
+              "old.zip": f"layout version 0, this corridorsb3 uses version {OBS_LAYOUT_VERSION}", "text.zip": "cannot read model", "missing.zip": "does not exist"}
     for name, needle in expect.items():
         assert needle in _one_line_exit_2(_cli("eval", "--model", name, "--no-progress", cwd=tmp_path)), name
 

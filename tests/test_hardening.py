@@ -292,18 +292,20 @@ def test_eval_outputs_are_all_or_nothing_and_keep_their_mode(tmp_path):
 
 # --- 5. a failing final save keeps the run --------------------------------------------------------------------
 def test_a_failing_final_save_keeps_the_model(tmp_path, monkeypatch):
+    import corridorsb3.callbacks as callbacks
     import corridorsb3.training as training
     from corridorsb3.modelio import read_meta
+    from corridorsb3.train_config import load_hyperparams
 
-    real = training.save_model
+    real = callbacks.save_model
 
     def refuse_out(model, path, meta):
         if Path(path) == tmp_path / "o.zip":
             raise PermissionError(13, "Permission denied")
         return real(model, path, meta)
 
-    monkeypatch.setattr(training, "save_model", refuse_out)
-    h = training.load_hyperparams("single")
+    monkeypatch.setattr(callbacks, "save_model", refuse_out)
+    h = load_hyperparams("single")
     h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9)
     with pytest.raises(ValueError, match="kept in") as exc:
         training.train("single", h, out=tmp_path / "o.zip", total_timesteps=300, progress=False,

@@ -64,3 +64,68 @@ def test_metering_wait_after_an_arrival():
 def test_layout_sizes():
     lay = ObservationLayout(max_nodes=8)
     assert (lay.ego_dim, lay.node_dim, lay.size) == (26, 12, 26 + 96 + 8)
+
+
+def test_sequencing_features_by_hand():
+    # Ego at (0, 3000) flies south at 60 m/s; the other at (200, 2000) flies north at 40 m/s. Relative position
+    # (200, -1000), relative velocity (0, +100): they close at 100 * 1000 / |p| m/s, the closest approach is in
+    # 10 s at 200 m (the lateral offset). On the route (s = 800 - y before the entrance at y = 800) the ego is at
+    # -2200 m and the other at -1200 m: 1000 m ahead.
+    env, obs = _env([[0.0, 3000.0], [200.0, 2000.0]], [-np.pi / 2, np.pi / 2], [60.0, 40.0])
+    v_max = env.config.aircraft.v_max_mps
+    _, nodes, mask = env.obs_layout.split(obs["aircraft_0"])
+    ns = NODE_SLICES
+    first = nodes[0]
+    assert mask[0] == 1.0 and first[ns["entity_type"]].tolist() == [1.0, 0.0]
+    assert first[ns["route_ahead"]][0] == pytest.approx(1000 / 2000, abs=1e-6)
+    assert first[ns["closing_speed"]][0] == pytest.approx(100 * 1000 / np.hypot(200, 1000) / v_max, abs=1e-6)
+    assert first[ns["t_cpa"]][0] == pytest.approx(10 / 60, abs=1e-6)
+    assert first[ns["d_cpa"]][0] == pytest.approx(200 / 2000, abs=1e-6)
+    # Seen from the other aircraft, the ego is 1000 m behind on the route; closing and the CPA are symmetric.
+    _, nodes1, _ = env.obs_layout.split(obs["aircraft_1"])
+    assert nodes1[0][ns["route_ahead"]][0] == pytest.approx(-0.5, abs=1e-6)
+    assert nodes1[0][ns["t_cpa"]][0] == pytest.approx(10 / 60, abs=1e-6)
+
+
+def test_opening_aircraft_have_no_future_closest_approach():
+    # The same pair flying apart: the distance opens (negative closing speed) and the closest approach is now.
+    env, obs = _env([[0.0, 3000.0], [200.0, 2000.0]], [np.pi / 2, -np.pi / 2], [60.0, 40.0])
+    _, nodes, _ = env.obs_layout.split(obs["aircraft_0"])
+    ns = NODE_SLICES
+    assert nodes[0][ns["closing_speed"]][0] < 0
+    assert nodes[0][ns["t_cpa"]][0] == 0.0
+    assert nodes[0][ns["d_cpa"]][0] == pytest.approx(np.hypot(200, 1000) / 2000, abs=1e-6)
+
+
+def test_sequencing_off_leaves_only_those_features_zero():
+    on, obs_on = _env([[0.0, 3000.0], [200.0, 2000.0]], [-np.pi / 2, np.pi / 2], [60.0, 40.0])
+    off, obs_off = _env([[0.0, 3000.0], [200.0, 2000.0]], [-np.pi / 2, np.pi / 2], [60.0, 40.0],
+                        observation={"sequencing": False})
+    ns = NODE_SLICES
+    seq = np.r_[ns["route_ahead"].start:ns["d_cpa"].stop]
+    _, a, _ = on.obs_layout.split(obs_on["aircraft_0"])
+    _, b, _ = off.obs_layout.split(obs_off["aircraft_0"])
+    assert np.all(b[:, seq] == 0) and np.any(a[:, seq] != 0)
+    keep = np.setdiff1d(np.arange(a.shape[1]), seq)
+    np.testing.assert_array_equal(a[:, keep], b[:, keep])
+
+
+def test_route_progress_continues_into_the_next_corridor():
+    # Corridor A: entrance (0, 800), south, 1600 m (exit (0, -800)); corridor B: entrance (500, -1300), east,
+    # 1000 m. The gap from A's exit to B's entrance is 500 * sqrt(2) m. An aircraft 10 m before A's exit flies
+    # south through it in one step; on B's leg its progress is 1600 + gap + (x - 500).
+    from corridorsb3 import Corridor
+    from corridorsb3.engine import Fleet
+
+    a = Corridor(0.0, 800.0, -np.pi / 2, 1600.0, 600.0)
+    b = Corridor(500.0, -1300.0, 0.0, 1000.0, 600.0)
+    scen = Placed(corridors=(a, b), goals=(Goal(2500.0, -1300.0),), pos=np.array([[0.0, -790.0]]),
+                  heading=np.array([-np.pi / 2]), speed=np.array([60.0]))
+    env = make_env(scen, n_agents=1)
+    fleet = Fleet(scen, 1, env.config)
+    fleet.reset([0], [0])
+    fleet.phase[:] = 2  # inside A (it spawned there)
+    assert fleet.route_progress()[0] == pytest.approx(1590.0)
+    fleet.step(np.zeros((1, 2)))
+    assert fleet.leg[0] == 1 and fleet.corridor[0] == 1
+    assert fleet.route_progress()[0] == pytest.approx(1600.0 + 500 * np.sqrt(2) + fleet.pos[0, 0] - 500.0)

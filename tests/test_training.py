@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from corridorsb3.modelio import load_policy, read_meta
-from corridorsb3.training import load_hyperparams, schedule, train
+from corridorsb3.observation import OBS_LAYOUT_VERSION
+from corridorsb3.train_config import load_hyperparams, schedule
+from corridorsb3.training import train
 from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
 
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
@@ -37,7 +39,7 @@ def test_smoke_train_save_reload_continue(tmp_path, scenario):
     meta = read_meta(out)
     assert meta["scenario"] == scenario and meta["timesteps"] == r1.timesteps >= 1500
     assert meta["n_agents"] == 3 and meta["seed"] == 1 and meta["wall_time_s"] > 0
-    assert meta["obs_layout"]["version"] == 1 and meta["package_version"]
+    assert meta["obs_layout"]["version"] == OBS_LAYOUT_VERSION and meta["package_version"]
     assert (tmp_path / f"{scenario}.best.zip").is_file()
     policy, _ = load_policy(out)
     obs = np.zeros((5, meta["obs_layout"]["size"]), np.float32)
@@ -269,3 +271,35 @@ def test_a_scenario_hook_changes_the_packaged_defaults(monkeypatch):
     monkeypatch.setattr(registry, "load_class", lambda name: Plugin)
     h = load_hyperparams("plugin")
     assert h["n_envs"] == 4 and h["env"]["reward"]["goal"] == 5.0 and h["n_steps"] == 256
+
+
+def test_central_critic_trains_through_the_stages_and_acts_from_local_observations(tmp_path):
+    # Stage 1 with the centralised critic at 3 aircraft, then a stage at up to 5 (the block grows to 5 slots,
+    # the weights keep their shapes); the saved model evaluates and plots from local observations.
+    (tmp_path / "s1.yaml").write_text("n_envs: 2\nn_steps: 128\nbatch_size: 256\nn_epochs: 1\neval_freq: 100000\n"
+                                      "policy_kwargs: {embed_dim: 16, n_heads: 2, critic: central}\n")
+    (tmp_path / "s2.yaml").write_text("n_agents: [3, 5]\n")
+    r = _cli("train", "--scenario", "split", "--config", "s1.yaml", "--timesteps", "800", "--out", "a.zip",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert read_meta(tmp_path / "a.zip")["critic_slots"] == 3
+    r = _cli("train", "--scenario", "split", "--resume", "a.zip", "--config", "s2.yaml", "--timesteps", "3000",
+             "--out", "b.zip", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    meta = read_meta(tmp_path / "b.zip")
+    assert meta["critic_slots"] == 5 and meta["policy_kwargs"]["critic"] == "central"
+    from corridorsb3.features import CentralCriticPolicy
+
+    policy, _ = load_policy(tmp_path / "b.zip")
+    assert isinstance(policy, CentralCriticPolicy)
+    r = _cli("eval", "--model", "b.zip", "--agents", "3", "10", "--episodes", "2", "--json", "e.json",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert [row["agents"] for row in json.loads((tmp_path / "e.json").read_text())["rows"]] == [3, 10]
+    r = _cli("plot", "--model", "b.zip", "--agents", "4", "--out", "p.png", cwd=tmp_path)
+    assert r.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, r.stderr
+    # The SuperSuit path carries local observations only: a one-line error before anything is written.
+    (tmp_path / "ss.yaml").write_text("vec: supersuit\npolicy_kwargs: {critic: central}\n")
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--config", "ss.yaml", "--out", "c.zip",
+                                 cwd=tmp_path))
+    assert "batched vector" in line and not (tmp_path / "c.zip").exists()
