@@ -17,6 +17,9 @@ from .scenario import Goal, Layout, Phase, Route, Scenario, Spawn
 _LAZY = {
     "make_vec_env": "vec",
     "GraphAttentionExtractor": "features",
+    "CentralCriticPolicy": "features",
+    "TrainConfig": "train_config",
+    "load_config": "train_config",
 }
 
 __all__ = [

@@ -201,13 +201,20 @@ def _mapping(value: Any, key: str) -> None:
         raise ValueError(f"{key} must be a mapping, got {value!r}")
 
 
+def _env_overrides(value: Any) -> None:
+    from .config import EnvConfig
+
+    if not isinstance(value or {}, dict):
+        raise ValueError(f"hyperparameter env must be a mapping of EnvConfig options, got {value!r}")
+    merge_config(EnvConfig(), value or {}).validate()
+
+
 def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
     """Every key of a training config is known, of the right type and in range, before anything runs.
 
     :param partial: check only the keys present (a ``--resume`` stage's config); otherwise all are required.
     :raises ValueError: one line naming the key.
     """
-    from .config import EnvConfig, merge_config
     from .deconfliction import LAYERS
     from .modelio import check_policy_kwargs
     from .env import fleet_sizes
@@ -240,7 +247,7 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "vec": lambda v: _one_of(v, "vec", BACKENDS),
         "deconfliction": lambda v: _one_of(v, "deconfliction", LAYERS),
         "deconfliction_penalty": lambda v: _number(v, "deconfliction_penalty", 0.0, 1e6),
-        "env": lambda v: merge_config(EnvConfig(), v or {}).validate(),
+        "env": lambda v: _env_overrides(v),
         "scenario_params": lambda v: _mapping(v, "scenario_params"),
     }
     for key, check in checks.items():
