@@ -1,7 +1,8 @@
 """PPO training throughput on both vector backends, with the graph-attention policy (and optionally MlpPolicy).
 
     python benchmarks/train_speed.py [--timesteps 49152] [--threads 1] [--policies graph] \
-        [--vectors 8x256 64x32] [--backends supersuit batched null] [--n-epochs 8] [--batch-sizes 1536]
+        [--vectors 8x256 64x32] [--backends supersuit batched null] [--n-epochs 8] [--batch-sizes 1536] \
+        [--critics local central]
 
 Agent-steps/s = PPO timesteps (one aircraft, one step) per second of ``model.learn`` wall time, rollouts and
 updates included, with the packaged ``consecutive`` hyperparameters (3 aircraft per copy, batch 1536, 8 epochs)
@@ -60,24 +61,27 @@ class NullVec:
 
 
 def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int, n_steps: int,
-            n_epochs: int | None = None, batch_size: int | None = None) -> dict:
+            n_epochs: int | None = None, batch_size: int | None = None, critic: str = "local") -> dict:
     import torch as th
     from stable_baselines3 import PPO
 
-    from corridorsb3.modelio import policy_kwargs
+    from corridorsb3.modelio import policy_class, policy_kwargs
     from corridorsb3.train_config import load_hyperparams, schedule
     from corridorsb3.vec import make_vec_env
 
     th.set_num_threads(threads)
     h = load_hyperparams("consecutive")
+    central = policy == "graph" and critic == "central"
+    slots = h["n_agents"] if central else 0
     vec = make_vec_env("consecutive", n_agents=h["n_agents"], n_envs=n_envs, seed=0,
-                       backend="batched" if backend == "null" else backend)
+                       backend="batched" if backend == "null" else backend, critic_slots=slots)
     if backend == "null":
         vec = NullVec(vec)
-    meta = {"policy": policy, "policy_kwargs": h["policy_kwargs"], "obs_layout": {"max_nodes": 8}}
+    pk = dict(h["policy_kwargs"], critic=critic) if policy == "graph" else h["policy_kwargs"]
+    meta = {"policy": policy, "policy_kwargs": pk, "critic_slots": slots, "obs_layout": {"max_nodes": 8}}
     n_epochs = int(n_epochs or h["n_epochs"])
     batch_size = int(batch_size or h["batch_size"])
-    model = PPO("MlpPolicy", vec, policy_kwargs=policy_kwargs(meta), n_steps=n_steps,
+    model = PPO(policy_class(meta), vec, policy_kwargs=policy_kwargs(meta), n_steps=n_steps,
                 batch_size=batch_size, n_epochs=n_epochs, learning_rate=schedule(h["learning_rate"]),
                 seed=0, device="cpu")
     params = sum(p.numel() for p in model.policy.parameters())
@@ -85,7 +89,7 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     model.learn(timesteps)
     wall = time.perf_counter() - start
     vec.close()
-    return {"policy": policy, "backend": backend, "copies": n_envs, "aircraft": h["n_agents"], "n_steps": n_steps,
+    return {"policy": policy, "critic": critic if policy == "graph" else "local", "backend": backend, "copies": n_envs, "aircraft": h["n_agents"], "n_steps": n_steps,
             "n_epochs": n_epochs, "batch_size": batch_size, "torch_threads": threads, "parameters": params, "timesteps": model.num_timesteps,
             "wall_s": round(wall, 2), "agent_steps_per_s": round(model.num_timesteps / wall)}
 
@@ -100,6 +104,8 @@ def main() -> int:
     parser.add_argument("--vectors", nargs="+", default=["8x256", "64x32"], help="COPIESxN_STEPS")
     parser.add_argument("--n-epochs", type=int, nargs="+", default=[None], help="default: the YAML's")
     parser.add_argument("--batch-sizes", type=int, nargs="+", default=[None], help="default: the YAML's")
+    parser.add_argument("--critics", nargs="+", choices=["local", "central"], default=["local"],
+                        help="the graph policy's value function (central: CentralCriticPolicy; batched only)")
     parser.add_argument("--name", default="train_speed", help="results/NAME.json")
     args = parser.parse_args()
     rows = []
@@ -110,9 +116,12 @@ def main() -> int:
                 for backend in args.backends:
                     for epochs in args.n_epochs:
                         for batch in args.batch_sizes:
-                            rows.append(measure(policy, threads, args.timesteps, backend, n_envs, n_steps,
-                                                epochs, batch))
-                            print(rows[-1], flush=True)
+                            for critic in args.critics:
+                                if critic == "central" and (policy != "graph" or backend == "supersuit"):
+                                    continue
+                                rows.append(measure(policy, threads, args.timesteps, backend, n_envs, n_steps,
+                                                    epochs, batch, critic))
+                                print(rows[-1], flush=True)
     import corridorsb3
 
     write(args.name, {"rows": rows, "corridorsb3_path": corridorsb3.__file__})

@@ -113,7 +113,7 @@ def test_a_tampered_description_is_refused_in_seconds(tmp_path, change, words):
 def test_weights_of_another_shape_name_the_tensor(tmp_path):
     zipped = _with_meta(tmp_path, "m.zip", policy_kwargs__embed_dim=16)   # the weights are 32 wide
     line = _refused(_cli("eval", "--model", str(zipped), "--episodes", "1", cwd=tmp_path), "tensor", "shape")
-    assert "null_kv has shape (64,)" in line and "needs (32,)" in line and "tensor(" not in line
+    assert "ego_net.0.weight has shape (32, 26)" in line and "needs (16, 26)" in line and "tensor(" not in line
 
 
 def test_probes_stay_under_the_memory_bound():
