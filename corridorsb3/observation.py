@@ -53,7 +53,8 @@ NODE_FEATURES: tuple[tuple[str, int], ...] = (
 AGENT, GOAL = 0, 1
 
 
-def _slices(features: tuple[tuple[str, int], ...], start: int = 0) -> dict[str, slice]:
+def feature_slices(features: tuple[tuple[str, int], ...], start: int = 0) -> dict[str, slice]:
+    """Named slices of consecutive features given as ``(name, width)`` pairs."""
     out = {}
     for name, width in features:
         out[name] = slice(start, start + width)
@@ -61,8 +62,8 @@ def _slices(features: tuple[tuple[str, int], ...], start: int = 0) -> dict[str, 
     return out
 
 
-EGO_SLICES = _slices(EGO_FEATURES)
-NODE_SLICES = _slices(NODE_FEATURES)
+EGO_SLICES = feature_slices(EGO_FEATURES)
+NODE_SLICES = feature_slices(NODE_FEATURES)
 EGO_DIM = sum(w for _, w in EGO_FEATURES)
 NODE_DIM = sum(w for _, w in NODE_FEATURES)
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .geometry import CHEADING, CX, CY
+from .observation import feature_slices
 
 #: Per aircraft slot, in order, with widths (``C`` is the number of corridors).
 SLOT_FEATURES: tuple[tuple[str, str], ...] = (
@@ -104,12 +105,8 @@ CRITIC_FEATURES: tuple[tuple[str, int], ...] = (
     ("metering_wait", 1),     # its goal's clock, as in its own observation
     ("is_ego", 1),
 )
-CRITIC_SLICES = {}
-_start = 0
-for _name, _w in CRITIC_FEATURES:
-    CRITIC_SLICES[_name] = slice(_start, _start + _w)
-    _start += _w
-CRITIC_DIM = _start
+CRITIC_SLICES = feature_slices(CRITIC_FEATURES)
+CRITIC_DIM = sum(w for _, w in CRITIC_FEATURES)
 
 
 @dataclass(frozen=True)
