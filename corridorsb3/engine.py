@@ -250,12 +250,23 @@ class Fleet:
         return build_state(self.config, self.state_layout, self.corridors, self.pos, self.heading, self.speed,
                            self.phase, self.corridor, self.active, self.goal_clocks())
 
-    def critic_blocks(self, layout: CriticLayout, wait: np.ndarray | None = None) -> np.ndarray:
+    def critic_blocks(self, layout: CriticLayout, wait: np.ndarray | None = None,
+                      envs: np.ndarray | None = None) -> np.ndarray:
         """``(M, layout.size)``: what a centralised critic sees of each aircraft's episode
-        (:func:`corridorsb3.state.build_critic_block`). Never part of an observation."""
+        (:func:`corridorsb3.state.build_critic_block`). Never part of an observation.
+
+        :param envs: only these episodes, as in :meth:`observations`.
+        """
         wait = self.metering_wait() if wait is None else wait
-        return build_critic_block(self.config, layout, self.n_agents, self.pos, self.heading, self.speed,
-                                  self.phase, self.active, self.targets(), self.route_progress(), wait)
+        rows = slice(None) if envs is None else self._rows_of(envs)
+        return build_critic_block(self.config, layout, self.n_agents, self.pos[rows], self.heading[rows],
+                                  self.speed[rows], self.phase[rows], self.active[rows], self.targets()[rows],
+                                  self.route_progress()[rows], wait[rows])
+
+    def _rows_of(self, envs: np.ndarray) -> np.ndarray:
+        """Flat rows of the aircraft of episodes ``envs``, episode by episode."""
+        envs = np.asarray(envs, dtype=int)
+        return (envs[:, None] * self.n_agents + np.arange(self.n_agents)).reshape(-1)
 
     def reference_points(self) -> np.ndarray:
         """``(M, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
@@ -285,9 +296,8 @@ class Fleet:
         if envs is None:
             rows, episodes = slice(None), self.n_envs
         else:
-            envs = np.asarray(envs, dtype=int)
-            rows = (envs[:, None] * self.n_agents + np.arange(self.n_agents)).reshape(-1)
-            episodes = envs.size
+            rows = self._rows_of(envs)
+            episodes = len(envs)
         state = FleetState(
             pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
             corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],

@@ -72,8 +72,6 @@ class GraphAttentionExtractor(BaseFeaturesExtractor):
         if observation_space.shape != (size,):
             raise ValueError(f"observation of shape {observation_space.shape} does not match the layout with "
                              f"max_nodes={max_nodes} and critic_slots={critic_slots} (size {size})")
-        if embed_dim % n_heads:
-            raise ValueError("n_heads must divide embed_dim")
         super().__init__(observation_space, features_dim=2 * embed_dim)
         self.layout = layout
         ns = layout.node_slices

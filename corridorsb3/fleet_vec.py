@@ -146,7 +146,7 @@ class FleetVecEnv(VecEnv):
             fleet.reset(ended, [None] * ended.size)
             fresh = fleet.observations(envs=ended)
             if self.critic_layout is not None:
-                fresh = np.concatenate([fresh, fleet.critic_blocks(self.critic_layout)[ended_rows]], axis=1)
+                fresh = np.concatenate([fresh, fleet.critic_blocks(self.critic_layout, envs=ended)], axis=1)
             for j, r in enumerate(g.rows[ended_rows]):
                 infos[r] = {"terminal_observation": terminal[j], "TimeLimit.truncated": bool(flying[j])}
             obs[g.rows[ended_rows]] = fresh

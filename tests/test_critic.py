@@ -96,6 +96,9 @@ def test_the_vector_with_a_critic_block_has_the_same_transitions(scenario):
                 ended += 1
                 np.testing.assert_array_equal(b["terminal_observation"][:local], a["terminal_observation"])
                 assert b["terminal_observation"].shape == (crit.observation_space.shape[0],)
+        # Each block is the critic's view of its episode now, fresh episodes included.
+        for g in crit.groups:
+            np.testing.assert_array_equal(o2[g.rows, local:], g.fleet.critic_blocks(crit.critic_layout))
         # A flying aircraft's block always holds itself.
         mask = o2[:, local + CriticLayout(5).mask.start:]
         flying = o2[:, ObservationLayout(8).ego_slices["done"].start] == 0
