@@ -6,7 +6,7 @@ from typing import Any
 
 __version__ = "0.1.0"
 
-from .config import AircraftConfig, EnvConfig, ObservationConfig, RewardConfig, merge_config
+from .config import AIRCRAFT_PRESETS, AircraftConfig, EnvConfig, ObservationConfig, RewardConfig, merge_config
 from .env import CorridorEnv, make_env
 from .geometry import Corridor
 from .observation import OBS_LAYOUT_VERSION, ObservationLayout

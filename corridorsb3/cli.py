@@ -8,6 +8,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .config import AIRCRAFT_PRESETS
+
 
 class UsageError(Exception):
     """Bad input from the user: reported in one line, exit status 2."""
@@ -49,7 +51,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .controllers import ScriptedController
     from .env import make_env
 
-    env = make_env(args.scenario, n_agents=args.agents, seed=args.seed)
+    env = make_env(args.scenario, n_agents=args.agents, seed=args.seed, aircraft=args.aircraft)
     ctrl = ScriptedController(env.config, env.obs_layout)
     obs, _ = env.reset(seed=args.seed)
     n = env.n_agents
@@ -65,7 +67,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         _, _, d = pairwise(env.pos, present)
         min_sep = np.minimum(min_sep, d.min(axis=1))
         legs = np.maximum(legs, env.leg)
-    print(f"scenario {args.scenario}, {n} aircraft, seed {args.seed}, scripted controller, "
+    print(f"scenario {args.scenario}, {n} aircraft ({args.aircraft} preset), seed {args.seed}, scripted controller, "
           f"{env.time_s:.0f} s flown")
     print(f"{'aircraft':<12} {'arrived':>7} {'time_s':>7} {'corridors':>9} {'min_sep_m':>9}")
     for i, agent in enumerate(env.possible_agents):
@@ -95,7 +97,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     flags = {key: value for key, value in (
         ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
         ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
-        ("deconfliction_penalty", args.deconfliction_penalty)) if value is not None}
+        ("deconfliction_penalty", args.deconfliction_penalty),
+        ("env", {"aircraft": args.aircraft} if args.aircraft else None)) if value is not None}
     if args.resume:
         # A resumed run keeps its own hyperparameters; the config may change only the staged ones.
         hyper = read_config(args.config) if args.config else {}
@@ -126,35 +129,39 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def _policy_and_scenario(args: argparse.Namespace):
     """The policy to fly (a shipped model, safely loaded, or the scripted baseline), its scenario, its env
-    settings (the model's env overrides and, on its own scenario, its scenario parameters) and a label."""
+    settings (:func:`~corridorsb3.modelio.model_env_kwargs`, or ``--aircraft`` on top) and a label that names
+    the aircraft preset flown."""
     from .env import make_env
+    from .modelio import aircraft_preset_of
     from .registry import load_class
 
+    aircraft = {"aircraft": args.aircraft} if args.aircraft else {}
     if args.policy == "scripted":
         scenario = args.scenario or "consecutive"
         load_class(scenario)
         from .controllers import ScriptedController
 
-        probe = make_env(scenario)
-        return ScriptedController(probe.config, probe.obs_layout), scenario, {}, "scripted"
+        probe = make_env(scenario, **aircraft)
+        return (ScriptedController(probe.config, probe.obs_layout), scenario, aircraft,
+                f"scripted, aircraft {probe.config.aircraft.preset}")
     if not args.model:
         raise UsageError("--model is required unless --policy scripted")
     from .evaluation import SB3Policy
-    from .modelio import load_policy, read_meta
+    from .modelio import load_policy, model_env_kwargs, read_meta
 
     meta = read_meta(args.model)  # checks the file before torch is imported
     scenario = args.scenario or meta["scenario"]
     load_class(scenario)
-    env_kwargs = dict(meta.get("env") or {})
-    params = meta.get("scenario_params") or {}
-    if params and scenario == meta["scenario"]:
-        env_kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
-    elif params:
-        print(f"note: the model's scenario_params {params} belong to {meta['scenario']!r}, not applied to "
-              f"{scenario!r}", file=sys.stderr)
+    env_kwargs = model_env_kwargs(meta, scenario, note=lambda m: print(f"note: {m}", file=sys.stderr))
+    trained = aircraft_preset_of(env_kwargs)
+    if aircraft:
+        env_kwargs.update(aircraft)
+        flown = aircraft_preset_of(env_kwargs)
+        if flown != trained:
+            print(f"note: the model was trained with aircraft {trained}, flown here with {flown}", file=sys.stderr)
     make_env(scenario, **env_kwargs)  # a model's env or scenario parameters this package refuses: one line
     policy, meta = load_policy(args.model)
-    return SB3Policy(policy), scenario, env_kwargs, str(args.model)
+    return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, aircraft {aircraft_preset_of(env_kwargs)}"
 
 
 def _check_sizes(scenario: str, sizes: Sequence[int], env_kwargs: dict) -> None:
@@ -323,6 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", default="consecutive")
     p.add_argument("--agents", type=_positive_int, default=3)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default="paper", help="aircraft preset")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("train", help="train a shared PPO policy on a scenario")
@@ -339,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="train with this tactical layer in the loop (batched vector; default: YAML, none)")
     p.add_argument("--deconfliction-penalty", type=float, default=None,
                    help="reward cost of the layer's squared correction per step (default: YAML, 0)")
+    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
+                   help="aircraft preset (default: YAML env.aircraft, else paper)")
     p.add_argument("--out", default=None, help="model zip (default: runs/SCENARIO.zip)")
     p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
@@ -360,6 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", choices=["model", "scripted"], default="model")
     p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
                    help="tactical safety layer under the policy (metrics are of the flown trajectories)")
+    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
+                   help="aircraft preset to fly (default: the model's own limits; paper for --policy scripted)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_eval)
 
@@ -373,6 +385,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", choices=["model", "scripted"], default="model")
     p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
                    help="tactical safety layer under the policy; the plot marks where it intervened")
+    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
+                   help="aircraft preset to fly (default: the model's own limits; paper for --policy scripted)")
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("sweep", help="train and evaluate a grid of configurations on Ray Tune")

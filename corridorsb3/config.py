@@ -60,6 +60,32 @@ class AircraftConfig:
         if self.omega_max_radps <= 0.0:
             raise ValueError("omega_max_radps must be positive")
 
+    @classmethod
+    def from_preset(cls, name: Any) -> "AircraftConfig":
+        """The limits of a named preset (:data:`AIRCRAFT_PRESETS`).
+
+        :raises ValueError: one line listing the known names.
+        """
+        if not isinstance(name, str) or name not in AIRCRAFT_PRESETS:
+            raise ValueError(f"unknown aircraft preset {name!r}; known: {', '.join(AIRCRAFT_PRESETS)}")
+        return AIRCRAFT_PRESETS[name]
+
+    @property
+    def preset(self) -> str:
+        """The name of the preset whose limits these are exactly, or ``"custom"``."""
+        return next((name for name, limits in AIRCRAFT_PRESETS.items() if limits == self), "custom")
+
+
+#: Named aircraft limits. ``paper`` is the paper's text (Sec. IV.A) and the default. ``authors-code`` is what the
+#: authors' public code flew, and so what Table 1 came from: its motion primitives pick the text's turn rate and
+#: accelerations, then multiply them by ``sensitivity = 5.0`` (``agent.accel`` is never set) and clip only the
+#: speed, so 0.375 rad/s and -5..+10 m/s^2 at the same speeds (Jaroan/Decentralized-Corridor-MARL @7044d75,
+#: ``multiagent/environment.py`` ``_set_action`` and ``multiagent/core.py`` ``AirTaxiXYState.update_state``).
+AIRCRAFT_PRESETS: dict[str, AircraftConfig] = {
+    "paper": AircraftConfig(),
+    "authors-code": AircraftConfig(a_min_mps2=-5.0, a_max_mps2=10.0, omega_max_radps=0.375),
+}
+
 
 @dataclass(frozen=True)
 class ObservationConfig:
@@ -222,6 +248,12 @@ def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = ""
                 kinds += (int,)
             if isinstance(value, bool) or not isinstance(value, kinds):
                 raise ValueError(f"option {name!r} takes a {' or '.join(k.__name__ for k in kinds)}, got {value!r}")
+        elif hasattr(current, "from_preset") and isinstance(value, str):  # a named preset, e.g. aircraft
+            value = _preset(current, value, name)
+        elif hasattr(current, "from_preset") and isinstance(value, Mapping) and "preset" in value:
+            # A preset with some fields changed on top: {preset: authors-code, v_max_mps: 80}.
+            rest = {k: v for k, v in value.items() if k != "preset"}
+            value = merge_config(_preset(current, value["preset"], f"{name}.preset"), rest, _path=f"{name}.")
         elif dataclasses.is_dataclass(current) and isinstance(value, Mapping):
             value = merge_config(current, value, _path=f"{name}.")
         elif dataclasses.is_dataclass(current) and not dataclasses.is_dataclass(value):
@@ -239,6 +271,22 @@ def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = ""
         changes[key] = value
     return dataclasses.replace(base, **changes)
 
+
+
+def _preset(current: Any, value: Any, name: str) -> Any:
+    try:
+        return type(current).from_preset(value)
+    except ValueError as exc:
+        raise ValueError(f"option {name!r}: {exc}") from None
+
+
+def resolved_env(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``overrides`` of :class:`EnvConfig` with a named aircraft preset replaced by its limits, so that a model
+    zip replays the exact limits it was trained with, whatever later versions call the preset."""
+    out = copy.deepcopy(dict(overrides or {}))
+    if "aircraft" in out:
+        out["aircraft"] = dataclasses.asdict(merge_config(EnvConfig(), {"aircraft": out["aircraft"]}).aircraft)
+    return out
 
 
 def deep_merge(base: Mapping, extra: Mapping) -> dict:

@@ -15,7 +15,7 @@ import os
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from .config import MAX_NODES
 from .fileio import atomic_path
@@ -353,3 +353,27 @@ def load_policy(path: str | os.PathLike):
     policy.load_state_dict(state)
     policy.set_training_mode(False)
     return policy, meta
+
+
+def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
+                     note: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """The environment settings a model flies with: its ``env`` overrides (its aircraft limits among them) and,
+    on its own scenario, its ``scenario_params``; the keyword arguments of :func:`corridorsb3.make_env`.
+
+    :param scenario: where it will fly (default: its own scenario). On another scenario, the model's
+        ``scenario_params`` (which belong to its own) are not applied, and ``note`` is told so.
+    """
+    kwargs = dict(meta.get("env") or {})
+    params = meta.get("scenario_params") or {}
+    if params and scenario in (None, meta["scenario"]):
+        kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
+    elif params and note is not None:
+        note(f"the model's scenario_params {params} belong to {meta['scenario']!r}, not applied to {scenario!r}")
+    return kwargs
+
+
+def aircraft_preset_of(env_kwargs: dict[str, Any]) -> str:
+    """The preset name (``paper``, ``authors-code`` or ``custom``) of the limits that ``env_kwargs`` fly."""
+    from .config import EnvConfig, merge_config
+
+    return merge_config(EnvConfig(), {"aircraft": env_kwargs.get("aircraft") or {}}).aircraft.preset

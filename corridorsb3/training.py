@@ -20,6 +20,7 @@ from stable_baselines3.common.callbacks import CallbackList
 from . import __version__
 from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RunClock, StopFlag, StopOnSignal,
                         TimedCheckpoint, WallTimeLimit, sibling)
+from .config import resolved_env
 from .modelio import ModelFileError, policy_class, policy_kwargs, read_meta
 from .train_config import TrainConfig, _integer, _number, schedule
 
@@ -160,7 +161,8 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         "format": 1, "scenario": plan.scenario, "n_agents": n_agents, "obs_layout": probe.obs_layout.to_dict(),
         "obs_clip": float(probe.config.observation.clip),
         "policy": cfg.policy, "policy_kwargs": cfg.policy_kwargs or {}, "critic_slots": slots,
-        "env": cfg.env or {}, "scenario_params": cfg.scenario_params or {},
+        "env": resolved_env(cfg.env), "aircraft_preset": probe.config.aircraft.preset,
+        "scenario_params": cfg.scenario_params or {},
         "package_version": __version__, "seed": plan.seed, "hyperparams": cfg.to_dict(),
         "total_timesteps": plan.total,
     }
