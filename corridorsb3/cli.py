@@ -214,7 +214,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
     # Every output of the run is written together, or none is.
     outputs = []
     if args.json:
-        doc = {"rows": rows, "model": label, "package_version": __version__}
+        from .modelio import aircraft_preset_of
+
+        doc = {"rows": rows, "model": label, "aircraft": aircraft_preset_of(env_kwargs),
+               "package_version": __version__}
         outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(doc, indent=2) + "\n")))
     if args.csv:
         outputs.append((Path(args.csv), lambda p: _write_csv(p, rows)))

@@ -139,7 +139,7 @@ def run_trial(trial: dict[str, Any], trial_dir: str, eval_agents: list[int], eva
     import torch as th
 
     from .evaluation import SB3Policy, evaluate_rows
-    from .modelio import load_policy
+    from .modelio import aircraft_preset_of, load_policy, model_env_kwargs
     from .training import train
 
     folder = Path(trial_dir)
@@ -153,9 +153,8 @@ def run_trial(trial: dict[str, Any], trial_dir: str, eval_agents: list[int], eva
               log=lambda m: None)
         th.set_num_threads(1)
         policy, meta = load_policy(model)
-        env_kwargs = dict(meta.get("env") or {})
-        if meta.get("scenario_params"):
-            env_kwargs["scenario_params"] = dict(meta["scenario_params"])
+        env_kwargs = model_env_kwargs(meta)   # the model flies with its own limits and geometry
+        record["aircraft"] = aircraft_preset_of(env_kwargs)
         record["rows"], _ = evaluate_rows(SB3Policy(policy), trial["scenario"], eval_agents, eval_episodes,
                                           seed=eval_seed, env_kwargs=env_kwargs)
     except Exception as exc:  # recorded, and the sweep goes on
@@ -311,6 +310,7 @@ def aggregate(spec: Spec, records: dict[str, dict]) -> list[dict[str, Any]]:
     out = []
     for key, members in groups.items():
         entry = {"config": json.loads(key), "n_seeds": len(members), "seeds": [t.seed for t, _ in members],
+                 "aircraft": ", ".join(sorted({str(rec.get("aircraft", "paper")) for _, rec in members})) or "n/a",
                  "rows": []}
         for n in spec.eval_agents:
             per_seed = [next(r for r in rec["rows"] if r["agents"] == n) for _, rec in members]
@@ -333,8 +333,8 @@ _TABLE = (("C %", "conformance_pct", 1), ("S %", "success_pct", 1), ("T s", "com
 
 def markdown_table(results: dict[str, Any]) -> str:
     """The aggregate as a Table-1-style table: mean ± std across training seeds."""
-    lines = ["| configuration | N | seeds | " + " | ".join(h for h, _, _ in _TABLE) + " |",
-             "| --- | --- | --- | " + " | ".join("---" for _ in _TABLE) + " |"]
+    lines = ["| configuration | aircraft | N | seeds | " + " | ".join(h for h, _, _ in _TABLE) + " |",
+             "| --- | --- | --- | --- | " + " | ".join("---" for _ in _TABLE) + " |"]
     varied = [k for k in results.get("grid", []) if k != "seed"]
     for entry in results["aggregate"]:
         label = ", ".join(f"{k}={entry['config'].get(k)}" for k in varied) or "(all)"
@@ -343,7 +343,8 @@ def markdown_table(results: dict[str, Any]) -> str:
             for _, key, digits in _TABLE:
                 s = row.get(key)
                 cells.append("n/a" if not s else f"{s['mean']:.{digits}f} ± {s['std']:.{digits}f}")
-            lines.append(f"| {label} | {row['agents']} | {entry['n_seeds']} | " + " | ".join(cells) + " |")
+            lines.append(f"| {label} | {entry.get('aircraft', 'paper')} | {row['agents']} | {entry['n_seeds']} | "
+                         + " | ".join(cells) + " |")
     failed = [t for t in results["trials"] if t["status"] != "ok"]
     lines.append("")
     lines.append(f"{len(results['trials'])} trials recorded, {len(failed)} failed"

@@ -17,10 +17,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _rows(paths):
+def _rows(paths, presets: set):
     out = {}
     for p in paths:
-        for r in json.loads(Path(p).read_text())["rows"]:
+        doc = json.loads(Path(p).read_text())
+        presets.add(doc.get("aircraft", "paper"))
+        for r in doc["rows"]:
             out[(r["scenario"], r["agents"])] = r
     return out
 
@@ -35,9 +37,15 @@ def main() -> int:
     parser.add_argument("--baseline", nargs="*", default=[])
     args = parser.parse_args()
     paper = json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
-    ours, base = _rows(args.results), _rows(args.baseline)
+    presets: set = set()
+    ours, base = _rows(args.results, presets), _rows(args.baseline, presets)
     from corridorsb3.paper import cells_met
 
+    if len(presets) > 1:
+        print(f"compare_paper.py: error: the results fly different aircraft presets ({', '.join(sorted(presets))})",
+              file=sys.stderr)
+        return 2
+    print(f"Aircraft preset: {presets.pop()}.\n")
     print("| scenario | N | source | C % | S % | T s | Δd m (episode median) | Δd m pooled | I % | M % | min sep m |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     met = total = 0

@@ -2,8 +2,9 @@
 
     python scripts/select_model.py SCENARIO CANDIDATE.zip [CANDIDATE.zip ...] [--episodes 60]
 
-Validation episodes come from the training-evaluation seed stream (corridorsb3.evaluation.TRAINING_EVAL_STREAM),
-disjoint from the `corridorsb3 eval --seed S` stream. A candidate scores the number of the paper's Table 1 cells
+Validation episodes come from their own seed stream (corridorsb3.evaluation.VALIDATION_STREAM), disjoint both
+from the stream on which training keeps `.best.zip` (TRAINING_EVAL_STREAM) and from the `corridorsb3 eval --seed S`
+stream. Each candidate flies with its own environment settings (its aircraft preset among them). A candidate scores the number of the paper's Table 1 cells
 (C, S, T, Δd, I at 3, 5 and 10 aircraft) it meets, by corridorsb3.paper.cells_met (Δd: the per-episode median);
 ties go to the larger S + C - I summed over the rows.
 """
@@ -26,9 +27,9 @@ def main() -> int:
     args = parser.parse_args()
     import torch as th
 
-    from corridorsb3.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
+    from corridorsb3.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
     from corridorsb3.metrics import compute_metrics
-    from corridorsb3.modelio import ModelFileError, load_policy
+    from corridorsb3.modelio import ModelFileError, aircraft_preset_of, load_policy, model_env_kwargs
     from corridorsb3.paper import cells_met
 
     th.set_num_threads(1)
@@ -44,13 +45,14 @@ def main() -> int:
         met, tie, cells = 0, 0.0, []
         for n in (3, 5, 10):
             m = compute_metrics(run_episodes(SB3Policy(policy), args.scenario, n, args.episodes, seed=0,
-                                             env_kwargs=meta.get("env") or {}, stream=TRAINING_EVAL_STREAM))
+                                             env_kwargs=model_env_kwargs(meta, args.scenario),
+                                             stream=VALIDATION_STREAM))
             met += sum(cells_met(m.to_dict(), paper[n]).values())
             tie += m.success_pct + m.conformance_pct - m.intervention_pct
             cells.append(f"N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
                          f"dd {m.delta_d_episode_median_m:.0f} (pooled {m.delta_d_mean_m:.0f}) "
                          f"I {m.intervention_pct:.1f}")
-        print(f"{path}: {met}/15 cells, tie-break {tie:.1f}; " + "; ".join(cells))
+        print(f"{path} (aircraft {aircraft_preset_of(model_env_kwargs(meta))}): {met}/15 cells, tie-break {tie:.1f}; " + "; ".join(cells))
         if best is None or (met, tie) > best[0]:
             best = ((met, tie), path)
     print(f"selected {best[1]}")
