@@ -112,7 +112,7 @@ def main() -> int:
                      "us_per_step": round(us, 1)})
         print(rows[-1])
     try:
-        from corridorsb3.env import make_fleet
+        from corridorsb3.envs.env import make_fleet
     except ImportError:  # an older checkout without the batched engine (for before/after runs)
         make_fleet = None
     for n in (3, 10, 20) if make_fleet else ():
@@ -123,7 +123,7 @@ def main() -> int:
         print(rows[-1])
     import supersuit as ss
 
-    from corridorsb3.vec import make_vec_env
+    from corridorsb3.envs.vec import make_vec_env
 
     vectors = []
     for n in (3, 10):

@@ -27,10 +27,10 @@ def main() -> int:
     import torch as th
 
     from corridorsb3 import make_env
-    from corridorsb3.controllers import ScriptedController
-    from corridorsb3.evaluation import SB3Policy, run_episodes
-    from corridorsb3.metrics import compute_metrics
-    from corridorsb3.modelio import load_policy
+    from corridorsb3.control.scripted import ScriptedController
+    from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
+    from corridorsb3.analysis.metrics import compute_metrics
+    from corridorsb3.learn.modelio import load_policy
 
     th.set_num_threads(1)
     rows = []

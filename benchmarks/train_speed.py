@@ -65,9 +65,9 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     import torch as th
     from stable_baselines3 import PPO
 
-    from corridorsb3.modelio import policy_class, policy_kwargs
-    from corridorsb3.train_config import load_hyperparams, schedule
-    from corridorsb3.vec import make_vec_env
+    from corridorsb3.learn.modelio import policy_class, policy_kwargs
+    from corridorsb3.learn.train_config import load_hyperparams, schedule
+    from corridorsb3.envs.vec import make_vec_env
 
     th.set_num_threads(threads)
     h = load_hyperparams("consecutive")

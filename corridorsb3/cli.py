@@ -8,7 +8,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .config import AIRCRAFT_PRESETS
+from .sim.config import AIRCRAFT_PRESETS
 
 
 class UsageError(Exception):
@@ -36,7 +36,7 @@ def _positive_int(text: str) -> int:
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
-    from .registry import describe
+    from .sim.registry import describe
 
     rows = describe()
     w_name = max([len(r.name) for r in rows] + [4])
@@ -48,8 +48,8 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from .controllers import ScriptedController
-    from .env import make_env
+    from .control.scripted import ScriptedController
+    from .envs.env import make_env
 
     env = make_env(args.scenario, n_agents=args.agents, seed=args.seed, aircraft=args.aircraft)
     ctrl = ScriptedController(env.config, env.obs_layout)
@@ -61,7 +61,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         agents = list(env.agents)
         acts = ctrl(np.stack([obs[a] for a in agents]))
         obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
-        from .geometry import pairwise
+        from .sim.geometry import pairwise
 
         present = env.active | (env.arrival_step == env.step_count)   # those that arrived this step count
         _, _, d = pairwise(env.pos, present)
@@ -88,11 +88,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from .registry import load_class
+    from .sim.registry import load_class
 
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
-    from .train_config import STAGED_KEYS, load_config, read_config
-    from .training import train
+    from .learn.train_config import STAGED_KEYS, load_config, read_config
+    from .learn.training import train
 
     flags = {key: value for key, value in (
         ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
@@ -129,25 +129,25 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def _policy_and_scenario(args: argparse.Namespace):
     """The policy to fly (a shipped model, safely loaded, or the scripted baseline), its scenario, its env
-    settings (:func:`~corridorsb3.modelio.model_env_kwargs`, or ``--aircraft`` on top) and a label that names
+    settings (:func:`~corridorsb3.learn.modelio.model_env_kwargs`, or ``--aircraft`` on top) and a label that names
     the aircraft preset flown."""
-    from .env import make_env
-    from .modelio import aircraft_preset_of
-    from .registry import load_class
+    from .envs.env import make_env
+    from .learn.modelio import aircraft_preset_of
+    from .sim.registry import load_class
 
     aircraft = {"aircraft": args.aircraft} if args.aircraft else {}
     if args.policy == "scripted":
         scenario = args.scenario or "consecutive"
         load_class(scenario)
-        from .controllers import ScriptedController
+        from .control.scripted import ScriptedController
 
         probe = make_env(scenario, **aircraft)
         return (ScriptedController(probe.config, probe.obs_layout), scenario, aircraft,
                 f"scripted, aircraft {probe.config.aircraft.preset}")
     if not args.model:
         raise UsageError("--model is required unless --policy scripted")
-    from .evaluation import SB3Policy
-    from .modelio import load_policy, model_env_kwargs, read_meta
+    from .analysis.evaluation import SB3Policy
+    from .learn.modelio import load_policy, model_env_kwargs, read_meta
 
     meta = read_meta(args.model)  # checks the file before torch is imported
     scenario = args.scenario or meta["scenario"]
@@ -166,7 +166,7 @@ def _policy_and_scenario(args: argparse.Namespace):
 
 def _check_sizes(scenario: str, sizes: Sequence[int], env_kwargs: dict) -> None:
     """Every requested fleet size can be flown (bounds, spawn area) before any episode runs."""
-    from .env import make_fleet
+    from .envs.env import make_fleet
 
     for n in sizes:
         fleet = make_fleet(scenario, n_agents=n, n_envs=1, **env_kwargs)
@@ -182,7 +182,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
     from . import __version__
     from .fileio import atomic_paths
-    from .training import check_writable_dir
+    from .learn.training import check_writable_dir
 
     for flag, path in (("--json", args.json), ("--csv", args.csv)):
         if path:
@@ -199,7 +199,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     import torch as th
     from tqdm.auto import tqdm
 
-    from .evaluation import evaluate_rows
+    from .analysis.evaluation import evaluate_rows
 
     th.set_num_threads(1)
     bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {scenario}",
@@ -214,7 +214,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     # Every output of the run is written together, or none is.
     outputs = []
     if args.json:
-        from .modelio import aircraft_preset_of
+        from .learn.modelio import aircraft_preset_of
 
         doc = {"rows": rows, "model": label, "aircraft": aircraft_preset_of(env_kwargs),
                "package_version": __version__}
@@ -268,7 +268,7 @@ def format_table(rows: list[dict], label: str) -> str:
 def cmd_plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .training import check_writable_dir
+    from .learn.training import check_writable_dir
 
     if not args.out.lower().endswith(".png"):
         raise UsageError(f"--out must be a .png file, got {args.out}")
@@ -279,8 +279,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
         check_writable_dir(Path(args.gif), "animation")
     policy, scenario, env_kwargs, label = _policy_and_scenario(args)
     _check_sizes(scenario, [args.agents], env_kwargs)
-    from .evaluation import run_episodes
-    from .plotting import animate_episode, plot_episode
+    from .analysis.evaluation import run_episodes
+    from .analysis.plotting import animate_episode, plot_episode
 
     tr = run_episodes(policy, scenario, args.agents, 1, seed=args.seed, env_kwargs=env_kwargs,
                       deconfliction=args.deconfliction)
@@ -299,7 +299,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .sweep import load_spec
+    from .learn.sweep import load_spec
 
     spec = load_spec(args.spec)  # every trial validated before Ray is even imported
     try:
@@ -307,7 +307,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         from ray import tune  # noqa: F401
     except ImportError:
         raise UsageError("corridorsb3 sweep needs Ray Tune: pip install 'corridorsb3[sweep]'") from None
-    from .sweep import run_sweep
+    from .learn.sweep import run_sweep
 
     out = Path(args.out)
     results = run_sweep(spec, out, address=args.address, cpus_per_trial=args.cpus_per_trial,

@@ -4,8 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from corridorsb3.geometry import Corridor
-from corridorsb3.scenario import Goal, Layout, Scenario
+from corridorsb3 import Corridor, Goal, Layout, Scenario
 
 
 @dataclass

@@ -2,7 +2,7 @@
 
     python scripts/compare_paper.py results/single.json results/consecutive.json ... [--baseline scripted.json]
 
-A cell is marked with ✓ where it meets the paper's bar (corridorsb3.paper.cells_met): C and S at least the
+A cell is marked with ✓ where it meets the paper's bar (corridorsb3.analysis.paper.cells_met): C and S at least the
 paper's, T, Δd and I at most. The paper's Δd is compared with the per-episode median; the pooled mean over
 violating pair-steps is shown beside it.
 """
@@ -39,7 +39,7 @@ def main() -> int:
     paper = json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
     presets: set = set()
     ours, base = _rows(args.results, presets), _rows(args.baseline, presets)
-    from corridorsb3.paper import cells_met
+    from corridorsb3.analysis.paper import cells_met
 
     if len(presets) > 1:
         print(f"compare_paper.py: error: the results fly different aircraft presets ({', '.join(sorted(presets))})",

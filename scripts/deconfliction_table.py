@@ -30,10 +30,10 @@ def main() -> int:
     args.out = args.out or str(ROOT / "models" / "results" / f"{sub}deconfliction.json")
     import torch as th
 
-    from corridorsb3.deconfliction import LAYERS
-    from corridorsb3.evaluation import SB3Policy, evaluate_rows
+    from corridorsb3.control.deconfliction import LAYERS
+    from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
     from corridorsb3.fileio import atomic_path
-    from corridorsb3.modelio import aircraft_preset_of, load_policy, model_env_kwargs
+    from corridorsb3.learn.modelio import aircraft_preset_of, load_policy, model_env_kwargs
 
     th.set_num_threads(1)
     runs = []

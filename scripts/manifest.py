@@ -27,7 +27,7 @@ def main() -> int:
     args = parser.parse_args()
     sys.path.insert(0, str(ROOT))
     from corridorsb3.fileio import atomic_path
-    from corridorsb3.modelio import read_meta
+    from corridorsb3.learn.modelio import read_meta
 
     spec = json.loads(Path(args.spec).read_text())
     manifest_path = ROOT / "models" / "MANIFEST.json"

@@ -2,10 +2,10 @@
 
     python scripts/select_model.py SCENARIO CANDIDATE.zip [CANDIDATE.zip ...] [--episodes 60]
 
-Validation episodes come from their own seed stream (corridorsb3.evaluation.VALIDATION_STREAM), disjoint both
+Validation episodes come from their own seed stream (corridorsb3.analysis.evaluation.VALIDATION_STREAM), disjoint both
 from the stream on which training keeps `.best.zip` (TRAINING_EVAL_STREAM) and from the `corridorsb3 eval --seed S`
 stream. Each candidate flies with its own environment settings (its aircraft preset among them). A candidate scores the number of the paper's Table 1 cells
-(C, S, T, Δd, I at 3, 5 and 10 aircraft) it meets, by corridorsb3.paper.cells_met (Δd: the per-episode median);
+(C, S, T, Δd, I at 3, 5 and 10 aircraft) it meets, by corridorsb3.analysis.paper.cells_met (Δd: the per-episode median);
 ties go to the larger S + C - I summed over the rows.
 """
 
@@ -27,10 +27,10 @@ def main() -> int:
     args = parser.parse_args()
     import torch as th
 
-    from corridorsb3.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
-    from corridorsb3.metrics import compute_metrics
-    from corridorsb3.modelio import ModelFileError, aircraft_preset_of, load_policy, model_env_kwargs
-    from corridorsb3.paper import cells_met
+    from corridorsb3.analysis.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
+    from corridorsb3.analysis.metrics import compute_metrics
+    from corridorsb3.learn.modelio import ModelFileError, aircraft_preset_of, load_policy, model_env_kwargs
+    from corridorsb3.analysis.paper import cells_met
 
     th.set_num_threads(1)
     paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]

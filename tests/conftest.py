@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from corridorsb3 import Corridor, Goal, Layout, Scenario, Spawn
-from corridorsb3.geometry import rotate, wrap_angle
+from corridorsb3.sim.geometry import rotate, wrap_angle
 
 
 @dataclass

@@ -35,7 +35,7 @@ class Digest:
 
 
 def vector_digest(scenario: str, sizes, critic_slots: int, layer: str, steps: int = 160) -> str:
-    from corridorsb3.vec import make_vec_env
+    from corridorsb3.envs.vec import make_vec_env
 
     venv = make_vec_env(scenario, n_agents=sizes, n_envs=4, seed=7, monitor=False, deconfliction=layer,
                         deconfliction_penalty=0.1 if layer != "none" else 0.0, critic_slots=critic_slots)
@@ -70,8 +70,8 @@ def env_digest(scenario: str) -> str:
 
 def eval_digest(scenario: str, layer: str) -> str:
     from corridorsb3 import make_env
-    from corridorsb3.controllers import ScriptedController
-    from corridorsb3.evaluation import run_episodes
+    from corridorsb3.control.scripted import ScriptedController
+    from corridorsb3.analysis.evaluation import run_episodes
 
     probe = make_env(scenario)
     ctrl = ScriptedController(probe.config, probe.obs_layout)

@@ -1,0 +1,147 @@
+"""Running a policy over seeded episodes, in batches of envs stepped in lockstep, and recording them."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..sim.engine import Fleet
+from ..envs.env import make_fleet
+from ..sim.scenario import Scenario
+from .trajectories import Trajectories, concatenate
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+#: Independent seed streams: evaluation episodes never reuse a training copy's seed.
+EVAL_STREAM = 1
+TRAINING_EVAL_STREAM = 2   # the periodic evaluation in training, which keeps ``.best.zip``
+VALIDATION_STREAM = 3      # model selection (scripts/select_model.py): disjoint from both others
+
+
+def derive_seed(*parts: int) -> int:
+    """A 32-bit seed from integers, through numpy's SeedSequence (well mixed, reproducible)."""
+    return int(np.random.SeedSequence([int(p) for p in parts]).generate_state(1)[0])
+
+
+def episode_seed(seed: int, episode: int, stream: int = EVAL_STREAM) -> int:
+    """The env seed of evaluation episode ``episode`` of run ``seed``; independent of the batch size."""
+    return derive_seed(stream, seed, episode)
+
+
+def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episodes: int, seed: int = 0,
+                 batch_envs: int = 20, env_kwargs: Mapping[str, Any] | None = None,
+                 stream: int = EVAL_STREAM, on_batch: Callable[[int], None] | None = None,
+                 deconfliction: str = "none") -> Trajectories:
+    """Fly ``episodes`` episodes with ``policy`` and record them.
+
+    :param policy: maps observations ``(B, size)`` to actions ``(B, 2)``; called once per step for all active
+        aircraft of all episodes of a batch.
+    :param batch_envs: episodes stepped together by one :class:`~corridorsb3.sim.engine.Fleet` (the policy sees up
+        to ``batch_envs * n_agents`` rows). The results do not depend on it.
+    :param on_batch: called with the number of episodes finished after each batch (for progress bars).
+    :param deconfliction: a layer of :mod:`corridorsb3.control.deconfliction` between the policy and the aircraft; the
+        trajectories are the flown ones, with ``intervened`` marking where it changed an action.
+    """
+    from ..control.deconfliction import make_layer
+
+    layer = make_layer(deconfliction)
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=min(batch_envs, episodes), **dict(env_kwargs or {}))
+    parts = []
+    done = 0
+    while done < episodes:
+        b = min(fleet.n_envs, episodes - done)
+        seeds = [episode_seed(seed, done + k, stream) for k in range(b)]
+        parts.append(_run_batch(policy, fleet, seeds, layer))
+        done += b
+        if on_batch is not None:
+            on_batch(done)
+    return concatenate(parts)
+
+
+def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Trajectories:
+    from ..control.deconfliction import filter_fleet
+
+    b, n = len(seeds), fleet.n_agents
+    rows = b * n  # the first b episode slots are used
+    t_max = fleet.config.n_steps
+    pos = np.zeros((t_max + 1, rows, 2))
+    heading = np.zeros((t_max + 1, rows))
+    speed = np.zeros((t_max + 1, rows))
+    active = np.zeros((t_max + 1, rows), dtype=bool)
+    intervened = np.zeros((t_max + 1, rows), dtype=bool)
+    fleet.reset(range(b), seeds)
+    envs = np.arange(b)
+
+    def record(t: int) -> None:
+        pos[t], heading[t], speed[t], active[t] = (fleet.pos[:rows], fleet.heading[:rows], fleet.speed[:rows],
+                                                   fleet.active[:rows])
+
+    record(0)
+    u = np.zeros((fleet.n_envs * n, 2))
+    for t in range(1, t_max + 1):
+        live = np.flatnonzero(fleet.active[:rows])
+        if live.size:
+            obs = fleet.observations()
+            u[:] = 0.0
+            u[live] = np.asarray(policy(obs[live]), dtype=float)
+            if layer is not None and layer.name != "none":
+                u, hit = filter_fleet(layer, fleet, u)
+                intervened[t] = hit[:rows]
+            fleet.step(u, envs)
+        record(t)
+    r = max(len(rt.corridors) for rt in fleet.routes[:rows])
+    route = np.full((rows, r), -1, dtype=int)
+    goal = np.full((rows, 2), np.nan)
+    for i, rt in enumerate(fleet.routes[:rows]):
+        route[i, :len(rt.corridors)] = rt.corridors
+        if rt.goal is not None:
+            goal[i] = fleet.goals[rt.goal]
+    cfg = fleet.config
+
+    def per_episode(a: np.ndarray) -> np.ndarray:  # (T+1, B*N, ...) -> (B, T+1, N, ...)
+        return np.moveaxis(a.reshape(t_max + 1, b, n, *a.shape[2:]), 0, 1)
+
+    return Trajectories(
+        dt=cfg.dt_s, sep_min_m=cfg.separation_m, goal_radius_m=cfg.goal_radius_m,
+        metering_interval_s=cfg.metering_interval_s, v_max_mps=cfg.aircraft.v_max_mps,
+        pos=per_episode(pos), heading=per_episode(heading), speed=per_episode(speed), active=per_episode(active),
+        arrival_step=fleet.arrival_step[:rows].reshape(b, n).copy(),
+        corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
+        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened),
+    )
+
+
+class SB3Policy:
+    """Deterministic actions of a stable-baselines3 policy, as a :data:`Policy` (no gradient, clipped)."""
+
+    def __init__(self, policy) -> None:
+        self.policy = policy
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        import torch as th
+
+        with th.no_grad():
+            act = self.policy._predict(th.as_tensor(obs, dtype=th.float32), deterministic=True)
+        return np.clip(act.cpu().numpy(), -1.0, 1.0)
+
+
+def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], episodes: int, seed: int = 0,
+                  env_kwargs: Mapping[str, Any] | None = None, on_batch: Callable[[int], None] | None = None,
+                  deconfliction: str = "none") -> tuple[list[dict], list[Trajectories]]:
+    """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of :func:`~corridorsb3.analysis.metrics.compute_metrics`)
+    and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes."""
+    from .metrics import compute_metrics
+
+    name = scenario if isinstance(scenario, str) else scenario.name
+    rows, trajectories = [], []
+    for k, n in enumerate(sizes):
+        tr = run_episodes(policy, scenario, n, episodes, seed=seed, env_kwargs=env_kwargs,
+                          on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)),
+                          deconfliction=deconfliction)
+        trajectories.append(tr)
+        rows.append({"scenario": name, "agents": n, "episodes": episodes, "seed": seed,
+                     "deconfliction": deconfliction, **compute_metrics(tr).to_dict()})
+    return rows, trajectories

@@ -1,0 +1,137 @@
+"""Trajectory figures from recorded :class:`Trajectories` (matplotlib, Agg backend; no display needed)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..fileio import atomic_path
+from ..sim.geometry import pairwise
+from ..envs.rendering import _figure, draw_aircraft, draw_airspace
+from .trajectories import Trajectories
+
+
+def _colors(n: int):
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10" if n <= 10 else "tab20"]
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+def _last_sample(tr: Trajectories, e: int) -> int:
+    """The sample at which episode ``e`` ended (all arrived) or the last one."""
+    arr = tr.arrival_step[e]
+    return int(arr.max()) if (arr >= 0).all() else tr.n_steps
+
+
+def _violations(tr: Trajectories, e: int, end: int) -> np.ndarray:
+    """Midpoints ``(V, 2)`` m of pairs of active aircraft closer than the separation minimum, per sample."""
+    p = tr.pos[e, :end + 1]
+    _, _, dist = pairwise(p, tr.active[e, :end + 1])                          # (T, N, N)
+    t, i, j = np.nonzero(np.triu(dist < tr.sep_min_m, k=1))
+    return (0.5 * (p[t, i] + p[t, j])).reshape(-1, 2)
+
+
+def _limits(tr: Trajectories, e: int, end: int):
+    cors = tr.corridors[e][np.isfinite(tr.corridors[e, :, 0])]
+    goals = tr.goal[e][np.isfinite(tr.goal[e, :, 0])]
+    pts = np.concatenate([cors[:, :2], cors[:, :2] + cors[:, 3:4] * np.stack(
+        [np.cos(cors[:, 2]), np.sin(cors[:, 2])], axis=1), goals, tr.pos[e, :end + 1].reshape(-1, 2)]) / 1000.0
+    lo, hi = pts.min(axis=0) - 0.5, pts.max(axis=0) + 0.5
+    return cors, goals, lo, hi
+
+
+def _scale_bar(ax, lo, hi) -> None:
+    """A 1 km bar in the bottom-right corner (the built-in layouts keep their goals away from it)."""
+    x0, y0 = hi[0] - 0.05 * (hi[0] - lo[0]) - 1.0, lo[1] + 0.04 * (hi[1] - lo[1])
+    ax.plot([x0, x0 + 1.0], [y0, y0], color="k", lw=3)
+    ax.text(x0 + 0.5, y0 + 0.04 * (hi[1] - lo[1]), "1 km", ha="center", fontsize=8)
+
+
+def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, title: str = "",
+                 arrow_every_s: float = 10.0, n_snapshots: int = 4) -> None:
+    """Write a PNG: the tracks with heading arrows, gates, goals and violations, and a row of snapshots."""
+    from matplotlib.lines import Line2D
+
+    e = episode
+    end = _last_sample(tr, e)
+    cors, goals, lo, hi = _limits(tr, e, end)
+    colors = _colors(tr.n_agents)
+    fig = _figure((12.0, 9.0), dpi=110)
+    gs = fig.add_gridspec(2, n_snapshots, height_ratios=[3.0, 1.3])
+    ax = fig.add_subplot(gs[0, :])
+    draw_airspace(ax, cors, goals, tr.goal_radius_m)
+    every = max(1, int(round(arrow_every_s / tr.dt)))
+    for i in range(tr.n_agents):
+        stop = tr.arrival_step[e, i] if tr.arrival_step[e, i] >= 0 else end
+        p = tr.pos[e, :stop + 1, i] / 1000.0
+        ax.plot(p[:, 0], p[:, 1], "-", color=colors[i], lw=1.2, zorder=3)
+        for t in range(0, stop + 1, every):
+            h = tr.heading[e, t, i]
+            ax.annotate("", xy=(p[t, 0] + 0.12 * np.cos(h), p[t, 1] + 0.12 * np.sin(h)), xytext=(p[t, 0], p[t, 1]),
+                        arrowprops=dict(arrowstyle="-|>", color=colors[i], lw=1.0), zorder=4)
+        ax.plot(*p[0], "o", color=colors[i], ms=4, zorder=4)
+    viol = _violations(tr, e, end) / 1000.0
+    if len(viol):
+        ax.plot(viol[:, 0], viol[:, 1], "x", color="red", ms=5, mew=1.5, zorder=5)
+    hit = tr.intervened[e, :end + 1]
+    if hit.any():  # where the deconfliction layer changed an aircraft's action
+        t_idx, i_idx = np.nonzero(hit)
+        where = tr.pos[e, t_idx, i_idx] / 1000.0
+        ax.plot(where[:, 0], where[:, 1], "o", mfc="none", mec="#e67e22", ms=6, mew=1.2, zorder=5)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    _scale_bar(ax, lo, hi)
+    handles = [Line2D([], [], color="#2e8b57", lw=2.5, label="entrance gate"),
+               Line2D([], [], color="#c0392b", lw=2.5, label="exit gate"),
+               Line2D([], [], marker="*", color="#8e44ad", ls="none", ms=10, label="goal / metering point"),
+               Line2D([], [], marker="x", color="red", ls="none", label=f"separation < {tr.sep_min_m:.0f} m"),
+               Line2D([], [], marker="o", color="grey", ls="none", ms=4, label="start")]
+    if hit.any():
+        handles.append(Line2D([], [], marker="o", mfc="none", mec="#e67e22", ls="none", ms=6,
+                              label="deconfliction intervened"))
+    handles += [Line2D([], [], color=colors[i], lw=1.5, label=f"aircraft {i}") for i in range(min(tr.n_agents, 10))]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.set_title(title or f"episode {e}: {tr.n_agents} aircraft, {end * tr.dt:.0f} s")
+    for k, t in enumerate(np.linspace(0, end, n_snapshots).round().astype(int)):
+        sub = fig.add_subplot(gs[1, k])
+        draw_airspace(sub, cors, goals, tr.goal_radius_m)
+        draw_aircraft(sub, tr.pos[e, t], tr.heading[e, t], tr.active[e, t], colors=colors, arrow_km=0.3)
+        sub.set_xlim(lo[0], hi[0])
+        sub.set_ylim(lo[1], hi[1])
+        sub.set_title(f"t = {t * tr.dt:.0f} s", fontsize=9)
+        sub.tick_params(labelsize=7)
+        sub.set_xlabel("")
+        sub.set_ylabel("")
+    fig.tight_layout()
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png")
+
+
+def animate_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, fps: int = 10,
+                    every: int = 2) -> None:
+    """Write a GIF of episode ``episode``, one frame per ``every`` samples."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    e = episode
+    end = _last_sample(tr, e)
+    cors, goals, lo, hi = _limits(tr, e, end)
+    colors = _colors(tr.n_agents)
+    fig = _figure((6.0, 6.0), dpi=80)
+    ax = fig.add_subplot(1, 1, 1)
+
+    def frame(t: int):
+        ax.clear()
+        draw_airspace(ax, cors, goals, tr.goal_radius_m)
+        for i in range(tr.n_agents):
+            ax.plot(*(tr.pos[e, :t + 1, i] / 1000.0).T, "-", color=colors[i], lw=0.8, alpha=0.6)
+        draw_aircraft(ax, tr.pos[e, t], tr.heading[e, t], tr.active[e, t], colors=colors)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_title(f"t = {t * tr.dt:.0f} s")
+        return []
+
+    anim = FuncAnimation(fig, frame, frames=list(range(0, end + 1, every)), blit=False)
+    with atomic_path(path, suffix=".gif") as tmp:
+        anim.save(str(tmp), writer=PillowWriter(fps=fps))

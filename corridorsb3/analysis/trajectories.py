@@ -1,0 +1,112 @@
+"""Recorded episodes: the only input of the metrics and the plots."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..fileio import atomic_path
+
+
+@dataclass
+class Trajectories:
+    """``E`` episodes of ``N`` aircraft over ``T`` steps (``T + 1`` samples, the first at reset).
+
+    After an aircraft arrives it stays where it arrived and ``active`` is False; after the episode ends early,
+    the last sample is repeated.
+
+    :param dt: step in s.
+    :param sep_min_m: separation minimum.
+    :param goal_radius_m: goal radius.
+    :param metering_interval_s: minimum time between arrivals at one goal (0: no metering).
+    :param v_max_mps: maximum speed, for the free-flight reference time.
+    :param pos: ``(E, T+1, N, 2)`` m.
+    :param heading: ``(E, T+1, N)`` rad.
+    :param speed: ``(E, T+1, N)`` m/s.
+    :param active: ``(E, T+1, N)`` bool: not yet arrived.
+    :param arrival_step: ``(E, N)`` int, -1 if never.
+    :param corridors: ``(E, C, 5)``: entrance x, entrance y, axis heading (rad), length (m), width (m).
+    :param route: ``(E, N, R)`` corridor indices in order, padded with -1.
+    :param goal: ``(E, N, 2)`` m; NaN where no goal was ever assigned.
+    :param intervened: ``(E, T+1, N)`` bool: the deconfliction layer changed the action of the step that ended
+        at this sample (always False at sample 0, and without a layer).
+    """
+
+    dt: float
+    sep_min_m: float
+    goal_radius_m: float
+    metering_interval_s: float
+    v_max_mps: float
+    pos: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    active: np.ndarray
+    arrival_step: np.ndarray
+    corridors: np.ndarray
+    route: np.ndarray
+    goal: np.ndarray
+    intervened: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.intervened is None:
+            self.intervened = np.zeros(np.shape(self.active), dtype=bool)
+
+    @property
+    def n_episodes(self) -> int:
+        return self.pos.shape[0]
+
+    @property
+    def n_steps(self) -> int:
+        return self.pos.shape[1] - 1
+
+    @property
+    def n_agents(self) -> int:
+        return self.pos.shape[2]
+
+    def save_npz(self, path: str | os.PathLike) -> None:
+        """Write atomically (temp file, then rename)."""
+        with atomic_path(path, suffix=".npz") as tmp:
+            self.write_npz(tmp)
+
+    def write_npz(self, path: str | os.PathLike) -> None:
+        """Write to ``path`` directly (the caller makes it atomic, e.g. with several files at once)."""
+        arrays = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        with open(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+    @classmethod
+    def load_npz(cls, path: str | os.PathLike) -> "Trajectories":
+        with np.load(path, allow_pickle=False) as data:
+            kw = {}
+            for f in fields(cls):
+                if f.name not in data.files and f.default is None:
+                    continue  # written before the field existed
+                value = data[f.name]
+                kw[f.name] = value.item() if value.ndim == 0 else value
+        return cls(**kw)
+
+
+def concatenate(parts: list[Trajectories]) -> Trajectories:
+    """Join batches of episodes of the same scenario and fleet size (routes and layouts padded with -1 / NaN)."""
+    first = parts[0]
+    r = max(p.route.shape[2] for p in parts)
+    c = max(p.corridors.shape[1] for p in parts)
+
+    def pad(a: np.ndarray, axis: int, size: int, value) -> np.ndarray:
+        widths = [(0, 0)] * a.ndim
+        widths[axis] = (0, size - a.shape[axis])
+        return np.pad(a, widths, constant_values=value)
+
+    return Trajectories(
+        dt=first.dt, sep_min_m=first.sep_min_m, goal_radius_m=first.goal_radius_m,
+        metering_interval_s=first.metering_interval_s, v_max_mps=first.v_max_mps,
+        pos=np.concatenate([p.pos for p in parts]), heading=np.concatenate([p.heading for p in parts]),
+        speed=np.concatenate([p.speed for p in parts]), active=np.concatenate([p.active for p in parts]),
+        arrival_step=np.concatenate([p.arrival_step for p in parts]),
+        corridors=np.concatenate([pad(p.corridors, 1, c, np.nan) for p in parts]),
+        route=np.concatenate([pad(p.route, 2, r, -1) for p in parts]),
+        goal=np.concatenate([p.goal for p in parts]),
+        intervened=np.concatenate([p.intervened for p in parts]),
+    )

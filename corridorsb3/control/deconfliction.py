@@ -1,0 +1,224 @@
+"""Tactical deconfliction: a decentralised safety layer between the policy's actions and the aircraft.
+
+A layer maps each aircraft's proposed action to the action it flies, and says whether it intervened. It sees
+only what the aircraft senses: the other aircraft among the same ``max_nodes`` nearest entities within the
+same ``sensing_radius_m`` as its observation (no central view), and their relative position and velocity.
+Everything is vectorised over :class:`~corridorsb3.sim.engine.Fleet`'s flat arrays, episode by episode, and uses
+only relative quantities, so rotating or translating the scene changes nothing. Actions stay normalised in
+[-1, 1], so the flown commands always respect the turn-rate and acceleration limits; the dynamics keep the
+speed in [v_min, v_max] and never reverse.
+
+Methods (:data:`LAYERS`):
+
+- ``none``: the proposed action.
+- ``mvp``: state-based conflict detection with a look-ahead (closest point of approach within
+  ``lookahead_s`` closer than ``margin * d_s``) and Modified Voltage Potential resolution (as BlueSky's
+  ``mvp.py``: each aircraft of a conflicting pair takes half of the velocity change that moves the CPA to the
+  protected radius), turned into an acceleration bound and a small turn; the cross-track part is damped,
+  since in a 600 m corridor turning circles of 412 m-1.2 km leave little room: it resolves mostly by speed.
+- ``cbf``: a collision-cone control barrier function on (turn rate, acceleration) for the unicycle. The
+  barrier ``h = p.v + |p||v| cos(phi)`` (``p``, ``v``: the neighbour's relative position and velocity, ``phi``
+  the cone's half-angle to the protected radius) is negative while the relative velocity points into the
+  cone, so it looks ahead along the whole relative trajectory; ``dh/dt + alpha h >= 0`` is linear in the
+  aircraft's own (turn rate, acceleration), with the neighbour assumed not to accelerate. A small vectorised
+  solve picks, on a grid of admissible commands plus the proposed one, the closest (turns weighted above
+  speed changes) that satisfies every neighbour's constraint, or the safest when none does. At the speed
+  limits a command that the dynamics would saturate counts as zero acceleration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sim.config import EnvConfig
+
+LAYERS = ("none", "mvp", "cbf")
+
+
+@dataclass(frozen=True)
+class Sensed:
+    """Per aircraft ``i`` and other aircraft ``j`` of its episode, ``(M, N)`` over rows ``i`` (flat, ``M = B N``):
+    ``dx, dy`` position of ``j`` relative to ``i`` (m), ``dvx, dvy`` its relative velocity (m/s), and ``mask``
+    where ``i`` senses ``j``. Also ``(M,)`` own heading, speed and cos/sin."""
+
+    dx: np.ndarray
+    dy: np.ndarray
+    dvx: np.ndarray
+    dvy: np.ndarray
+    mask: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+
+
+def sense(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, heading: np.ndarray, speed: np.ndarray,
+          active: np.ndarray, episodes: int) -> Sensed:
+    """What each aircraft senses of the others: those among its ``max_nodes`` nearest entities (aircraft and
+    goals, as the observation ranks them) within ``sensing_radius_m``; inactive aircraft and oneself never."""
+    oc = config.observation
+    m = pos.shape[0]
+    n = m // episodes
+    p = pos.reshape(episodes, n, 2)
+    vx = (speed * np.cos(heading)).reshape(episodes, n)
+    vy = (speed * np.sin(heading)).reshape(episodes, n)
+    dx = p[:, None, :, 0] - p[:, :, None, 0]                                  # (B, N, N): j relative to i
+    dy = p[:, None, :, 1] - p[:, :, None, 1]
+    dist = np.hypot(dx, dy)
+    act = active.reshape(episodes, n)
+    live = act[:, None, :] & act[:, :, None] & ~np.eye(n, dtype=bool)
+    dist = np.where(live, dist, np.inf)
+    gdist = np.hypot(goals[None, None, :, 0] - p[..., 0:1], goals[None, None, :, 1] - p[..., 1:2])  # (B, N, G)
+    every = np.concatenate([dist, gdist], axis=2)
+    k = oc.max_nodes
+    cutoff = np.sort(every, axis=2)[..., k - 1:k] if every.shape[2] >= k else np.full((episodes, n, 1), np.inf)
+    mask = live & (dist <= oc.sensing_radius_m) & (dist <= cutoff)
+    return Sensed(dx=dx.reshape(m, n), dy=dy.reshape(m, n), dvx=(vx[:, None, :] - vx[:, :, None]).reshape(m, n),
+                  dvy=(vy[:, None, :] - vy[:, :, None]).reshape(m, n), mask=mask.reshape(m, n),
+                  heading=heading, speed=speed)
+
+
+def _to_physical(u: np.ndarray, config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+    ac = config.aircraft
+    u = np.clip(u, -1.0, 1.0)
+    return u[..., 0] * ac.omega_max_radps, ac.a_min_mps2 + 0.5 * (u[..., 1] + 1.0) * (ac.a_max_mps2 - ac.a_min_mps2)
+
+
+def _to_normalised(omega: np.ndarray, accel: np.ndarray, config: EnvConfig) -> np.ndarray:
+    ac = config.aircraft
+    u0 = omega / ac.omega_max_radps
+    u1 = 2.0 * (accel - ac.a_min_mps2) / (ac.a_max_mps2 - ac.a_min_mps2) - 1.0
+    return np.clip(np.stack([u0, u1], axis=-1), -1.0, 1.0)
+
+
+class Layer:
+    """Base of the deconfliction layers: :meth:`__call__` maps proposed actions to flown ones."""
+
+    name = "none"
+
+    def __call__(self, config: EnvConfig, sensed: Sensed, proposed: np.ndarray,
+                 active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(M, 2)`` proposed normalised actions -> flown ``(M, 2)`` and intervened ``(M,)`` (only for active
+        rows; inactive ones pass through)."""
+        flown = np.clip(np.asarray(proposed, dtype=float), -1.0, 1.0)
+        return flown, np.zeros(flown.shape[0], dtype=bool)
+
+
+@dataclass
+class MVP(Layer):
+    """Modified Voltage Potential on state-based conflicts (see the module docstring).
+
+    :param lookahead_s: conflicts are predicted this far ahead.
+    :param margin: protected radius over the separation minimum.
+    :param cross_track_gain: share of MVP's cross-track velocity change that is flown as a turn.
+    """
+
+    lookahead_s: float = 60.0
+    margin: float = 1.15
+    cross_track_gain: float = 0.3
+    name = "mvp"
+
+    def __call__(self, config, sensed, proposed, active):
+        flown, _ = Layer.__call__(self, config, sensed, proposed, active)
+        r = self.margin * config.separation_m
+        dx, dy, dvx, dvy = sensed.dx, sensed.dy, sensed.dvx, sensed.dvy
+        dv2 = dvx * dvx + dvy * dvy
+        t_cpa = np.clip(-(dx * dvx + dy * dvy) / np.maximum(dv2, 1e-9), 0.0, self.lookahead_s)
+        # At the CPA, own relative to the intruder: away from it is where the potential pushes.
+        ex, ey = -(dx + dvx * t_cpa), -(dy + dvy * t_cpa)
+        d_cpa = np.hypot(ex, ey)
+        conflict = sensed.mask & (d_cpa < r)
+        # A CPA right on top of the intruder has no direction: push to the left of the relative velocity.
+        tiny = d_cpa < 1.0
+        ex = np.where(tiny, -dvy, ex)
+        ey = np.where(tiny, dvx, ey)
+        norm = np.maximum(np.hypot(ex, ey), 1e-9)
+        scale = np.where(conflict, 0.5 * (r - d_cpa) / (np.maximum(t_cpa, config.dt_s) * norm), 0.0)
+        wx, wy = (scale * ex).sum(axis=1), (scale * ey).sum(axis=1)               # (M,) velocity change
+        c, s = np.cos(sensed.heading), np.sin(sensed.heading)
+        along, cross = wx * c + wy * s, wy * c - wx * s
+        omega, accel = _to_physical(flown, config)
+        need_a = along / config.dt_s
+        accel_f = np.where(along < 0, np.minimum(accel, need_a), np.maximum(accel, need_a))
+        turn = self.cross_track_gain * np.arctan2(cross, np.maximum(sensed.speed, 1.0)) / config.dt_s
+        omega_f = omega + turn
+        hit = conflict.any(axis=1) & active
+        out = np.where(hit[:, None], _to_normalised(omega_f, accel_f, config), flown)
+        return out, hit & (np.abs(out - flown).max(axis=1) > 1e-9)
+
+
+@dataclass
+class CBF(Layer):
+    """Collision-cone control barrier function with a small vectorised solve (see the module docstring).
+
+    :param alpha: class-K gain of ``dh/dt + alpha h >= 0``, 1/s.
+    :param margin: protected radius over the separation minimum.
+    :param lookahead_s: neighbours whose closest approach lies further ahead are left to the policy.
+    :param grid: candidate commands per axis of the normalised action box.
+    :param turn_weight: cost of a turn-rate change relative to an acceleration change (both normalised).
+    """
+
+    alpha: float = 1.0
+    margin: float = 1.1
+    lookahead_s: float = 60.0
+    grid: int = 9
+    turn_weight: float = 20.0
+    name = "cbf"
+
+    def __call__(self, config, sensed, proposed, active):
+        flown, _ = Layer.__call__(self, config, sensed, proposed, active)
+        ac = config.aircraft
+        r = self.margin * config.separation_m
+        px, py, vx, vy = sensed.dx, sensed.dy, sensed.dvx, sensed.dvy              # (M, N)
+        dist = np.hypot(px, py)
+        vnorm = np.maximum(np.hypot(vx, vy), 1e-6)
+        pv = px * vx + py * vy
+        t_cpa = -pv / np.maximum(vnorm ** 2, 1e-9)
+        near = sensed.mask & ((t_cpa <= self.lookahead_s) | (dist < r))
+        root = np.sqrt(np.maximum(dist * dist - r * r, 0.0))
+        h = pv + vnorm * root
+        safe_root = np.maximum(root, 1e-6)
+        c0 = vnorm ** 2 + vnorm * pv / safe_root
+        gx, gy = px + vx * root / vnorm, py + vy * root / vnorm
+        c, s = np.cos(sensed.heading), np.sin(sensed.heading)
+        ge = gx * c[:, None] + gy * s[:, None]                                      # g . e_heading
+        gn = -gx * s[:, None] + gy * c[:, None]                                     # g . n_heading
+        # Candidates: a grid of the action box, and the proposed action first.
+        axis = np.linspace(-1.0, 1.0, self.grid)
+        box = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)   # (K, 2)
+        cand = np.concatenate([flown[:, None, :], np.broadcast_to(box, (flown.shape[0], *box.shape))], axis=1)
+        omega, accel = _to_physical(cand, config)                                    # (M, K+1)
+        v = sensed.speed[:, None]
+        accel = np.where(((v <= ac.v_min_mps + 1e-6) & (accel < 0)) | ((v >= ac.v_max_mps - 1e-6) & (accel > 0)),
+                         0.0, accel)
+        # margin_ij(u) = c0 + alpha h - (a (g.e) + omega v (g.n)) >= 0, for every sensed neighbour j.
+        slack = (c0 + self.alpha * h)[:, None, :] - (accel[..., None] * ge[:, None, :]
+                                                     + (omega * v)[..., None] * gn[:, None, :])
+        slack = np.where(near[:, None, :], slack, np.inf)
+        worst = slack.min(axis=2)                                                    # (M, K+1)
+        ok = worst >= 0.0
+        du = cand - flown[:, None, :]
+        cost = self.turn_weight * du[..., 0] ** 2 + du[..., 1] ** 2
+        cost = np.where(ok, cost, np.inf)
+        best = np.argmin(cost, axis=1)
+        none_ok = ~ok.any(axis=1)
+        best = np.where(none_ok, np.argmax(worst, axis=1), best)
+        out = cand[np.arange(cand.shape[0]), best]
+        hit = active & (best != 0)
+        out = np.where(hit[:, None], out, flown)
+        return out, hit
+
+
+def make_layer(name: str) -> Layer:
+    """The layer called ``name`` (one of :data:`LAYERS`) with its documented defaults."""
+    if name not in LAYERS:
+        raise ValueError(f"unknown deconfliction layer {name!r}; valid: {', '.join(LAYERS)}")
+    return {"none": Layer, "mvp": MVP, "cbf": CBF}[name]()
+
+
+def filter_fleet(layer: Layer, fleet, proposed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Apply ``layer`` to a :class:`~corridorsb3.sim.engine.Fleet`'s aircraft: ``(M, 2)`` -> flown, intervened."""
+    if type(layer) is Layer:  # the identity: nothing to sense
+        return Layer.__call__(layer, fleet.config, None, proposed, fleet.active)
+    sensed = sense(fleet.config, fleet.goals, fleet.pos, fleet.heading, fleet.speed, fleet.active, fleet.n_envs)
+    return layer(fleet.config, sensed, proposed, fleet.active)

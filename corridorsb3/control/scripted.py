@@ -1,0 +1,87 @@
+"""A non-learned controller that flies from observations alone, like a policy.
+
+It chases a carrot on the current corridor's extended centreline (so it lines up before the entrance and
+tracks the centreline inside), flies to the goal after the last exit, and keeps spacing by slowing down when an
+aircraft ahead along the corridor axis is closer than ``gap_factor * separation``. It is the scripted baseline
+of the evaluation and the controller of the quick-start demo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sim.config import EnvConfig
+from ..sim.geometry import wrap_angle
+from ..sim.observation import AGENT, ObservationLayout
+from ..sim.scenario import Phase
+
+
+@dataclass
+class ScriptedController:
+    """Map observations ``(B, size)`` to actions ``(B, 2)`` in ``[-1, 1]``.
+
+    :param config: the env's configuration (for scales and limits).
+    :param layout: the env's observation layout.
+    :param lookahead_m: carrot distance ahead along the centreline.
+    :param turn_gain_rad: heading error at which the turn command saturates.
+    :param slow_turn_rad: beyond this heading error the aircraft flies at minimum speed, to turn tighter.
+    :param gap_factor: desired spacing in route progress to the aircraft ahead, in separation minima.
+    :param transition_speed_mps: speed held inside a corridor that is not the last of the route, so that the
+        turn into the next one is tight enough.
+    """
+
+    config: EnvConfig
+    layout: ObservationLayout
+    lookahead_m: float = 700.0
+    turn_gain_rad: float = 0.3
+    slow_turn_rad: float = 0.35
+    gap_factor: float = 2.0
+    transition_speed_mps: float = 50.0
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.atleast_2d(np.asarray(obs, dtype=float))
+        es, ns = self.layout.ego_slices, self.layout.node_slices
+        scale = self.config.observation.position_scale_m
+        ego, nodes, mask = self.layout.split(obs)
+        length = ego[:, es["corridor_size"]][:, 0] * scale
+        width = ego[:, es["corridor_size"]][:, 1] * scale
+        s = ego[:, es["d_entrance"]][:, 0] * length
+        lat = ego[:, es["d_center"]][:, 0] * width
+        cos_e, sin_e = ego[:, es["heading_error"]].T
+        psi = np.arctan2(sin_e, cos_e)  # heading in the corridor frame
+        phase = np.argmax(ego[:, es["phase"]], axis=1) + 1
+        final = ego[:, es["final_leg"]][:, 0] > 0.5
+
+        carrot = s + np.maximum(self.lookahead_m, np.abs(lat))
+        # Far off the axis before entry: aim at the entrance itself rather than a point inside.
+        carrot = np.where((phase == Phase.APPROACH) & (np.abs(lat) > 0.25 * width), np.minimum(carrot, 0.0),
+                          carrot)
+        desired = np.arctan2(-lat, carrot - s)
+        err = wrap_angle(desired - psi)
+        goal = ego[:, es["goal"]]
+        to_goal = np.arctan2(goal[:, 1], goal[:, 0])
+        err = np.where((phase == Phase.DEPARTED) & final, to_goal, err)
+        turn = np.clip(err / self.turn_gain_rad, -1.0, 1.0)
+
+        # Spacing: yield to any aircraft further along the route by less than the wanted gap. Progress is the
+        # along-axis coordinate once level with the corridor, and minus the distance to the entrance before.
+        rel = nodes[..., ns["rel_pos"]] * scale
+        is_air = (mask > 0.5) & (nodes[..., ns["entity_type"]][..., AGENT] > 0.5)
+        c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
+        s_j = s[:, None] + rel[..., 0] * c - rel[..., 1] * sn
+        lat_j = lat[:, None] + rel[..., 0] * sn + rel[..., 1] * c
+        rho_i = np.where(s >= 0, s, -np.hypot(s, lat))
+        rho_j = np.where(s_j >= 0, s_j, -np.hypot(s_j, lat_j))
+        lead = rho_j - rho_i[:, None]
+        want = self.gap_factor * self.config.separation_m
+        yield_ = (is_air & (lead > 0) & (lead < want)).any(axis=1)
+        speed = (ego[:, es["speed"]][:, 0] + 1.0) / 2.0
+        ac = self.config.aircraft
+        v = ac.v_min_mps + speed * (ac.v_max_mps - ac.v_min_mps)
+        hold_slow = (phase == Phase.INSIDE) & ~final & (v > self.transition_speed_mps)
+        accel = np.where(yield_ | hold_slow, -1.0, 1.0)
+        accel = np.where(np.abs(err) > self.slow_turn_rad, -1.0, accel)
+        return np.stack([turn, accel], axis=1).astype(np.float32)
+

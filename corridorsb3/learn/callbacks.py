@@ -1,0 +1,249 @@
+"""The jobs done while PPO learns, one SB3 callback each, combined with ``CallbackList`` by
+:func:`corridorsb3.learn.training.train`: progress bar, periodic evaluation with best-model keeping, timed checkpoints,
+the wall-time budget and clean stops on SIGINT/SIGTERM. They share a :class:`RunClock` and a :class:`ModelSaver`.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import signal
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from .modelio import save_model
+
+
+def sibling(path: Path, tag: str) -> Path:
+    """``runs/x.zip`` -> ``runs/x.{tag}.zip``."""
+    return path.with_name(f"{path.stem}.{tag}{path.suffix}")
+
+
+def score(metrics) -> float:
+    """Model selection: success % plus conformance %, each 0..100."""
+    return float(metrics.success_pct) + float(np.nan_to_num(metrics.conformance_pct))
+
+
+class RunClock:
+    """Wall time of a run, all its resumed stages included: ``before_s`` plus the time since :meth:`start`."""
+
+    def __init__(self, before_s: float) -> None:
+        self.before_s = before_s
+        self.t0 = time.time()
+
+    def start(self) -> None:
+        self.t0 = time.time()
+
+    def wall_time_s(self) -> float:
+        return self.before_s + (time.time() - self.t0)
+
+
+class ModelSaver:
+    """Writes the model with its ``corridorsb3.json`` (``meta`` plus the timesteps, wall time, save time and the
+    best evaluation score so far), atomically (:func:`corridorsb3.learn.modelio.save_model`).
+
+    :param log: where a failed save mid-run is reported (training goes on).
+    """
+
+    def __init__(self, meta: dict[str, Any], out: Path, clock: RunClock, log: Callable[[str], None]) -> None:
+        self.meta, self.out, self.clock, self.log = meta, out, clock, log
+        self.best_score: float | None = None
+        self.best_path: Path | None = None
+
+    def save(self, model, path: Path, extra: dict | None = None) -> None:
+        meta = dict(self.meta, timesteps=int(model.num_timesteps), wall_time_s=round(self.clock.wall_time_s(), 1),
+                    saved=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), **(extra or {}))
+        if self.best_score is not None and not math.isnan(self.best_score):
+            meta.setdefault("best_eval_score", self.best_score)
+        save_model(model, path, meta)
+
+    def try_save(self, model, path: Path, extra: dict | None = None) -> None:
+        """:meth:`save`, reporting an ``OSError`` instead of raising: a folder that became unwritable must not
+        end the run."""
+        try:
+            self.save(model, path, extra)
+        except OSError as exc:
+            self.log(f"could not write {path}: {exc.strerror or exc}; training goes on")
+
+    def rescue(self, model) -> Path:
+        """Save the model somewhere writable after ``out``'s folder refused it: its checkpoint name, else the
+        system's temporary folder. Returns where it went."""
+        for path in (sibling(self.out, "ckpt"), Path(tempfile.gettempdir()) / self.out.name):
+            try:
+                self.save(model, path)
+                return path
+            except OSError:
+                continue
+        raise ValueError(f"could not write {self.out} nor any fallback; the run is lost")
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar of agent-steps with the speed and the last evaluation's S and C.
+
+    :param desc: the bar's label.
+    :param total: the run's target agent-steps; the bar shows the first rollout boundary past it, where PPO
+        actually stops.
+    :param last_metrics: returns the last evaluation's metrics, or ``None``.
+    """
+
+    def __init__(self, desc: str, total: int, last_metrics: Callable[[], Any]) -> None:
+        super().__init__(verbose=0)
+        self.desc, self.total, self.last_metrics = desc, total, last_metrics
+        self.bar = None
+
+    def _on_training_start(self) -> None:
+        from tqdm.auto import tqdm
+
+        self._t0, self._start_steps = time.time(), self.num_timesteps
+        rollout = int(self.model.n_steps) * int(self.model.n_envs)
+        end = self.num_timesteps + -(-(self.total - self.num_timesteps) // rollout) * rollout
+        self.bar = tqdm(total=end, initial=self.num_timesteps, unit="step", dynamic_ncols=True, desc=self.desc)
+
+    def _on_step(self) -> bool:
+        self.bar.n = self.num_timesteps
+        fps = (self.num_timesteps - self._start_steps) / max(time.time() - self._t0, 1e-9)
+        post = {"fps": f"{fps:.0f}"}
+        m = self.last_metrics()
+        if m is not None:
+            post.update(S=f"{m.success_pct:.0f}%", C=f"{m.conformance_pct:.0f}%")
+        self.bar.set_postfix(post, refresh=False)
+        if self.n_calls % 20 == 0:  # redrawing every step costs more than the step
+            self.bar.refresh()
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.n = self.num_timesteps
+        self.bar.close()
+
+    def write(self, line: str) -> None:
+        """A line above the bar."""
+        self.bar.write(line)
+
+
+class PeriodicEvaluation(BaseCallback):
+    """Every ``eval_freq`` agent-steps: evaluate the deterministic policy on the training-evaluation seed stream
+    at each fleet size of the run, log S, C, I and T, and save ``out.best.zip`` when the mean :func:`score`
+    improves.
+
+    :param sizes: fleet sizes to evaluate (a mixed fleet is scored by the mean over its sizes).
+    :param env_kwargs: the run's scenario parameters and env overrides.
+    :param say: where the evaluation line goes.
+    """
+
+    def __init__(self, scenario: str, sizes: list[int], eval_freq: int, eval_episodes: int, seed: int,
+                 env_kwargs: dict, deconfliction: str, saver: ModelSaver, say: Callable[[str], None]) -> None:
+        super().__init__(verbose=0)
+        self.scenario, self.sizes, self.eval_freq, self.eval_episodes = scenario, sizes, eval_freq, eval_episodes
+        self.seed, self.env_kwargs, self.deconfliction = seed, env_kwargs, deconfliction
+        self.saver, self.say = saver, say
+        self.last_metrics = None
+
+    def _on_training_start(self) -> None:
+        self._next_eval = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next_eval:
+            self._next_eval += self.eval_freq
+            self.evaluate()
+        return True
+
+    def evaluate(self) -> None:
+        from ..analysis.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
+        from ..analysis.metrics import compute_metrics
+
+        policy = self.model.policy
+        policy.set_training_mode(False)
+        results, parts = [], []
+        for n in self.sizes:
+            m = compute_metrics(run_episodes(SB3Policy(policy), self.scenario, n, self.eval_episodes,
+                                             seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM,
+                                             deconfliction=self.deconfliction))
+            results.append(m)
+            parts.append((f"N={n} " if len(self.sizes) > 1 else "") +
+                         f"S {m.success_pct:.1f} % C {np.nan_to_num(m.conformance_pct):.1f} % "
+                         f"I {np.nan_to_num(m.intervention_pct):.1f} % T {m.completion_s:.1f} s")
+        m = results[0]
+        self.last_metrics = m
+        for key in ("success_pct", "conformance_pct", "intervention_pct", "completion_s"):
+            self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
+        s = float(np.mean([score(r) for r in results]))
+        self.say(f"eval at {self.num_timesteps} steps ({self.saver.clock.wall_time_s():.0f} s): " + "; ".join(parts))
+        saver = self.saver
+        if saver.best_score is None or s > saver.best_score:
+            saver.best_score = s
+            saver.best_path = sibling(saver.out, "best")
+            saver.try_save(self.model, saver.best_path,
+                           extra={"eval": m.to_dict(), "eval_score": s,
+                                  "eval_by_size": {str(n): r.to_dict() for n, r in zip(self.sizes, results)}})
+
+
+class TimedCheckpoint(BaseCallback):
+    """Save ``out.ckpt.zip`` every ``every_s`` seconds of wall time."""
+
+    def __init__(self, saver: ModelSaver, every_s: float) -> None:
+        super().__init__(verbose=0)
+        self.saver, self.every_s = saver, every_s
+
+    def _on_training_start(self) -> None:
+        self._last = time.time()
+
+    def _on_step(self) -> bool:
+        if time.time() - self._last >= self.every_s:
+            self.saver.try_save(self.model, sibling(self.saver.out, "ckpt"))
+            self._last = time.time()
+        return True
+
+
+class WallTimeLimit(BaseCallback):
+    """Stop once the run's wall time (all stages) reaches ``limit_s``; ``reached`` tells afterwards."""
+
+    def __init__(self, clock: RunClock, limit_s: float) -> None:
+        super().__init__(verbose=0)
+        self.clock, self.limit_s, self.reached = clock, limit_s, False
+
+    def _on_step(self) -> bool:
+        if self.clock.wall_time_s() >= self.limit_s:
+            self.reached = True
+            return False
+        return True
+
+
+class StopFlag:
+    """Context manager: SIGINT and SIGTERM during training set ``signum`` instead of killing the process
+    mid-save (in the main thread only; a Ray Tune trial's thread leaves signals to its runner)."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> "StopFlag":
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        self.signum = signum
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+class StopOnSignal(BaseCallback):
+    """End training at the next step after :class:`StopFlag` caught a signal."""
+
+    def __init__(self, flag: StopFlag) -> None:
+        super().__init__(verbose=0)
+        self.flag = flag
+
+    def _on_step(self) -> bool:
+        return self.flag.signum is None

@@ -1,0 +1,331 @@
+"""The training configuration: one typed :class:`TrainConfig`, its validation, and reading it from YAML.
+
+Values live in one place, ``corridorsb3/learn/hyperparams/defaults.yml``; a scenario changes some of them through its
+``default_hyperparams()`` hook and a user's ``--config`` file comes on top, each merged with the same
+:func:`~corridorsb3.sim.config.merge_config` as the environment's configuration.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import yaml
+
+from ..sim.config import merge_config
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Every hyperparameter of a training run (CleanRL's ``Args`` is the model); the values are in
+    ``defaults.yml``. Timestep counts are agent-steps (one aircraft, one step).
+
+    :param n_agents: aircraft per episode, or a list of sizes taken by the copies in turn (mixed densities).
+    :param n_envs: episode copies; the vector has ``sum of sizes`` sub-envs, one per aircraft.
+    :param total_timesteps: agent-steps of the run.
+    :param policy: ``graph`` (:class:`~corridorsb3.learn.features.GraphAttentionExtractor`) or ``mlp``.
+    :param policy_kwargs: ``embed_dim``, ``n_heads``, ``net_arch``, ``log_std_init``, ``critic`` (``local`` or
+        ``central``: :class:`~corridorsb3.learn.features.CentralCriticPolicy`).
+    :param learning_rate: a number, or ``"lin_X"``: linear from X to 0 over the run.
+    :param n_steps: steps per sub-env and rollout.
+    :param batch_size: minibatch of the PPO update, in agent-steps.
+    :param n_epochs: passes over each rollout.
+    :param gamma: discount per step.
+    :param gae_lambda: GAE's lambda.
+    :param clip_range: PPO's clip, a number or ``"lin_X"``.
+    :param ent_coef: entropy bonus weight.
+    :param vf_coef: value loss weight.
+    :param max_grad_norm: gradient clipping norm.
+    :param eval_freq: agent-steps between evaluations (which keep the best model).
+    :param eval_episodes: episodes per evaluation and fleet size.
+    :param checkpoint_minutes: wall time between checkpoints.
+    :param torch_threads: torch intra-op threads (1 is fastest on 2 cores).
+    :param env: :class:`~corridorsb3.sim.config.EnvConfig` overrides, e.g. ``{"reward": {"goal": 20.0}}``.
+    :param scenario_params: the scenario's dataclass fields.
+    :param vec: training vector, ``batched`` (:class:`~corridorsb3.envs.fleet_vec.FleetVecEnv`) or ``supersuit``.
+    :param deconfliction: a tactical layer in the training loop (``none``, ``mvp``, ``cbf``; batched only).
+    :param deconfliction_penalty: reward cost of the layer's squared correction per step.
+    """
+
+    n_agents: int | list[int]
+    n_envs: int
+    total_timesteps: int
+    policy: str
+    policy_kwargs: dict[str, Any]
+    learning_rate: float | str
+    n_steps: int
+    batch_size: int
+    n_epochs: int
+    gamma: float
+    gae_lambda: float
+    clip_range: float | str
+    ent_coef: float
+    vf_coef: float
+    max_grad_norm: float
+    eval_freq: int
+    eval_episodes: int
+    checkpoint_minutes: float
+    torch_threads: int
+    env: dict[str, Any]
+    scenario_params: dict[str, Any]
+    # Absent from the zips of older versions, so they have defaults.
+    vec: str = "batched"
+    deconfliction: str = "none"
+    deconfliction_penalty: float = 0.0
+
+    @classmethod
+    def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
+        """A complete mapping (``defaults.yml``, or a model zip's ``hyperparams``), validated.
+
+        :raises ValueError: one line naming the key (:func:`check_hyperparams`).
+        """
+        hyper = dict(hyper)
+        check_hyperparams(hyper)
+        values = {}
+        for f in dataclasses.fields(cls):
+            if f.name not in hyper:
+                continue
+            v = hyper[f.name]
+            if f.type == "int":
+                v = int(v)  # YAML's 1e6
+            elif f.type == "float":
+                v = float(v)
+            elif f.type == "dict[str, Any]":
+                v = dict(v or {})
+            values[f.name] = v
+        return cls(**values)
+
+    def merged(self, overrides: Mapping[str, Any] | None) -> "TrainConfig":
+        """A copy with ``overrides`` (a partial mapping) on top, validated; mappings merge key by key."""
+        if not overrides:
+            return self
+        _check_keys(overrides)
+        check_hyperparams(dict(overrides), partial=True)
+        cfg = merge_config(self, overrides)
+        check_hyperparams(cfg.to_dict())
+        return cfg
+
+    def staged(self, stage: Mapping[str, Any]) -> "TrainConfig":
+        """This (resumed) run's configuration with the :data:`STAGED_KEYS` that the next ``stage`` sets (a
+        stage's partial config, or a whole one); its other keys are ignored."""
+        return self.merged({k: v for k, v in stage.items() if k in STAGED_KEYS})
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @property
+    def fleet_sizes(self) -> list[int]:
+        """Aircraft in each copy."""
+        from ..envs.env import fleet_sizes
+
+        return fleet_sizes(self.n_agents, self.n_envs)
+
+    @property
+    def central_critic(self) -> bool:
+        return self.policy == "graph" and (self.policy_kwargs or {}).get("critic") == "central"
+
+
+#: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
+HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
+#: Keys a complete configuration may lack (older model zips).
+OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty")
+
+
+#: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
+STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
+               "deconfliction", "deconfliction_penalty")
+
+
+#: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
+#: would otherwise expand to gigabytes when the config is saved into the model zip).
+MAX_CONFIG_NODES = 10_000
+
+
+def _count_nodes(obj: Any, limit: int) -> int:
+    """Values in ``obj`` with every alias expanded, stopping as soon as ``limit`` is passed."""
+    count, stack = 0, [obj]
+    while stack:
+        item = stack.pop()
+        count += 1
+        if count > limit:
+            return count
+        if isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, (list, tuple)):
+            stack.extend(item)
+    return count
+
+
+def _number(value: Any, key: str, lo: float, hi: float, lo_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"hyperparameter {key} must be a finite number, got {value!r}")
+    if value < lo or value > hi or (lo_open and value == lo):
+        raise ValueError(f"hyperparameter {key} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {value!r}")
+    return float(value)
+
+
+def _integer(value: Any, key: str, lo: int, hi: int) -> int:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)  # YAML's 1e6
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ValueError(f"hyperparameter {key} must be an integer in {lo}..{hi:,}, got {value!r}")
+    return value
+
+
+def _schedule_value(value: Any, key: str, hi: float) -> None:
+    if isinstance(value, str):
+        if not value.startswith("lin_"):
+            raise ValueError(f"hyperparameter {key} must be a number or 'lin_<start>', got {value!r}")
+        try:
+            start = float(value[4:])
+        except ValueError:
+            raise ValueError(f"hyperparameter {key}: cannot read the start of {value!r}") from None
+        _number(start, key, 0.0, hi, lo_open=True)
+    else:
+        _number(value, key, 0.0, hi, lo_open=True)
+
+
+def _one_of(value: Any, key: str, choices: tuple[str, ...]) -> None:
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _mapping(value: Any, key: str) -> None:
+    if not isinstance(value or {}, dict):
+        raise ValueError(f"{key} must be a mapping, got {value!r}")
+
+
+def _env_overrides(value: Any) -> None:
+    from ..sim.config import EnvConfig
+
+    if not isinstance(value or {}, dict):
+        raise ValueError(f"hyperparameter env must be a mapping of EnvConfig options, got {value!r}")
+    merge_config(EnvConfig(), value or {}).validate()
+
+
+def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
+    """Every key of a training config is known, of the right type and in range, before anything runs.
+
+    :param partial: check only the keys present (a ``--resume`` stage's config); otherwise all are required.
+    :raises ValueError: one line naming the key.
+    """
+    from ..control.deconfliction import LAYERS
+    from .modelio import check_policy_kwargs
+    from ..envs.env import fleet_sizes
+    from ..envs.vec import BACKENDS
+
+    _check_keys(hyper)
+    if not partial:
+        missing = sorted(HYPERPARAM_KEYS - set(hyper) - set(OPTIONAL_KEYS))
+        if missing:
+            raise ValueError(f"missing hyperparameter(s) {', '.join(missing)}")
+    h = hyper.get
+    checks = {
+        "n_envs": lambda v: _integer(v, "n_envs", 1, 4096),
+        "total_timesteps": lambda v: _integer(v, "total_timesteps", 1, 10**11),
+        "n_steps": lambda v: _integer(v, "n_steps", 1, 1_000_000),
+        "batch_size": lambda v: _integer(v, "batch_size", 2, 10_000_000),
+        "n_epochs": lambda v: _integer(v, "n_epochs", 1, 1000),
+        "eval_freq": lambda v: _integer(v, "eval_freq", 1, 10**11),
+        "eval_episodes": lambda v: _integer(v, "eval_episodes", 1, 10_000),
+        "torch_threads": lambda v: _integer(v, "torch_threads", 1, 256),
+        "gamma": lambda v: _number(v, "gamma", 0.0, 1.0, lo_open=True),
+        "gae_lambda": lambda v: _number(v, "gae_lambda", 0.0, 1.0),
+        "ent_coef": lambda v: _number(v, "ent_coef", 0.0, 100.0),
+        "vf_coef": lambda v: _number(v, "vf_coef", 0.0, 100.0),
+        "max_grad_norm": lambda v: _number(v, "max_grad_norm", 0.0, 1e6, lo_open=True),
+        "checkpoint_minutes": lambda v: _number(v, "checkpoint_minutes", 0.0, 1e6, lo_open=True),
+        "learning_rate": lambda v: _schedule_value(v, "learning_rate", 1.0),
+        "clip_range": lambda v: _schedule_value(v, "clip_range", 10.0),
+        "n_agents": lambda v: fleet_sizes(v, len(v) if isinstance(v, list) else 1),
+        "vec": lambda v: _one_of(v, "vec", BACKENDS),
+        "deconfliction": lambda v: _one_of(v, "deconfliction", LAYERS),
+        "deconfliction_penalty": lambda v: _number(v, "deconfliction_penalty", 0.0, 1e6),
+        "env": lambda v: _env_overrides(v),
+        "scenario_params": lambda v: _mapping(v, "scenario_params"),
+    }
+    for key, check in checks.items():
+        if key in hyper:
+            check(hyper[key])
+    if "policy" in hyper or "policy_kwargs" in hyper:
+        check_policy_kwargs(h("policy", "graph"), h("policy_kwargs"))
+    if not partial:
+        sizes = fleet_sizes(hyper["n_agents"], _integer(hyper["n_envs"], "n_envs", 1, 4096))
+        rollout = sum(sizes) * int(hyper["n_steps"])
+        if int(hyper["batch_size"]) > rollout:
+            raise ValueError(f"hyperparameter batch_size ({hyper['batch_size']}) exceeds the rollout of "
+                             f"{rollout} agent-steps (n_envs x n_agents x n_steps)")
+
+
+def read_yaml_mapping(path: str | os.PathLike, what: str) -> tuple[dict[str, Any], str]:
+    """A YAML file that must hold a mapping, read with ``yaml.safe_load``, with its alias expansion bounded
+    (:data:`MAX_CONFIG_NODES`); returns the mapping and the file's text. Errors are one line naming ``what``."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ValueError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    try:
+        doc = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{what} {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{what} {path} must be a mapping")
+    if _count_nodes(doc, MAX_CONFIG_NODES) > MAX_CONFIG_NODES:
+        raise ValueError(f"{what} {path} expands to more than {MAX_CONFIG_NODES:,} values (YAML aliases?)")
+    return doc, text
+
+
+def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
+    """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked: unknown keys, types and
+    ranges of the keys it sets, and alias expansion (:data:`MAX_CONFIG_NODES`)."""
+    extra, _ = read_yaml_mapping(config_path, "config")
+    try:
+        check_hyperparams(extra, partial=True)
+    except ValueError as exc:
+        raise ValueError(f"config {config_path}: {exc}") from None
+    return extra
+
+
+def _check_keys(hyper: dict) -> None:
+    unknown = {str(k) for k in hyper} - HYPERPARAM_KEYS
+    if unknown:
+        raise ValueError(f"unknown hyperparameter(s) {', '.join(sorted(unknown))}; "
+                         f"valid: {', '.join(sorted(HYPERPARAM_KEYS))}")
+
+
+def load_config(scenario: str, config_path: str | os.PathLike | None = None) -> "TrainConfig":
+    """The packaged defaults (``corridorsb3/learn/hyperparams/defaults.yml``), then ``scenario``'s own changes
+    (:meth:`Scenario.default_hyperparams`), then the YAML file ``config_path``, read with ``yaml.safe_load``."""
+    from ..sim.registry import load_class
+
+    pkg = resources.files("corridorsb3.learn") / "hyperparams"
+    cfg = TrainConfig.from_dict(yaml.safe_load((pkg / "defaults.yml").read_text()))
+    cfg = cfg.merged(load_class(scenario).default_hyperparams())
+    if config_path is not None:
+        cfg = cfg.merged(read_config(config_path))
+    return cfg
+
+
+def load_hyperparams(scenario: str, config_path: str | os.PathLike | None = None) -> dict[str, Any]:
+    """:func:`load_config` as a plain mapping (what a model zip records as ``hyperparams``)."""
+    return load_config(scenario, config_path).to_dict()
+
+
+def schedule(value: Any) -> float | Callable[[float], float]:
+    """``"lin_X"``: linear from X at the start to 0 at the end (SB3 passes progress remaining, 1 -> 0)."""
+    if isinstance(value, str):
+        if not value.startswith("lin_"):
+            raise ValueError(f"schedule {value!r} must be a number or 'lin_<start>'")
+        from stable_baselines3.common.utils import LinearSchedule
+
+        # SB3's own linear schedule (get_linear_fn's successor), from the start to 0 over the whole run.
+        return LinearSchedule(float(value[4:]), 0.0, 1.0)
+    return float(value)
+
+

@@ -1,0 +1,248 @@
+"""Shared-parameter PPO on the corridor vector env, with evaluation, checkpoints, resume and clean interrupts.
+
+Read top to bottom: :func:`train` validates the run (:func:`plan_run`: the configuration, from
+:mod:`corridorsb3.learn.train_config`, and what a resumed model brings), builds the vector env and the PPO model
+(:func:`build`), learns with the callbacks of :mod:`corridorsb3.learn.callbacks`, and saves.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CallbackList
+
+from .. import __version__
+from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RunClock, StopFlag, StopOnSignal,
+                        TimedCheckpoint, WallTimeLimit, sibling)
+from ..sim.config import resolved_env
+from .modelio import ModelFileError, policy_class, policy_kwargs, read_meta
+from .train_config import TrainConfig, _integer, _number, schedule
+
+
+@dataclass
+class TrainResult:
+    path: Path
+    timesteps: int
+    wall_time_s: float
+    interrupted: bool
+    signum: int | None
+    best_path: Path | None
+    best_score: float | None
+    limit_reached: bool = False
+
+
+@dataclass
+class RunPlan:
+    """A validated run: everything :func:`build` and :func:`train` need, decided before anything is written.
+
+    :param cfg: the run's configuration (on resume: the resumed run's, with the stage's staged keys).
+    :param done_before: agent-steps of the resumed model (0 for a new run).
+    :param total: the agent-steps to reach.
+    :param wall_before_s: wall time of the resumed stages.
+    :param run_seed: the seed of this stage's vector and PPO (a resumed stage draws new episodes).
+    """
+
+    scenario: str
+    cfg: TrainConfig
+    out: Path
+    seed: int
+    resume: Path | None
+    done_before: int
+    total: int
+    wall_before_s: float
+    run_seed: int
+    max_wall_s: float | None
+    tensorboard: Path | None
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return {"scenario_params": self.cfg.scenario_params or {}, **(self.cfg.env or {})}
+
+
+def check_writable_dir(path: Path, what: str) -> None:
+    folder = path.parent if path.parent != Path("") else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"cannot write {what} {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write {what} {path}: folder {folder} is not writable")
+    if path.exists() and (path.is_dir() or not os.access(path, os.W_OK)):
+        raise ValueError(f"cannot write {what} {path}: it is not a writable file")
+
+
+def plan_run(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
+             resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
+             tensorboard: str | os.PathLike | None = None, max_wall_s: float | None = None) -> RunPlan:
+    """Check everything about a run before anything is built or written (arguments as :func:`train`).
+
+    :raises ValueError: one line (:class:`ModelFileError` for a resumed zip that cannot be used).
+    """
+    from ..sim.registry import load_class
+
+    load_class(scenario)  # unknown scenario: one-line error before anything else
+    out = Path(out)
+    if out.suffix != ".zip":
+        raise ValueError(f"--out must end in .zip, got {out}")
+    check_writable_dir(out, "model")
+    given = hyper.to_dict() if isinstance(hyper, TrainConfig) else dict(hyper)
+    if resume is None:
+        cfg = TrainConfig.from_dict(given)
+        done_before, resumed_total, wall_before = 0, None, 0.0
+    else:
+        resume_meta = read_meta(resume)
+        if resume_meta["scenario"] != scenario:
+            raise ModelFileError(f"--resume model {resume} was trained on scenario {resume_meta['scenario']!r}, "
+                                 f"not {scenario!r}")
+        # The resumed run's settings, except what may change between stages of a curriculum.
+        cfg = TrainConfig.from_dict(resume_meta["hyperparams"]).staged(given)
+        try:
+            done_before = _integer(resume_meta.get("timesteps"), "timesteps of the resumed model", 0, 10**11)
+            resumed_total = _integer(resume_meta.get("total_timesteps"), "total_timesteps of the resumed model",
+                                     1, 10**11)
+            wall_before = _number(resume_meta.get("wall_time_s", 0.0), "wall_time_s of the resumed model", 0.0,
+                                  1e9)
+        except ValueError as exc:
+            raise ModelFileError(f"--resume model {resume}: {exc}") from None
+        if (resume_meta["policy"], resume_meta["policy_kwargs"]) != (cfg.policy, cfg.policy_kwargs or {}):
+            raise ModelFileError(f"--resume model {resume} has another policy architecture")
+    total = int(total_timesteps if total_timesteps is not None else
+                (resumed_total if resume is not None else cfg.total_timesteps))
+    if total <= 0:
+        raise ValueError(f"timesteps must be > 0, got {total}")
+    if max_wall_s is not None and (max_wall_s <= 0 or wall_before >= max_wall_s):
+        raise ValueError(f"the wall-time limit of {max_wall_s / 60:g} min must be > 0 and above the "
+                         f"{wall_before / 60:.1f} min the resumed run already took")
+    if done_before >= total:
+        raise ValueError(f"--resume model already has {done_before} timesteps >= the target {total}; "
+                         "pass a larger --timesteps")
+    tb = None
+    if tensorboard is not None:
+        try:
+            import tensorboard as _tb  # noqa: F401
+        except ImportError:
+            raise ValueError("--tensorboard needs TensorBoard: pip install 'corridorsb3[tensorboard]'") from None
+        tb = Path(tensorboard)
+        if tb.exists() and not tb.is_dir():
+            raise ValueError(f"--tensorboard {tb} is not a folder")
+        check_writable_dir(tb / "probe", "TensorBoard logs")
+    if cfg.deconfliction != "none" and cfg.vec != "batched":
+        raise ValueError("training with a deconfliction layer needs the batched vector (vec: batched)")
+    if cfg.central_critic and cfg.vec != "batched":
+        raise ValueError("the centralised critic (policy_kwargs.critic: central) needs the batched vector "
+                         "(vec: batched)")
+    # A resumed stage draws new episodes: with the start's seed it would replay the run's first episodes.
+    run_seed = seed if resume is None else int(np.random.SeedSequence([seed, done_before]).generate_state(1)[0]
+                                               % 2**31)
+    return RunPlan(scenario, cfg, out, seed, None if resume is None else Path(resume), done_before, total,
+                   wall_before, run_seed, max_wall_s, tb)
+
+
+def build(plan: RunPlan, log: Callable[[str], None] = print):
+    """The vector env, the PPO model (with the resumed weights and optimizer, if any) and the description
+    saved with the model. Returns ``(venv, model, meta)``."""
+    from ..envs.env import make_env
+    from ..envs.vec import make_vec_env
+
+    cfg = plan.cfg
+    th.set_num_threads(int(cfg.torch_threads))
+    sizes = cfg.fleet_sizes
+    n_agents = sizes[0] if len(set(sizes)) == 1 else sorted(set(sizes))
+    probe = make_env(plan.scenario, n_agents=sizes[0], **plan.env_kwargs)  # validates, gives the layout
+    slots = max(sizes) if cfg.central_critic else 0  # the critic block holds the stage's largest fleet
+    venv = make_vec_env(plan.scenario, n_agents=n_agents, n_envs=cfg.n_envs, seed=plan.run_seed, backend=cfg.vec,
+                        deconfliction=cfg.deconfliction, deconfliction_penalty=float(cfg.deconfliction_penalty),
+                        critic_slots=slots, **plan.env_kwargs)
+    meta = {
+        "format": 1, "scenario": plan.scenario, "n_agents": n_agents, "obs_layout": probe.obs_layout.to_dict(),
+        "obs_clip": float(probe.config.observation.clip),
+        "policy": cfg.policy, "policy_kwargs": cfg.policy_kwargs or {}, "critic_slots": slots,
+        "env": resolved_env(cfg.env), "aircraft_preset": probe.config.aircraft.preset,
+        "scenario_params": cfg.scenario_params or {},
+        "package_version": __version__, "seed": plan.seed, "hyperparams": cfg.to_dict(),
+        "total_timesteps": plan.total,
+    }
+    model = PPO(
+        policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=plan.run_seed, device="cpu", verbose=0,
+        learning_rate=schedule(cfg.learning_rate), n_steps=int(cfg.n_steps), batch_size=int(cfg.batch_size),
+        n_epochs=int(cfg.n_epochs), gamma=float(cfg.gamma), gae_lambda=float(cfg.gae_lambda),
+        clip_range=schedule(cfg.clip_range), ent_coef=float(cfg.ent_coef), vf_coef=float(cfg.vf_coef),
+        max_grad_norm=float(cfg.max_grad_norm),
+        tensorboard_log=str(plan.tensorboard) if plan.tensorboard is not None else None,
+    )
+    if plan.resume is not None:
+        _load_resumed(plan, model)
+        log(f"resuming {plan.resume} at {plan.done_before} timesteps")
+    return venv, model, meta
+
+
+def _load_resumed(plan: RunPlan, model: PPO) -> None:
+    from .modelio import check_weights_fit, read_weights
+
+    resume = plan.resume
+    check_weights_fit(resume, read_weights(resume), model.policy.state_dict())
+    read_weights(resume, "policy.optimizer.pth")  # under its size cap, weights only
+    try:
+        model.set_parameters(str(resume), exact_match=True)  # weights and optimizer, weights_only
+    except Exception as exc:  # an optimizer state of another shape: one line, not torch's text
+        raise ModelFileError(f"--resume model {resume}: its optimizer state does not fit this policy "
+                             f"({type(exc).__name__}: {str(exc).strip().splitlines()[0][:200]})") from None
+    model.num_timesteps = plan.done_before
+
+
+def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
+          resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
+          tensorboard: str | os.PathLike | None = None, progress: bool = True,
+          log: Callable[[str], None] = print, max_wall_s: float | None = None) -> TrainResult:
+    """Train (or continue) a shared policy; writes ``out``, ``out.best.zip`` and ``out.ckpt.zip`` atomically.
+
+    :param hyper: the run's configuration (:func:`~corridorsb3.learn.train_config.load_config`, or its mapping); on
+        resume only its :data:`~corridorsb3.learn.train_config.STAGED_KEYS` apply, on top of the resumed run's.
+    :param max_wall_s: stop (and save ``out`` as at a normal end) once the run's wall time, all resumed stages
+        included, reaches this many seconds: a training budget. ``None``: no limit.
+    :param total_timesteps: the total agent-steps to reach (default ``total_timesteps`` of the configuration,
+        or on resume the resumed run's total).
+    :raises ValueError: on bad input, before anything is written.
+    """
+    plan = plan_run(scenario, hyper, out, seed=seed, resume=resume, total_timesteps=total_timesteps,
+                    tensorboard=tensorboard, max_wall_s=max_wall_s)
+    venv, model, meta = build(plan, log)
+    cfg = plan.cfg
+
+    clock = RunClock(plan.wall_before_s)
+    bar = ProgressBar(f"train {scenario}", plan.total, lambda: evaluation.last_metrics) if progress else None
+    say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
+    saver = ModelSaver(meta, plan.out, clock, say)
+    sizes = meta["n_agents"] if isinstance(meta["n_agents"], list) else [meta["n_agents"]]
+    evaluation = PeriodicEvaluation(scenario, sizes, int(cfg.eval_freq), int(cfg.eval_episodes), seed,
+                                    plan.env_kwargs, cfg.deconfliction, saver, say)
+    limit = WallTimeLimit(clock, max_wall_s) if max_wall_s is not None else None
+    with StopFlag() as stop:
+        jobs = [bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
+                StopOnSignal(stop)]
+        clock.start()
+        model.learn(total_timesteps=plan.total - plan.done_before,
+                    callback=CallbackList([j for j in jobs if j is not None]),
+                    reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario}_seed{seed}")
+    venv.close()
+
+    interrupted = stop.signum is not None
+    target = sibling(plan.out, "ckpt") if interrupted else plan.out
+    try:
+        saver.save(model, target)
+    except OSError as exc:
+        kept = saver.rescue(model)
+        raise ValueError(f"could not write {target} ({exc.strerror or exc}); the trained model is kept in "
+                         f"{kept}") from None
+    if interrupted:
+        log(f"interrupted at {model.num_timesteps} timesteps; checkpoint saved to {target}; "
+            f"continue with --resume {target}")
+    reached = limit is not None and limit.reached
+    if reached:
+        log(f"stopped at the wall-time limit ({max_wall_s / 60:g} min) after {model.num_timesteps} timesteps")
+    return TrainResult(target, int(model.num_timesteps), clock.wall_time_s(), interrupted, stop.signum,
+                       saver.best_path, saver.best_score, reached)

@@ -1,0 +1,307 @@
+"""The simulation engine: ``B`` independent episodes of one scenario, stepped together in numpy.
+
+All per-aircraft state is flat over the ``B * N`` aircraft (aircraft ``i`` of episode ``b`` is row
+``b * N + i``); interactions (neighbours, separation) are masked to aircraft of the same episode. The PettingZoo
+env :class:`corridorsb3.CorridorEnv` is this engine with ``B = 1``; the evaluation runs it with many episodes at
+once, so one policy call serves every aircraft of a batch.
+
+Rules (see the README): a phase changes only through a gate, crossed forwards within the corridor's width; an
+aircraft arrives in phase 3 within ``goal_radius_m`` of its goal when the goal's metering slot is free, and is
+then frozen and invisible to the others.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .config import EnvConfig
+from .dynamics import integrate, scale_action
+from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, wrap_angle
+from .observation import FleetState, ObservationLayout, build_observations
+from .reward import StepEvents, step_reward
+from .scenario import Phase, Route, Scenario, check_routes
+from .state import CriticLayout, StateLayout, build_critic_block, build_state
+
+# Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
+_APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, Phase.DEPARTED))
+
+
+class Fleet:
+    """``n_envs`` episodes of ``n_agents`` aircraft each.
+
+    :param scenario: the layout and its hooks (shared by all episodes).
+    :param n_agents: aircraft per episode.
+    :param config: environment configuration.
+    :param n_envs: episodes stepped together.
+    """
+
+    def __init__(self, scenario: Scenario, n_agents: int, config: EnvConfig, n_envs: int = 1) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.n_agents = n_agents
+        self.n_envs = n_envs
+        self.layout = scenario.layout()
+        self.corridors = self.layout.corridor_array()
+        self.goals = self.layout.goal_array()
+        self._exits = np.array([c.exit for c in self.layout.corridors])
+        self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
+        self.state_layout = StateLayout(n_agents, len(self.corridors), len(self.goals))
+        m = n_envs * n_agents
+        self.env_of = np.repeat(np.arange(n_envs), n_agents)            # (M,) episode of each aircraft
+        self.rngs = [np.random.default_rng() for _ in range(n_envs)]
+        self.pos = np.zeros((m, 2))
+        self.heading = np.zeros(m)
+        self.speed = np.full(m, config.aircraft.v_min_mps)
+        self.active = np.zeros(m, dtype=bool)
+        self.leg = np.zeros(m, dtype=int)
+        self.corridor = np.zeros(m, dtype=int)
+        self.phase = np.ones(m, dtype=int)
+        self.arrival_step = np.full(m, -1, dtype=int)
+        self.routes: list[Route] = [Route((0,), 0)] * m
+        self.last_arrival_s = np.full((n_envs, len(self.goals)), -np.inf)
+        self.step_count = np.zeros(n_envs, dtype=int)
+        self._goal_idx = np.zeros(m, dtype=int)
+        self._final_leg = np.zeros(m, dtype=bool)
+        self._leg_start_m = np.zeros(m)
+        self._route_starts: dict[tuple[int, ...], np.ndarray] = {}
+
+    # --- episodes ------------------------------------------------------------------------------------------
+    def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
+        """Start new episodes ``envs``; a seed of ``None`` continues that episode slot's generator."""
+        n = self.n_agents
+        for b, seed in zip(envs, seeds):
+            if seed is not None:
+                self.rngs[b] = np.random.default_rng(seed)
+            rng = self.rngs[b]
+            routes = list(self.scenario.routes(rng, n))
+            if len(routes) != n:
+                raise ValueError(f"scenario {self.scenario.name!r} returned {len(routes)} routes for {n} aircraft")
+            check_routes(self.layout, routes)
+            spawn = self.scenario.spawn(rng, n, self.config)
+            rows = slice(b * n, (b + 1) * n)
+            self.pos[rows] = np.array(spawn.pos, dtype=float).reshape(n, 2)
+            self.heading[rows] = wrap_angle(np.array(spawn.heading, dtype=float).reshape(n))
+            self.speed[rows] = np.clip(np.array(spawn.speed, dtype=float).reshape(n),
+                                       self.config.aircraft.v_min_mps, self.config.aircraft.v_max_mps)
+            self.active[rows] = True
+            self.leg[rows] = 0
+            self.corridor[rows] = [r.corridors[0] for r in routes]
+            self.phase[rows] = _APPROACH
+            self.arrival_step[rows] = -1
+            self.routes[rows] = routes
+            self.last_arrival_s[b] = -np.inf
+            self.step_count[b] = 0
+        self._sync_routes()
+
+    def time_s(self) -> np.ndarray:
+        """``(M,)`` time of each aircraft's episode."""
+        return self.step_count[self.env_of] * self.config.dt_s
+
+    # --- one step ------------------------------------------------------------------------------------------
+    def step(self, u: np.ndarray, envs: np.ndarray | None = None):
+        """Advance episodes ``envs`` (default: all) by one step under normalised actions ``u`` ``(M, 2)``.
+
+        Rows of other episodes and of inactive aircraft are ignored. Returns ``(reward, terms, arrived)``,
+        each over all ``M`` aircraft (zero / False outside the stepped, active ones).
+        """
+        cfg = self.config
+        stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
+        counted = self.active & stepped[self.env_of]
+        omega, accel = scale_action(u, cfg.aircraft)
+        s0, lat0 = corridor_frame(self.corridors, self.corridor, self.pos)
+        pos_before = self.pos
+        new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
+                                              cfg.aircraft)
+        self.pos = np.where(counted[:, None], new_pos, self.pos)
+        self.heading = np.where(counted, wrap_angle(new_hdg), self.heading)
+        self.speed = np.where(counted, new_spd, self.speed)
+        self.step_count += stepped
+
+        gates, s, lat = self._advance_phases(counted, s0, lat0)
+        arrived = self._accept_arrivals(counted)
+
+        cor = self.corridors[self.corridor]
+        alongside = (s >= 0) & (s <= cor[:, CLENGTH])
+        inside = alongside & (np.abs(lat) <= 0.5 * cor[:, CWIDTH])
+        self.reference = self.reference_points()
+        to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
+        events = StepEvents(
+            counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading,
+            reference=self.reference, gates_crossed=gates,
+            near_entrance=(self.phase == _APPROACH) & (to_entrance <= cfg.reward.alignment_radius_m),
+            heading_error=wrap_angle(self.heading - cor[:, CHEADING]),
+            wrong_phase=(self.phase == _APPROACH) & inside,
+            # Outside the walls while level with the corridor: what the conformance metric counts.
+            out_of_bounds=(self.phase == _INSIDE) & alongside & ~inside,
+            arrived=arrived,
+        )
+        reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
+        self.active &= ~arrived
+        return reward, terms, arrived
+
+    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray,
+                        lat0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Apply gate crossings of the step just integrated; returns gates crossed per aircraft and the
+        corridor-frame ``s``, ``lat`` of the (possibly new) current corridors."""
+        s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
+        cor = self.corridors[self.corridor]
+        half = 0.5 * cor[:, CWIDTH]
+        entered = counted & (self.phase == _APPROACH) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0),
+                                                                          half)
+        self.phase[entered] = _INSIDE
+        exited = counted & (self.phase == _INSIDE) & gate_crossed(s0, s1, lat0, lat1, cor[:, CLENGTH],
+                                                                       half)
+        for i in np.flatnonzero(exited):
+            b = int(self.env_of[i])
+            route = self.scenario.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i],
+                                          int(self.corridor[i]))
+            check_routes(self.layout, [route])
+            self.routes[i] = route
+            self.leg[i] += 1
+            if self.leg[i] < len(route.corridors):
+                self.corridor[i] = route.corridors[self.leg[i]]
+                self.phase[i] = _APPROACH
+            else:
+                if route.goal is None:
+                    raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i - b * self.n_agents} "
+                                     "without a goal after its last corridor")
+                self.phase[i] = _DEPARTED
+        if exited.any():
+            self._sync_routes()
+            s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
+        return entered.astype(int) + exited.astype(int), s1, lat1
+
+    def _sync_routes(self) -> None:
+        """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
+        self._goal_idx = np.array([-1 if r.goal is None else r.goal for r in self.routes], dtype=int)
+        # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
+        self._final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
+                                    for i, r in enumerate(self.routes)])
+        self._leg_start_m = np.array([self._starts_of(r.corridors)[min(self.leg[i], len(r.corridors) - 1)]
+                                      for i, r in enumerate(self.routes)])
+
+    def _starts_of(self, corridors: tuple[int, ...]) -> np.ndarray:
+        """Route distance (m) from the first entrance to each corridor's entrance: the corridors' lengths plus
+        the straight gaps from one exit to the next entrance."""
+        starts = self._route_starts.get(corridors)
+        if starts is None:
+            starts = np.zeros(len(corridors))
+            for k in range(1, len(corridors)):
+                prev, here = corridors[k - 1], corridors[k]
+                gap = np.hypot(*(self.corridors[here, :2] - self._exits[prev]))
+                starts[k] = starts[k - 1] + self.corridors[prev, CLENGTH] + gap
+            self._route_starts[corridors] = starts
+        return starts
+
+    def route_progress(self) -> np.ndarray:
+        """``(M,)`` m along each aircraft's route: its current corridor's start on the route plus its
+        along-axis coordinate there (negative before the entrance, past the length after the last exit)."""
+        s, _ = corridor_frame(self.corridors, self.corridor, self.pos)
+        return self._leg_start_m + s
+
+    def goal_distance(self) -> np.ndarray:
+        g = self._goal_idx
+        d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
+        return np.where(g >= 0, d, np.inf)
+
+    def _accept_arrivals(self, counted: np.ndarray) -> np.ndarray:
+        """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
+        and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
+        arrived = np.zeros(counted.shape[0], dtype=bool)
+        dist = self.goal_distance()
+        ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
+        if not ready.any():
+            return arrived
+        interval = self.config.metering_interval_s
+        key = self.env_of * len(self.goals) + self._goal_idx
+        for k in np.unique(key[ready]):
+            b, g = divmod(int(k), len(self.goals))
+            now = self.step_count[b] * self.config.dt_s
+            if now - self.last_arrival_s[b, g] < interval - 1e-9:
+                continue
+            cands = np.flatnonzero(ready & (key == k))
+            first = cands[np.argmin(dist[cands])]
+            arrived[first] = True
+            self.last_arrival_s[b, g] = now
+            self.arrival_step[first] = self.step_count[b]
+        return arrived
+
+    def metering_wait(self) -> np.ndarray:
+        """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
+        interval = self.config.metering_interval_s
+        goal = self._goal_idx
+        if interval <= 0:
+            return np.zeros(goal.shape[0])
+        free_at = self.last_arrival_s[self.env_of, np.maximum(goal, 0)] + interval
+        return np.where(goal >= 0, np.clip((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
+
+    def goal_clocks(self) -> np.ndarray:
+        """``(B, G)``: per episode and goal, the time until it accepts the next arrival, over the interval."""
+        interval = self.config.metering_interval_s
+        if interval <= 0:
+            return np.zeros(self.last_arrival_s.shape)
+        now = (self.step_count * self.config.dt_s)[:, None]
+        return np.clip((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
+
+    def state(self) -> np.ndarray:
+        """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.sim.state`)."""
+        return build_state(self.config, self.state_layout, self.corridors, self.pos, self.heading, self.speed,
+                           self.phase, self.corridor, self.active, self.goal_clocks())
+
+    def critic_blocks(self, layout: CriticLayout, wait: np.ndarray | None = None,
+                      envs: np.ndarray | None = None) -> np.ndarray:
+        """``(M, layout.size)``: what a centralised critic sees of each aircraft's episode
+        (:func:`corridorsb3.sim.state.build_critic_block`). Never part of an observation.
+
+        :param envs: only these episodes, as in :meth:`observations`.
+        """
+        wait = self.metering_wait() if wait is None else wait
+        rows = slice(None) if envs is None else self._rows_of(envs)
+        return build_critic_block(self.config, layout, self.n_agents, self.pos[rows], self.heading[rows],
+                                  self.speed[rows], self.phase[rows], self.active[rows], self.targets()[rows],
+                                  self.route_progress()[rows], wait[rows])
+
+    def _rows_of(self, envs: np.ndarray) -> np.ndarray:
+        """Flat rows of the aircraft of episodes ``envs``, episode by episode."""
+        envs = np.asarray(envs, dtype=int)
+        return (envs[:, None] * self.n_agents + np.arange(self.n_agents)).reshape(-1)
+
+    def reference_points(self) -> np.ndarray:
+        """``(M, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
+        entrance = self.corridors[self.corridor, :2]
+        exit_ = self._exits[self.corridor]
+        goal = self.goals[np.maximum(self._goal_idx, 0)]
+        return np.where((self.phase == _APPROACH)[:, None], entrance,
+                        np.where((self.phase == _INSIDE)[:, None], exit_, goal))
+
+    def targets(self) -> np.ndarray:
+        """``(M, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""
+        g = self._goal_idx
+        return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], self._exits[self.corridor])
+
+    def observations(self, reference: np.ndarray | None = None, wait: np.ndarray | None = None,
+                     envs: np.ndarray | None = None) -> np.ndarray:
+        """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``).
+
+        :param reference: ``(M, 2)`` :meth:`reference_points`, when the caller has them already.
+        :param wait: ``(M,)`` :meth:`metering_wait`, likewise.
+        :param envs: only these episodes: ``(len(envs) * n_agents, size)``, rows in the order of ``envs``
+            (aircraft see only their own episode, so a subset gives the same rows as the whole).
+        """
+        reference = self.reference_points() if reference is None else reference
+        wait = self.metering_wait() if wait is None else wait
+        target = self.targets()
+        if envs is None:
+            rows, episodes = slice(None), self.n_envs
+        else:
+            rows = self._rows_of(envs)
+            episodes = len(envs)
+        state = FleetState(
+            pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
+            corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
+            target=target[rows], reference=reference[rows], metering_wait=wait[rows],
+            progress=self.route_progress()[rows], episodes=episodes,
+        )
+        return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

@@ -1,0 +1,196 @@
+"""Scenarios: the corridor and goal layout, spawning and route assignment, behind a few hooks.
+
+A scenario is a small class (in the spirit of PettingZoo MPE's ``Scenario``); the engine in
+:mod:`corridorsb3.sim.engine` does everything else. A subclass is a dataclass whose fields are its parameters, and
+it implements :meth:`Scenario.make_layout` and, where needed, overrides :meth:`Scenario.routes`,
+:meth:`Scenario.on_exit` and :meth:`Scenario.spawn`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import ClassVar, Sequence
+
+import numpy as np
+
+from .config import EnvConfig
+from .geometry import Corridor, rotate, wrap_angle
+
+
+class Phase(IntEnum):
+    """Where an aircraft is on the current leg of its route (paper Sec. II.B)."""
+
+    APPROACH = 1   # before the current corridor's entrance gate
+    INSIDE = 2     # entered through the entrance, not yet out through the exit
+    DEPARTED = 3   # out of the route's last corridor: flying to the goal
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A final goal, which is also a metering point: arrivals are accepted at most at the metering rate."""
+
+    x_m: float
+    y_m: float
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array([self.x_m, self.y_m])
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The static airspace: corridors and goals."""
+
+    corridors: tuple[Corridor, ...]
+    goals: tuple[Goal, ...]
+
+    def __post_init__(self) -> None:
+        if not self.corridors or not self.goals:
+            raise ValueError("a layout needs at least one corridor and one goal")
+
+    def corridor_array(self) -> np.ndarray:
+        """``(C, 5)``: entrance x, entrance y, heading, length, width."""
+        return np.stack([c.as_array() for c in self.corridors])
+
+    def goal_array(self) -> np.ndarray:
+        """``(G, 2)`` goal positions in m."""
+        return np.stack([g.position for g in self.goals])
+
+
+@dataclass(frozen=True)
+class Route:
+    """An aircraft's plan: corridor indices in order, then a goal index.
+
+    ``goal`` may be ``None`` while the route is still open (a split assigns it on exit); it must be set by the
+    time the last corridor of the route is exited.
+    """
+
+    corridors: tuple[int, ...]
+    goal: int | None
+
+
+@dataclass(frozen=True)
+class Spawn:
+    """Initial states of ``N`` aircraft: ``pos`` ``(N, 2)`` m, ``heading`` ``(N,)`` rad, ``speed`` ``(N,)`` m/s."""
+
+    pos: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+
+
+@dataclass
+class Scenario(ABC):
+    """Base class of all scenarios. Subclasses implement :meth:`make_layout`, may override the other hooks,
+    and set ``description``; a registered scenario's ``name`` is its entry point's name.
+
+    :param spawn_depth_m: aircraft spawn between ``spawn_gap_m`` and ``spawn_gap_m + spawn_depth_m`` upstream
+        of the first corridor's entrance, along its axis.
+    :param spawn_gap_m: see ``spawn_depth_m``.
+    :param spawn_width_m: width of the spawn area, centred on the first corridor's axis.
+    :param spawn_heading_noise_rad: headings point at the entrance, plus uniform noise of this half-width.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+
+    spawn_depth_m: float = 1800.0
+    spawn_gap_m: float = 400.0
+    spawn_width_m: float = 3000.0
+    spawn_heading_noise_rad: float = 0.35
+    _layout: Layout | None = field(default=None, init=False, repr=False, compare=False)
+
+    # --- hooks ---------------------------------------------------------------------------------------------
+    @classmethod
+    def default_hyperparams(cls) -> dict:
+        """The scenario's changes to the packaged training defaults (``corridorsb3/learn/hyperparams/defaults.yml``),
+        as HighwayEnv's ``default_config()``; a user's ``--config`` comes on top. Default: none."""
+        return {}
+
+    @abstractmethod
+    def make_layout(self) -> Layout:
+        """Corridors and goals. Called once; the result is cached by :meth:`layout`."""
+
+    def routes(self, rng: np.random.Generator, n_agents: int) -> list[Route]:
+        """Initial routes. Default: every corridor in order, then goal 0."""
+        return [Route(tuple(range(len(self.layout().corridors))), 0) for _ in range(n_agents)]
+
+    def on_exit(self, rng: np.random.Generator, agent: int, route: Route, corridor: int) -> Route:
+        """Called when aircraft ``agent`` leaves ``corridor`` through its exit gate; may extend the route."""
+        return route
+
+    def spawn(self, rng: np.random.Generator, n_agents: int, config: EnvConfig) -> Spawn:
+        """Random states upstream of the first corridor, at least ``separation_m`` apart, pointed at it."""
+        first = self.layout().corridors[0]
+        pos_local = _separated_points(
+            rng, n_agents, config.separation_m,
+            s_range=(-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
+            lat_range=(-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m),
+        )
+        pos = first.entrance + rotate(pos_local, first.heading_rad)
+        to_entrance = first.entrance - pos
+        heading = np.arctan2(to_entrance[:, 1], to_entrance[:, 0])
+        heading = wrap_angle(heading + rng.uniform(-1, 1, n_agents) * self.spawn_heading_noise_rad)
+        ac = config.aircraft
+        speed = rng.uniform(ac.v_min_mps, ac.v_max_mps, n_agents)
+        return Spawn(pos, np.asarray(heading, dtype=float), speed)
+
+    def validate(self) -> None:
+        """Every numeric parameter is finite, the spawn area is not negative, and the layout can be built.
+
+        :raises ValueError: naming the parameter (called by ``make_scenario`` and ``make_env``).
+        """
+        import dataclasses
+        import math
+
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name.startswith("_") or isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            if not math.isfinite(v):
+                raise ValueError(f"scenario {self.name!r}: {f.name} must be a finite number, got {v!r}")
+        if min(self.spawn_depth_m, self.spawn_gap_m, self.spawn_width_m, self.spawn_heading_noise_rad) < 0:
+            raise ValueError(f"scenario {self.name!r}: the spawn_* parameters must be >= 0")
+        try:
+            lay = self.layout()
+        except (ValueError, TypeError, ArithmeticError) as exc:
+            raise ValueError(f"scenario {self.name!r} cannot build its layout: {exc}") from None
+        if not (np.isfinite(lay.corridor_array()).all() and np.isfinite(lay.goal_array()).all()):
+            raise ValueError(f"scenario {self.name!r} has a corridor or goal that is not finite")
+
+    # --- engine-facing helpers -----------------------------------------------------------------------------
+    def layout(self) -> Layout:
+        if self._layout is None:
+            self._layout = self.make_layout()
+        return self._layout
+
+
+def _separated_points(rng: np.random.Generator, n: int, min_dist_m: float,
+                      s_range: tuple[float, float], lat_range: tuple[float, float],
+                      max_tries: int = 200) -> np.ndarray:
+    """``n`` uniform points in a rectangle (axis-aligned in the corridor frame: x = s, y = lat), pairwise at
+    least ``min_dist_m`` apart, by sequential rejection sampling."""
+    pts = np.empty((n, 2))
+    for i in range(n):
+        for _ in range(max_tries):
+            p = np.array([rng.uniform(*s_range), rng.uniform(*lat_range)])
+            if i == 0 or np.min(np.hypot(*(pts[:i] - p).T)) >= min_dist_m:
+                pts[i] = p
+                break
+        else:
+            raise ValueError(
+                f"cannot place {n} aircraft {min_dist_m:.0f} m apart in the spawn area; enlarge it "
+                "(spawn_depth_m, spawn_width_m) or use fewer aircraft"
+            )
+    return pts
+
+
+def check_routes(layout: Layout, routes: Sequence[Route]) -> None:
+    """Raise ValueError if a route names a corridor or goal the layout does not have."""
+    n_c, n_g = len(layout.corridors), len(layout.goals)
+    for r in routes:
+        if not r.corridors or any(not 0 <= c < n_c for c in r.corridors):
+            raise ValueError(f"route {r} names a corridor outside 0..{n_c - 1}")
+        if r.goal is not None and not 0 <= r.goal < n_g:
+            raise ValueError(f"route {r} names a goal outside 0..{n_g - 1}")

@@ -1,0 +1,139 @@
+"""Sweeps on a local Ray: a real 2-trial sweep, resume, a failing trial, spec errors, the aggregate."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from corridorsb3.learn.sweep import summarise
+from conftest import one_line_exit_2 as _one_line_exit_2
+
+pytest.importorskip("ray.tune", reason="the sweep tests need Ray Tune: pip install 'corridorsb3[sweep]'")
+
+SMALL = """
+fixed:
+  total_timesteps: 600
+  n_envs: 2
+  n_steps: 64
+  batch_size: 128
+  n_epochs: 1
+  eval_freq: 1000000
+  policy_kwargs: {embed_dim: 16, n_heads: 2, net_arch: {pi: [32], vf: [32]}}
+eval:
+  agents: [2, 3]
+  episodes: 2
+"""
+
+
+def _sweep(tmp_path, spec_text, *args, env=None):
+    (tmp_path / "spec.yaml").write_text(spec_text)
+    return subprocess.run([sys.executable, "-m", "corridorsb3.cli", "sweep", "spec.yaml", *args], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=600, env=env)
+
+
+
+@pytest.mark.slow
+def test_a_two_trial_sweep_then_resume(tmp_path):
+    spec = "grid:\n  scenario: [single]\n  seed: [0, 1]\n" + SMALL
+    r = _sweep(tmp_path, spec, "--out", "out", "--max-concurrent", "2")
+    assert r.returncode == 0, r.stderr[-3000:]
+    progress = [line for line in r.stderr.splitlines() if line.startswith("sweep: [")]
+    assert len(progress) == 2 and all(" ok " in line for line in progress)
+    out = tmp_path / "out"
+    res = json.loads((out / "results.json").read_text())
+    assert [t["config"]["seed"] for t in res["trials"]] == [0, 1]
+    for t in res["trials"]:
+        assert t["status"] == "ok" and t["error"] is None and t["wall_time_s"] > 0
+        assert os.path.isfile(t["model"]) and [row["agents"] for row in t["rows"]] == [2, 3]
+        assert {"conformance_pct", "success_pct", "delta_d_episode_median_m", "intervention_pct"} <= set(t["rows"][0])
+    assert res["trials"][0]["rows"] != res["trials"][1]["rows"]           # two seeds, two trainings
+    (agg,) = res["aggregate"]
+    assert agg["n_seeds"] == 2 and agg["config"]["scenario"] == "single" and "seed" not in agg["config"]
+    c = agg["rows"][1]["conformance_pct"]
+    vals = [t["rows"][1]["conformance_pct"] for t in res["trials"]]
+    assert c["mean"] == pytest.approx(sum(vals) / 2) and min(vals) <= c["ci95_low"] <= c["ci95_high"] <= max(vals)
+    assert res["ray"]["version"] and res["ray"]["resources"]["CPU"] >= 1
+    assert "±" in (out / "results.md").read_text()
+
+    # Without --resume an existing sweep is never overwritten.
+    line = _one_line_exit_2(_sweep(tmp_path, spec, "--out", "out"))
+    assert "--resume" in line
+    # An interrupted sweep: trial 1 has no record. --resume runs it alone and keeps trial 0's files.
+    first, second = sorted((out / "trials").iterdir())
+    kept = (first / "result.json").stat().st_mtime_ns, (first / "model.zip").stat().st_mtime_ns
+    (second / "result.json").unlink()
+    r = _sweep(tmp_path, spec, "--out", "out", "--resume")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "1 of 2 trials already recorded" in r.stderr
+    assert len([line for line in r.stderr.splitlines() if line.startswith("sweep: [")]) == 1
+    assert ((first / "result.json").stat().st_mtime_ns, (first / "model.zip").stat().st_mtime_ns) == kept
+    assert (second / "result.json").is_file()
+    assert len(json.loads((out / "results.json").read_text())["trials"]) == 2
+
+
+@pytest.mark.slow
+def test_a_failing_trial_is_recorded_and_the_others_go_on(tmp_path):
+    # A test-only plugin scenario, discovered through its entry point, that fails when an episode starts.
+    plugin = tmp_path / "plugin"
+    (plugin / "boomplugin-0.1.dist-info").mkdir(parents=True)
+    (plugin / "boomplugin-0.1.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: boomplugin\n"
+                                                                  "Version: 0.1\n")
+    (plugin / "boomplugin-0.1.dist-info" / "entry_points.txt").write_text(
+        "[corridorsb3.scenarios]\nboom = boomplugin:Boom\n")
+    (plugin / "boomplugin.py").write_text(textwrap.dedent('''
+        from dataclasses import dataclass
+
+        import numpy as np
+
+        from corridorsb3 import Corridor, Goal, Layout, Scenario
+
+
+        @dataclass
+        class Boom(Scenario):
+            name = "boom"
+            description = "fails at run time (sweep tests)"
+
+            def make_layout(self):
+                return Layout((Corridor(0.0, 800.0, -np.pi / 2, 1600.0),), (Goal(0.0, -1800.0),))
+
+            def spawn(self, rng, n_agents, config):
+                raise RuntimeError("boom: this test scenario cannot spawn")
+        '''))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin), os.environ.get("PYTHONPATH", "")]))
+    r = _sweep(tmp_path, "grid:\n  scenario: [single, boom]\n" + SMALL, "--out", "out", env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    res = json.loads((tmp_path / "out" / "results.json").read_text())
+    status = {t["config"]["scenario"]: t for t in res["trials"]}
+    assert status["single"]["status"] == "ok" and status["single"]["rows"]
+    assert status["boom"]["status"] == "error" and "boom: this test scenario cannot spawn" in status["boom"]["error"]
+    assert "1 failed" in r.stdout and "boom" in (tmp_path / "out" / "results.md").read_text()
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("grid:\n  scenario: [single]\nfixd: {}\n", ["unknown key", "fixd"]),
+    ("grid:\n  scenario: [single, nowhere]\n", ["trial 1", "unknown scenario 'nowhere'"]),
+    ("grid:\n  n_agents: [3, 2.5]\n", ["trial 1", "n_agents"]),
+    ("grid:\n  gamma: [0.99, 5]\n", ["gamma"]),
+    ("grid:\n  seed: []\n", ["grid.seed"]),
+    ("grid:\n  seed: [0]\nfixed: {seed: 1}\n", ["both in grid and in fixed"]),
+    ("grid:\n  lerning_rate: [0.001]\n", ["lerning_rate"]),
+    ("eval: {agents: [3, 500]}\n", ["eval.agents"]),
+    ("eval: {episodes: 0}\n", ["eval.episodes"]),
+    ("eval: {episods: 3}\n", ["unknown eval key"]),
+    ("[1, 2]\n", ["must be a mapping"]),
+])
+def test_spec_errors_before_anything_starts(tmp_path, spec, words):
+    line = _one_line_exit_2(_sweep(tmp_path, spec, "--out", "out"))
+    assert all(w in line for w in words), line
+    assert not (tmp_path / "out").exists()
+
+
+def test_summarise_over_seeds():
+    s = summarise([1.0, 2.0, 3.0])
+    assert s["mean"] == 2.0 and s["std"] == pytest.approx(1.0)
+    assert 1.0 <= s["ci95_low"] < 2.0 < s["ci95_high"] <= 3.0
+    assert summarise([1.0, 2.0, 3.0]) == s                       # seeded bootstrap: the same interval
+    assert summarise([4.0]) == {"mean": 4.0, "std": 0.0, "ci95_low": 4.0, "ci95_high": 4.0}

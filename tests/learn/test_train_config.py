@@ -1,0 +1,58 @@
+"""The typed training configuration: the defaults file, merging (unions, mappings), staging and validation."""
+
+from importlib import resources
+
+import pytest
+import yaml
+
+from corridorsb3.learn.train_config import HYPERPARAM_KEYS, STAGED_KEYS, TrainConfig, load_config, load_hyperparams
+
+
+def _defaults() -> dict:
+    return yaml.safe_load((resources.files("corridorsb3.learn") / "hyperparams" / "defaults.yml").read_text())
+
+
+def test_the_defaults_file_sets_every_field_and_nothing_else():
+    assert set(_defaults()) == set(HYPERPARAM_KEYS)
+    assert TrainConfig.from_dict(_defaults()).to_dict() == _defaults()
+
+
+def test_merging_takes_union_members_and_merges_mappings():
+    cfg = load_config("consecutive")
+    m = cfg.merged({"n_agents": [3, 5, 10], "learning_rate": 1e-4, "clip_range": "lin_0.3", "total_timesteps": 2e6,
+                    "env": {"reward": {"goal": 20.0}}})
+    assert m.n_agents == [3, 5, 10] and m.learning_rate == 1e-4 and m.clip_range == "lin_0.3"
+    assert m.total_timesteps == 2_000_000 and isinstance(m.total_timesteps, int)
+    m2 = m.merged({"env": {"reward": {"separation": 2.0}, "dt_s": 0.5}})
+    assert m2.env == {"reward": {"goal": 20.0, "separation": 2.0}, "dt_s": 0.5}   # key by key
+    assert cfg.n_agents == 3 and cfg.env == {}                                       # the original is unchanged
+    assert m.fleet_sizes == [3, 5, 10, 3, 5, 10, 3, 5]
+
+
+@pytest.mark.parametrize("override, words", [
+    ({"n_envs": 8.5}, "n_envs"),
+    ({"learning_rate": "fast"}, "learning_rate"),
+    ({"n_agents": "three"}, "n_agents"),
+    ({"env": 3}, "env"),
+    ({"batch_sise": 64}, "unknown hyperparameter"),
+    ({"policy_kwargs": {"critic": "global"}}, "policy_kwargs.critic"),
+    ({"n_steps": 8, "n_envs": 1}, "batch_size"),   # each valid alone, not together
+])
+def test_a_bad_override_is_one_line_naming_the_key(override, words):
+    with pytest.raises(ValueError, match=words) as info:
+        load_config("single").merged(override)
+    assert "\n" not in str(info.value)
+
+
+def test_a_stage_changes_only_the_staged_keys():
+    run = load_config("split").merged({"n_steps": 128, "env": {"reward": {"goal": 20.0}}})
+    stage = {"n_agents": 5, "n_steps": 999, "learning_rate": 1.0, "env": {"reward": {"separation": 2.0}}}
+    staged = run.staged(stage)
+    assert staged.n_agents == 5 and staged.n_steps == 128 and staged.learning_rate == run.learning_rate
+    assert staged.env == {"reward": {"goal": 20.0, "separation": 2.0}}
+    assert set(STAGED_KEYS) < set(HYPERPARAM_KEYS)
+
+
+def test_the_mapping_form_is_the_typed_one():
+    assert load_hyperparams("single") == load_config("single").to_dict()
+    assert load_config("single").total_timesteps == 1_500_000   # the scenario's own change

@@ -1,0 +1,305 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+
+import numpy as np
+import pytest
+
+from corridorsb3.learn.modelio import load_policy, read_meta
+from corridorsb3.sim.observation import OBS_LAYOUT_VERSION
+from corridorsb3.learn.train_config import load_hyperparams, schedule
+from corridorsb3.learn.training import train
+from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
+
+pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
+
+SMALL = {"n_envs": 2, "n_steps": 128, "batch_size": 256, "n_epochs": 2, "eval_freq": 1000, "eval_episodes": 2,
+         "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}}}
+
+
+def _hyper(scenario, **extra):
+    h = load_hyperparams(scenario)
+    h.update(SMALL)
+    h.update(extra)
+    return h
+
+
+@pytest.mark.parametrize("scenario", ["single", "consecutive", "split"])
+def test_smoke_train_save_reload_continue(tmp_path, scenario):
+    out = tmp_path / f"{scenario}.zip"
+    lines = []
+    r1 = train(scenario, _hyper(scenario), out=out, seed=1, total_timesteps=1500, progress=False,
+               log=lines.append)
+    evals = [line for line in lines if line.startswith("eval at ")]
+    assert len(evals) == 1 and "eval at 1" in evals[0] and " S " in evals[0] and " I " in evals[0]
+    meta = read_meta(out)
+    assert meta["scenario"] == scenario and meta["timesteps"] == r1.timesteps >= 1500
+    assert meta["n_agents"] == 3 and meta["seed"] == 1 and meta["wall_time_s"] > 0
+    assert meta["obs_layout"]["version"] == OBS_LAYOUT_VERSION and meta["package_version"]
+    assert (tmp_path / f"{scenario}.best.zip").is_file()
+    policy, _ = load_policy(out)
+    obs = np.zeros((5, meta["obs_layout"]["size"]), np.float32)
+    assert policy.predict(obs, deterministic=True)[0].shape == (5, 2)
+    # Continue: the count goes on from where it stopped, towards the new total.
+    out2 = tmp_path / f"{scenario}_more.zip"
+    r2 = train(scenario, _hyper(scenario), out=out2, seed=1, resume=out, total_timesteps=r1.timesteps + 1500,
+               progress=False, log=lambda m: None)
+    assert r2.timesteps >= r1.timesteps + 1500
+    meta2 = read_meta(out2)
+    assert meta2["total_timesteps"] == r1.timesteps + 1500
+    assert meta2["wall_time_s"] > meta["wall_time_s"]
+    # The weights changed in training, so the zips differ.
+    with zipfile.ZipFile(out) as a, zipfile.ZipFile(out2) as b:
+        assert a.read("policy.pth") != b.read("policy.pth")
+
+
+def test_schedules():
+    f = schedule("lin_3e-4")
+    assert f(1.0) == pytest.approx(3e-4) and f(0.5) == pytest.approx(1.5e-4) and f(0.0) == 0.0
+    assert schedule(0.2) == 0.2
+    with pytest.raises(ValueError):
+        schedule("cos_1")
+
+
+
+def _write_small_config(tmp_path):
+    import yaml
+
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text(yaml.safe_dump(SMALL))
+    return cfg
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, code):
+    cfg = _write_small_config(tmp_path)
+    proc = subprocess.Popen([sys.executable, "-m", "corridorsb3.cli", "train", "--scenario", "single",
+                             "--timesteps", "10000000", "--out", "m.zip", "--config", str(cfg)],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Wait until the run is learning (the progress bar has moved), then interrupt it.
+    deadline = time.time() + 60
+    buf = ""
+    while time.time() < deadline and "step/s" not in buf:
+        buf += os.read(proc.stderr.fileno(), 4096).decode(errors="replace")
+    time.sleep(2.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    err = buf + err
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
+    ckpt = tmp_path / "m.ckpt.zip"
+    meta = read_meta(ckpt)
+    assert meta["timesteps"] > 0 and not (tmp_path / "m.zip").exists()
+    r = _cli("train", "--scenario", "single", "--resume", "m.ckpt.zip", "--timesteps",
+             str(meta["timesteps"] + 600), "--out", "m.zip", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert f"resuming m.ckpt.zip at {meta['timesteps']} timesteps" in r.stderr
+    assert read_meta(tmp_path / "m.zip")["timesteps"] >= meta["timesteps"] + 600
+
+
+
+def test_bad_input(tmp_path):
+    cfg = _write_small_config(tmp_path)
+    assert "available: consecutive, single, split" in _one_line_exit_2(
+        _cli("train", "--scenario", "nope", cwd=tmp_path))
+    assert "must be > 0" in _one_line_exit_2(_cli("train", "--scenario", "single", "--timesteps", "0",
+                                                  cwd=tmp_path))
+    assert "does not exist" in _one_line_exit_2(_cli("train", "--scenario", "single", "--out",
+                                                     "no/such/dir/m.zip", cwd=tmp_path))
+    assert "cannot read config" in _one_line_exit_2(_cli("train", "--scenario", "single", "--config",
+                                                         "missing.yaml", cwd=tmp_path))
+    (tmp_path / "bad.yaml").write_text("learning_rat: 1\n")
+    assert "unknown hyperparameter" in _one_line_exit_2(_cli("train", "--scenario", "single", "--config",
+                                                             "bad.yaml", cwd=tmp_path))
+    assert "does not exist" in _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "nope.zip",
+                                                     cwd=tmp_path))
+    # A model of another scenario cannot be resumed, and the existing output is left as it was.
+    r = _cli("train", "--scenario", "single", "--timesteps", "500", "--out", "single.zip", "--config", str(cfg),
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "split.zip").write_bytes(b"precious")
+    line = _one_line_exit_2(_cli("train", "--scenario", "split", "--resume", "single.zip", "--out", "split.zip",
+                                 cwd=tmp_path))
+    assert "trained on scenario 'single'" in line
+    assert (tmp_path / "split.zip").read_bytes() == b"precious"
+    # A zip of another observation layout.
+    with zipfile.ZipFile(tmp_path / "single.zip") as zf:
+        meta = json.loads(zf.read("corridorsb3.json"))
+        entries = {n: zf.read(n) for n in zf.namelist() if n != "corridorsb3.json"}
+    meta["obs_layout"]["version"] = 99
+    with zipfile.ZipFile(tmp_path / "old.zip", "w") as zf:
+        for n, data in entries.items():
+            zf.writestr(n, data)
+        zf.writestr("corridorsb3.json", json.dumps(meta))
+    assert "layout version 99" in _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "old.zip",
+                                                        cwd=tmp_path))
+
+
+def test_missing_tensorboard_is_a_clear_error(tmp_path):
+    try:
+        import tensorboard  # noqa: F401
+        pytest.skip("tensorboard is installed")
+    except ImportError:
+        pass
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--tensorboard", "tb", cwd=tmp_path))
+    assert "pip install 'corridorsb3[tensorboard]'" in line
+
+
+def test_resume_stage_may_change_only_staged_keys(tmp_path):
+    import yaml
+
+    cfg = _write_small_config(tmp_path)
+    r = _cli("train", "--scenario", "single", "--timesteps", "300", "--out", "a.zip", "--config", str(cfg),
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "stage2.yaml").write_text(yaml.safe_dump({"env": {"reward": {"conflict": 4.0}}}))
+    r = _cli("train", "--scenario", "single", "--resume", "a.zip", "--timesteps", "900", "--out", "b.zip",
+             "--config", "stage2.yaml", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    meta = read_meta(tmp_path / "b.zip")
+    assert meta["env"] == {"reward": {"conflict": 4.0}} and meta["hyperparams"]["n_envs"] == SMALL["n_envs"]
+    (tmp_path / "lr.yaml").write_text("learning_rate: 0.1\n")
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "a.zip", "--config", "lr.yaml",
+                                 "--timesteps", "900", "--out", "c.zip", cwd=tmp_path))
+    assert "keeps the run's learning_rate" in line and not (tmp_path / "c.zip").exists()
+
+
+def test_resumed_stage_draws_new_episodes(tmp_path, monkeypatch):
+    import corridorsb3.envs.vec as vec
+
+    seeds = []
+    real = vec.make_vec_env
+
+    def recording(*args, **kwargs):
+        seeds.append(kwargs["seed"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(vec, "make_vec_env", recording)  # train() imports it from corridorsb3.envs.vec
+    out = tmp_path / "a.zip"
+    r1 = train("single", _hyper("single"), out=out, seed=3, total_timesteps=700, progress=False,
+               log=lambda m: None)
+    train("single", _hyper("single"), out=tmp_path / "b.zip", seed=3, resume=out,
+          total_timesteps=r1.timesteps + 700, progress=False, log=lambda m: None)
+    train("single", _hyper("single"), out=tmp_path / "c.zip", seed=3, resume=out,
+          total_timesteps=r1.timesteps + 700, progress=False, log=lambda m: None)
+    assert seeds[0] == 3                      # a fresh run uses the seed as given
+    assert seeds[1] != 3 and seeds[1] == seeds[2]  # a resumed stage: new episodes, still reproducible
+    assert read_meta(tmp_path / "b.zip")["seed"] == 3
+
+
+def test_mixed_fleet_training_evaluates_each_size(tmp_path):
+    lines = []
+    out = tmp_path / "mixed.zip"
+    train("single", _hyper("single", n_agents=[2, 3], n_envs=2), out=out, seed=0, total_timesteps=1200,
+          progress=False, log=lines.append)
+    meta = read_meta(out)
+    assert meta["n_agents"] == [2, 3]
+    evals = [line for line in lines if line.startswith("eval at ")]
+    assert evals and "N=2 S" in evals[0] and "N=3 S" in evals[0]
+    best = read_meta(tmp_path / "mixed.best.zip")
+    assert sorted(best["eval_by_size"]) == ["2", "3"]
+    # Each entry is that size's evaluation of the saved policy, not one size's figures under two labels.
+    from corridorsb3.analysis.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
+    from corridorsb3.analysis.metrics import compute_metrics
+
+    policy, _ = load_policy(tmp_path / "mixed.best.zip")
+    for n in (2, 3):
+        m = compute_metrics(run_episodes(SB3Policy(policy), "single", n, SMALL["eval_episodes"], seed=0,
+                                         stream=TRAINING_EVAL_STREAM))
+        assert json.loads(json.dumps(m.to_dict())) == best["eval_by_size"][str(n)], n
+    assert best["eval_by_size"]["2"] != best["eval_by_size"]["3"]
+
+
+def test_wall_time_limit_stops_and_saves(tmp_path):
+    out = tmp_path / "a.zip"
+    r = train("single", _hyper("single"), out=out, seed=0, total_timesteps=10_000_000, progress=False,
+              log=lambda m: None, max_wall_s=3.0)
+    assert r.limit_reached and not r.interrupted and r.path == out
+    meta = read_meta(out)
+    assert 0 < meta["timesteps"] < 10_000_000 and 3.0 <= meta["wall_time_s"] < 30.0
+    # A resumed stage counts the earlier stages' time: a limit already spent is an error, not a silent no-op.
+    with pytest.raises(ValueError, match="wall-time limit"):
+        train("single", _hyper("single"), out=tmp_path / "b.zip", seed=0, resume=out,
+              total_timesteps=20_000_000, progress=False, log=lambda m: None, max_wall_s=2.0)
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--max-minutes", "0", cwd=tmp_path))
+    assert "--max-minutes" in line and "must be" in line
+
+
+def test_vector_backend_is_chosen_by_the_config(tmp_path, monkeypatch):
+    import corridorsb3.envs.vec as vec
+    from corridorsb3.envs.fleet_vec import FleetVecEnv
+
+    built = []
+    real = vec.make_vec_env
+
+    def recording(*args, **kwargs):
+        v = real(*args, **kwargs)
+        built.append((kwargs["backend"], type(v.venv)))
+        return v
+
+    monkeypatch.setattr(vec, "make_vec_env", recording)
+    train("single", _hyper("single"), out=tmp_path / "a.zip", seed=0, total_timesteps=600, progress=False,
+          log=lambda m: None)
+    train("single", _hyper("single", vec="supersuit"), out=tmp_path / "b.zip", seed=0, total_timesteps=600,
+          progress=False, log=lambda m: None)
+    assert built[0] == ("batched", FleetVecEnv)                      # the packaged default
+    assert built[1][0] == "supersuit" and built[1][1] is not FleetVecEnv
+    assert read_meta(tmp_path / "b.zip")["hyperparams"]["vec"] == "supersuit"
+    with pytest.raises(ValueError, match="vec must be one of"):
+        train("single", _hyper("single", vec="ray"), out=tmp_path / "c.zip", total_timesteps=600,
+              progress=False, log=lambda m: None)
+    assert not (tmp_path / "c.zip").exists()
+
+
+def test_a_scenario_hook_changes_the_packaged_defaults(monkeypatch):
+    import corridorsb3.sim.registry as registry
+    from corridorsb3 import make_scenario
+
+    assert load_hyperparams("single")["total_timesteps"] == 1_500_000       # Single.default_hyperparams
+    assert load_hyperparams("consecutive")["total_timesteps"] == 4_500_000  # the shared defaults
+    base = type(make_scenario("split"))
+
+    class Plugin(base):
+        @classmethod
+        def default_hyperparams(cls):
+            return {"n_envs": 4, "env": {"reward": {"goal": 5.0}}}
+
+    monkeypatch.setattr(registry, "load_class", lambda name: Plugin)
+    h = load_hyperparams("plugin")
+    assert h["n_envs"] == 4 and h["env"]["reward"]["goal"] == 5.0 and h["n_steps"] == 256
+
+
+def test_central_critic_trains_through_the_stages_and_acts_from_local_observations(tmp_path):
+    # Stage 1 with the centralised critic at 3 aircraft, then a stage at up to 5 (the block grows to 5 slots,
+    # the weights keep their shapes); the saved model evaluates and plots from local observations.
+    (tmp_path / "s1.yaml").write_text("n_envs: 2\nn_steps: 128\nbatch_size: 256\nn_epochs: 1\neval_freq: 100000\n"
+                                      "policy_kwargs: {embed_dim: 16, n_heads: 2, critic: central}\n")
+    (tmp_path / "s2.yaml").write_text("n_agents: [3, 5]\n")
+    r = _cli("train", "--scenario", "split", "--config", "s1.yaml", "--timesteps", "800", "--out", "a.zip",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert read_meta(tmp_path / "a.zip")["critic_slots"] == 3
+    r = _cli("train", "--scenario", "split", "--resume", "a.zip", "--config", "s2.yaml", "--timesteps", "3000",
+             "--out", "b.zip", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    meta = read_meta(tmp_path / "b.zip")
+    assert meta["critic_slots"] == 5 and meta["policy_kwargs"]["critic"] == "central"
+    from corridorsb3.learn.features import CentralCriticPolicy
+
+    policy, _ = load_policy(tmp_path / "b.zip")
+    assert isinstance(policy, CentralCriticPolicy)
+    r = _cli("eval", "--model", "b.zip", "--agents", "3", "10", "--episodes", "2", "--json", "e.json",
+             "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert [row["agents"] for row in json.loads((tmp_path / "e.json").read_text())["rows"]] == [3, 10]
+    r = _cli("plot", "--model", "b.zip", "--agents", "4", "--out", "p.png", cwd=tmp_path)
+    assert r.returncode == 0 and (tmp_path / "p.png").stat().st_size > 0, r.stderr
+    # The SuperSuit path carries local observations only: a one-line error before anything is written.
+    (tmp_path / "ss.yaml").write_text("vec: supersuit\npolicy_kwargs: {critic: central}\n")
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--config", "ss.yaml", "--out", "c.zip",
+                                 cwd=tmp_path))
+    assert "batched vector" in line and not (tmp_path / "c.zip").exists()

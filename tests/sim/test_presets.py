@@ -1,0 +1,93 @@
+"""Aircraft presets: the names, their limits in the dynamics, and a model that records and replays its own."""
+
+import numpy as np
+import pytest
+
+from corridorsb3 import AIRCRAFT_PRESETS, AircraftConfig, make_env
+from corridorsb3.cli import main
+from corridorsb3.sim.config import resolved_env
+from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
+from corridorsb3.learn.modelio import load_policy, model_env_kwargs, read_meta
+from corridorsb3.learn.train_config import load_hyperparams
+from corridorsb3.learn.training import train
+from conftest import one_line_exit_2, run_cli
+
+
+def test_authors_code_is_five_times_the_text():
+    paper, fast = AIRCRAFT_PRESETS["paper"], AIRCRAFT_PRESETS["authors-code"]
+    assert paper == AircraftConfig() and paper.preset == "paper" and fast.preset == "authors-code"
+    assert fast.omega_max_radps == pytest.approx(5 * paper.omega_max_radps)
+    assert (fast.a_min_mps2, fast.a_max_mps2) == (5 * paper.a_min_mps2, 5 * paper.a_max_mps2)
+    assert (fast.v_min_mps, fast.v_max_mps) == (paper.v_min_mps, paper.v_max_mps)
+
+
+@pytest.mark.parametrize("preset", ["paper", "authors-code"])
+def test_the_preset_limits_reach_the_dynamics(preset):
+    limits = AIRCRAFT_PRESETS[preset]
+    for u_accel, bound in ((1.0, limits.a_max_mps2), (-1.0, limits.a_min_mps2)):
+        env = make_env("single", n_agents=3, aircraft=preset)
+        env.reset(seed=4)
+        env.fleet.speed[:] = 60.0  # mid-range, so neither bound saturates in one step
+        h0 = env.heading.copy()
+        env.step({a: np.array([1.0, u_accel]) for a in env.agents})
+        assert np.allclose(env.heading - h0, limits.omega_max_radps * env.config.dt_s)
+        assert np.allclose(env.fleet.speed, 60.0 + bound * env.config.dt_s)
+
+
+def test_preset_forms_and_the_label():
+    assert make_env("single", aircraft="authors-code").config.aircraft == AIRCRAFT_PRESETS["authors-code"]
+    custom = make_env("single", aircraft={"preset": "authors-code", "v_max_mps": 80.0}).config.aircraft
+    assert custom.omega_max_radps == 0.375 and custom.v_max_mps == 80.0 and custom.preset == "custom"
+    same = make_env("single", aircraft={"a_min_mps2": -5.0, "a_max_mps2": 10.0, "omega_max_radps": 0.375})
+    assert same.config.aircraft.preset == "authors-code"   # the label follows the values
+    assert resolved_env({"aircraft": "authors-code"})["aircraft"]["omega_max_radps"] == 0.375
+    assert resolved_env({"reward": {"goal": 1.0}}) == {"reward": {"goal": 1.0}}
+
+
+@pytest.mark.parametrize("value, path", [("fast", "'aircraft'"), ({"preset": "nope"}, "'aircraft.preset'")])
+def test_unknown_preset_is_one_line_with_the_known_names(value, path):
+    with pytest.raises(ValueError) as exc:
+        make_env("single", aircraft=value)
+    msg = str(exc.value)
+    assert "\n" not in msg and path in msg and "known: paper, authors-code" in msg
+
+
+def test_unknown_preset_on_the_cli_exits_2(tmp_path):
+    r = run_cli("eval", "--policy", "scripted", "--aircraft", "fast", cwd=tmp_path)
+    one_line_exit_2(r, "--aircraft", "authors-code")
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("env: {aircraft: fast}\n")
+    r = run_cli("train", "--scenario", "single", "--config", str(cfg), "--timesteps", "10", cwd=tmp_path)
+    one_line_exit_2(r, "unknown aircraft preset 'fast'", "paper, authors-code")
+    assert not list(tmp_path.glob("runs/*.zip"))
+
+
+@pytest.mark.slow
+def test_a_model_records_and_replays_its_preset(tmp_path, capsys):
+    h = load_hyperparams("single")
+    h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, env={"aircraft": "authors-code"},
+             policy_kwargs={"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}})
+    out = tmp_path / "m.zip"
+    train("single", h, out=out, seed=0, total_timesteps=400, progress=False, log=lambda m: None)
+    meta = read_meta(out)
+    assert meta["aircraft_preset"] == "authors-code"
+    assert meta["env"]["aircraft"] == {"v_min_mps": AircraftConfig().v_min_mps, "v_max_mps": 90.0,
+                                       "a_min_mps2": -5.0, "a_max_mps2": 10.0, "omega_max_radps": 0.375}
+    policy, _ = load_policy(out)
+    kwargs = model_env_kwargs(meta)
+    own, _ = evaluate_rows(SB3Policy(policy), "single", [3], 4, seed=2, env_kwargs=kwargs)
+    other, _ = evaluate_rows(SB3Policy(policy), "single", [3], 4, seed=2, env_kwargs={})
+    assert own != other   # the limits change the flight
+    capsys.readouterr()
+    assert main(["eval", "--model", str(out), "--agents", "3", "--episodes", "4", "--seed", "2", "--no-progress",
+                 "--json", str(tmp_path / "r.json")]) == 0
+    printed = capsys.readouterr()
+    assert "aircraft authors-code" in printed.out.splitlines()[0]
+    import json
+
+    assert json.loads((tmp_path / "r.json").read_text())["rows"] == own
+    assert main(["eval", "--model", str(out), "--agents", "3", "--episodes", "2", "--aircraft", "paper",
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr()
+    assert "aircraft paper" in printed.out.splitlines()[0]
+    assert "trained with aircraft authors-code, flown here with paper" in printed.err
