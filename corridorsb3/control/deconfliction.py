@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.config import EnvConfig
+from ..sim.observation import EntityGeometry
 
 LAYERS = ("none", "mvp", "cbf")
 
@@ -52,29 +53,14 @@ class Sensed:
     speed: np.ndarray
 
 
-def sense(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, heading: np.ndarray, speed: np.ndarray,
-          active: np.ndarray, episodes: int) -> Sensed:
-    """What each aircraft senses of the others: those among its ``max_nodes`` nearest entities (aircraft and
-    goals, as the observation ranks them) within ``sensing_radius_m``; inactive aircraft and oneself never."""
-    oc = config.observation
-    m = pos.shape[0]
-    n = m // episodes
-    p = pos.reshape(episodes, n, 2)
-    vx = (speed * np.cos(heading)).reshape(episodes, n)
-    vy = (speed * np.sin(heading)).reshape(episodes, n)
-    dx = p[:, None, :, 0] - p[:, :, None, 0]                                  # (B, N, N): j relative to i
-    dy = p[:, None, :, 1] - p[:, :, None, 1]
-    dist = np.hypot(dx, dy)
-    act = active.reshape(episodes, n)
-    live = act[:, None, :] & act[:, :, None] & ~np.eye(n, dtype=bool)
-    dist = np.where(live, dist, np.inf)
-    gdist = np.hypot(goals[None, None, :, 0] - p[..., 0:1], goals[None, None, :, 1] - p[..., 1:2])  # (B, N, G)
-    every = np.concatenate([dist, gdist], axis=2)
-    k = oc.max_nodes
-    cutoff = np.sort(every, axis=2)[..., k - 1:k] if every.shape[2] >= k else np.full((episodes, n, 1), np.inf)
-    mask = live & (dist <= oc.sensing_radius_m) & (dist <= cutoff)
-    return Sensed(dx=dx.reshape(m, n), dy=dy.reshape(m, n), dvx=(vx[:, None, :] - vx[:, :, None]).reshape(m, n),
-                  dvy=(vy[:, None, :] - vy[:, :, None]).reshape(m, n), mask=mask.reshape(m, n),
+def sensed_of(geometry: EntityGeometry, n_agents: int, heading: np.ndarray, speed: np.ndarray) -> Sensed:
+    """:class:`Sensed` from the sensed set of a fleet's snapshot (``geometry``), ``(M,)`` headings and speeds."""
+    m, n = heading.shape[0], n_agents
+    b = m // n
+    vx = (speed * np.cos(heading)).reshape(b, n)
+    vy = (speed * np.sin(heading)).reshape(b, n)
+    return Sensed(dx=geometry.dx[:, :n], dy=geometry.dy[:, :n], dvx=(vx[:, None, :] - vx[:, :, None]).reshape(m, n),
+                  dvy=(vy[:, None, :] - vy[:, :, None]).reshape(m, n), mask=geometry.sensed_aircraft(n),
                   heading=heading, speed=speed)
 
 
@@ -220,5 +206,5 @@ def filter_fleet(layer: Layer, fleet, proposed: np.ndarray) -> tuple[np.ndarray,
     """Apply ``layer`` to a :class:`~corridorsb3.sim.engine.Fleet`'s aircraft: ``(M, 2)`` -> flown, intervened."""
     if type(layer) is Layer:  # the identity: nothing to sense
         return Layer.__call__(layer, fleet.config, None, proposed, fleet.active)
-    sensed = sense(fleet.config, fleet.goals, fleet.pos, fleet.heading, fleet.speed, fleet.active, fleet.n_envs)
+    sensed = sensed_of(fleet.snapshot.geometry, fleet.n_agents, fleet.heading, fleet.speed)
     return layer(fleet.config, sensed, proposed, fleet.active)

@@ -116,10 +116,10 @@ class CorridorEnv(ParallelEnv):
         u[self._active_index()] = self._check_actions(actions)
         reward, terms, arrived = fleet.step(u)
         timeout = self.step_count >= cfg.n_steps
-        wait = fleet.metering_wait()
-        obs_all = fleet.observations(fleet.reference, wait)
-        hold = (fleet.phase == int(Phase.DEPARTED)) & ~arrived & (wait > 0.0) & \
-            (fleet.goal_distance() <= cfg.goal_radius_m)
+        snap = fleet.snapshot
+        obs_all = fleet.observations()
+        hold = (fleet.phase == int(Phase.DEPARTED)) & ~arrived & (snap.wait > 0.0) & \
+            (snap.goal_distance <= cfg.goal_radius_m)
         keys = list(terms)
         term_rows = np.stack([terms[k] for k in keys], axis=1).tolist()
         observations, rewards, terms_out, truncs, infos = {}, {}, {}, {}, {}

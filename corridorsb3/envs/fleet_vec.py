@@ -127,8 +127,7 @@ class FleetVecEnv(VecEnv):
             reward, _, _ = fleet.step(u)
             if self.layer.name != "none" and self.penalty > 0:
                 reward = reward - cost
-            wait = fleet.metering_wait()
-            ob = self._with_critic(fleet, fleet.observations(fleet.reference, wait), wait)
+            ob = self._with_critic(fleet, fleet.observations())
             over = (fleet.step_count >= self.config.n_steps) | ~fleet.active.reshape(-1, n).any(axis=1)
             if len(self.groups) == 1 and g.contiguous:
                 obs[:] = ob
@@ -153,10 +152,10 @@ class FleetVecEnv(VecEnv):
             dones[g.rows[ended_rows]] = True
         return obs, rewards, dones, infos
 
-    def _with_critic(self, fleet: Fleet, local: np.ndarray, wait: np.ndarray | None = None) -> np.ndarray:
+    def _with_critic(self, fleet: Fleet, local: np.ndarray) -> np.ndarray:
         if self.critic_layout is None:
             return local
-        return np.concatenate([local, fleet.critic_blocks(self.critic_layout, wait)], axis=1)
+        return np.concatenate([local, fleet.critic_blocks(self.critic_layout)], axis=1)
 
     def state(self) -> np.ndarray:
         """``(num_envs, state_size)``: for each sub-env, the global state of its episode (the same row for all

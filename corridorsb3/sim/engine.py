@@ -19,9 +19,10 @@ import numpy as np
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
 from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, wrap_angle
-from .observation import FleetState, ObservationLayout, build_observations
+from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
 from .scenario import Phase, Route, Scenario, check_routes
+from .snapshot import Snapshot
 from .state import CriticLayout, StateLayout, build_critic_block, build_state
 
 # Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
@@ -66,6 +67,7 @@ class Fleet:
         self._final_leg = np.zeros(m, dtype=bool)
         self._leg_start_m = np.zeros(m)
         self._route_starts: dict[tuple[int, ...], np.ndarray] = {}
+        self.snapshot: Snapshot = self._take_snapshot()
 
     # --- episodes ------------------------------------------------------------------------------------------
     def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
@@ -94,6 +96,18 @@ class Fleet:
             self.last_arrival_s[b] = -np.inf
             self.step_count[b] = 0
         self._sync_routes()
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Recompute :attr:`snapshot` from the state arrays. :meth:`reset` and :meth:`step` do it; call it after
+        changing ``pos``, ``phase``, ``active`` or the other state arrays by hand."""
+        self.snapshot = self._take_snapshot()
+
+    def _take_snapshot(self) -> Snapshot:
+        s, lat = corridor_frame(self.corridors, self.corridor, self.pos)
+        return Snapshot(s=s, lat=lat, reference=self.reference_points(), target=self.targets(),
+                        progress=self._leg_start_m + s, wait=self.metering_wait(), goal_distance=self.goal_distance(),
+                        geometry=sense_entities(self.config, self.goals, self.pos, self.active, self.n_envs))
 
     def time_s(self) -> np.ndarray:
         """``(M,)`` time of each aircraft's episode."""
@@ -110,7 +124,7 @@ class Fleet:
         stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
         counted = self.active & stepped[self.env_of]
         omega, accel = scale_action(u, cfg.aircraft)
-        s0, lat0 = corridor_frame(self.corridors, self.corridor, self.pos)
+        s0, lat0 = self.snapshot.s, self.snapshot.lat
         pos_before = self.pos
         new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
                                               cfg.aircraft)
@@ -119,32 +133,32 @@ class Fleet:
         self.speed = np.where(counted, new_spd, self.speed)
         self.step_count += stepped
 
-        gates, s, lat = self._advance_phases(counted, s0, lat0)
+        gates = self._advance_phases(counted, s0, lat0)
         arrived = self._accept_arrivals(counted)
+        self.active &= ~arrived
+        snap = self.snapshot = self._take_snapshot()
 
         cor = self.corridors[self.corridor]
-        alongside = (s >= 0) & (s <= cor[:, CLENGTH])
-        inside = alongside & (np.abs(lat) <= 0.5 * cor[:, CWIDTH])
-        self.reference = self.reference_points()
+        alongside = (snap.s >= 0) & (snap.s <= cor[:, CLENGTH])
+        inside = alongside & (np.abs(snap.lat) <= 0.5 * cor[:, CWIDTH])
         to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
         events = StepEvents(
             counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading,
-            reference=self.reference, gates_crossed=gates,
+            reference=snap.reference, gates_crossed=gates,
             near_entrance=(self.phase == _APPROACH) & (to_entrance <= cfg.reward.alignment_radius_m),
             heading_error=wrap_angle(self.heading - cor[:, CHEADING]),
             wrong_phase=(self.phase == _APPROACH) & inside,
             # Outside the walls while level with the corridor: what the conformance metric counts.
             out_of_bounds=(self.phase == _INSIDE) & alongside & ~inside,
             arrived=arrived,
+            aircraft_dx=snap.geometry.dx[:, :self.n_agents], aircraft_dy=snap.geometry.dy[:, :self.n_agents],
+            aircraft_dist=snap.geometry.dist[:, :self.n_agents],
         )
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
-        self.active &= ~arrived
         return reward, terms, arrived
 
-    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray,
-                        lat0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Apply gate crossings of the step just integrated; returns gates crossed per aircraft and the
-        corridor-frame ``s``, ``lat`` of the (possibly new) current corridors."""
+    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray) -> np.ndarray:
+        """Apply gate crossings of the step just integrated; returns the gates crossed per aircraft."""
         s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
         half = 0.5 * cor[:, CWIDTH]
@@ -170,8 +184,7 @@ class Fleet:
                 self.phase[i] = _DEPARTED
         if exited.any():
             self._sync_routes()
-            s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
-        return entered.astype(int) + exited.astype(int), s1, lat1
+        return entered.astype(int) + exited.astype(int)
 
     def _sync_routes(self) -> None:
         """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
@@ -250,18 +263,19 @@ class Fleet:
         return build_state(self.config, self.state_layout, self.corridors, self.pos, self.heading, self.speed,
                            self.phase, self.corridor, self.active, self.goal_clocks())
 
-    def critic_blocks(self, layout: CriticLayout, wait: np.ndarray | None = None,
-                      envs: np.ndarray | None = None) -> np.ndarray:
+    def critic_blocks(self, layout: CriticLayout, envs: np.ndarray | None = None) -> np.ndarray:
         """``(M, layout.size)``: what a centralised critic sees of each aircraft's episode
         (:func:`corridorsb3.sim.state.build_critic_block`). Never part of an observation.
 
         :param envs: only these episodes, as in :meth:`observations`.
         """
-        wait = self.metering_wait() if wait is None else wait
+        snap = self.snapshot
         rows = slice(None) if envs is None else self._rows_of(envs)
-        return build_critic_block(self.config, layout, self.n_agents, self.pos[rows], self.heading[rows],
-                                  self.speed[rows], self.phase[rows], self.active[rows], self.targets()[rows],
-                                  self.route_progress()[rows], wait[rows])
+        n = self.n_agents
+        return build_critic_block(self.config, layout, n, self.pos[rows], self.heading[rows],
+                                  self.speed[rows], self.phase[rows], self.active[rows], snap.target[rows],
+                                  snap.progress[rows], snap.wait[rows],
+                                  offsets=(snap.geometry.dx[rows, :n], snap.geometry.dy[rows, :n]))
 
     def _rows_of(self, envs: np.ndarray) -> np.ndarray:
         """Flat rows of the aircraft of episodes ``envs``, episode by episode."""
@@ -281,27 +295,23 @@ class Fleet:
         g = self._goal_idx
         return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], self._exits[self.corridor])
 
-    def observations(self, reference: np.ndarray | None = None, wait: np.ndarray | None = None,
-                     envs: np.ndarray | None = None) -> np.ndarray:
-        """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``).
+    def observations(self, envs: np.ndarray | None = None) -> np.ndarray:
+        """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``), from
+        :attr:`snapshot`.
 
-        :param reference: ``(M, 2)`` :meth:`reference_points`, when the caller has them already.
-        :param wait: ``(M,)`` :meth:`metering_wait`, likewise.
         :param envs: only these episodes: ``(len(envs) * n_agents, size)``, rows in the order of ``envs``
             (aircraft see only their own episode, so a subset gives the same rows as the whole).
         """
-        reference = self.reference_points() if reference is None else reference
-        wait = self.metering_wait() if wait is None else wait
-        target = self.targets()
+        snap = self.snapshot
         if envs is None:
-            rows, episodes = slice(None), self.n_envs
+            rows, episodes, geometry = slice(None), self.n_envs, snap.geometry
         else:
             rows = self._rows_of(envs)
-            episodes = len(envs)
+            episodes, geometry = len(envs), snap.geometry.rows(rows)
         state = FleetState(
             pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
             corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
-            target=target[rows], reference=reference[rows], metering_wait=wait[rows],
-            progress=self.route_progress()[rows], episodes=episodes,
+            target=snap.target[rows], reference=snap.reference[rows], metering_wait=snap.wait[rows],
+            progress=snap.progress[rows], episodes=episodes, geometry=geometry,
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

@@ -102,7 +102,8 @@ def frame_of_rows(rows: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 @functools.lru_cache(maxsize=64)
-def _not_self(n: int) -> np.ndarray:
+def not_self(n: int) -> np.ndarray:
+    """``(n, n)`` read-only: False on the diagonal (an aircraft and itself), True elsewhere."""
     out = ~np.eye(n, dtype=bool)
     out.flags.writeable = False
     return out
@@ -115,7 +116,7 @@ def pairwise(pos: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarra
     metrics, rendering, plots)."""
     dx = pos[..., None, :, 0] - pos[..., :, None, 0]
     dy = pos[..., None, :, 1] - pos[..., :, None, 1]
-    both = active[..., None, :] & active[..., :, None] & _not_self(pos.shape[-2])
+    both = active[..., None, :] & active[..., :, None] & not_self(pos.shape[-2])
     return dx, dy, np.where(both, np.hypot(dx, dy), np.inf)
 
 

@@ -140,6 +140,68 @@ class FleetState:
     metering_wait: np.ndarray  # (N,) in [0, 1]
     progress: np.ndarray | None = None  # (N,) m along the route (engine.Fleet.route_progress); None: zeros
     episodes: int = 1          # rows are this many equal, contiguous episodes; aircraft see only their own
+    geometry: "EntityGeometry | None" = None  # these rows' sense_entities(...), when the caller has it already
+
+
+@dataclass(frozen=True)
+class EntityGeometry:
+    """What each of ``M`` aircraft senses, over the ``E = N + G`` entities of its episode (its ``N`` aircraft,
+    then the ``G`` goals): the one definition of the sensed set, read by the observation and by the tactical
+    deconfliction layers alike.
+
+    :param dx: ``(M, E)`` x offset of each entity from the aircraft, m (world frame).
+    :param dy: ``(M, E)`` y offset, m.
+    :param dist: ``(M, E)`` distance, m, whatever the entity's state.
+    :param live: ``(M, E)`` ``dist``, but ``inf`` for an inactive aircraft and for oneself.
+    :param order: ``(M, min(K, E))`` entity indices, nearest first (a stable sort, so ties go to the lower
+        index): the graph nodes.
+    :param valid: ``(M, min(K, E))`` whether that node is sensed: finite and within ``sensing_radius_m``.
+    """
+
+    dx: np.ndarray
+    dy: np.ndarray
+    dist: np.ndarray
+    live: np.ndarray
+    order: np.ndarray
+    valid: np.ndarray
+
+    def rows(self, index: np.ndarray | slice) -> "EntityGeometry":
+        """The geometry of a subset of the rows (whole episodes: entity indices stay per episode)."""
+        return EntityGeometry(*(getattr(self, f)[index] for f in ("dx", "dy", "dist", "live", "order", "valid")))
+
+    def sensed_aircraft(self, n_agents: int) -> np.ndarray:
+        """``(M, N)`` bool: which aircraft of its episode each aircraft senses (a node of its graph)."""
+        m = self.order.shape[0]
+        out = np.zeros((m, self.dist.shape[1]), dtype=bool)
+        np.put_along_axis(out, self.order, self.valid, axis=1)
+        return out[:, :n_agents]
+
+
+def sense_entities(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, active: np.ndarray,
+                   episodes: int) -> EntityGeometry:
+    """:class:`EntityGeometry` of ``B = episodes`` equal, contiguous episodes: ``pos`` ``(M, 2)`` m, ``active``
+    ``(M,)``, ``goals`` ``(G, 2)`` m."""
+    oc = config.observation
+    b = episodes
+    n = pos.shape[0] // b
+    g = goals.shape[0]
+    m, e = b * n, n + g
+    ent = np.empty((b, e, 2))
+    ent[:, :n] = pos.reshape(b, n, 2)
+    ent[:, n:] = goals
+    p = pos.reshape(b, n, 1, 2)
+    dx = (ent[:, None, :, 0] - p[..., 0]).reshape(m, e)                # (M, E)
+    dy = (ent[:, None, :, 1] - p[..., 1]).reshape(m, e)
+    dist = np.hypot(dx, dy)
+    dead = np.zeros((b, 1, e), dtype=bool)
+    dead[:, 0, :n] = ~active.reshape(b, n)
+    live = dist.copy()
+    np.copyto(live.reshape(b, n, e), np.inf, where=dead | _eye(n, e))  # inactive, or oneself
+    dist_s = np.where(live <= oc.sensing_radius_m, live, np.inf)
+    kk = min(oc.max_nodes, e)
+    order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
+    valid = np.isfinite(np.take_along_axis(dist_s, order, axis=1))
+    return EntityGeometry(dx=dx, dy=dy, dist=dist, live=live, order=order, valid=valid)
 
 
 def _body(x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -236,13 +298,8 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     progress = np.zeros(m) if state.progress is None else state.progress
     ent[:, :n, 6] = progress.reshape(b, n)
     ent[:, n:, 6] = 0.0
-    pos = state.pos.reshape(b, n, 1, 2)
-    dx = (ent[:, None, :, 0] - pos[..., 0]).reshape(m, e)              # (M, E)
-    dy = (ent[:, None, :, 1] - pos[..., 1]).reshape(m, e)
-    dist = np.hypot(dx, dy)
-    dead = np.zeros((b, 1, e), dtype=bool)
-    dead[:, 0, :n] = ~state.active.reshape(b, n)
-    np.copyto(dist.reshape(b, n, e), np.inf, where=dead | _eye(n, e))  # inactive, or oneself
+    geo = state.geometry or sense_entities(config, goals, state.pos, state.active, b)
+    dx, dy, dist, order, valid = geo.dx, geo.dy, geo.live, geo.order, geo.valid
     rows = np.arange(m)[:, None]
     base = (np.arange(m) // n * e)[:, None]                            # first entity of each row's episode
 
@@ -257,10 +314,7 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
         present[:, :k2] = ok
 
     k = layout.max_nodes
-    dist_s = np.where(dist <= oc.sensing_radius_m, dist, np.inf)
-    kk = min(k, e)
-    order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
-    valid = np.isfinite(dist_s[rows, order])
+    kk = order.shape[1]
     # Relative position, velocity and goal of each node, rotated into the body frame in one pass.
     sel = ent.reshape(b * e, 7)[base + order]                          # (M, kk, 7)
     wx = np.stack([dx[rows, order], sel[..., 2] - state.speed[:, None] * ch, sel[..., 4] - state.pos[:, 0:1]],

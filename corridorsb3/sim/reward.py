@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import RewardConfig
-from .geometry import pairwise
+from .geometry import not_self, pairwise
 
 TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
 
@@ -31,16 +31,31 @@ class StepEvents:
     wrong_phase: np.ndarray    # (N,) bool: inside the current corridor without entering through its gate
     out_of_bounds: np.ndarray  # (N,) bool: phase 2 and beyond a side wall
     arrived: np.ndarray        # (N,) bool: arrival accepted this step
+    # Offsets (m) of the other aircraft of the episode, j relative to i, and their distances whatever their
+    # state, (N, n) with n the aircraft per episode: the engine's snapshot; computed from ``pos`` when absent.
+    aircraft_dx: np.ndarray | None = None
+    aircraft_dy: np.ndarray | None = None
+    aircraft_dist: np.ndarray | None = None
 
 
-def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray,
-                         episodes: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray, episodes: int = 1,
+                         offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance to the nearest counted aircraft of the same episode in front and behind (body-frame x > 0 /
     <= 0), and to the nearest of all; ``inf`` where there is none. Rows are ``episodes`` equal, contiguous
-    episodes. Shapes ``(M,)``."""
+    episodes. Shapes ``(M,)``.
+
+    :param offsets: ``(dx, dy, dist)`` ``(M, n)`` of the episode's aircraft relative to each row, whatever their
+        state (the engine's snapshot); computed from ``pos`` when ``None``.
+    """
     m = pos.shape[0]
     n = m // episodes
-    dx, dy, dist = pairwise(pos.reshape(episodes, n, 2), counted.reshape(episodes, n))  # (B, N, N): j rel. i
+    c = counted.reshape(episodes, n)
+    if offsets is None:
+        dx, dy, dist = pairwise(pos.reshape(episodes, n, 2), c)                  # (B, N, N): j rel. i
+    else:
+        dx, dy, raw = (a.reshape(episodes, n, n) for a in offsets)
+        dist = np.where(c[:, None, :] & c[:, :, None] & not_self(n), raw, np.inf)
     h = heading.reshape(episodes, n)
     ahead = dx * np.cos(h)[..., None] + dy * np.sin(h)[..., None] > 0.0
     front = np.where(ahead, dist, np.inf).min(axis=2, initial=np.inf)
@@ -54,7 +69,8 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
 
     :param episodes: rows are this many equal, contiguous episodes (aircraft interact only within one).
     """
-    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted, episodes)
+    given = None if ev.aircraft_dist is None else (ev.aircraft_dx, ev.aircraft_dy, ev.aircraft_dist)
+    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted, episodes, offsets=given)
     ds = separation_m
     reach = ds + weights.separation_margin_m
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
