@@ -2,8 +2,9 @@
 
     python benchmarks/vec_speed.py [--against REV] [--rounds 5] [--seconds 2] [--shapes 8x3 64x3 8x10 8x40]
 
-Agent-steps/s = sub-env steps per second of wall time under random actions (auto-resets included), what PPO's
-rollout pays for the env, for each shape COPIESxAIRCRAFT of the consecutive scenario (local critic, no
+Agent-steps/s = sub-env steps per second of the process's CPU time under random actions (auto-resets included),
+what PPO's rollout pays for the env (CPU time rather than wall time, so that other work on the machine does not
+count), for each shape COPIESxAIRCRAFT of the consecutive scenario (local critic, no
 deconfliction; ``--critic-slots S`` appends the centralised critic's block). With ``--against REV`` the same
 measurement runs on a ``git worktree`` of REV too, the two alternating in fresh processes round by round, so
 that both see the same machine load; the median of the rounds is reported, with the ratio. 40 aircraft need a
@@ -40,11 +41,12 @@ def measure(shape: str, seconds: float, critic_slots: int) -> float:
     vec.reset()
     for k in range(20):  # warm-up
         vec.step(acts[k])
-    steps, start = 0, time.perf_counter()
+    steps, start, cpu = 0, time.perf_counter(), time.process_time()
     while time.perf_counter() - start < seconds:
         vec.step(acts[steps % 64])
         steps += 1
-    return steps * vec.num_envs / (time.perf_counter() - start)
+    # Per second of this process's CPU time: on a loaded machine, wall time also counts the waits for a core.
+    return steps * vec.num_envs / (time.process_time() - cpu)
 
 
 def _child(root: Path, shapes: list[str], seconds: float, critic_slots: int) -> dict[str, float]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import AircraftConfig
+from .geometry import clamp
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(4)
 _GL_NODES = 0.5 * (_GL_NODES + 1.0)  # on [0, 1]
@@ -23,7 +24,7 @@ def scale_action(action: np.ndarray, aircraft: AircraftConfig) -> tuple[np.ndarr
 
     The map is linear on each axis: -1 -> ``-omega_max`` / ``a_min``, +1 -> ``omega_max`` / ``a_max``.
     """
-    u = np.clip(action, -1.0, 1.0)
+    u = clamp(np.asarray(action), -1.0, 1.0)
     omega = u[:, 0] * aircraft.omega_max_radps
     a_lo, a_hi = aircraft.a_min_mps2, aircraft.a_max_mps2
     accel = a_lo + 0.5 * (u[:, 1] + 1.0) * (a_hi - a_lo)
@@ -55,5 +56,5 @@ def integrate(pos: np.ndarray, heading: np.ndarray, speed: np.ndarray, omega: np
     wv = w * v
     new_pos = pos + np.stack([(wv * np.cos(theta)).sum(axis=1), (wv * np.sin(theta)).sum(axis=1)], axis=-1)
     new_heading = heading + omega * dt_s
-    new_speed = np.clip(speed + accel * dt_s, v_lo, v_hi)
+    new_speed = clamp(speed + accel * dt_s, v_lo, v_hi)
     return new_pos, new_heading, new_speed

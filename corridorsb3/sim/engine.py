@@ -18,7 +18,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
-from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, wrap_angle
+from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, corridor_frame, gate_crossed, wrap_angle
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
 from .scenario import Phase, Route, Scenario, check_routes
@@ -103,10 +103,14 @@ class Fleet:
         changing ``pos``, ``phase``, ``active`` or the other state arrays by hand."""
         self.snapshot = self._take_snapshot()
 
-    def _take_snapshot(self) -> Snapshot:
-        s, lat = corridor_frame(self.corridors, self.corridor, self.pos)
+    def _take_snapshot(self, frame: tuple[np.ndarray, np.ndarray] | None = None,
+                       goal_distance: np.ndarray | None = None) -> Snapshot:
+        """:param frame: ``(s, lat)`` of the current positions in the current corridors, when the caller has them;
+        :param goal_distance: :meth:`goal_distance` likewise."""
+        s, lat = corridor_frame(self.corridors, self.corridor, self.pos) if frame is None else frame
+        dist = self.goal_distance() if goal_distance is None else goal_distance
         return Snapshot(s=s, lat=lat, reference=self.reference_points(), target=self.targets(),
-                        progress=self._leg_start_m + s, wait=self.metering_wait(), goal_distance=self.goal_distance(),
+                        progress=self._leg_start_m + s, wait=self.metering_wait(), goal_distance=dist,
                         geometry=sense_entities(self.config, self.goals, self.pos, self.active, self.n_envs))
 
     def time_s(self) -> np.ndarray:
@@ -133,10 +137,11 @@ class Fleet:
         self.speed = np.where(counted, new_spd, self.speed)
         self.step_count += stepped
 
-        gates = self._advance_phases(counted, s0, lat0)
-        arrived = self._accept_arrivals(counted)
+        gates, frame = self._advance_phases(counted, s0, lat0)
+        dist = self.goal_distance()
+        arrived = self._accept_arrivals(counted, dist)
         self.active &= ~arrived
-        snap = self.snapshot = self._take_snapshot()
+        snap = self.snapshot = self._take_snapshot(frame, dist)
 
         cor = self.corridors[self.corridor]
         alongside = (snap.s >= 0) & (snap.s <= cor[:, CLENGTH])
@@ -157,8 +162,10 @@ class Fleet:
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
         return reward, terms, arrived
 
-    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray) -> np.ndarray:
-        """Apply gate crossings of the step just integrated; returns the gates crossed per aircraft."""
+    def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray
+                        ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """Apply gate crossings of the step just integrated; returns the gates crossed per aircraft and the
+        corridor frame ``(s, lat)`` of the new positions, or ``None`` where an exit changed a corridor."""
         s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
         cor = self.corridors[self.corridor]
         half = 0.5 * cor[:, CWIDTH]
@@ -184,7 +191,8 @@ class Fleet:
                 self.phase[i] = _DEPARTED
         if exited.any():
             self._sync_routes()
-        return entered.astype(int) + exited.astype(int)
+            return entered.astype(int) + exited.astype(int), None
+        return entered.astype(int), (s1, lat1)
 
     def _sync_routes(self) -> None:
         """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
@@ -219,11 +227,10 @@ class Fleet:
         d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
         return np.where(g >= 0, d, np.inf)
 
-    def _accept_arrivals(self, counted: np.ndarray) -> np.ndarray:
+    def _accept_arrivals(self, counted: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
         and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
         arrived = np.zeros(counted.shape[0], dtype=bool)
-        dist = self.goal_distance()
         ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
         if not ready.any():
             return arrived
@@ -248,7 +255,7 @@ class Fleet:
         if interval <= 0:
             return np.zeros(goal.shape[0])
         free_at = self.last_arrival_s[self.env_of, np.maximum(goal, 0)] + interval
-        return np.where(goal >= 0, np.clip((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
+        return np.where(goal >= 0, clamp((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
 
     def goal_clocks(self) -> np.ndarray:
         """``(B, G)``: per episode and goal, the time until it accepts the next arrival, over the interval."""
@@ -256,7 +263,7 @@ class Fleet:
         if interval <= 0:
             return np.zeros(self.last_arrival_s.shape)
         now = (self.step_count * self.config.dt_s)[:, None]
-        return np.clip((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
+        return clamp((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
 
     def state(self) -> np.ndarray:
         """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.sim.state`)."""
@@ -312,6 +319,6 @@ class Fleet:
             pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
             corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
             target=snap.target[rows], reference=snap.reference[rows], metering_wait=snap.wait[rows],
-            progress=snap.progress[rows], episodes=episodes, geometry=geometry,
+            progress=snap.progress[rows], episodes=episodes, geometry=geometry, s=snap.s[rows], lat=snap.lat[rows],
         )
         return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)

@@ -101,6 +101,12 @@ def frame_of_rows(rows: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.nda
     return rx * cos_h + ry * sin_h, ry * cos_h - rx * sin_h
 
 
+def clamp(x: np.ndarray, lo: float, hi: float, out: np.ndarray | None = None) -> np.ndarray:
+    """``np.clip`` as two ufunc calls: the same values, without its Python-level dispatch, which dominates on
+    the engine's small arrays."""
+    return np.minimum(np.maximum(x, lo, out=out), hi, out=out)
+
+
 @functools.lru_cache(maxsize=64)
 def not_self(n: int) -> np.ndarray:
     """``(n, n)`` read-only: False on the diagonal (an aircraft and itself), True elsewhere."""
@@ -128,6 +134,6 @@ def gate_crossed(s_before: np.ndarray, s_after: np.ndarray, lat_before: np.ndarr
     """
     forward = (s_before < gate_s) & (s_after >= gate_s)
     denom = np.where(forward, s_after - s_before, 1.0)
-    frac = np.clip((gate_s - s_before) / denom, 0.0, 1.0)
+    frac = clamp((gate_s - s_before) / denom, 0.0, 1.0)
     lat_at = lat_before + frac * (lat_after - lat_before)
     return forward & (np.abs(lat_at) <= half_width)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import EnvConfig
-from .geometry import CHEADING, CLENGTH, CWIDTH, frame_of_rows
+from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, frame_of_rows
 
 #: Bumped whenever the meaning or order of any feature changes; saved models record it.
 OBS_LAYOUT_VERSION = 2  # 2: the sequencing features of each node (route_ahead .. d_cpa)
@@ -64,6 +64,9 @@ def feature_slices(features: tuple[tuple[str, int], ...], start: int = 0) -> dic
 
 EGO_SLICES = feature_slices(EGO_FEATURES)
 NODE_SLICES = feature_slices(NODE_FEATURES)
+_PAIRS_X = slice(NODE_SLICES["rel_pos"].start, NODE_SLICES["rel_goal"].stop, 2)
+_PAIRS_Y = slice(NODE_SLICES["rel_pos"].start + 1, NODE_SLICES["rel_goal"].stop, 2)
+assert NODE_SLICES["rel_vel"].start == _PAIRS_X.start + 2 and NODE_SLICES["rel_goal"].start == _PAIRS_X.start + 4
 EGO_DIM = sum(w for _, w in EGO_FEATURES)
 NODE_DIM = sum(w for _, w in NODE_FEATURES)
 
@@ -141,6 +144,8 @@ class FleetState:
     progress: np.ndarray | None = None  # (N,) m along the route (engine.Fleet.route_progress); None: zeros
     episodes: int = 1          # rows are this many equal, contiguous episodes; aircraft see only their own
     geometry: "EntityGeometry | None" = None  # these rows' sense_entities(...), when the caller has it already
+    s: np.ndarray | None = None    # (N,) m along the current corridor (corridor_frame), likewise
+    lat: np.ndarray | None = None  # (N,) m across it
 
 
 @dataclass(frozen=True)
@@ -200,7 +205,7 @@ def sense_entities(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, active
     dist_s = np.where(live <= oc.sensing_radius_m, live, np.inf)
     kk = min(oc.max_nodes, e)
     order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
-    valid = np.isfinite(np.take_along_axis(dist_s, order, axis=1))
+    valid = np.isfinite(dist_s[np.arange(m)[:, None], order])
     return EntityGeometry(dx=dx, dy=dy, dist=dist, live=live, order=order, valid=valid)
 
 
@@ -227,7 +232,12 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     m = act.size
     if m == 0:
         return obs
-    ego = np.zeros((m, EGO_DIM))
+    if m == n:
+        act = slice(None)  # every aircraft flies (the common case): views instead of gathered copies
+    every = m == n
+    # When every aircraft flies, the rows are assembled in place: ego, nodes and mask are views of ``full``.
+    full = np.zeros((m, layout.size)) if every else None
+    ego = full[:, layout.ego] if every else np.zeros((m, EGO_DIM))
     pos, hdg = state.pos[act], state.heading[act]
     cos_h, sin_h = np.cos(hdg), np.sin(hdg)
     cor = corridors[state.corridor[act]]
@@ -245,7 +255,7 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     f0 = es["reference"].start
     ego[:, f0], ego[:, f0 + 1] = _body(ref[:, 0] * inv_scale, ref[:, 1] * inv_scale, cos_h, sin_h)
 
-    s_ax, lat = frame_of_rows(cor, pos)
+    s_ax, lat = frame_of_rows(cor, pos) if state.s is None else (state.s[act], state.lat[act])
     ego[:, es["d_entrance"].start] = s_ax / cor[:, CLENGTH]
     ego[:, es["d_exit"].start] = (cor[:, CLENGTH] - s_ax) / cor[:, CLENGTH]
     ego[:, es["d_center"].start] = lat / cor[:, CWIDTH]
@@ -254,12 +264,12 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     ego[:, es["final_leg"].start] = state.final_leg[act]
     ego[:, es["metering_wait"].start] = state.metering_wait[act]
 
-    nodes, mask, nb, present = _entities(config, layout, goals, state)
+    nodes, mask, nb, present = _entities(config, layout, goals, state, out=full)
     ego[:, es["neighbours"]] = nb[act]
     ego[:, es["neighbour_present"]] = present[act]
-    nodes, mask = nodes[act], mask[act]
-    full = np.concatenate([ego, nodes.reshape(m, -1), mask], axis=1)
-    np.clip(full, -oc.clip, oc.clip, out=full)
+    if not every:
+        full = np.concatenate([ego, nodes[act].reshape(m, -1), mask[act]], axis=1)
+    clamp(full, -oc.clip, oc.clip, out=full)
     obs[act] = full
     return obs
 
@@ -272,11 +282,15 @@ def _eye(n: int, e: int) -> np.ndarray:
     return out
 
 
-def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
-              state: FleetState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, state: FleetState,
+              out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Graph nodes ``(M, K, F)``, mask ``(M, K)``, the two nearest aircraft ``(M, 4)`` and their presence
     ``(M, 2)`` for every row, computed episode by episode: entities are the episode's active aircraft, then the
-    goals; inactive aircraft and oneself are at infinite distance."""
+    goals; inactive aircraft and oneself are at infinite distance.
+
+    :param out: ``(M, layout.size)`` zeros: the nodes and the mask are written into its columns (and returned
+        as views of it) instead of new arrays.
+    """
     oc, ac = config.observation, config.aircraft
     b = state.episodes
     n = state.pos.shape[0] // b
@@ -324,17 +338,19 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray,
     c3, s3 = ch[:, :, None], sh[:, :, None]
     scale = np.array([inv_scale, 1.0 / ac.v_max_mps, inv_scale]) * valid[..., None]
     ns = NODE_SLICES
-    cols = [ns["rel_pos"].start, ns["rel_vel"].start, ns["rel_goal"].start]
     is_goal = order >= n
-    nodes = np.zeros((m, k, NODE_DIM))
-    nodes[:, :kk, cols] = (c3 * wx + s3 * wy) * scale
-    nodes[:, :kk, [c + 1 for c in cols]] = (c3 * wy - s3 * wx) * scale
+    if out is None:
+        nodes, mask = np.zeros((m, k, NODE_DIM)), np.zeros((m, k))
+    else:
+        nodes, mask = out[:, layout.nodes].reshape(m, k, NODE_DIM), out[:, layout.mask]
+    # rel_pos, rel_vel and rel_goal are consecutive (x, y) pairs: x at even columns 0, 2, 4, y at odd ones.
+    nodes[:, :kk, _PAIRS_X] = (c3 * wx + s3 * wy) * scale
+    nodes[:, :kk, _PAIRS_Y] = (c3 * wy - s3 * wx) * scale
     if oc.sequencing:
         _sequencing(nodes[:, :kk], wx[..., :2], wy[..., :2], sel[..., 6] - progress[:, None], ~is_goal & valid,
                     oc, ac.v_max_mps)
     nodes[:, :kk, ns["entity_type"].start + AGENT] = ~is_goal & valid
     nodes[:, :kk, ns["entity_type"].start + GOAL] = is_goal & valid
-    mask = np.zeros((m, k))
     mask[:, :kk] = valid
     return nodes, mask, nb.reshape(m, 4), present
 
@@ -355,7 +371,7 @@ def _sequencing(nodes: np.ndarray, wx: np.ndarray, wy: np.ndarray, ahead_m: np.n
     pv = px * vx + py * vy
     vv = vx * vx + vy * vy
     horizon = oc.cpa_horizon_s
-    t = np.clip(np.divide(-pv, vv, out=np.zeros_like(pv), where=vv > 1e-9), 0.0, horizon)
+    t = clamp(np.divide(-pv, vv, out=np.zeros_like(pv), where=vv > 1e-9), 0.0, horizon)
     d = np.hypot(px + vx * t, py + vy * t)
     inv_scale = 1.0 / oc.position_scale_m
     nodes[..., ns["route_ahead"].start] = ahead_m * inv_scale * aircraft

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import RewardConfig
-from .geometry import not_self, pairwise
+from .geometry import clamp, not_self, pairwise
 
 TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
 
@@ -87,5 +87,5 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
         -weights.boundary * ev.out_of_bounds,
         weights.goal * ev.arrived,
     ]) * ev.counted
-    total = np.clip(rows.sum(axis=0), -weights.clip, weights.clip)
+    total = clamp(rows.sum(axis=0), -weights.clip, weights.clip)
     return total, dict(zip(TERMS, rows))

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import EnvConfig
-from .geometry import CHEADING, CX, CY
+from .geometry import CHEADING, CX, CY, clamp
 from .observation import feature_slices
 
 #: Per aircraft slot, in order, with widths (``C`` is the number of corridors).
@@ -91,7 +91,7 @@ def build_state(config: EnvConfig, layout: StateLayout, corridors: np.ndarray, p
     slot[:, sl["active"].start] = 1.0
     slot *= active[:, None]
     out = np.concatenate([slot.reshape(b, -1), metering_wait], axis=1)
-    np.clip(out, -oc.clip, oc.clip, out=out)
+    clamp(out, -oc.clip, oc.clip, out=out)
     return out.astype(np.float32)
 
 
@@ -182,5 +182,5 @@ def build_critic_block(config: EnvConfig, layout: CriticLayout, n_agents: int, p
     mask[:, :, :n] = flying[:, None, :]
     rows *= mask[..., None]
     out = np.concatenate([rows.reshape(m, -1), mask.reshape(m, -1)], axis=1) * active[:, None]
-    np.clip(out, -oc.clip, oc.clip, out=out)
+    clamp(out, -oc.clip, oc.clip, out=out)
     return out.astype(np.float32)
