@@ -241,28 +241,13 @@ def _write_csv(path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
-def _fmt(v, spec: str) -> str:
-    return "n/a" if v is None else format(v, spec)
-
-
 def format_table(rows: list[dict], label: str) -> str:
-    """Rows laid out like the paper's Table 1, plus M% and the minimum separation. Δd is given in both forms:
-    per episode (median, mean ± std over episodes, and the share of clean episodes) and pooled over every
-    violating pair-step (mean ± std, count)."""
-    head = (f"{'scenario':<12} {'N':>3} {'C%':>6} {'S%':>6} {'T s':>6} {'(free s)':>8} {'Δd ep. med':>10} "
-            f"{'Δd ep. m±sd':>12} {'clean%':>6} {'Δd pooled':>10} {'(count)':>8} {'I%':>6} {'M%':>6} "
-            f"{'min sep m':>9}")
-    lines = [f"policy: {label}", head]
-    for r in rows:
-        dd = f"{r['delta_d_mean_m']:.0f} ± {r['delta_d_std_m']:.0f}"
-        de = f"{r['delta_d_episode_mean_m']:.0f} ± {r['delta_d_episode_std_m']:.0f}"
-        lines.append(f"{r['scenario']:<12} {r['agents']:>3} {_fmt(r['conformance_pct'], '6.1f')} "
-                     f"{r['success_pct']:6.1f} {r['completion_s']:6.1f} {_fmt(r['free_flight_s'], '8.1f')} "
-                     f"{r['delta_d_episode_median_m']:10.0f} {de:>12} {r['clean_episodes_pct']:6.0f} "
-                     f"{dd:>10} {r['delta_d_count']:>8} {_fmt(r['intervention_pct'], '6.1f')} "
-                     f"{_fmt(r['metering_pct'], '6.1f')} {_fmt(r['min_separation_m'], '9.0f')} "
-                     f"{r['los_episodes_pct']:7.0f} {r['filter_active_pct']:7.1f}")
-    return "\n".join(lines)
+    """Rows laid out like the paper's Table 1 (:data:`~corridorsb3.analysis.tables.EVAL_TABLE`), under a line
+    naming the policy. Δd is given in both forms: per episode (median, mean ± std over episodes, and the share of
+    clean episodes) and pooled over every violating pair-step (mean ± std, count)."""
+    from .analysis.tables import EVAL_TABLE, text_table
+
+    return f"policy: {label}\n" + text_table(rows, EVAL_TABLE)
 
 
 def cmd_plot(args: argparse.Namespace) -> int:

@@ -46,30 +46,28 @@ def main() -> int:
               file=sys.stderr)
         return 2
     print(f"Aircraft preset: {presets.pop()}.\n")
-    print("| scenario | N | source | C % | S % | T s | Δd m (episode median) | Δd m pooled | I % | M % | min sep m |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    from corridorsb3.analysis.tables import PAPER_TABLE, columns, markdown_table
+
+    cols = columns(PAPER_TABLE)
+    # The paper's columns, by our column name: Table 1 gives C, S, T, Δd (mean ± std) and I.
+    paper_cells = {"C": "{C}", "S": "{S}", "T": "{T}", "dd_median": "{dd_mean} ± {dd_std}", "I": "{I}"}
+    bar_of = {"C": "C", "S": "S", "T": "T", "dd_median": "dd_mean", "I": "I"}   # -> corridorsb3.paper.BAR
+    body = []
     met = total = 0
     for p in paper:
         key = (p["scenario"], p["agents"])
-        print(f"| {key[0]} | {key[1]} | paper | {p['C']} | {p['S']} | {p['T']} | {p['dd_mean']} ± {p['dd_std']} "
-              f"| | {p['I']} | | |")
+        body.append([key[0], str(key[1]), "paper", *(paper_cells.get(n, "").format(**p) for n in PAPER_TABLE)])
         for label, table in (("corridorsb3", ours), ("scripted", base)):
             r = table.get(key)
             if r is None:
                 continue
             ok = cells_met(r, p)
-            cells = [_cell(r["conformance_pct"], ok["C"]), _cell(r["success_pct"], ok["S"]),
-                     _cell(r["completion_s"], ok["T"]),
-                     _cell(r["delta_d_episode_median_m"], ok["dd_mean"], "{:.0f}")
-                     + f" ({r['delta_d_episode_mean_m']:.0f} ± {r['delta_d_episode_std_m']:.0f})",
-                     f"{r['delta_d_mean_m']:.0f} ± {r['delta_d_std_m']:.0f}",
-                     _cell(r["intervention_pct"], ok["I"])]
+            body.append(["", "", label, *(col.render(r) + (" ✓" if n in bar_of and ok[bar_of[n]] else "")
+                                          for n, col in zip(PAPER_TABLE, cols))])
             if label == "corridorsb3":
                 met += sum(ok.values())
                 total += 5
-            mp = "n/a" if r["metering_pct"] is None else f"{r['metering_pct']:.0f}"
-            ms = "n/a" if r["min_separation_m"] is None else f"{r['min_separation_m']:.0f}"
-            print(f"| | | {label} | " + " | ".join(cells) + f" | {mp} | {ms} |")
+    print(markdown_table(body, ["scenario", "N", "source", *(c.header for c in cols)]))
     print(f"\ncorridorsb3 meets the paper's bar in {met} of {total} cells.")
     return 0
 

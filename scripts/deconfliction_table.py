@@ -55,16 +55,15 @@ def main() -> int:
         tmp.write_text(json.dumps({"episodes": args.episodes, "seed": args.seed, "aircraft": args.preset,
                                    "runs": runs}, indent=2) + "\n")
     print(f"aircraft preset: {args.preset}\n")
-    print("| model | N | layer | LoS pair-steps | LoS episodes % | min sep m | C % | S % | T s | I % | filter % "
-          "| eval s (3 sizes) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    from corridorsb3.analysis.tables import DECONFLICTION_TABLE, columns, markdown_table
+
+    cols = columns(DECONFLICTION_TABLE)
+    body = []
     for n in (3, 5, 10):
         for run in runs:
             r = next(x for x in run["rows"] if x["agents"] == n)
-            print(f"| {run['model']} | {n} | {run['deconfliction']} | {r['delta_d_count']:,} | "
-                  f"{r['los_episodes_pct']:.0f} | {r['min_separation_m']:.0f} | {r['conformance_pct']:.1f} | "
-                  f"{r['success_pct']:.1f} | {r['completion_s']:.1f} | {r['intervention_pct']:.1f} | "
-                  f"{r['filter_active_pct']:.1f} | {run['eval_s']:.1f} |")
+            body.append([run["model"], *(c.render(r) for c in cols), f"{run['eval_s']:.1f}"])
+    print(markdown_table(body, ["model", *(c.header for c in cols), "eval s (3 sizes)"]))
     return 0
 
 

@@ -6,7 +6,8 @@ SPEC.json maps each model name to ``{"zip": RUN_ZIP, "stages": [{"commit": SHA, 
 "selected_by": "..."}``: the stages are the commands, in order, that made the zip (a curriculum resumes the
 previous stage), each with the commit it ran from. Each shipped zip gets those stages, the seed, the timesteps,
 the training wall time of all its stages read from its own corridorsb3.json, the commit of its last stage and
-its sha256. Models the spec does not name keep their entries.
+its sha256, and the aircraft preset it flies. A name with a folder (``authors-code/single``) ships in that folder
+of models/. Models the spec does not name keep their entries.
 """
 
 from __future__ import annotations
@@ -37,14 +38,15 @@ def main() -> int:
         if not stages or not all({"commit", "command"} <= set(s) for s in stages):
             raise SystemExit(f"{name}: every stage needs a commit and a command")
         meta = read_meta(src)
-        dst = ROOT / "models" / f"{name}.zip"
+        dst = ROOT / "models" / f"{name}.zip"   # a name like authors-code/single goes in a subfolder
+        dst.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(dst, suffix=".zip") as tmp:
             shutil.copyfile(src, tmp)
         manifest[name] = {
             "path": f"models/{name}.zip", "scenario": meta["scenario"], "stages": stages,
             "commands": [s["command"] for s in stages], "commit": stages[-1]["commit"],
             "seed": meta["seed"], "timesteps": meta["timesteps"], "wall_time_s": meta["wall_time_s"],
-            "n_agents": meta["n_agents"], "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
+            "n_agents": meta["n_agents"], "aircraft": meta.get("aircraft_preset", "paper"), "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
             "selected_by": entry["selected_by"],
         }
     with atomic_path(manifest_path, suffix=".json") as tmp:

@@ -115,17 +115,15 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
 
 
 class SB3Policy:
-    """Deterministic actions of a stable-baselines3 policy, as a :data:`Policy` (no gradient, clipped)."""
+    """Deterministic actions of a stable-baselines3 policy, as a :data:`Policy`, through its public
+    ``predict`` (which clips them to the action space). A centralised-critic policy takes the local
+    observations too (:class:`~corridorsb3.learn.features.CentralCriticPolicy`)."""
 
     def __init__(self, policy) -> None:
         self.policy = policy
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        import torch as th
-
-        with th.no_grad():
-            act = self.policy._predict(th.as_tensor(obs, dtype=th.float32), deterministic=True)
-        return np.clip(act.cpu().numpy(), -1.0, 1.0)
+        return self.policy.predict(np.asarray(obs, dtype=np.float32), deterministic=True)[0]
 
 
 def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], episodes: int, seed: int = 0,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import gymnasium
+import numpy as np
 import torch as th
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
@@ -146,3 +147,19 @@ class CentralCriticPolicy(ActorCriticPolicy):
         self.vf_features_extractor = CentralCriticExtractor(self.observation_space,
                                                             **self.features_extractor_kwargs)
         super()._build(lr_schedule)
+
+    @property
+    def local_size(self) -> int:
+        """Width of the local observation (what the actor reads), before the critic block."""
+        return self.vf_features_extractor.layout.size
+
+    def obs_to_tensor(self, observation):
+        """SB3's conversion, which also takes local observations ``(local_size,)`` or ``(B, local_size)``, as an
+        env gives them at execution: the critic block, which the actor never reads, is then zeros. So
+        :meth:`predict` flies a shipped model from local observations."""
+        if isinstance(observation, np.ndarray) and observation.ndim in (1, 2) and \
+                observation.shape[-1] == self.local_size:
+            pad = np.zeros((*observation.shape[:-1], self.observation_space.shape[0] - self.local_size),
+                           dtype=observation.dtype)
+            observation = np.concatenate([observation, pad], axis=-1)
+        return super().obs_to_tensor(observation)

@@ -326,25 +326,24 @@ def aggregate(spec: Spec, records: dict[str, dict]) -> list[dict[str, Any]]:
     return out
 
 
-_TABLE = (("C %", "conformance_pct", 1), ("S %", "success_pct", 1), ("T s", "completion_s", 1),
-          ("Δd m (ep. median)", "delta_d_episode_median_m", 0), ("Δd m pooled", "delta_d_mean_m", 0),
-          ("I %", "intervention_pct", 1))
-
-
 def markdown_table(results: dict[str, Any]) -> str:
-    """The aggregate as a Table-1-style table: mean ± std across training seeds."""
-    lines = ["| configuration | aircraft | N | seeds | " + " | ".join(h for h, _, _ in _TABLE) + " |",
-             "| --- | --- | --- | --- | " + " | ".join("---" for _ in _TABLE) + " |"]
+    """The aggregate as a Table-1-style table: mean ± std across training seeds
+    (:data:`~corridorsb3.analysis.tables.SWEEP_TABLE`)."""
+    from ..analysis.tables import SWEEP_TABLE, columns, markdown_table as md
+
+    cols = columns(SWEEP_TABLE)
     varied = [k for k in results.get("grid", []) if k != "seed"]
+    body = []
     for entry in results["aggregate"]:
         label = ", ".join(f"{k}={entry['config'].get(k)}" for k in varied) or "(all)"
         for row in entry["rows"]:
             cells = []
-            for _, key, digits in _TABLE:
-                s = row.get(key)
+            for col in cols:
+                s = row.get(col.key)
+                digits = 0 if col.key.startswith("delta_d") else 1
                 cells.append("n/a" if not s else f"{s['mean']:.{digits}f} ± {s['std']:.{digits}f}")
-            lines.append(f"| {label} | {entry.get('aircraft', 'paper')} | {row['agents']} | {entry['n_seeds']} | "
-                         + " | ".join(cells) + " |")
+            body.append([label, entry.get("aircraft", "paper"), str(row["agents"]), str(entry["n_seeds"]), *cells])
+    lines = [md(body, ["configuration", "aircraft", "N", "seeds", *(c.header for c in cols)])]
     failed = [t for t in results["trials"] if t["status"] != "ok"]
     lines.append("")
     lines.append(f"{len(results['trials'])} trials recorded, {len(failed)} failed"

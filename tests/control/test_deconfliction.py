@@ -145,6 +145,7 @@ def test_training_vector_with_the_layer_and_its_penalty():
         make_vec_env("single", n_agents=3, n_envs=2, backend="supersuit", deconfliction="cbf")
 
 
+@pytest.mark.slow  # trains PPO or runs the CLI in fresh processes
 def test_training_with_the_layer_in_the_loop(tmp_path):
     from corridorsb3.learn.modelio import read_meta
     from corridorsb3.learn.train_config import load_hyperparams
@@ -164,6 +165,7 @@ def test_training_with_the_layer_in_the_loop(tmp_path):
         train("single", h, out=tmp_path / "n.zip", total_timesteps=400, progress=False, log=lambda m: None)
 
 
+@pytest.mark.slow  # trains PPO or runs the CLI in fresh processes
 def test_eval_and_plot_cli_with_the_layer(tmp_path):
     import json
     import subprocess

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
-from pettingzoo.test import parallel_api_test
+from pettingzoo.test import api_test, parallel_api_test
+from pettingzoo.utils.conversions import parallel_to_aec
 
 import corridorsb3
 from corridorsb3 import Goal, available, make_env
@@ -15,6 +16,11 @@ SCENARIOS = available()          # every installed scenario, from the registry
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_parallel_api(name):
     parallel_api_test(make_env(name, n_agents=3, seed=0), num_cycles=200)
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_aec_api_after_parallel_to_aec(name):
+    api_test(parallel_to_aec(make_env(name, n_agents=3, seed=0)), num_cycles=200)
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

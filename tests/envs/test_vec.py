@@ -109,6 +109,7 @@ def _ppo_rollouts(seed, backend):
     return cb.obs
 
 
+@pytest.mark.slow  # trains PPO or runs the CLI in fresh processes
 @pytest.mark.parametrize("backend", ["supersuit", "batched"])
 def test_ppo_seed_reproduces_the_first_ten_rollouts(backend):
     a, b, c = _ppo_rollouts(3, backend), _ppo_rollouts(3, backend), _ppo_rollouts(4, backend)

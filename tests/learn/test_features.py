@@ -101,6 +101,7 @@ def test_layout_mismatch_is_rejected():
         GraphAttentionExtractor(_space(8), max_nodes=6)
 
 
+@pytest.mark.slow  # trains PPO or runs the CLI in fresh processes
 def test_policy_trained_with_3_runs_with_10():
     from stable_baselines3 import PPO
 

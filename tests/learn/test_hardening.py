@@ -3,7 +3,6 @@
 import io
 import json
 import os
-import resource
 import struct
 import subprocess
 import sys
@@ -116,10 +115,20 @@ def test_weights_of_another_shape_name_the_tensor(tmp_path):
     assert "ego_net.0.weight has shape (32, 26)" in line and "needs (16, 26)" in line and "tensor(" not in line
 
 
-def test_probes_stay_under_the_memory_bound():
-    # Every CLI child of this module so far (bombs, huge layers, huge node counts) peaked under 1.5 GB.
-    peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    assert peak_kb < 1.5 * 1024 * 1024, peak_kb
+@pytest.mark.parametrize("change", [{"policy_kwargs__net_arch": {"pi": [4096] * 8, "vf": [4096] * 8}},
+                                    {"obs_layout__max_nodes": 50_000_000}])
+def test_a_hostile_description_is_refused_under_the_memory_bound(tmp_path, change):
+    # 268M parameters (1 GB of float32 weights, more with their gradients' buffers) or 50M graph nodes: refused
+    # from the description alone, so the CLI child that reads it peaks far below what building it would take.
+    zipped = _with_meta(tmp_path, "m.zip", **change)
+    with open(tmp_path / "err", "w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "corridorsb3.cli", "eval", "--model", str(zipped),
+                                 "--episodes", "1", "--no-progress"], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                                stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    assert proc.returncode == 2, (tmp_path / "err").read_text()
+    assert usage.ru_maxrss < 1024 * 1024, usage.ru_maxrss   # kB: under 1 GB
 
 
 # --- 2. malformed zips and entries ----------------------------------------------------------------------------

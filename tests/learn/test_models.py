@@ -1,4 +1,5 @@
-"""The shipped models: present, matching their manifest, loadable without unpickling, and flying."""
+"""The shipped models: present, matching their manifest, loadable without unpickling, and flying through SB3's
+public ``predict`` from the env's own observations."""
 
 import hashlib
 import json
@@ -6,18 +7,25 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch as th
 
+from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
 from corridorsb3.analysis.metrics import compute_metrics
-from corridorsb3.learn.modelio import load_policy
+from corridorsb3.learn.modelio import aircraft_preset_of, load_policy, model_env_kwargs
 
 ROOT = Path(__file__).resolve().parents[2]
 MANIFEST = json.loads((ROOT / "models" / "MANIFEST.json").read_text())
 
 
-@pytest.mark.parametrize("name", ["single", "consecutive", "split"])
-def test_shipped_model(name):
-    entry = MANIFEST[name]
+def test_the_manifest_lists_every_shipped_zip():
+    shipped = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "models").rglob("*.zip"))
+    assert shipped == sorted(e["path"] for e in MANIFEST.values())
+
+
+@pytest.mark.parametrize("key", sorted(MANIFEST))
+def test_shipped_model(key):
+    entry = MANIFEST[key]
     path = ROOT / entry["path"]
     assert hashlib.sha256(path.read_bytes()).hexdigest() == entry["sha256"]
     assert entry["commands"] and entry["commit"] and entry["timesteps"] > 0
@@ -25,9 +33,34 @@ def test_shipped_model(name):
     assert [s["command"] for s in entry["stages"]] == entry["commands"] and entry["stages"][-1]["commit"] == \
         entry["commit"]
     policy, meta = load_policy(path)
-    assert meta["scenario"] == name and meta["n_agents"] == entry["n_agents"]
+    assert meta["scenario"] == entry["scenario"] and meta["n_agents"] == entry["n_agents"]
     assert meta["wall_time_s"] == entry["wall_time_s"] and meta["timesteps"] == entry["timesteps"]
-    tr = run_episodes(SB3Policy(policy), name, 3, episodes=4, seed=123, env_kwargs=meta.get("env") or {})
+    kwargs = model_env_kwargs(meta)
+    assert aircraft_preset_of(kwargs) == entry.get("aircraft", "paper")
+    tr = run_episodes(SB3Policy(policy), entry["scenario"], 3, episodes=4, seed=123, env_kwargs=kwargs)
     m = compute_metrics(tr)
     # A trained model flies the route: a random or broken one arrives almost never.
     assert m.success_pct >= 50.0 and np.isfinite(m.conformance_pct)
+
+
+@pytest.mark.parametrize("key", sorted(MANIFEST))
+def test_shipped_model_flies_through_public_predict(key):
+    entry = MANIFEST[key]
+    policy, meta = load_policy(ROOT / entry["path"])
+    env = make_env(entry["scenario"], n_agents=6, seed=5, **model_env_kwargs(meta))
+    obs, _ = env.reset(seed=5)
+    full = policy.observation_space.shape[0]
+    for _ in range(30):
+        local = np.stack([obs[a] for a in env.agents])
+        actions, _ = policy.predict(local, deterministic=True)       # what a user writes
+        assert actions.shape == (len(env.agents), 2) and np.all(np.abs(actions) <= 1.0)
+        # The same actions as the network's own forward pass on the full-width input (block zeroed).
+        padded = np.concatenate([local, np.zeros((local.shape[0], full - local.shape[1]), np.float32)], axis=1)
+        with th.no_grad():
+            raw = policy._predict(th.as_tensor(padded), deterministic=True).numpy()
+        assert np.array_equal(actions, np.clip(raw, -1.0, 1.0))
+        single, _ = policy.predict(local[0], deterministic=True)      # one observation, unbatched
+        assert np.allclose(single, actions[0], atol=1e-6)
+        obs, *_ = env.step({a: actions[k] for k, a in enumerate(env.agents)})
+        if not env.agents:
+            break

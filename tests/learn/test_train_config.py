@@ -53,6 +53,10 @@ def test_a_stage_changes_only_the_staged_keys():
     assert set(STAGED_KEYS) < set(HYPERPARAM_KEYS)
 
 
-def test_the_mapping_form_is_the_typed_one():
-    assert load_hyperparams("single") == load_config("single").to_dict()
-    assert load_config("single").total_timesteps == 1_500_000   # the scenario's own change
+def test_layers_defaults_then_the_scenario_hook_then_the_users_file(tmp_path):
+    user = tmp_path / "mine.yaml"
+    user.write_text("n_steps: 64\nenv: {aircraft: authors-code}\n")
+    cfg = load_hyperparams("single", user)
+    expected = {**_defaults(), "total_timesteps": 1_500_000, "n_steps": 64, "env": {"aircraft": "authors-code"}}
+    assert cfg == expected                                 # the scenario's hook (1.5M), then the file, nothing else
+    assert load_hyperparams("split")["total_timesteps"] == _defaults()["total_timesteps"]   # no hook there

@@ -1,5 +1,6 @@
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -84,7 +85,15 @@ def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, 
     deadline = time.time() + 60
     buf = ""
     while time.time() < deadline and "step/s" not in buf:
-        buf += os.read(proc.stderr.fileno(), 4096).decode(errors="replace")
+        # select bounds each read: a child that hangs silently fails the test instead of blocking it.
+        ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.time()))
+        chunk = os.read(proc.stderr.fileno(), 4096) if ready else b""
+        if not chunk:
+            break
+        buf += chunk.decode(errors="replace")
+    if "step/s" not in buf:
+        proc.kill()
+        pytest.fail(f"the training never reported progress within 60 s: {buf[-2000:]}")
     time.sleep(2.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)

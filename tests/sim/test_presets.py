@@ -52,6 +52,7 @@ def test_unknown_preset_is_one_line_with_the_known_names(value, path):
     assert "\n" not in msg and path in msg and "known: paper, authors-code" in msg
 
 
+@pytest.mark.slow  # CLI in fresh processes
 def test_unknown_preset_on_the_cli_exits_2(tmp_path):
     r = run_cli("eval", "--policy", "scripted", "--aircraft", "fast", cwd=tmp_path)
     one_line_exit_2(r, "--aircraft", "authors-code")

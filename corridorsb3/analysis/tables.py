@@ -1,0 +1,105 @@
+"""One column spec for every results table: ``corridorsb3 eval``'s text table, the sweep's Markdown summary, the
+comparison with the paper (``scripts/compare_paper.py``) and the deconfliction table
+(``scripts/deconfliction_table.py``). A row is an ``eval --json`` row (``Metrics.to_dict()`` plus ``scenario``,
+``agents`` and ``deconfliction``); each table is a tuple of column names from :data:`COLUMNS`, rendered by
+:func:`text_table` or :func:`markdown_table`, so that a header and its rows always have the same columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+Row = Mapping[str, Any]
+
+
+def _num(key: str, digits: int) -> Callable[[Row], str]:
+    def render(row: Row) -> str:
+        v = row.get(key)
+        return "n/a" if v is None else f"{v:.{digits}f}"
+    return render
+
+
+def _pm(mean: str, std: str, digits: int = 0) -> Callable[[Row], str]:
+    def render(row: Row) -> str:
+        m, s = row.get(mean), row.get(std)
+        return "n/a" if m is None or s is None else f"{m:.{digits}f} ± {s:.{digits}f}"
+    return render
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column: its header, how a row renders in it, its text width, and the row key it reads (``None``
+    for a composite cell), which the paper's bar and the sweep's aggregate use.
+
+    :param header: the column's title, with its unit.
+    :param render: row -> cell text.
+    :param width: minimum width in the text table (right-aligned; the first columns are left-aligned).
+    :param key: the metric behind the cell, if it is one number.
+    """
+
+    header: str
+    render: Callable[[Row], str]
+    width: int = 6
+    key: str | None = None
+
+
+def _col(header: str, key: str, digits: int, width: int = 6) -> Column:
+    return Column(header, _num(key, digits), width, key)
+
+
+#: Every column any table shows, by name.
+COLUMNS: dict[str, Column] = {
+    "scenario": Column("scenario", lambda r: str(r["scenario"]), 12),
+    "N": Column("N", lambda r: str(r["agents"]), 3, "agents"),
+    "layer": Column("layer", lambda r: str(r.get("deconfliction", "none")), 5),
+    "C": _col("C%", "conformance_pct", 1),
+    "S": _col("S%", "success_pct", 1),
+    "T": _col("T s", "completion_s", 1),
+    "free": _col("(free s)", "free_flight_s", 1, 8),
+    "dd_median": _col("Δd ep. med m", "delta_d_episode_median_m", 0, 12),
+    "dd_episode": Column("Δd ep. m±sd", _pm("delta_d_episode_mean_m", "delta_d_episode_std_m"), 12),
+    "clean": _col("clean%", "clean_episodes_pct", 0),
+    "dd_pooled": Column("Δd pooled m", _pm("delta_d_mean_m", "delta_d_std_m"), 11),
+    "dd_count": _col("(count)", "delta_d_count", 0, 8),
+    "I": _col("I%", "intervention_pct", 1),
+    "M": _col("M%", "metering_pct", 1),
+    "min_sep": _col("min sep m", "min_separation_m", 0, 9),
+    "los_episodes": _col("LoS ep%", "los_episodes_pct", 0, 7),
+    "filter": _col("filter%", "filter_active_pct", 1, 7),
+}
+
+#: ``corridorsb3 eval``: Table 1's columns, then the extra ones.
+EVAL_TABLE = ("scenario", "N", "C", "S", "T", "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
+              "I", "M", "min_sep", "los_episodes", "filter")
+#: Beside the paper's Table 1 (``scripts/compare_paper.py``).
+PAPER_TABLE = ("C", "S", "T", "dd_median", "dd_episode", "dd_pooled", "I", "M", "min_sep")
+#: The sweep's summary: mean ± std over training seeds of each number.
+SWEEP_TABLE = ("C", "S", "T", "dd_median", "I", "M")
+#: ``scripts/deconfliction_table.py``.
+DECONFLICTION_TABLE = ("N", "layer", "dd_count", "los_episodes", "min_sep", "C", "S", "T", "I", "filter")
+
+
+def columns(names: Sequence[str]) -> list[Column]:
+    """The :class:`Column` of each name; an unknown name is a ``KeyError`` naming it."""
+    return [COLUMNS[n] for n in names]
+
+
+def text_table(rows: Sequence[Row], names: Sequence[str], left: int = 1) -> str:
+    """A fixed-width table: a header line, then one line per row; the first ``left`` columns left-aligned."""
+    cols = columns(names)
+
+    def line(cells: Sequence[str]) -> str:
+        return " ".join(f"{c:<{col.width}}" if k < left else f"{c:>{col.width}}"
+                        for k, (c, col) in enumerate(zip(cells, cols)))
+
+    return "\n".join([line([c.header for c in cols])] + [line([c.render(r) for c in cols]) for r in rows])
+
+
+def markdown_table(rows: Sequence[Sequence[str]], headers: Sequence[str]) -> str:
+    """A Markdown table of already rendered cells; every row must have one cell per header."""
+    for r in rows:
+        if len(r) != len(headers):
+            raise ValueError(f"a row of {len(r)} cells under {len(headers)} headers")
+    out = ["| " + " | ".join(headers) + " |", "| " + " | ".join("---" for _ in headers) + " |"]
+    return "\n".join(out + ["| " + " | ".join(r) + " |" for r in rows])
