@@ -33,6 +33,8 @@ _LAZY = {
     "CentralCriticPolicy": "learn.features",
     "TrainConfig": "learn.train_config",
     "load_config": "learn.train_config",
+    "load_policy": "learn.modelio",
+    "model_env_kwargs": "learn.modelio",
 }
 
 __all__ = [

@@ -5,6 +5,8 @@
 #   authors-code: models/authors-code/NAME.zip -> models/results/authors-code/NAME_seedS.json
 # Each file is written atomically by `corridorsb3 eval --json`.
 #   bash scripts/results.sh [paper|authors-code ...]
+# Environment: SCENARIOS (default "single consecutive split") evaluates only those; the comparison is printed
+# once all three of a seed are there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -13,7 +15,7 @@ mkdir -p runs
 for preset in "${presets[@]}"; do
   if [[ "$preset" == paper ]]; then sub=""; else sub="$preset/"; fi
   mkdir -p "models/results/$sub"
-  for name in single consecutive split; do
+  for name in ${SCENARIOS:-single consecutive split}; do
     for seed in 0 1 2; do
       .venv/bin/corridorsb3 eval --model "models/$sub$name.zip" --agents 3 5 10 --episodes 100 --seed "$seed" \
         --no-progress --json "models/results/$sub${name}_seed${seed}.json" > /dev/null
@@ -23,6 +25,7 @@ for preset in "${presets[@]}"; do
     done
   done
   for seed in 0 1 2; do
+    ls "models/results/$sub"{single,consecutive,split}_seed${seed}.json > /dev/null 2>&1 || continue
     .venv/bin/python scripts/compare_paper.py "models/results/$sub"{single,consecutive,split}_seed${seed}.json \
       --baseline "models/results/${sub}scripted_"{single,consecutive,split}_seed${seed}.json \
       > "runs/compare_${preset}_seed${seed}.md"

@@ -105,6 +105,34 @@ def run_cli(*args, cwd, timeout: float = 300, env=None) -> subprocess.CompletedP
                           text=True, timeout=timeout, env=env)
 
 
+def run_cli_here(*args, cwd) -> subprocess.CompletedProcess:
+    """``corridorsb3 ARGS`` in this process (``corridorsb3.cli.main``), with the working directory, output and exit
+    status of a fresh process but without its start-up (torch, SB3): for the many probes that test only what the
+    CLI says. An exception that escapes ``main`` is a traceback on stderr and status 1, as in a fresh process."""
+    import contextlib
+    import io
+    import os
+    import traceback
+
+    from corridorsb3.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(list(args))
+            except SystemExit as exc:   # argparse's usage errors
+                code = exc.code if isinstance(exc.code, int) else 1
+            except Exception:  # noqa: BLE001 -- reported as a fresh process would
+                traceback.print_exc()
+                code = 1
+    finally:
+        os.chdir(old)
+    return subprocess.CompletedProcess(["corridorsb3", *args], code, out.getvalue(), err.getvalue())
+
+
 def one_line_exit_2(r: subprocess.CompletedProcess, *words: str) -> str:
     """Assert the CLI's contract for bad input: exit status 2, one line on stderr, no traceback, no advice to
     load unsafely; and that the line names each of ``words``. Returns the line."""

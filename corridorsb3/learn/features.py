@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from ..sim.observation import GOAL, ObservationLayout
+from ..sim.observation import GOAL, OBS_LAYOUT_VERSION, ObservationLayout
 from ..sim.state import CRITIC_DIM, CriticLayout
 
 
@@ -64,11 +64,12 @@ class GraphAttentionExtractor(BaseFeaturesExtractor):
     :param embed_dim: width of every embedding.
     :param n_heads: attention heads; must divide ``embed_dim``.
     :param critic_slots: slots of the critic block after the local observation (0: none).
+    :param layout_version: the observation layout version the policy reads (a model zip of an older one).
     """
 
     def __init__(self, observation_space: gymnasium.spaces.Box, max_nodes: int = 8, embed_dim: int = 32,
-                 n_heads: int = 2, critic_slots: int = 0) -> None:
-        layout = ObservationLayout(max_nodes=max_nodes)
+                 n_heads: int = 2, critic_slots: int = 0, layout_version: int = OBS_LAYOUT_VERSION) -> None:
+        layout = ObservationLayout(max_nodes=max_nodes, version=layout_version)
         size = layout.size + (CriticLayout(critic_slots).size if critic_slots else 0)
         if observation_space.shape != (size,):
             raise ValueError(f"observation of shape {observation_space.shape} does not match the layout with "
@@ -106,10 +107,10 @@ class CentralCriticExtractor(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: gymnasium.spaces.Box, max_nodes: int = 8, embed_dim: int = 32,
-                 n_heads: int = 2, critic_slots: int = 0) -> None:
+                 n_heads: int = 2, critic_slots: int = 0, layout_version: int = OBS_LAYOUT_VERSION) -> None:
         if critic_slots < 1:
             raise ValueError("a centralised critic needs critic_slots >= 1")
-        layout = ObservationLayout(max_nodes=max_nodes)
+        layout = ObservationLayout(max_nodes=max_nodes, version=layout_version)
         self.critic_layout = CriticLayout(critic_slots)
         if observation_space.shape != (layout.size + self.critic_layout.size,):
             raise ValueError(f"observation of shape {observation_space.shape} does not match max_nodes={max_nodes} "
@@ -162,4 +163,25 @@ class CentralCriticPolicy(ActorCriticPolicy):
             pad = np.zeros((*observation.shape[:-1], self.observation_space.shape[0] - self.local_size),
                            dtype=observation.dtype)
             observation = np.concatenate([observation, pad], axis=-1)
+        return super().obs_to_tensor(observation)
+
+
+class OlderLayoutPolicy(ActorCriticPolicy):
+    """An SB3 actor-critic trained on an older observation layout (a model zip that names it), flown on the
+    observations this package builds now: :meth:`obs_to_tensor` takes an observation of today's layout and keeps
+    the older layout's columns (:meth:`~corridorsb3.sim.observation.ObservationLayout.columns_in`), so
+    :meth:`predict` and the evaluation fly it unchanged; an observation of the older width passes as it is.
+
+    :param built_columns: the older layout's columns in today's observation.
+    """
+
+    def __init__(self, *args, built_columns: np.ndarray, **kwargs) -> None:
+        self.built_columns = np.asarray(built_columns, dtype=int)
+        super().__init__(*args, **kwargs)
+
+    def obs_to_tensor(self, observation):
+        if isinstance(observation, np.ndarray) and observation.ndim in (1, 2) and \
+                observation.shape[-1] != self.observation_space.shape[0] and \
+                observation.shape[-1] > int(self.built_columns.max()):
+            observation = observation[..., self.built_columns]
         return super().obs_to_tensor(observation)

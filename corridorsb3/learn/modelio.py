@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import lzma
 import os
 import zipfile
@@ -19,7 +20,7 @@ from typing import Any, Callable
 
 from ..sim.config import MAX_NODES
 from ..fileio import atomic_path
-from ..sim.observation import OBS_LAYOUT_VERSION, ObservationLayout
+from ..sim.observation import LAYOUT_NODE_FEATURES, OBS_LAYOUT_VERSION, ObservationLayout
 
 META_ENTRY = "corridorsb3.json"
 META_FORMAT = 1
@@ -99,14 +100,33 @@ def critic_slots(meta: dict[str, Any]) -> int:
     return _int_in(meta.get("critic_slots"), 1, 100, "critic_slots of a central critic")
 
 
+def layout_of(meta: dict[str, Any]) -> ObservationLayout:
+    """The observation layout the policy described by ``meta`` reads."""
+    lay = meta["obs_layout"]
+    return ObservationLayout(max_nodes=int(lay["max_nodes"]), version=int(lay.get("version", OBS_LAYOUT_VERSION)))
+
+
+def older_layout(meta: dict[str, Any]) -> bool:
+    """Whether the policy reads an older observation layout than the one this package builds (it flies through
+    :class:`~corridorsb3.learn.features.OlderLayoutPolicy`; it cannot be trained further)."""
+    return layout_of(meta).version != OBS_LAYOUT_VERSION
+
+
 def policy_class(meta: dict[str, Any]):
     """The SB3 policy class of the policy ``meta`` describes."""
     from stable_baselines3.common.policies import ActorCriticPolicy
 
     if critic_slots(meta):
+        if older_layout(meta):
+            raise ModelFileError("a centralised critic on an older observation layout is not a model this "
+                                 "corridorsb3 ever trained")
         from .features import CentralCriticPolicy
 
         return CentralCriticPolicy
+    if older_layout(meta):
+        from .features import OlderLayoutPolicy
+
+        return OlderLayoutPolicy
     return ActorCriticPolicy
 
 
@@ -126,13 +146,14 @@ def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
             slots = critic_slots(meta)
         except ValueError as exc:
             raise ModelFileError(str(exc)) from None
-        return {**common,
-            "features_extractor_class": GraphAttentionExtractor,
-            "features_extractor_kwargs": {"max_nodes": int(meta["obs_layout"]["max_nodes"]),
-                                          "embed_dim": int(pk.get("embed_dim", 32)),
-                                          "n_heads": int(pk.get("n_heads", 2)), "critic_slots": slots},
-            "net_arch": net_arch,
-        }
+        extractor = {"max_nodes": int(meta["obs_layout"]["max_nodes"]), "embed_dim": int(pk.get("embed_dim", 32)),
+                     "n_heads": int(pk.get("n_heads", 2)), "critic_slots": slots}
+        if older_layout(meta):
+            extractor["layout_version"] = layout_of(meta).version
+        common.update(features_extractor_class=GraphAttentionExtractor, features_extractor_kwargs=extractor)
+    if older_layout(meta):
+        layout = layout_of(meta)
+        common["built_columns"] = layout.columns_in(ObservationLayout(max_nodes=layout.max_nodes))
     return {**common, "net_arch": net_arch}
 
 
@@ -194,12 +215,13 @@ def check_meta(meta: Any, path: Path) -> dict[str, Any]:
         if not isinstance(meta[key], kind):
             raise ModelFileError(f"{path}: {META_ENTRY} field {key} must be a {kind.__name__}")
     lay = meta["obs_layout"]
-    if lay.get("version") != OBS_LAYOUT_VERSION:
-        raise ModelFileError(f"{path} was trained on observation layout version {lay.get('version')}, "
-                             f"this corridorsb3 uses version {OBS_LAYOUT_VERSION}")
+    version = lay.get("version")
+    if isinstance(version, bool) or version not in LAYOUT_NODE_FEATURES:
+        raise ModelFileError(f"{path} was trained on observation layout version {version}, this corridorsb3 builds "
+                             f"versions {', '.join(map(str, LAYOUT_NODE_FEATURES))} (it uses {OBS_LAYOUT_VERSION})")
     k = lay.get("max_nodes")
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_NODES or \
-            lay.get("size") != ObservationLayout(max_nodes=k).size:
+            lay.get("size") != ObservationLayout(max_nodes=k, version=version).size:
         raise ModelFileError(f"{path}: observation layout {lay} does not match this corridorsb3 "
                              f"(max_nodes must be 1..{MAX_NODES})")
     clip = meta.get("obs_clip", 10.0)
@@ -338,6 +360,17 @@ def described_shapes(meta: dict[str, Any]) -> dict[str, Any]:
     return shapes
 
 
+#: The attention's tensors moved into their own module (``EgoAttention``) with layout version 2; a zip of layout 1
+#: names them directly under its features extractor. The computation is the same.
+_LAYOUT1_ATTENTION = re.compile(r"^(\w*features_extractor)\.(query|key_value|null_kv|out)(\.|$)")
+
+
+def _renamed_for_today(meta: dict[str, Any], state: dict[str, Any]) -> dict[str, Any]:
+    if layout_of(meta).version != 1:
+        return state
+    return {_LAYOUT1_ATTENTION.sub(r"\1.attention.\2\3", k): v for k, v in state.items()}
+
+
 def load_policy(path: str | os.PathLike):
     """The policy of a model zip, built from this package's classes; returns ``(policy, meta)``.
 
@@ -346,7 +379,7 @@ def load_policy(path: str | os.PathLike):
     """
     path = Path(path)
     meta = read_meta(path)
-    state = read_weights(path, "policy.pth")
+    state = _renamed_for_today(meta, read_weights(path, "policy.pth"))
     check_weights_fit(path, state, described_shapes(meta))
     obs_space, act_space = _policy_spaces(meta)
     policy = policy_class(meta)(obs_space, act_space, lr_schedule=lambda _: 0.0, **policy_kwargs(meta))

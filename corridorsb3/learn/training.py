@@ -21,7 +21,8 @@ from .. import __version__
 from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RunClock, StopFlag, StopOnSignal,
                         TimedCheckpoint, WallTimeLimit, sibling)
 from ..sim.config import resolved_env
-from .modelio import ModelFileError, policy_class, policy_kwargs, read_meta
+from ..sim.observation import OBS_LAYOUT_VERSION
+from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
 from .train_config import TrainConfig, _integer, _number, schedule
 
 
@@ -98,6 +99,10 @@ def plan_run(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | o
         if resume_meta["scenario"] != scenario:
             raise ModelFileError(f"--resume model {resume} was trained on scenario {resume_meta['scenario']!r}, "
                                  f"not {scenario!r}")
+        if older_layout(resume_meta):
+            raise ModelFileError(f"--resume model {resume} reads observation layout version "
+                                 f"{resume_meta['obs_layout']['version']}; it still flies (eval, plot), but training "
+                                 f"continues only on the layout this corridorsb3 builds ({OBS_LAYOUT_VERSION})")
         # The resumed run's settings, except what may change between stages of a curriculum.
         cfg = TrainConfig.from_dict(resume_meta["hyperparams"]).staged(given)
         try:

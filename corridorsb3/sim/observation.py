@@ -70,6 +70,14 @@ assert NODE_SLICES["rel_vel"].start == _PAIRS_X.start + 2 and NODE_SLICES["rel_g
 EGO_DIM = sum(w for _, w in EGO_FEATURES)
 NODE_DIM = sum(w for _, w in NODE_FEATURES)
 
+_SEQUENCING = ("route_ahead", "closing_speed", "t_cpa", "d_cpa")
+#: The node features of every layout version this package builds, so that a model zip of an older version keeps
+#: loading and flying: version 1 is version 2 without the sequencing features (the ego part is the same).
+LAYOUT_NODE_FEATURES: dict[int, tuple[tuple[str, int], ...]] = {
+    1: tuple(f for f in NODE_FEATURES if f[0] not in _SEQUENCING),
+    2: NODE_FEATURES,
+}
+
 
 @dataclass(frozen=True)
 class ObservationLayout:
@@ -82,13 +90,18 @@ class ObservationLayout:
     max_nodes: int
     version: int = OBS_LAYOUT_VERSION
 
+    def __post_init__(self) -> None:
+        if self.version not in LAYOUT_NODE_FEATURES:
+            raise ValueError(f"observation layout version {self.version!r} is not one this corridorsb3 builds "
+                             f"({', '.join(map(str, LAYOUT_NODE_FEATURES))})")
+
     @property
     def ego_dim(self) -> int:
         return EGO_DIM
 
     @property
     def node_dim(self) -> int:
-        return NODE_DIM
+        return sum(w for _, w in LAYOUT_NODE_FEATURES[self.version])
 
     @property
     def ego(self) -> slice:
@@ -114,7 +127,25 @@ class ObservationLayout:
     @property
     def node_slices(self) -> dict[str, slice]:
         """Named slices into one node's ``node_dim`` features."""
-        return NODE_SLICES
+        return NODE_SLICES if self.version == OBS_LAYOUT_VERSION else feature_slices(LAYOUT_NODE_FEATURES[self.version])
+
+    def columns_in(self, built: "ObservationLayout") -> np.ndarray:
+        """Indices, into an observation of layout ``built`` (what the env builds), of this layout's columns in
+        order: how the package builds an older layout for a model trained on it. Both need the same
+        ``max_nodes``, and ``built`` every feature of this one.
+
+        :raises ValueError: naming what does not match.
+        """
+        if built.max_nodes != self.max_nodes:
+            raise ValueError(f"a layout of max_nodes {self.max_nodes} cannot be built from one of {built.max_nodes}")
+        have = built.node_slices
+        missing = [name for name, _ in LAYOUT_NODE_FEATURES[self.version] if name not in have]
+        if missing:
+            raise ValueError(f"observation layout {built.version} lacks {', '.join(missing)} of layout {self.version}")
+        node = np.concatenate([np.arange(have[name].start, have[name].stop)
+                               for name, _ in LAYOUT_NODE_FEATURES[self.version]])
+        nodes = built.nodes.start + (np.arange(self.max_nodes)[:, None] * built.node_dim + node).reshape(-1)
+        return np.concatenate([np.arange(built.ego_dim), nodes, np.arange(built.mask.start, built.mask.stop)])
 
     def split(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(..., size)`` -> ego ``(..., ego_dim)``, nodes ``(..., K, node_dim)``, mask ``(..., K)``."""

@@ -16,7 +16,7 @@ from corridorsb3.sim.observation import OBS_LAYOUT_VERSION
 from corridorsb3.analysis.trajectories import Trajectories
 from corridorsb3.learn.train_config import load_hyperparams
 from corridorsb3.learn.training import train
-from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
+from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _fresh_cli, run_cli_here as _cli
 
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 
@@ -62,7 +62,7 @@ def test_eval_cli_table_json_csv_trajectories(model_zip, tmp_path):
 
 def test_eval_is_reproducible(model_zip, tmp_path):
     def rows(seed):
-        r = _cli("eval", "--model", str(model_zip), "--agents", "3", "--episodes", "4", "--seed", str(seed),
+        r = _fresh_cli("eval", "--model", str(model_zip), "--agents", "3", "--episodes", "4", "--seed", str(seed),
                  "--json", f"{seed}.json", "--no-progress", cwd=tmp_path)
         assert r.returncode == 0, r.stderr
         return json.loads((tmp_path / f"{seed}.json").read_text())["rows"]
@@ -100,7 +100,7 @@ def test_planted_payload_does_not_run(model_zip, tmp_path):
     _plant(model_zip, tmp_path / "evil.zip", marker)
     for cmd in (["eval", "--model", "evil.zip", "--agents", "2", "--episodes", "1", "--no-progress"],
                 ["plot", "--model", "evil.zip", "--agents", "2", "--out", "e.png"]):
-        r = _cli(*cmd, cwd=tmp_path)
+        r = _fresh_cli(*cmd, cwd=tmp_path)
         assert r.returncode == 0, r.stderr
         assert not marker.exists()
     # The payload is live: stable-baselines3's own loader runs it.

@@ -16,7 +16,7 @@ import torch as th
 import yaml
 
 from corridorsb3 import make_env
-from conftest import one_line_exit_2 as _refused, run_cli as _cli
+from conftest import one_line_exit_2 as _refused, run_cli_here as _cli
 
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 

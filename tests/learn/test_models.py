@@ -54,10 +54,15 @@ def test_shipped_model_flies_through_public_predict(key):
         local = np.stack([obs[a] for a in env.agents])
         actions, _ = policy.predict(local, deterministic=True)       # what a user writes
         assert actions.shape == (len(env.agents), 2) and np.all(np.abs(actions) <= 1.0)
-        # The same actions as the network's own forward pass on the full-width input (block zeroed).
-        padded = np.concatenate([local, np.zeros((local.shape[0], full - local.shape[1]), np.float32)], axis=1)
+        # The same actions as the network's own forward pass on the input of its own layout: the older layout's
+        # columns (OlderLayoutPolicy), or today's with a zero critic block (CentralCriticPolicy).
+        if hasattr(policy, "built_columns"):
+            model_input = local[:, policy.built_columns]
+        else:
+            model_input = np.concatenate([local, np.zeros((local.shape[0], full - local.shape[1]), np.float32)],
+                                         axis=1)
         with th.no_grad():
-            raw = policy._predict(th.as_tensor(padded), deterministic=True).numpy()
+            raw = policy._predict(th.as_tensor(model_input), deterministic=True).numpy()
         assert np.array_equal(actions, np.clip(raw, -1.0, 1.0))
         single, _ = policy.predict(local[0], deterministic=True)      # one observation, unbatched
         assert np.allclose(single, actions[0], atol=1e-6)

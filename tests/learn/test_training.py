@@ -14,7 +14,7 @@ from corridorsb3.learn.modelio import load_policy, read_meta
 from corridorsb3.sim.observation import OBS_LAYOUT_VERSION
 from corridorsb3.learn.train_config import load_hyperparams, schedule
 from corridorsb3.learn.training import train
-from conftest import one_line_exit_2 as _one_line_exit_2, run_cli as _cli
+from conftest import one_line_exit_2 as _one_line_exit_2, run_cli_here as _cli
 
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 

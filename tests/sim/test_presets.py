@@ -10,7 +10,7 @@ from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
 from corridorsb3.learn.modelio import load_policy, model_env_kwargs, read_meta
 from corridorsb3.learn.train_config import load_hyperparams
 from corridorsb3.learn.training import train
-from conftest import one_line_exit_2, run_cli
+from conftest import one_line_exit_2, run_cli_here as run_cli
 
 
 def test_authors_code_is_five_times_the_text():
@@ -52,7 +52,6 @@ def test_unknown_preset_is_one_line_with_the_known_names(value, path):
     assert "\n" not in msg and path in msg and "known: paper, authors-code" in msg
 
 
-@pytest.mark.slow  # CLI in fresh processes
 def test_unknown_preset_on_the_cli_exits_2(tmp_path):
     r = run_cli("eval", "--policy", "scripted", "--aircraft", "fast", cwd=tmp_path)
     one_line_exit_2(r, "--aircraft", "authors-code")
