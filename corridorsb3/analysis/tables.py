@@ -61,7 +61,7 @@ COLUMNS: dict[str, Column] = {
     "dd_episode": Column("Δd ep. m±sd", _pm("delta_d_episode_mean_m", "delta_d_episode_std_m"), 12),
     "clean": _col("clean%", "clean_episodes_pct", 0),
     "dd_pooled": Column("Δd pooled m", _pm("delta_d_mean_m", "delta_d_std_m"), 11),
-    "dd_count": _col("(count)", "delta_d_count", 0, 8),
+    "dd_count": _col("Δd count", "delta_d_count", 0, 8),
     "I": _col("I%", "intervention_pct", 1),
     "M": _col("M%", "metering_pct", 1),
     "min_sep": _col("min sep m", "min_separation_m", 0, 9),

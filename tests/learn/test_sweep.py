@@ -1,10 +1,11 @@
-"""Sweeps on a local Ray: a real 2-trial sweep, resume, a failing trial, spec errors, the aggregate."""
+"""Sweeps on a local Ray: one real sweep (two seeds, a failing trial, resume), spec errors, the aggregate."""
 
 import json
 import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -35,48 +36,9 @@ def _sweep(tmp_path, spec_text, *args, env=None):
 
 
 
-@pytest.mark.slow
-def test_a_two_trial_sweep_then_resume(tmp_path):
-    spec = "grid:\n  scenario: [single]\n  seed: [0, 1]\n" + SMALL
-    r = _sweep(tmp_path, spec, "--out", "out", "--max-concurrent", "2")
-    assert r.returncode == 0, r.stderr[-3000:]
-    progress = [line for line in r.stderr.splitlines() if line.startswith("sweep: [")]
-    assert len(progress) == 2 and all(" ok " in line for line in progress)
-    out = tmp_path / "out"
-    res = json.loads((out / "results.json").read_text())
-    assert [t["config"]["seed"] for t in res["trials"]] == [0, 1]
-    for t in res["trials"]:
-        assert t["status"] == "ok" and t["error"] is None and t["wall_time_s"] > 0
-        assert os.path.isfile(t["model"]) and [row["agents"] for row in t["rows"]] == [2, 3]
-        assert {"conformance_pct", "success_pct", "delta_d_episode_median_m", "intervention_pct"} <= set(t["rows"][0])
-    assert res["trials"][0]["rows"] != res["trials"][1]["rows"]           # two seeds, two trainings
-    (agg,) = res["aggregate"]
-    assert agg["n_seeds"] == 2 and agg["config"]["scenario"] == "single" and "seed" not in agg["config"]
-    c = agg["rows"][1]["conformance_pct"]
-    vals = [t["rows"][1]["conformance_pct"] for t in res["trials"]]
-    assert c["mean"] == pytest.approx(sum(vals) / 2) and min(vals) <= c["ci95_low"] <= c["ci95_high"] <= max(vals)
-    assert res["ray"]["version"] and res["ray"]["resources"]["CPU"] >= 1
-    assert "±" in (out / "results.md").read_text()
-
-    # Without --resume an existing sweep is never overwritten.
-    line = _one_line_exit_2(_sweep(tmp_path, spec, "--out", "out"))
-    assert "--resume" in line
-    # An interrupted sweep: trial 1 has no record. --resume runs it alone and keeps trial 0's files.
-    first, second = sorted((out / "trials").iterdir())
-    kept = (first / "result.json").stat().st_mtime_ns, (first / "model.zip").stat().st_mtime_ns
-    (second / "result.json").unlink()
-    r = _sweep(tmp_path, spec, "--out", "out", "--resume")
-    assert r.returncode == 0, r.stderr[-3000:]
-    assert "1 of 2 trials already recorded" in r.stderr
-    assert len([line for line in r.stderr.splitlines() if line.startswith("sweep: [")]) == 1
-    assert ((first / "result.json").stat().st_mtime_ns, (first / "model.zip").stat().st_mtime_ns) == kept
-    assert (second / "result.json").is_file()
-    assert len(json.loads((out / "results.json").read_text())["trials"]) == 2
-
-
-@pytest.mark.slow
-def test_a_failing_trial_is_recorded_and_the_others_go_on(tmp_path):
-    # A test-only plugin scenario, discovered through its entry point, that fails when an episode starts.
+def _boom_plugin(tmp_path) -> dict:
+    """The environment of a process that also finds a test-only plugin scenario, ``boom``, through its entry
+    point; it fails when an episode starts."""
     plugin = tmp_path / "plugin"
     (plugin / "boomplugin-0.1.dist-info").mkdir(parents=True)
     (plugin / "boomplugin-0.1.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: boomplugin\n"
@@ -102,14 +64,55 @@ def test_a_failing_trial_is_recorded_and_the_others_go_on(tmp_path):
             def spawn(self, rng, n_agents, config):
                 raise RuntimeError("boom: this test scenario cannot spawn")
         '''))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin), os.environ.get("PYTHONPATH", "")]))
-    r = _sweep(tmp_path, "grid:\n  scenario: [single, boom]\n" + SMALL, "--out", "out", env=env)
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin), os.environ.get("PYTHONPATH", "")]))
+
+
+@pytest.mark.slow
+def test_a_sweep_with_a_failing_trial_then_resume(tmp_path):
+    # One Ray sweep serves every check that needs one: two seeds of a real scenario, aggregated, and a plugin
+    # scenario whose trial fails without stopping the others; then --resume on an interrupted sweep.
+    env = _boom_plugin(tmp_path)
+    spec = "grid:\n  scenario: [single, boom]\n  seed: [0, 1]\n" + SMALL
+    r = _sweep(tmp_path, spec, "--out", "out", "--max-concurrent", "2", env=env)
     assert r.returncode == 0, r.stderr[-3000:]
-    res = json.loads((tmp_path / "out" / "results.json").read_text())
-    status = {t["config"]["scenario"]: t for t in res["trials"]}
-    assert status["single"]["status"] == "ok" and status["single"]["rows"]
-    assert status["boom"]["status"] == "error" and "boom: this test scenario cannot spawn" in status["boom"]["error"]
-    assert "1 failed" in r.stdout and "boom" in (tmp_path / "out" / "results.md").read_text()
+    progress = [line for line in r.stderr.splitlines() if line.startswith("sweep: [")]
+    assert len(progress) == 4 and sum(" ok " in line for line in progress) == 2
+    out = tmp_path / "out"
+    res = json.loads((out / "results.json").read_text())
+    trials = {(t["config"]["scenario"], t["config"]["seed"]): t for t in res["trials"]}
+    assert sorted(trials) == [("boom", 0), ("boom", 1), ("single", 0), ("single", 1)]
+    for seed in (0, 1):
+        t = trials[("single", seed)]
+        assert t["status"] == "ok" and t["error"] is None and t["wall_time_s"] > 0 and t["aircraft"] == "paper"
+        assert os.path.isfile(t["model"]) and [row["agents"] for row in t["rows"]] == [2, 3]
+        assert {"conformance_pct", "success_pct", "delta_d_episode_median_m", "intervention_pct"} <= set(t["rows"][0])
+        boom = trials[("boom", seed)]
+        assert boom["status"] == "error" and "boom: this test scenario cannot spawn" in boom["error"]
+    assert trials[("single", 0)]["rows"] != trials[("single", 1)]["rows"]      # two seeds, two trainings
+    agg = {a["config"]["scenario"]: a for a in res["aggregate"]}
+    assert agg["single"]["n_seeds"] == 2 and agg["boom"]["n_seeds"] == 0 and "seed" not in agg["single"]["config"]
+    c = agg["single"]["rows"][1]["conformance_pct"]
+    vals = [trials[("single", s)]["rows"][1]["conformance_pct"] for s in (0, 1)]
+    assert c["mean"] == pytest.approx(sum(vals) / 2) and min(vals) <= c["ci95_low"] <= c["ci95_high"] <= max(vals)
+    assert res["ray"]["version"] and res["ray"]["resources"]["CPU"] >= 1
+    assert "2 failed" in r.stdout
+    md = (out / "results.md").read_text()
+    assert "±" in md and "boom" in md and "| scenario=single | paper |" in md
+
+    # Without --resume an existing sweep is never overwritten.
+    line = _one_line_exit_2(_sweep(tmp_path, spec, "--out", "out", env=env))
+    assert "--resume" in line
+    # An interrupted sweep: one trial has no record. --resume runs it alone and keeps the others' files.
+    first, second = (Path(trials[("single", s)]["model"]).parent for s in (0, 1))
+    kept = (first / "result.json").stat().st_mtime_ns, (first / "model.zip").stat().st_mtime_ns
+    (second / "result.json").unlink()
+    r = _sweep(tmp_path, spec, "--out", "out", "--resume", env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "3 of 4 trials already recorded" in r.stderr
+    assert len([line for line in r.stderr.splitlines() if line.startswith("sweep: [")]) == 1
+    assert ((first / "result.json").stat().st_mtime_ns, (first / "model.zip").stat().st_mtime_ns) == kept
+    assert (second / "result.json").is_file()
+    assert len(json.loads((out / "results.json").read_text())["trials"]) == 4
 
 
 @pytest.mark.parametrize("spec, words", [
