@@ -30,7 +30,10 @@ ROOT = HERE.parent
 
 def measure(shape: str, seconds: float, critic_slots: int) -> float:
     """Agent-steps/s of one vector shape, in this process."""
-    from corridorsb3.envs.vec import make_vec_env
+    try:
+        from corridorsb3.envs.vec import make_vec_env
+    except ImportError:  # a revision from before the package's floors (corridorsb3/vec.py)
+        from corridorsb3.vec import make_vec_env
 
     copies, n = (int(x) for x in shape.split("x"))
     params = {"spawn_depth_m": 40.0 * n + 1800.0, "spawn_width_m": 3000.0 + 40.0 * n} if n > 20 else {}
@@ -55,7 +58,9 @@ def _child(root: Path, shapes: list[str], seconds: float, critic_slots: int) -> 
             f"sys.path[:0] = [{str(root)!r}, {str(HERE)!r}]; import corridorsb3, json, vec_speed; "
             f"assert corridorsb3.__file__.startswith({str(root)!r}), corridorsb3.__file__; "
             f"print(json.dumps({{s: vec_speed.measure(s, {seconds}, {critic_slots}) for s in {shapes!r}}}))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
+    if out.returncode:
+        raise SystemExit(f"vec_speed.py: the round under {root} failed: {out.stderr.strip().splitlines()[-1]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

@@ -99,23 +99,23 @@ class ObservationLayout:
     def ego_dim(self) -> int:
         return EGO_DIM
 
-    @property
+    @functools.cached_property
     def node_dim(self) -> int:
         return sum(w for _, w in LAYOUT_NODE_FEATURES[self.version])
 
-    @property
+    @functools.cached_property
     def ego(self) -> slice:
         return slice(0, self.ego_dim)
 
-    @property
+    @functools.cached_property
     def nodes(self) -> slice:
         return slice(self.ego_dim, self.ego_dim + self.max_nodes * self.node_dim)
 
-    @property
+    @functools.cached_property
     def mask(self) -> slice:
         return slice(self.nodes.stop, self.nodes.stop + self.max_nodes)
 
-    @property
+    @functools.cached_property
     def size(self) -> int:
         return self.mask.stop
 
@@ -124,7 +124,7 @@ class ObservationLayout:
         """Named slices into the ego part (and so into the whole vector, which starts with it)."""
         return EGO_SLICES
 
-    @property
+    @functools.cached_property
     def node_slices(self) -> dict[str, slice]:
         """Named slices into one node's ``node_dim`` features."""
         return NODE_SLICES if self.version == OBS_LAYOUT_VERSION else feature_slices(LAYOUT_NODE_FEATURES[self.version])
@@ -179,7 +179,7 @@ class FleetState:
     lat: np.ndarray | None = None  # (N,) m across it
 
 
-@dataclass(frozen=True)
+@dataclass
 class EntityGeometry:
     """What each of ``M`` aircraft senses, over the ``E = N + G`` entities of its episode (its ``N`` aircraft,
     then the ``G`` goals): the one definition of the sensed set, read by the observation and by the tactical

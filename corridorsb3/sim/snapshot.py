@@ -11,7 +11,7 @@ import numpy as np
 from .observation import EntityGeometry
 
 
-@dataclass(frozen=True)
+@dataclass
 class Snapshot:
     """The fleet after its last reset or step (arrivals of that step already removed from ``active``).
 
