@@ -31,10 +31,40 @@ def _cell(value, ok, spec="{:.1f}"):
     return "n/a" if value is None else spec.format(value) + (" ✓" if ok else "")
 
 
+def _compact(paper, ours, base, cells_met, markdown_table) -> int:
+    """Table 1's five cells per row as ``ours ✓ (scripted) / paper``; a ✓ where ours meets the paper's bar."""
+    from corridorsb3.analysis.tables import COLUMNS
+
+    names = ("C", "S", "T", "dd_median", "I")
+    bar = ("C", "S", "T", "dd_mean", "I")
+    body, met, met_base, total = [], 0, 0, 0
+    for p in paper:
+        key = (p["scenario"], p["agents"])
+        r, b = ours.get(key), base.get(key)
+        if r is None:
+            continue
+        ok = cells_met(r, p)
+        ok_b = cells_met(b, p) if b is not None else {}
+        met, met_base, total = met + sum(ok.values()), met_base + sum(ok_b.values()), total + 5
+        cells = []
+        for name, col in zip(names, bar):
+            text = COLUMNS[name].render(r) + (" ✓" if ok[col] else "")
+            if b is not None:
+                text += f" ({COLUMNS[name].render(b)})"
+            cells.append(f"{text} / {p[col]}")
+        body.append([key[0], str(key[1]), *cells])
+    print(markdown_table(body, ["scenario", "N", "C %", "S %", "T s", "Δd m (ep. median)", "I %"]))
+    print(f"\ncorridorsb3 meets the paper's bar in {met} of {total} cells"
+          + (f"; the scripted baseline in {met_base}." if base else "."))
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", nargs="+")
     parser.add_argument("--baseline", nargs="*", default=[])
+    parser.add_argument("--compact", action="store_true",
+                        help="one row per scenario and size: 'ours (scripted) / paper' in each of Table 1's cells")
     args = parser.parse_args()
     paper = json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
     presets: set = set()
@@ -47,6 +77,9 @@ def main() -> int:
         return 2
     print(f"Aircraft preset: {presets.pop()}.\n")
     from corridorsb3.analysis.tables import PAPER_TABLE, columns, markdown_table
+
+    if args.compact:
+        return _compact(paper, ours, base, cells_met, markdown_table)
 
     cols = columns(PAPER_TABLE)
     # The paper's columns, by our column name: Table 1 gives C, S, T, Δd (mean ± std) and I.

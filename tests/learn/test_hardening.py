@@ -21,7 +21,7 @@ from conftest import one_line_exit_2 as _refused, run_cli_here as _cli
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = ROOT / "models" / "single.zip"
+SHIPPED = ROOT / "models" / "authors-code" / "single.zip"   # layout 2 with a centralised critic
 
 
 
