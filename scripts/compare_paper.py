@@ -31,9 +31,10 @@ def _cell(value, ok, spec="{:.1f}"):
     return "n/a" if value is None else spec.format(value) + (" ✓" if ok else "")
 
 
-def _compact(paper, ours, base, cells_met, markdown_table) -> int:
+def _compact(paper, ours, base) -> int:
     """Table 1's five cells per row as ``ours ✓ (scripted) / paper``; a ✓ where ours meets the paper's bar."""
-    from corridorsb3.analysis.tables import COLUMNS
+    from corridorsb3.analysis.paper import cells_met
+    from corridorsb3.analysis.tables import COLUMNS, markdown_table
 
     names = ("C", "S", "T", "dd_median", "I")
     bar = ("C", "S", "T", "dd_mean", "I")
@@ -79,7 +80,7 @@ def main() -> int:
     from corridorsb3.analysis.tables import PAPER_TABLE, columns, markdown_table
 
     if args.compact:
-        return _compact(paper, ours, base, cells_met, markdown_table)
+        return _compact(paper, ours, base)
 
     cols = columns(PAPER_TABLE)
     # The paper's columns, by our column name: Table 1 gives C, S, T, Δd (mean ± std) and I.

@@ -85,6 +85,21 @@ def first_arrives(other_pos=(3000.0, 3000.0)):
     raise AssertionError("aircraft 0 did not arrive")
 
 
+def fly_scripted(name: str, n_agents: int, seed: int):
+    """A whole episode of scenario ``name`` under the scripted controller; returns the finished env."""
+    from corridorsb3 import make_env
+    from corridorsb3.control.scripted import ScriptedController
+
+    env = make_env(name, n_agents=n_agents, seed=seed)
+    ctrl = ScriptedController(env.config, env.obs_layout)
+    obs, _ = env.reset()
+    while env.agents:
+        ag = list(env.agents)
+        act = ctrl(np.stack([obs[a] for a in ag]))
+        obs, *_ = env.step({a: act[k] for k, a in enumerate(ag)})
+    return env
+
+
 def random_rollout(env, seed: int, action_seed: int, max_steps: int | None = None):
     """Positions ``(T+1, N, 2)`` of one episode under seeded random actions."""
     obs, _ = env.reset(seed=seed)

@@ -36,16 +36,18 @@ class Column:
     :param render: row -> cell text.
     :param width: minimum width in the text table (right-aligned; the first columns are left-aligned).
     :param key: the metric behind the cell, if it is one number.
+    :param digits: decimals of that number.
     """
 
     header: str
     render: Callable[[Row], str]
     width: int = 6
     key: str | None = None
+    digits: int = 0
 
 
 def _col(header: str, key: str, digits: int, width: int = 6) -> Column:
-    return Column(header, _num(key, digits), width, key)
+    return Column(header, _num(key, digits), width, key, digits)
 
 
 #: Every column any table shows, by name.

@@ -177,11 +177,12 @@ class OlderLayoutPolicy(ActorCriticPolicy):
 
     def __init__(self, *args, built_columns: np.ndarray, **kwargs) -> None:
         self.built_columns = np.asarray(built_columns, dtype=int)
+        # Today's layout ends with its node mask, which the older layout keeps: its last column is today's last.
+        self.built_size = int(self.built_columns[-1]) + 1
         super().__init__(*args, **kwargs)
 
     def obs_to_tensor(self, observation):
         if isinstance(observation, np.ndarray) and observation.ndim in (1, 2) and \
-                observation.shape[-1] != self.observation_space.shape[0] and \
-                observation.shape[-1] > int(self.built_columns.max()):
+                observation.shape[-1] == self.built_size:
             observation = observation[..., self.built_columns]
         return super().obs_to_tensor(observation)

@@ -146,13 +146,13 @@ def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
             slots = critic_slots(meta)
         except ValueError as exc:
             raise ModelFileError(str(exc)) from None
-        extractor = {"max_nodes": int(meta["obs_layout"]["max_nodes"]), "embed_dim": int(pk.get("embed_dim", 32)),
-                     "n_heads": int(pk.get("n_heads", 2)), "critic_slots": slots}
-        if older_layout(meta):
-            extractor["layout_version"] = layout_of(meta).version
-        common.update(features_extractor_class=GraphAttentionExtractor, features_extractor_kwargs=extractor)
+        common.update(features_extractor_class=GraphAttentionExtractor, features_extractor_kwargs={
+            "max_nodes": int(meta["obs_layout"]["max_nodes"]), "embed_dim": int(pk.get("embed_dim", 32)),
+            "n_heads": int(pk.get("n_heads", 2)), "critic_slots": slots})
     if older_layout(meta):
         layout = layout_of(meta)
+        if policy == "graph":
+            common["features_extractor_kwargs"]["layout_version"] = layout.version
         common["built_columns"] = layout.columns_in(ObservationLayout(max_nodes=layout.max_nodes))
     return {**common, "net_arch": net_arch}
 

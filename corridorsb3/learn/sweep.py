@@ -340,8 +340,7 @@ def markdown_table(results: dict[str, Any]) -> str:
             cells = []
             for col in cols:
                 s = row.get(col.key)
-                digits = 0 if col.key.startswith("delta_d") else 1
-                cells.append("n/a" if not s else f"{s['mean']:.{digits}f} ± {s['std']:.{digits}f}")
+                cells.append("n/a" if not s else f"{s['mean']:.{col.digits}f} ± {s['std']:.{col.digits}f}")
             body.append([label, entry.get("aircraft", "paper"), str(row["agents"]), str(entry["n_seeds"]), *cells])
     lines = [md(body, ["configuration", "aircraft", "N", "seeds", *(c.header for c in cols)])]
     failed = [t for t in results["trials"] if t["status"] != "ok"]

@@ -217,10 +217,10 @@ class Fleet:
         return starts
 
     def route_progress(self) -> np.ndarray:
-        """``(M,)`` m along each aircraft's route: its current corridor's start on the route plus its
-        along-axis coordinate there (negative before the entrance, past the length after the last exit)."""
-        s, _ = corridor_frame(self.corridors, self.corridor, self.pos)
-        return self._leg_start_m + s
+        """``(M,)`` m along each aircraft's route at the last reset or step (:attr:`snapshot`): its current
+        corridor's start on the route plus its along-axis coordinate there (negative before the entrance, past
+        the length after the last exit)."""
+        return self.snapshot.progress
 
     def goal_distance(self) -> np.ndarray:
         g = self._goal_idx

@@ -127,7 +127,7 @@ class ObservationLayout:
     @functools.cached_property
     def node_slices(self) -> dict[str, slice]:
         """Named slices into one node's ``node_dim`` features."""
-        return NODE_SLICES if self.version == OBS_LAYOUT_VERSION else feature_slices(LAYOUT_NODE_FEATURES[self.version])
+        return feature_slices(LAYOUT_NODE_FEATURES[self.version])
 
     def columns_in(self, built: "ObservationLayout") -> np.ndarray:
         """Indices, into an observation of layout ``built`` (what the env builds), of this layout's columns in
@@ -263,10 +263,11 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     m = act.size
     if m == 0:
         return obs
-    if m == n:
-        act = slice(None)  # every aircraft flies (the common case): views instead of gathered copies
     every = m == n
-    # When every aircraft flies, the rows are assembled in place: ego, nodes and mask are views of ``full``.
+    if every:
+        # Every aircraft flies (the common case): views instead of gathered copies, and the rows are assembled
+        # in place, ego, nodes and mask being views of ``full``.
+        act = slice(None)
     full = np.zeros((m, layout.size)) if every else None
     ego = full[:, layout.ego] if every else np.zeros((m, EGO_DIM))
     pos, hdg = state.pos[act], state.heading[act]

@@ -5,15 +5,7 @@ from corridorsb3 import make_env
 from corridorsb3.control.scripted import ScriptedController
 
 
-def _fly(name, n, seed):
-    env = make_env(name, n_agents=n, seed=seed)
-    ctrl = ScriptedController(env.config, env.obs_layout)
-    obs, _ = env.reset()
-    while env.agents:
-        ag = list(env.agents)
-        act = ctrl(np.stack([obs[a] for a in ag]))
-        obs, *_ = env.step({a: act[k] for k, a in enumerate(ag)})
-    return env
+from conftest import fly_scripted as _fly
 
 
 @pytest.mark.parametrize("name", ["single", "consecutive", "split"])

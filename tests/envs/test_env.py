@@ -8,7 +8,7 @@ from corridorsb3 import Goal, available, make_env
 from corridorsb3.envs.env import CorridorEnv
 from corridorsb3.sim.geometry import corridor_frame
 
-from conftest import Placed, Transformed, random_rollout, vertical_corridor
+from conftest import Placed, Transformed, fly_scripted, random_rollout, vertical_corridor
 
 SCENARIOS = available()          # every installed scenario, from the registry
 
@@ -252,17 +252,8 @@ def test_truncation_at_episode_end():
 
 
 def test_split_assigns_branches_from_the_seeded_rng():
-    from corridorsb3.control.scripted import ScriptedController
-
     def branches(seed):
-        env = make_env("split", n_agents=6, seed=seed)
-        ctrl = ScriptedController(env.config, env.obs_layout)
-        obs, _ = env.reset()
-        while env.agents:
-            ag = list(env.agents)
-            act = ctrl(np.stack([obs[a] for a in ag]))
-            obs, *_ = env.step({a: act[k] for k, a in enumerate(ag)})
-        return [r.goal for r in env.routes]
+        return [r.goal for r in fly_scripted("split", 6, seed).routes]
 
     a, b = branches(4), branches(4)
     assert a == b
