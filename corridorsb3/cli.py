@@ -9,6 +9,7 @@ from typing import Sequence
 import numpy as np
 
 from .sim.config import AIRCRAFT_PRESETS
+from .control import CONTROLLERS
 
 
 class UsageError(Exception):
@@ -136,16 +137,16 @@ def _policy_and_scenario(args: argparse.Namespace):
     from .sim.registry import load_class
 
     aircraft = {"aircraft": args.aircraft} if args.aircraft else {}
-    if args.policy == "scripted":
+    if args.policy in CONTROLLERS:
         scenario = args.scenario or "consecutive"
         load_class(scenario)
-        from .control.scripted import ScriptedController
+        from .control import make_controller
 
         probe = make_env(scenario, **aircraft)
-        return (ScriptedController(probe.config, probe.obs_layout), scenario, aircraft,
-                f"scripted, aircraft {probe.config.aircraft.preset}")
+        return (make_controller(args.policy, probe.config, probe.obs_layout), scenario, aircraft,
+                f"{args.policy}, aircraft {probe.config.aircraft.preset}")
     if not args.model:
-        raise UsageError("--model is required unless --policy scripted")
+        raise UsageError(f"--model is required unless --policy is one of {', '.join(CONTROLLERS)}")
     from .analysis.evaluation import SB3Policy
     from .learn.modelio import load_policy, model_env_kwargs, read_meta
 
@@ -355,11 +356,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, help="write the rows as JSON")
     p.add_argument("--csv", default=None, help="write the rows as CSV")
     p.add_argument("--trajectories", default=None, help="write DIR/{scenario}_{agents}.npz per row")
-    p.add_argument("--policy", choices=["model", "scripted"], default="model")
+    p.add_argument("--policy", choices=["model", *CONTROLLERS], default="model",
+                   help="a --model zip, or a baseline controller: scripted (yield rule) or sequencer (slots, lanes)")
     p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
                    help="tactical safety layer under the policy (metrics are of the flown trajectories)")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
-                   help="aircraft preset to fly (default: the model's own limits; paper for --policy scripted)")
+                   help="aircraft preset to fly (default: the model's own limits; paper for a baseline controller)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_eval)
 
@@ -370,11 +372,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="PNG file")
     p.add_argument("--gif", default=None, help="also write an animation")
-    p.add_argument("--policy", choices=["model", "scripted"], default="model")
+    p.add_argument("--policy", choices=["model", *CONTROLLERS], default="model",
+                   help="a --model zip, or a baseline controller: scripted (yield rule) or sequencer (slots, lanes)")
     p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
                    help="tactical safety layer under the policy; the plot marks where it intervened")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
-                   help="aircraft preset to fly (default: the model's own limits; paper for --policy scripted)")
+                   help="aircraft preset to fly (default: the model's own limits; paper for a baseline controller)")
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("sweep", help="train and evaluate a grid of configurations on Ray Tune")

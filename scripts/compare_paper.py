@@ -1,6 +1,7 @@
 """Markdown table of `corridorsb3 eval --json` results beside the paper's Table 1.
 
     python scripts/compare_paper.py results/single.json results/consecutive.json ... [--baseline scripted.json]
+        [--sequencer sequencer.json]
 
 A cell is marked with ✓ where it meets the paper's bar (corridorsb3.analysis.paper.cells_met): C and S at least the
 paper's, T, Δd and I at most. The paper's Δd is compared with the per-episode median; the pooled mean over
@@ -63,13 +64,15 @@ def _compact(paper, ours, base) -> int:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", nargs="+")
-    parser.add_argument("--baseline", nargs="*", default=[])
+    parser.add_argument("--baseline", nargs="*", default=[], help="the scripted controller's rows")
+    parser.add_argument("--sequencer", nargs="*", default=[], help="the sequencer's rows (full table only)")
     parser.add_argument("--compact", action="store_true",
                         help="one row per scenario and size: 'ours (scripted) / paper' in each of Table 1's cells")
     args = parser.parse_args()
     paper = json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
     presets: set = set()
     ours, base = _rows(args.results, presets), _rows(args.baseline, presets)
+    seq = _rows(args.sequencer, presets)
     from corridorsb3.analysis.paper import cells_met
 
     if len(presets) > 1:
@@ -91,7 +94,7 @@ def main() -> int:
     for p in paper:
         key = (p["scenario"], p["agents"])
         body.append([key[0], str(key[1]), "paper", *(paper_cells.get(n, "").format(**p) for n in PAPER_TABLE)])
-        for label, table in (("corridorsb3", ours), ("scripted", base)):
+        for label, table in (("corridorsb3", ours), ("scripted", base), ("sequencer", seq)):
             r = table.get(key)
             if r is None:
                 continue

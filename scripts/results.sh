@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Re-evaluate the shipped models and the scripted baseline on seeds 0, 1 and 2 (100 episodes per row) under both
+# Re-evaluate the shipped models and the two baseline controllers (scripted, sequencer) on seeds 0, 1 and 2 (100 episodes per row) under both
 # aircraft presets, then print the README's comparison with the paper, one block per preset:
 #   paper:        models/NAME.zip             -> models/results/NAME_seedS.json
 #   authors-code: models/authors-code/NAME.zip -> models/results/authors-code/NAME_seedS.json
@@ -19,16 +19,23 @@ for preset in "${presets[@]}"; do
     for seed in 0 1 2; do
       .venv/bin/corridorsb3 eval --model "models/$sub$name.zip" --agents 3 5 10 --episodes 100 --seed "$seed" \
         --no-progress --json "models/results/$sub${name}_seed${seed}.json" > /dev/null
-      .venv/bin/corridorsb3 eval --policy scripted --aircraft "$preset" --scenario "$name" --agents 3 5 10 \
-        --episodes 100 --seed "$seed" --no-progress --json "models/results/${sub}scripted_${name}_seed${seed}.json" \
-        > /dev/null
+      for ctrl in scripted sequencer; do
+        .venv/bin/corridorsb3 eval --policy "$ctrl" --aircraft "$preset" --scenario "$name" --agents 3 5 10 \
+          --episodes 100 --seed "$seed" --no-progress --json "models/results/${sub}${ctrl}_${name}_seed${seed}.json" \
+          > /dev/null
+      done
     done
   done
   for seed in 0 1 2; do
     ls "models/results/$sub"{single,consecutive,split}_seed${seed}.json > /dev/null 2>&1 || continue
     .venv/bin/python scripts/compare_paper.py "models/results/$sub"{single,consecutive,split}_seed${seed}.json \
       --baseline "models/results/${sub}scripted_"{single,consecutive,split}_seed${seed}.json \
+      --sequencer "models/results/${sub}sequencer_"{single,consecutive,split}_seed${seed}.json \
       > "runs/compare_${preset}_seed${seed}.md"
     tail -1 "runs/compare_${preset}_seed${seed}.md" | sed "s/^/$preset, seed ${seed}: /"
+    .venv/bin/python scripts/sequencer_goal.py "models/results/${sub}sequencer_"{single,consecutive,split}_seed${seed}.json \
+      --baseline "models/results/${sub}scripted_"{single,consecutive,split}_seed${seed}.json \
+      > "runs/sequencer_${preset}_seed${seed}.md"
+    tail -1 "runs/sequencer_${preset}_seed${seed}.md" | sed "s/^/$preset, seed ${seed}: /"
   done
 done

@@ -78,6 +78,8 @@ def eval_digest(scenario: str, layer: str) -> str:
     tr = run_episodes(ctrl, scenario, 5, 6, seed=2, batch_envs=3, deconfliction=layer)
     d = Digest()
     for name in sorted(vars(tr)):
+        if name == "goal_interval_s":
+            continue  # added after these digests were recorded (#24); tests/sim/test_network.py checks it
         v = getattr(tr, name)
         if isinstance(v, np.ndarray):
             d.add(v)

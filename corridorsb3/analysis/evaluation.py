@@ -95,10 +95,12 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
     r = max(len(rt.corridors) for rt in fleet.routes[:rows])
     route = np.full((rows, r), -1, dtype=int)
     goal = np.full((rows, 2), np.nan)
+    goal_interval = np.full(rows, np.nan)
     for i, rt in enumerate(fleet.routes[:rows]):
         route[i, :len(rt.corridors)] = rt.corridors
         if rt.goal is not None:
             goal[i] = fleet.goals[rt.goal]
+            goal_interval[i] = fleet.goal_interval_s[rt.goal]
     cfg = fleet.config
 
     def per_episode(a: np.ndarray) -> np.ndarray:  # (T+1, B*N, ...) -> (B, T+1, N, ...)
@@ -110,6 +112,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
         pos=per_episode(pos), heading=per_episode(heading), speed=per_episode(speed), active=per_episode(active),
         arrival_step=fleet.arrival_step[:rows].reshape(b, n).copy(),
         corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
+        goal_interval_s=goal_interval.reshape(b, n),
         goal=goal.reshape(b, n, 2), intervened=per_episode(intervened),
     )
 

@@ -194,8 +194,8 @@ def free_flight_time(tr: Trajectories) -> float:
 
 
 def metering_conformance(tr: Trajectories) -> float:
-    """Share (%) of consecutive arrivals at one goal spaced at least the metering interval apart."""
-    if tr.metering_interval_s <= 0:
+    """Share (%) of consecutive arrivals at one goal spaced at least that goal's metering interval apart."""
+    if tr.goal_interval_s is None and tr.metering_interval_s <= 0:
         return 100.0
     ok = total = 0
     for ei in range(tr.n_episodes):
@@ -204,8 +204,10 @@ def metering_conformance(tr: Trajectories) -> float:
             continue
         goals = np.round(tr.goal[ei, arrived], 3)
         for g in np.unique(goals, axis=0):
-            times = np.sort(tr.arrival_step[ei, arrived[(goals == g).all(axis=1)]]) * tr.dt
+            at_g = arrived[(goals == g).all(axis=1)]
+            times = np.sort(tr.arrival_step[ei, at_g]) * tr.dt
             gaps = np.diff(times)
-            ok += int((gaps >= tr.metering_interval_s - 1e-9).sum())
+            interval = tr.metering_interval_s if tr.goal_interval_s is None else tr.goal_interval_s[ei, at_g[0]]
+            ok += int((gaps >= interval - 1e-9).sum())
             total += gaps.size
     return float(100.0 * ok / total) if total else float("nan")

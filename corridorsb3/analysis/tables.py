@@ -8,9 +8,18 @@ comparison with the paper (``scripts/compare_paper.py``) and the deconfliction t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+from ..sim.network import is_network_path
+
 Row = Mapping[str, Any]
+
+
+def scenario_label(scenario: str, width: int) -> str:
+    """A scenario's name in a table: a network file by its stem (the rows keep the path), cut to ``width``."""
+    text = Path(scenario).stem if is_network_path(scenario) else str(scenario)
+    return text if len(text) <= width else text[:width - 1] + "~"
 
 
 def _num(key: str, digits: int) -> Callable[[Row], str]:
@@ -52,7 +61,7 @@ def _col(header: str, key: str, digits: int, width: int = 6) -> Column:
 
 #: Every column any table shows, by name.
 COLUMNS: dict[str, Column] = {
-    "scenario": Column("scenario", lambda r: str(r["scenario"]), 12),
+    "scenario": Column("scenario", lambda r: scenario_label(r["scenario"], 12), 12),
     "N": Column("N", lambda r: str(r["agents"]), 3, "agents"),
     "layer": Column("layer", lambda r: str(r.get("deconfliction", "none")), 5),
     "C": _col("C%", "conformance_pct", 1),

@@ -32,6 +32,8 @@ class Trajectories:
     :param goal: ``(E, N, 2)`` m; NaN where no goal was ever assigned.
     :param intervened: ``(E, T+1, N)`` bool: the deconfliction layer changed the action of the step that ended
         at this sample (always False at sample 0, and without a layer).
+    :param goal_interval_s: ``(E, N)`` the metering interval of each aircraft's goal, s (a network's goals have
+        their own); NaN where no goal was assigned; ``None``: ``metering_interval_s`` for every goal.
     """
 
     dt: float
@@ -48,6 +50,7 @@ class Trajectories:
     route: np.ndarray
     goal: np.ndarray
     intervened: np.ndarray | None = None
+    goal_interval_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.intervened is None:
@@ -109,4 +112,6 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         route=np.concatenate([pad(p.route, 2, r, -1) for p in parts]),
         goal=np.concatenate([p.goal for p in parts]),
         intervened=np.concatenate([p.intervened for p in parts]),
+        goal_interval_s=(None if any(p.goal_interval_s is None for p in parts)
+                         else np.concatenate([p.goal_interval_s for p in parts])),
     )

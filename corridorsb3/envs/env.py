@@ -246,7 +246,7 @@ def resolve(scenario: str | Scenario, scenario_params: Mapping[str, Any] | None 
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a name or a corridorsb3.Scenario, got {type(scenario).__name__}")
     scenario.validate()
-    config = merge_config(EnvConfig(), overrides)
+    config = merge_config(merge_config(EnvConfig(), scenario.env_defaults()), overrides)
     config.validate()
     return scenario, config
 

@@ -113,6 +113,12 @@ class Fleet:
                         progress=self._leg_start_m + s, wait=self.metering_wait(), goal_distance=dist,
                         geometry=sense_entities(self.config, self.goals, self.pos, self.active, self.n_envs))
 
+    @property
+    def goal_interval_s(self) -> np.ndarray:
+        """``(G,)`` each goal's metering interval, s: its own, or the env's (read now: the config may change)."""
+        return np.array([self.config.metering_interval_s if g.metering_interval_s is None else g.metering_interval_s
+                         for g in self.layout.goals])
+
     def time_s(self) -> np.ndarray:
         """``(M,)`` time of each aircraft's episode."""
         return self.step_count[self.env_of] * self.config.dt_s
@@ -229,17 +235,18 @@ class Fleet:
 
     def _accept_arrivals(self, counted: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
-        and only if ``metering_interval_s`` has passed since its last accepted arrival in that episode."""
+        and only if its metering interval (:attr:`goal_interval_s`) has passed since its last accepted arrival in
+        that episode."""
         arrived = np.zeros(counted.shape[0], dtype=bool)
         ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
         if not ready.any():
             return arrived
-        interval = self.config.metering_interval_s
         key = self.env_of * len(self.goals) + self._goal_idx
+        intervals = self.goal_interval_s
         for k in np.unique(key[ready]):
             b, g = divmod(int(k), len(self.goals))
             now = self.step_count[b] * self.config.dt_s
-            if now - self.last_arrival_s[b, g] < interval - 1e-9:
+            if now - self.last_arrival_s[b, g] < intervals[g] - 1e-9:
                 continue
             cands = np.flatnonzero(ready & (key == k))
             first = cands[np.argmin(dist[cands])]
@@ -250,20 +257,22 @@ class Fleet:
 
     def metering_wait(self) -> np.ndarray:
         """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
-        interval = self.config.metering_interval_s
         goal = self._goal_idx
-        if interval <= 0:
+        interval = self.goal_interval_s[np.maximum(goal, 0)]
+        metered = (goal >= 0) & (interval > 0)
+        if not metered.any():
             return np.zeros(goal.shape[0])
         free_at = self.last_arrival_s[self.env_of, np.maximum(goal, 0)] + interval
-        return np.where(goal >= 0, clamp((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(metered, clamp((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
 
     def goal_clocks(self) -> np.ndarray:
         """``(B, G)``: per episode and goal, the time until it accepts the next arrival, over the interval."""
-        interval = self.config.metering_interval_s
-        if interval <= 0:
-            return np.zeros(self.last_arrival_s.shape)
+        interval = self.goal_interval_s
         now = (self.step_count * self.config.dt_s)[:, None]
-        return clamp((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            clock = clamp((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
+        return np.where(interval > 0, clock, 0.0)
 
     def state(self) -> np.ndarray:
         """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.sim.state`)."""

@@ -40,10 +40,16 @@ def available() -> list[str]:
 
 
 def load_class(name: str) -> type[Scenario]:
-    """The scenario class registered under ``name``.
+    """The scenario class registered under ``name``, or, for a path ending in ``.yaml`` / ``.yml``, the class that
+    flies that network file (:mod:`corridorsb3.sim.network`), read and validated.
 
     :raises UnknownScenarioError: naming the available scenarios.
+    :raises NetworkError: for a network file that cannot be flown (a ``ValueError``, one line).
     """
+    from .network import is_network_path, load_network, network_scenario_class
+
+    if is_network_path(name):
+        return network_scenario_class(load_network(name), name)
     eps = _entry_points()
     if name not in eps:
         names = ", ".join(sorted(eps)) or "none installed"
@@ -58,6 +64,8 @@ def load_class(name: str) -> type[Scenario]:
 def make_scenario(name: str, **params: Any) -> Scenario:
     """Instantiate scenario ``name`` with its dataclass parameters ``params``."""
     cls = load_class(name)
+    if params and getattr(cls, "network", None) is not None:
+        raise ValueError(f"network {name}: a network file takes no scenario parameters; edit the file instead")
     try:
         scenario = cls(**params)
     except TypeError as exc:

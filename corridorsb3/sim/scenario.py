@@ -29,10 +29,15 @@ class Phase(IntEnum):
 
 @dataclass(frozen=True)
 class Goal:
-    """A final goal, which is also a metering point: arrivals are accepted at most at the metering rate."""
+    """A final goal, which is also a metering point: arrivals are accepted at most at the metering rate.
+
+    :param metering_interval_s: least time between two accepted arrivals here; ``None``: the env's
+        (``EnvConfig.metering_interval_s``), 0: no metering.
+    """
 
     x_m: float
     y_m: float
+    metering_interval_s: float | None = None
 
     @property
     def position(self) -> np.ndarray:
@@ -106,6 +111,11 @@ class Scenario(ABC):
     def default_hyperparams(cls) -> dict:
         """The scenario's changes to the packaged training defaults (``corridorsb3/learn/hyperparams/defaults.yml``),
         as HighwayEnv's ``default_config()``; a user's ``--config`` comes on top. Default: none."""
+        return {}
+
+    def env_defaults(self) -> dict:
+        """:class:`~corridorsb3.sim.config.EnvConfig` fields this scenario sets, under the user's overrides (a network
+        file's ``episode.episode_s``). Default: none."""
         return {}
 
     @abstractmethod

@@ -1,0 +1,447 @@
+"""Corridor networks written in a YAML file: corridors, the route graph (merges and splits), metered goals and
+several inflows, flown by the same engine, env and metrics as the plugin scenarios.
+
+The format is documented in ``docs/networks.md``. :func:`load_network` reads and validates a file: every
+problem is one :class:`NetworkError` line naming the key path. :func:`network_scenario_class` makes the
+:class:`~corridorsb3.sim.scenario.Scenario` subclass that flies it, which is what a scenario name that is a file
+path resolves to (:mod:`corridorsb3.sim.registry`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .config import EnvConfig
+from .geometry import Corridor, rotate, wrap_angle
+from .scenario import Goal, Layout, Route, Scenario, Spawn
+
+NETWORK_FORMAT = 1
+MAX_FILE_BYTES = 256 * 1024
+MAX_CORRIDORS = 64
+MAX_GOALS = 16
+MAX_INFLOWS = 16
+MAX_COORDINATE_M = 1.0e6
+_PROBABILITY_TOLERANCE = 1e-6
+NETWORK_SUFFIXES = (".yaml", ".yml")
+
+
+class NetworkError(ValueError):
+    """A network file that cannot be flown; the message is one line that names the file and the key path."""
+
+
+@dataclass(frozen=True)
+class SpawnArea:
+    """Where an inflow's aircraft appear: a rectangle upstream of its first corridor's entrance, along the axis.
+
+    :param gap_m: from the entrance to the near edge.
+    :param depth_m: along the axis.
+    :param width_m: across the axis, centred on it.
+    :param heading_noise_rad: headings point at the entrance, plus uniform noise of this half-width.
+    """
+
+    gap_m: float = 400.0
+    depth_m: float = 1800.0
+    width_m: float = 3000.0
+    heading_noise_rad: float = 0.35
+
+
+@dataclass(frozen=True)
+class Inflow:
+    """A traffic source: ``share`` of the episode's aircraft spawn in ``spawn`` and start at ``corridor``."""
+
+    id: str
+    corridor: int
+    share: float
+    spawn: SpawnArea
+
+
+@dataclass(frozen=True)
+class Successor:
+    """What follows a corridor's exit: corridors with probabilities (one of them, probability 1: a plain next
+    corridor; several: a split), or a goal."""
+
+    corridors: tuple[int, ...] = ()
+    probabilities: tuple[float, ...] = ()
+    goal: int | None = None
+
+
+@dataclass(frozen=True)
+class Network:
+    """A parsed, validated network file. ``text`` and ``sha256`` are the file's content, as a model records it."""
+
+    name: str
+    corridor_ids: tuple[str, ...]
+    corridors: tuple[Corridor, ...]
+    successors: tuple[Successor, ...]
+    goal_ids: tuple[str, ...]
+    goals: tuple[Goal, ...]
+    inflows: tuple[Inflow, ...]
+    aircraft: int | None
+    episode_s: float | None
+    text: str
+    sha256: str
+
+    def merges(self) -> list[str]:
+        """Ids of corridors that more than one corridor leads into."""
+        count = np.zeros(len(self.corridors), dtype=int)
+        for s in self.successors:
+            for c in set(s.corridors):
+                count[c] += 1
+        for f in self.inflows:
+            count[f.corridor] += 1
+        return [self.corridor_ids[c] for c in np.flatnonzero(count > 1)]
+
+    def splits(self) -> list[str]:
+        return [self.corridor_ids[i] for i, s in enumerate(self.successors) if len(s.corridors) > 1]
+
+    def route_edges(self) -> list[tuple[int, int | None, int | None]]:
+        """``(from corridor, to corridor or None, to goal or None)`` for every arrow of the route graph."""
+        out = []
+        for i, s in enumerate(self.successors):
+            out += [(i, c, None) for c in s.corridors]
+            if s.goal is not None:
+                out.append((i, None, s.goal))
+        return out
+
+
+# --- parsing --------------------------------------------------------------------------------------------------
+_TOP_KEYS = {"format", "name", "corridors", "goals", "inflows", "episode"}
+_CORRIDOR_KEYS = {"id", "entrance_m", "heading_deg", "heading_rad", "length_m", "width_m", "next", "goal"}
+_GOAL_KEYS = {"id", "position_m", "metering_interval_s"}
+_INFLOW_KEYS = {"id", "corridor", "share", "spawn"}
+_SPAWN_KEYS = {"gap_m", "depth_m", "width_m", "heading_noise_rad"}
+_EPISODE_KEYS = {"aircraft", "episode_s"}
+
+
+class _Reader:
+    """Typed access to the parsed YAML with key paths in every error."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, message: str) -> NetworkError:
+        return NetworkError(f"network {self.source}: {path}: {message}" if path else f"network {self.source}: {message}")
+
+    def mapping(self, value: Any, path: str, keys: set[str], required: tuple[str, ...] = ()) -> dict:
+        if not isinstance(value, dict):
+            raise self.fail(path, f"must be a mapping, got {type(value).__name__}")
+        unknown = sorted(str(k) for k in value if k not in keys)
+        if unknown:
+            raise self.fail(path, f"unknown key {unknown[0]!r}; known: {', '.join(sorted(keys))}")
+        for k in required:
+            if k not in value:
+                raise self.fail(path, f"missing key {k!r}")
+        return value
+
+    def items(self, value: Any, path: str, limit: int) -> list:
+        if not isinstance(value, list) or not value:
+            raise self.fail(path, "must be a non-empty list")
+        if len(value) > limit:
+            raise self.fail(path, f"{len(value)} entries; at most {limit}")
+        return value
+
+    def number(self, value: Any, path: str, low: float | None = None, positive: bool = False,
+               bound: float = MAX_COORDINATE_M) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(path, f"must be a number, got {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise self.fail(path, f"must be finite, got {value!r}")
+        if positive and v <= 0:
+            raise self.fail(path, f"must be positive, got {value!r}")
+        if low is not None and v < low:
+            raise self.fail(path, f"must be >= {low:g}, got {value!r}")
+        if abs(v) > bound:
+            raise self.fail(path, f"must be at most {bound:g} in size, got {value!r}")
+        return v
+
+    def point(self, value: Any, path: str) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.fail(path, f"must be [x, y] in m, got {value!r}")
+        return self.number(value[0], f"{path}[0]"), self.number(value[1], f"{path}[1]")
+
+    def ident(self, value: Any, path: str) -> str:
+        if not isinstance(value, (str, int)) or isinstance(value, bool) or not str(value).strip():
+            raise self.fail(path, f"must be a name, got {value!r}")
+        return str(value)
+
+
+def parse_network(text: str, source: str = "<string>") -> Network:
+    """Parse and validate a network file's ``text``.
+
+    :raises NetworkError: one line naming ``source`` and the key path.
+    """
+    import yaml
+
+    r = _Reader(source)
+    if len(text.encode()) > MAX_FILE_BYTES:
+        raise r.fail("", f"larger than {MAX_FILE_BYTES // 1024} KiB")
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        raise r.fail("", f"not valid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+    doc = r.mapping(doc, "", _TOP_KEYS, required=("corridors", "goals", "inflows"))
+    if doc.get("format", NETWORK_FORMAT) != NETWORK_FORMAT:
+        raise r.fail("format", f"this corridorsb3 reads format {NETWORK_FORMAT}, got {doc['format']!r}")
+    name = r.ident(doc.get("name", Path(source).stem), "name")
+
+    raw_c = r.items(doc["corridors"], "corridors", MAX_CORRIDORS)
+    raw_g = r.items(doc["goals"], "goals", MAX_GOALS)
+    raw_f = r.items(doc["inflows"], "inflows", MAX_INFLOWS)
+    c_ids = _ids(r, raw_c, "corridors", _CORRIDOR_KEYS, ("id", "entrance_m", "length_m", "width_m"))
+    g_ids = _ids(r, raw_g, "goals", _GOAL_KEYS, ("id", "position_m"))
+
+    corridors, successors = [], []
+    for k, c in enumerate(raw_c):
+        path = f"corridors[{k}]"
+        x, y = r.point(c["entrance_m"], f"{path}.entrance_m")
+        if ("heading_deg" in c) == ("heading_rad" in c):
+            raise r.fail(path, "give exactly one of heading_deg and heading_rad")
+        heading = (math.radians(r.number(c["heading_deg"], f"{path}.heading_deg")) if "heading_deg" in c
+                   else r.number(c["heading_rad"], f"{path}.heading_rad"))
+        corridors.append(Corridor(x, y, heading, r.number(c["length_m"], f"{path}.length_m", positive=True),
+                                  r.number(c["width_m"], f"{path}.width_m", positive=True)))
+        if ("next" in c) == ("goal" in c):
+            raise r.fail(path, "give exactly one of next (corridors) and goal")
+        if "goal" in c:
+            successors.append(Successor(goal=_lookup(r, g_ids, c["goal"], f"{path}.goal", "goal")))
+            continue
+        nxt = c["next"]
+        if isinstance(nxt, dict):
+            if not nxt:
+                raise r.fail(f"{path}.next", "an empty split")
+            ids = [_lookup(r, c_ids, key, f"{path}.next.{key}", "corridor") for key in nxt]
+            probs = [r.number(p, f"{path}.next.{key}", low=0.0, bound=1.0) for key, p in nxt.items()]
+            if abs(sum(probs) - 1.0) > _PROBABILITY_TOLERANCE:
+                raise r.fail(f"{path}.next", f"probabilities sum to {sum(probs):g}, not 1")
+            successors.append(Successor(tuple(ids), tuple(probs)))
+        else:
+            successors.append(Successor((_lookup(r, c_ids, nxt, f"{path}.next", "corridor"),), (1.0,)))
+
+    goals = []
+    for k, g in enumerate(raw_g):
+        path = f"goals[{k}]"
+        x, y = r.point(g["position_m"], f"{path}.position_m")
+        interval = g.get("metering_interval_s")
+        goals.append(Goal(x, y, None if interval is None else
+                          r.number(interval, f"{path}.metering_interval_s", low=0.0, bound=3600.0)))
+
+    inflows = []
+    for k, f in enumerate(raw_f):
+        path = f"inflows[{k}]"
+        r.mapping(f, path, _INFLOW_KEYS, required=("corridor", "share"))
+        fid = r.ident(f.get("id", str(k)), f"{path}.id")
+        corridor = _lookup(r, c_ids, f["corridor"], f"{path}.corridor", "corridor")
+        share = r.number(f["share"], f"{path}.share", low=0.0, bound=1.0)
+        sp = r.mapping(f.get("spawn", {}), f"{path}.spawn", _SPAWN_KEYS)
+        spawn = SpawnArea(**{key: r.number(v, f"{path}.spawn.{key}", low=0.0) for key, v in sp.items()})
+        inflows.append(Inflow(fid, corridor, share, spawn))
+    if len({f.id for f in inflows}) < len(inflows):
+        raise r.fail("inflows", "inflow ids must be unique")
+    total = sum(f.share for f in inflows)
+    if abs(total - 1.0) > _PROBABILITY_TOLERANCE:
+        raise r.fail("inflows", f"shares sum to {total:g}, not 1")
+
+    ep = r.mapping(doc.get("episode", {}), "episode", _EPISODE_KEYS)
+    aircraft = None
+    if "aircraft" in ep:
+        a = ep["aircraft"]
+        if isinstance(a, bool) or not isinstance(a, int) or not 1 <= a <= 1000:
+            raise r.fail("episode.aircraft", f"must be an integer in 1..1000, got {a!r}")
+        aircraft = a
+    episode_s = (r.number(ep["episode_s"], "episode.episode_s", positive=True, bound=86400.0)
+                 if "episode_s" in ep else None)
+
+    net = Network(name, tuple(c_ids), tuple(corridors), tuple(successors), tuple(g_ids), tuple(goals),
+                  tuple(inflows), aircraft, episode_s, text, hashlib.sha256(text.encode()).hexdigest())
+    _check_graph(r, net)
+    return net
+
+
+def _ids(r: _Reader, raw: list, path: str, keys: set[str], required: tuple[str, ...]) -> list[str]:
+    ids = []
+    for k, item in enumerate(raw):
+        r.mapping(item, f"{path}[{k}]", keys, required)
+        ids.append(r.ident(item["id"], f"{path}[{k}].id"))
+        if ids[-1] in ids[:-1]:
+            raise r.fail(f"{path}[{k}].id", f"duplicate id {ids[-1]!r}")
+    return ids
+
+
+def _lookup(r: _Reader, ids: list[str], value: Any, path: str, kind: str) -> int:
+    key = str(value) if isinstance(value, (str, int)) and not isinstance(value, bool) else None
+    if key is None or key not in ids:
+        raise r.fail(path, f"unknown {kind} id {value!r}; known: {', '.join(ids)}")
+    return ids.index(key)
+
+
+def _check_graph(r: _Reader, net: Network) -> None:
+    """Every corridor is reached from an inflow, every goal is reached, and every reached corridor has a way out
+    to a goal (no route cycle without an exit)."""
+    n = len(net.corridors)
+    reached = np.zeros(n, dtype=bool)
+    stack = [f.corridor for f in net.inflows]
+    while stack:
+        c = stack.pop()
+        if not reached[c]:
+            reached[c] = True
+            stack += list(net.successors[c].corridors)
+    for c in np.flatnonzero(~reached):
+        raise r.fail(f"corridors[{c}]", f"corridor {net.corridor_ids[c]!r} is not reached from any inflow")
+    goals_reached = {s.goal for s in net.successors if s.goal is not None}
+    for g, gid in enumerate(net.goal_ids):
+        if g not in goals_reached:
+            raise r.fail(f"goals[{g}]", f"goal {gid!r} is unreachable: no corridor leads to it")
+    out = np.array([s.goal is not None for s in net.successors])
+    changed = True
+    while changed:
+        new = out | np.array([any(out[c] for c in s.corridors) for s in net.successors])
+        changed = bool((new != out).any())
+        out = new
+    for c in np.flatnonzero(~out):
+        cycle = [net.corridor_ids[c]]
+        nxt = net.successors[c].corridors[0]
+        while net.corridor_ids[nxt] not in cycle:
+            cycle.append(net.corridor_ids[nxt])
+            nxt = net.successors[nxt].corridors[0]
+        raise r.fail(f"corridors[{c}].next", "a route cycle with no way out: "
+                     + " -> ".join(cycle + [net.corridor_ids[nxt]]))
+
+
+def load_network(path: str | os.PathLike) -> Network:
+    """Read and validate a network file (at most :data:`MAX_FILE_BYTES`).
+
+    :raises NetworkError: one line (also for a file that cannot be read).
+    """
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise NetworkError(f"network {path}: larger than {MAX_FILE_BYTES // 1024} KiB")
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise NetworkError(f"network {path}: cannot read it: {exc.strerror or exc}") from None
+    try:
+        text = data.decode()
+    except UnicodeDecodeError:
+        raise NetworkError(f"network {path}: not UTF-8 text") from None
+    return parse_network(text, str(path))
+
+
+def is_network_path(name: str) -> bool:
+    """Whether a scenario name is a network file's path (by its suffix)."""
+    return isinstance(name, str) and name.lower().endswith(NETWORK_SUFFIXES)
+
+
+# --- the scenario ---------------------------------------------------------------------------------------------
+@dataclass
+class NetworkScenario(Scenario):
+    """Flies a :class:`Network`. Use :func:`network_scenario_class`, which binds one; it takes no parameters (edit
+    the file instead)."""
+
+    network: ClassVar[Network]
+
+    @classmethod
+    def default_hyperparams(cls) -> dict:
+        return {} if cls.network.aircraft is None else {"n_agents": cls.network.aircraft}
+
+    def env_defaults(self) -> dict:
+        return {} if self.network.episode_s is None else {"episode_s": self.network.episode_s}
+
+    def make_layout(self) -> Layout:
+        return Layout(self.network.corridors, self.network.goals)
+
+    def inflow_of(self, n_agents: int) -> np.ndarray:
+        """``(N,)`` the inflow of each aircraft: shares by largest remainder, in contiguous blocks."""
+        shares = np.array([f.share for f in self.network.inflows])
+        exact = shares * n_agents
+        counts = np.floor(exact).astype(int)
+        left = n_agents - counts.sum()
+        counts[np.argsort(-(exact - counts), kind="stable")[:left]] += 1
+        return np.repeat(np.arange(len(shares)), counts)
+
+    def _extend(self, corridors: tuple[int, ...]) -> Route:
+        """Follow single successors from the route's last corridor to a goal or a split."""
+        out = list(corridors)
+        while True:
+            succ = self.network.successors[out[-1]]
+            if succ.goal is not None:
+                return Route(tuple(out), succ.goal)
+            if len(succ.corridors) > 1:
+                return Route(tuple(out), None)
+            out.append(succ.corridors[0])
+
+    def routes(self, rng: np.random.Generator, n_agents: int) -> list[Route]:
+        starts = [self._extend((f.corridor,)) for f in self.network.inflows]
+        return [starts[k] for k in self.inflow_of(n_agents)]
+
+    def on_exit(self, rng: np.random.Generator, agent: int, route: Route, corridor: int) -> Route:
+        # An open route ends at a split (see _extend), so this is its exit.
+        if route.goal is not None or corridor != route.corridors[-1]:
+            return route
+        succ = self.network.successors[corridor]
+        u = rng.random()
+        pick = int(np.searchsorted(np.cumsum(succ.probabilities), u, side="right"))
+        return self._extend(route.corridors + (succ.corridors[min(pick, len(succ.corridors) - 1)],))
+
+    def spawn(self, rng: np.random.Generator, n_agents: int, config: EnvConfig) -> Spawn:
+        inflow = self.inflow_of(n_agents)
+        pos = np.empty((n_agents, 2))
+        noise = np.empty(n_agents)
+        for i, k in enumerate(inflow):
+            f = self.network.inflows[k]
+            c, a = self.network.corridors[f.corridor], f.spawn
+            noise[i] = a.heading_noise_rad
+            for _ in range(200):
+                local = np.array([rng.uniform(-a.gap_m - a.depth_m, -a.gap_m),
+                                  rng.uniform(-0.5 * a.width_m, 0.5 * a.width_m)])
+                p = c.entrance + rotate(local[None], c.heading_rad)[0]
+                if i == 0 or np.min(np.hypot(*(pos[:i] - p).T)) >= config.separation_m:
+                    pos[i] = p
+                    break
+            else:
+                raise ValueError(f"network {self.name}: cannot place {n_agents} aircraft {config.separation_m:.0f} m "
+                                 f"apart in the spawn areas (inflow {f.id!r} is full, or overlaps another); "
+                                 "enlarge them (spawn.depth_m, spawn.width_m) or use fewer aircraft")
+        entrances = np.array([self.network.corridors[self.network.inflows[k].corridor].entrance for k in inflow])
+        to_entrance = entrances - pos
+        heading = np.arctan2(to_entrance[:, 1], to_entrance[:, 0])
+        heading = wrap_angle(heading + rng.uniform(-1, 1, n_agents) * noise)
+        ac = config.aircraft
+        speed = rng.uniform(ac.v_min_mps, ac.v_max_mps, n_agents)
+        return Spawn(pos, np.asarray(heading, dtype=float), speed)
+
+    def validate(self) -> None:
+        # The file was validated when it was read; what is left is whether its spawn areas hold the aircraft.
+        if self.network.aircraft is not None:
+            self.check_capacity(self.network.aircraft)
+
+    def check_capacity(self, n_agents: int, config: EnvConfig | None = None) -> None:
+        """Whether ``n_agents`` aircraft can be placed at separation (one seeded try, as a reset would).
+
+        :raises NetworkError: naming the inflows.
+        """
+        try:
+            self.spawn(np.random.default_rng(0), n_agents, config or EnvConfig())
+        except ValueError as exc:
+            raise NetworkError(f"{exc} (episode.aircraft {n_agents})" if self.network.aircraft == n_agents
+                               else str(exc)) from None
+
+
+def network_scenario_class(network: Network, name: str) -> type[NetworkScenario]:
+    """The :class:`NetworkScenario` subclass that flies ``network``, registered under ``name`` (its path)."""
+    return type("Network", (NetworkScenario,), {
+        "network": network, "name": name, "__module__": __name__,
+        "description": f"network file: {len(network.corridors)} corridors, {len(network.goals)} goals, "
+                       f"{len(network.inflows)} inflows",
+    })
