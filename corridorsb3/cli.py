@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Sequence
 
@@ -38,6 +39,21 @@ def _positive_int(text: str) -> int:
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
     from .sim.registry import describe
+
+    if args.check:
+        from .sim.network import is_network_path
+        from .sim.registry import load_class
+
+        for path in args.check:
+            if not is_network_path(path):
+                raise UsageError(f"--check {path}: a network file ends in .yaml or .yml")
+            cls = load_class(path)
+            cls().validate()
+            net = cls.network
+            print(f"{path}: ok: {len(net.corridors)} corridors, {len(net.goals)} goals, {len(net.inflows)} inflows, "
+                  f"merges {', '.join(net.merges()) or 'none'}, splits {', '.join(net.splits()) or 'none'}; "
+                  f"sha256 {net.sha256[:12]}")
+        return 0
 
     rows = describe()
     w_name = max([len(r.name) for r in rows] + [4])
@@ -152,7 +168,15 @@ def _policy_and_scenario(args: argparse.Namespace):
 
     meta = read_meta(args.model)  # checks the file before torch is imported
     scenario = args.scenario or meta["scenario"]
+    if args.scenario is None and meta.get("network") and not os.path.exists(scenario):
+        raise UsageError(f"the model's network file {scenario} is not here (the zip records its content, sha256 "
+                         f"{meta['network']['sha256'][:12]}); pass --scenario FILE")
     load_class(scenario)
+    from .learn.modelio import network_note
+
+    differs = network_note(meta, scenario)
+    if differs:
+        print(f"note: {differs}", file=sys.stderr)
     env_kwargs = model_env_kwargs(meta, scenario, note=lambda m: print(f"note: {m}", file=sys.stderr))
     trained = aircraft_preset_of(env_kwargs)
     if aircraft:
@@ -312,7 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"corridorsb3 {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("scenarios", help="list the installed scenario plugins")
+    p = sub.add_parser("scenarios", help="list the installed scenario plugins, or check network files")
+    p.add_argument("--check", nargs="+", metavar="FILE", default=None,
+                   help="validate network files (docs/networks.md) without flying them")
     p.set_defaults(func=cmd_scenarios)
 
     p = sub.add_parser("demo", help="fly one episode with the scripted controller and summarise it")

@@ -237,6 +237,10 @@ def check_meta(meta: Any, path: Path) -> dict[str, Any]:
         for key in ("env", "scenario_params", "hyperparams"):
             if not isinstance(meta.get(key) or {}, dict):
                 raise ValueError(f"{key} must be a mapping")
+        net = meta.get("network")
+        if net is not None and not (isinstance(net, dict) and isinstance(net.get("sha256"), str)
+                                    and isinstance(net.get("text"), str)):
+            raise ValueError("network must be a mapping with the file's sha256 and text")
         from ..sim.config import EnvConfig, merge_config
 
         merge_config(EnvConfig(), meta.get("env") or {}).validate()
@@ -410,3 +414,27 @@ def aircraft_preset_of(env_kwargs: dict[str, Any]) -> str:
     from ..sim.config import EnvConfig, merge_config
 
     return merge_config(EnvConfig(), {"aircraft": env_kwargs.get("aircraft") or {}}).aircraft.preset
+
+
+def network_record(scenario: str) -> dict[str, str] | None:
+    """What a model records of a network file it is trained on (its content and sha256), or ``None`` for a
+    plugin scenario."""
+    from ..sim.registry import load_class
+
+    net = getattr(load_class(scenario), "network", None)
+    return None if net is None else {"name": net.name, "sha256": net.sha256, "text": net.text}
+
+
+def network_note(meta: dict[str, Any], scenario: str) -> str | None:
+    """One line when a model trained on a network file flies another file (or a plugin), else ``None``."""
+    trained = meta.get("network")
+    if trained is None:
+        return None
+    flown = network_record(scenario)
+    if flown is None:
+        return (f"the model was trained on network {meta['scenario']} (sha256 {trained['sha256'][:12]}), flown here "
+                f"on scenario {scenario!r}")
+    if flown["sha256"] != trained["sha256"]:
+        return (f"the model was trained on network {meta['scenario']} (sha256 {trained['sha256'][:12]}), flown here "
+                f"on {scenario} (sha256 {flown['sha256'][:12]}), a different file")
+    return None

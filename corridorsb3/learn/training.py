@@ -171,6 +171,11 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         "package_version": __version__, "seed": plan.seed, "hyperparams": cfg.to_dict(),
         "total_timesteps": plan.total,
     }
+    from .modelio import network_record
+
+    net = network_record(plan.scenario)
+    if net is not None:
+        meta["network"] = net  # the file's content and sha256: what the model was trained on, byte for byte
     model = PPO(
         policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=plan.run_seed, device="cpu", verbose=0,
         learning_rate=schedule(cfg.learning_rate), n_steps=int(cfg.n_steps), batch_size=int(cfg.batch_size),
