@@ -11,6 +11,7 @@ import numpy as np
 
 from .sim.config import AIRCRAFT_PRESETS
 from .control import CONTROLLERS
+from .learn.train_config import TEACHERS
 
 
 class UsageError(Exception):
@@ -115,7 +116,11 @@ def cmd_train(args: argparse.Namespace) -> int:
         ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
         ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
         ("deconfliction_penalty", args.deconfliction_penalty),
-        ("env", {"aircraft": args.aircraft} if args.aircraft else None)) if value is not None}
+        ("env", {"aircraft": args.aircraft} if args.aircraft else None),
+        ("warm_start", {"teacher": args.warm_start} if args.warm_start else None)) if value is not None}
+    if args.resume and args.warm_start:
+        raise UsageError("--warm-start starts a new run; a resumed run keeps its own warm start and imitation "
+                         "schedule")
     if args.resume:
         # A resumed run keeps its own hyperparameters; the config may change only the staged ones.
         hyper = read_config(args.config) if args.config else {}
@@ -126,7 +131,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         hyper.update(flags)
     else:
         hyper = load_config(args.scenario, args.config).merged(flags)
-    out = args.out or f"runs/{args.scenario}.zip"
+    from pathlib import Path
+
+    out = args.out or f"runs/{Path(args.scenario).stem}.zip"  # a network file's runs/NAME.zip
     if args.out is None:
         import os
 
@@ -367,6 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="model zip (default: runs/SCENARIO.zip)")
     p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
+    p.add_argument("--warm-start", choices=[t for t in TEACHERS if t != "none"], default=None,
+                   help="clone this controller (behaviour cloning, then DAgger) before PPO, then imitate it with a "
+                        "decaying weight (YAML: warm_start)")
     p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
     p.add_argument("--max-minutes", type=_positive_float, default=None,
                    help="stop and save once the run (all resumed stages included) has trained this long")

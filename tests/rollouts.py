@@ -78,8 +78,8 @@ def eval_digest(scenario: str, layer: str) -> str:
     tr = run_episodes(ctrl, scenario, 5, 6, seed=2, batch_envs=3, deconfliction=layer)
     d = Digest()
     for name in sorted(vars(tr)):
-        if name == "goal_interval_s":
-            continue  # added after these digests were recorded (#24); tests/sim/test_network.py checks it
+        if name in ("goal_interval_s", "corridor_labels", "route_arrows"):
+            continue  # added after these digests were recorded (#24); tests/sim/test_network.py checks them
         v = getattr(tr, name)
         if isinstance(v, np.ndarray):
             d.add(v)

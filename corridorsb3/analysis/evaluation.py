@@ -113,6 +113,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
         arrival_step=fleet.arrival_step[:rows].reshape(b, n).copy(),
         corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
         goal_interval_s=goal_interval.reshape(b, n),
+        corridor_labels=np.array(fleet.scenario.corridor_labels()), route_arrows=fleet.scenario.route_arrows(),
         goal=goal.reshape(b, n, 2), intervened=per_episode(intervened),
     )
 

@@ -61,7 +61,7 @@ def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, ti
     fig = _figure((12.0, 9.0), dpi=110)
     gs = fig.add_gridspec(2, n_snapshots, height_ratios=[3.0, 1.3])
     ax = fig.add_subplot(gs[0, :])
-    draw_airspace(ax, cors, goals, tr.goal_radius_m)
+    draw_airspace(ax, cors, goals, tr.goal_radius_m, tr.corridor_labels, tr.route_arrows)
     every = max(1, int(round(arrow_every_s / tr.dt)))
     for i in range(tr.n_agents):
         stop = tr.arrival_step[e, i] if tr.arrival_step[e, i] >= 0 else end
@@ -96,7 +96,7 @@ def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, ti
     ax.set_title(title or f"episode {e}: {tr.n_agents} aircraft, {end * tr.dt:.0f} s")
     for k, t in enumerate(np.linspace(0, end, n_snapshots).round().astype(int)):
         sub = fig.add_subplot(gs[1, k])
-        draw_airspace(sub, cors, goals, tr.goal_radius_m)
+        draw_airspace(sub, cors, goals, tr.goal_radius_m, tr.corridor_labels)
         draw_aircraft(sub, tr.pos[e, t], tr.heading[e, t], tr.active[e, t], colors=colors, arrow_km=0.3)
         sub.set_xlim(lo[0], hi[0])
         sub.set_ylim(lo[1], hi[1])
@@ -123,7 +123,7 @@ def animate_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0,
 
     def frame(t: int):
         ax.clear()
-        draw_airspace(ax, cors, goals, tr.goal_radius_m)
+        draw_airspace(ax, cors, goals, tr.goal_radius_m, tr.corridor_labels, tr.route_arrows)
         for i in range(tr.n_agents):
             ax.plot(*(tr.pos[e, :t + 1, i] / 1000.0).T, "-", color=colors[i], lw=0.8, alpha=0.6)
         draw_aircraft(ax, tr.pos[e, t], tr.heading[e, t], tr.active[e, t], colors=colors)

@@ -34,6 +34,8 @@ class Trajectories:
         at this sample (always False at sample 0, and without a layer).
     :param goal_interval_s: ``(E, N)`` the metering interval of each aircraft's goal, s (a network's goals have
         their own); NaN where no goal was assigned; ``None``: ``metering_interval_s`` for every goal.
+    :param corridor_labels: ``(C,)`` the corridors' names, for plots (``None``: C1, C2, ...).
+    :param route_arrows: ``(A, 4)`` the route graph's arrows, ``x0, y0, x1, y1`` in m, for plots.
     """
 
     dt: float
@@ -51,6 +53,8 @@ class Trajectories:
     goal: np.ndarray
     intervened: np.ndarray | None = None
     goal_interval_s: np.ndarray | None = None
+    corridor_labels: np.ndarray | None = None
+    route_arrows: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.intervened is None:
@@ -114,4 +118,5 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         intervened=np.concatenate([p.intervened for p in parts]),
         goal_interval_s=(None if any(p.goal_interval_s is None for p in parts)
                          else np.concatenate([p.goal_interval_s for p in parts])),
+        corridor_labels=first.corridor_labels, route_arrows=first.route_arrows,
     )

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
 from ..sim.geometry import Corridor, pairwise
@@ -17,18 +19,28 @@ def _figure(size_in: tuple[float, float] = (6.0, 6.0), dpi: int = 100):
     return fig
 
 
-def draw_airspace(ax, corridors: np.ndarray, goals: np.ndarray, goal_radius_m: float = 200.0) -> None:
-    """Corridors as shaded rectangles with entrance (green) and exit (red) gates, goals as circles."""
-    from matplotlib.patches import Circle, Polygon
+def draw_airspace(ax, corridors: np.ndarray, goals: np.ndarray, goal_radius_m: float = 200.0,
+                  labels: Sequence[str] | None = None, arrows: np.ndarray | None = None) -> None:
+    """Corridors as shaded rectangles with entrance (green) and exit (red) gates, goals as circles.
 
-    for k, row in enumerate(np.asarray(corridors)):
-        c = Corridor(*map(float, row))
+    :param labels: a name per corridor (default ``C1``, ``C2``, ...).
+    :param arrows: ``(A, 4)`` the route graph's arrows, ``x0, y0, x1, y1`` in m
+        (:meth:`~corridorsb3.sim.scenario.Scenario.route_arrows`).
+    """
+    from matplotlib.patches import Circle, FancyArrowPatch, Polygon
+
+    cors = [Corridor(*map(float, row)) for row in np.asarray(corridors)]
+    for x0, y0, x1, y1 in ([] if arrows is None else np.asarray(arrows, dtype=float) / 1000.0):
+        ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), arrowstyle="-|>", mutation_scale=12, color="#7f8c8d",
+                                     lw=1.0, ls="--", zorder=1.5))
+
+    for k, c in enumerate(cors):
         corners = c.corners() / 1000.0
         ax.add_patch(Polygon(corners, closed=True, facecolor="#c9d9f0", edgecolor="#4a6fa5", lw=1.0, zorder=1))
         ax.plot(*corners[[0, 3]].T, color="#2e8b57", lw=2.5, zorder=2)
         ax.plot(*corners[[1, 2]].T, color="#c0392b", lw=2.5, zorder=2)
         mid = 0.5 * (c.entrance + c.exit) / 1000.0
-        ax.text(*mid, f"C{k + 1}", ha="center", va="center", fontsize=8, color="#4a6fa5", zorder=2)
+        ax.text(*mid, f"C{k + 1}" if labels is None else str(labels[k]), ha="center", va="center", fontsize=8, color="#4a6fa5", zorder=2)
     for g in np.asarray(goals):
         ax.add_patch(Circle(g / 1000.0, goal_radius_m / 1000.0, facecolor="none", edgecolor="#8e44ad",
                             lw=1.5, ls="--", zorder=2))

@@ -50,6 +50,8 @@ class TrainConfig:
     :param vec: training vector, ``batched`` (:class:`~corridorsb3.envs.fleet_vec.FleetVecEnv`) or ``supersuit``.
     :param deconfliction: a tactical layer in the training loop (``none``, ``mvp``, ``cbf``; batched only).
     :param deconfliction_penalty: reward cost of the layer's squared correction per step.
+    :param warm_start: imitation warm start (:class:`WarmStartConfig`): a teacher
+        controller, behaviour cloning and DAgger before PPO, then a decaying imitation term in PPO.
     """
 
     n_agents: int | list[int]
@@ -77,6 +79,7 @@ class TrainConfig:
     vec: str = "batched"
     deconfliction: str = "none"
     deconfliction_penalty: float = 0.0
+    warm_start: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
@@ -130,10 +133,93 @@ class TrainConfig:
         return self.policy == "graph" and (self.policy_kwargs or {}).get("critic") == "central"
 
 
+#: Teachers by name (``train --warm-start NAME``); ``none`` is no warm start.
+TEACHERS = ("none", "scripted", "sequencer")
+
+
+@dataclass(frozen=True)
+class WarmStartConfig:
+    """The ``warm_start`` mapping of a training config. Step counts are agent-steps.
+
+    :param teacher: the controller imitated (:data:`TEACHERS`); ``none``: PPO from scratch.
+    :param demo_steps: agent-steps flown by the teacher for behaviour cloning.
+    :param dagger_rounds: rounds of DAgger after it: the learner flies, the teacher labels its states.
+    :param dagger_steps: agent-steps flown by the learner per round.
+    :param bc_epochs: passes over the (growing) data set after each collection.
+    :param bc_batch_size: minibatch of the cloning loss.
+    :param bc_learning_rate: Adam's step size for cloning and the value fit.
+    :param value_steps: agent-steps flown by the cloned policy to fit the value function to their returns.
+    :param value_epochs: passes over those returns.
+    :param log_std: the actor's log standard deviation after cloning (PPO explores from there).
+    :param imitation_weight: weight of the imitation term in PPO at the start of the run.
+    :param imitation_decay_steps: agent-steps over which that weight decays linearly to 0 (counted from the run's
+        start, resumed stages included).
+    :param imitation_batches: gradient steps of the imitation term per rollout, on the rollout's own states.
+    """
+
+    teacher: str = "none"
+    demo_steps: int = 200_000
+    dagger_rounds: int = 1
+    dagger_steps: int = 100_000
+    bc_epochs: int = 8
+    bc_batch_size: int = 2048
+    bc_learning_rate: float = 1e-3
+    value_steps: int = 100_000
+    value_epochs: int = 8
+    log_std: float = -1.0
+    imitation_weight: float = 1.0
+    imitation_decay_steps: int = 2_000_000
+    imitation_batches: int = 4
+
+    @classmethod
+    def from_dict(cls, value: Mapping[str, Any] | None) -> "WarmStartConfig":
+        """:raises ValueError: one line naming the key ``warm_start.X``."""
+        value = dict(value or {})
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(str(k) for k in value if k not in names)
+        if unknown:
+            raise ValueError(f"unknown hyperparameter warm_start.{unknown[0]}; valid: {', '.join(names)}")
+        out = {}
+        for key, v in value.items():
+            kind = names[key].type
+            where = f"warm_start.{key}"
+            if kind == "str":
+                if v not in TEACHERS:
+                    raise ValueError(f"hyperparameter {where} must be one of {', '.join(TEACHERS)}, got {v!r}")
+            elif kind == "int":
+                if isinstance(v, float) and v.is_integer():
+                    v = int(v)
+                if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 10**10:
+                    raise ValueError(f"hyperparameter {where} must be an integer >= 0, got {v!r}")
+            else:
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise ValueError(f"hyperparameter {where} must be a finite number, got {v!r}")
+                v = float(v)
+                if key != "log_std" and v < 0:
+                    raise ValueError(f"hyperparameter {where} must be >= 0, got {v!r}")
+            out[key] = v
+        cfg = cls(**out)
+        if cfg.bc_batch_size < 1:
+            raise ValueError("hyperparameter warm_start.bc_batch_size must be >= 1")
+        return cfg
+
+    @property
+    def enabled(self) -> bool:
+        return self.teacher != "none"
+
+    def weight_at(self, timesteps: int) -> float:
+        """The imitation term's weight after ``timesteps`` agent-steps of the run: linear from
+        ``imitation_weight`` to 0 at ``imitation_decay_steps``, then 0."""
+        if not self.enabled or self.imitation_decay_steps <= 0:
+            return 0.0
+        return self.imitation_weight * max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
+
+
+
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
 HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
 #: Keys a complete configuration may lack (older model zips).
-OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty")
+OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
@@ -201,6 +287,12 @@ def _mapping(value: Any, key: str) -> None:
         raise ValueError(f"{key} must be a mapping, got {value!r}")
 
 
+def _warm_start(value: Any) -> None:
+    if not isinstance(value or {}, dict):
+        raise ValueError(f"hyperparameter warm_start must be a mapping, got {value!r}")
+    WarmStartConfig.from_dict(value)
+
+
 def _env_overrides(value: Any) -> None:
     from ..sim.config import EnvConfig
 
@@ -249,6 +341,7 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "deconfliction_penalty": lambda v: _number(v, "deconfliction_penalty", 0.0, 1e6),
         "env": lambda v: _env_overrides(v),
         "scenario_params": lambda v: _mapping(v, "scenario_params"),
+        "warm_start": lambda v: _warm_start(v),
     }
     for key, check in checks.items():
         if key in hyper:

@@ -23,7 +23,8 @@ from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RunClock, S
 from ..sim.config import resolved_env
 from ..sim.observation import OBS_LAYOUT_VERSION
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
-from .train_config import TrainConfig, _integer, _number, schedule
+from .imitation import ImitationTerm, warm_start
+from .train_config import TrainConfig, WarmStartConfig, _integer, _number, schedule
 
 
 @dataclass
@@ -223,6 +224,16 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     venv, model, meta = build(plan, log)
     cfg = plan.cfg
 
+    warm = WarmStartConfig.from_dict(cfg.warm_start)
+    teacher = layout = None
+    if warm.enabled:
+        from ..control import make_controller
+        from ..envs.env import make_env
+
+        probe = make_env(plan.scenario, **plan.env_kwargs)
+        teacher, layout = make_controller(warm.teacher, probe.config, probe.obs_layout), probe.obs_layout
+        if plan.resume is not None:
+            meta["warm_start_record"] = read_meta(plan.resume).get("warm_start_record")
     clock = RunClock(plan.wall_before_s)
     bar = ProgressBar(f"train {scenario}", plan.total, lambda: evaluation.last_metrics) if progress else None
     say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
@@ -231,10 +242,16 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     evaluation = PeriodicEvaluation(scenario, sizes, int(cfg.eval_freq), int(cfg.eval_episodes), seed,
                                     plan.env_kwargs, cfg.deconfliction, saver, say)
     limit = WallTimeLimit(clock, max_wall_s) if max_wall_s is not None else None
+    imitation = None
+    if warm.enabled and warm.imitation_weight > 0:
+        imitation = ImitationTerm(warm, teacher, layout, int(cfg.batch_size), plan.run_seed, meta)
     with StopFlag() as stop:
         jobs = [bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
-                StopOnSignal(stop)]
+                StopOnSignal(stop), imitation]
         clock.start()
+        if warm.enabled and plan.resume is None:
+            meta["warm_start_record"] = warm_start(model, warm, teacher, layout, float(cfg.gamma), plan.run_seed,
+                                                   log=say)
         model.learn(total_timesteps=plan.total - plan.done_before,
                     callback=CallbackList([j for j in jobs if j is not None]),
                     reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario}_seed{seed}")

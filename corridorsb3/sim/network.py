@@ -297,10 +297,6 @@ def _check_graph(r: _Reader, net: Network) -> None:
             stack += list(net.successors[c].corridors)
     for c in np.flatnonzero(~reached):
         raise r.fail(f"corridors[{c}]", f"corridor {net.corridor_ids[c]!r} is not reached from any inflow")
-    goals_reached = {s.goal for s in net.successors if s.goal is not None}
-    for g, gid in enumerate(net.goal_ids):
-        if g not in goals_reached:
-            raise r.fail(f"goals[{g}]", f"goal {gid!r} is unreachable: no corridor leads to it")
     out = np.array([s.goal is not None for s in net.successors])
     changed = True
     while changed:
@@ -308,13 +304,17 @@ def _check_graph(r: _Reader, net: Network) -> None:
         changed = bool((new != out).any())
         out = new
     for c in np.flatnonzero(~out):
-        cycle = [net.corridor_ids[c]]
-        nxt = net.successors[c].corridors[0]
-        while net.corridor_ids[nxt] not in cycle:
-            cycle.append(net.corridor_ids[nxt])
-            nxt = net.successors[nxt].corridors[0]
-        raise r.fail(f"corridors[{c}].next", "a route cycle with no way out: "
-                     + " -> ".join(cycle + [net.corridor_ids[nxt]]))
+        # Every successor of a corridor without a way out has none either: walk until the walk repeats.
+        path = [int(c)]
+        while (nxt := net.successors[path[-1]].corridors[0]) not in path:
+            path.append(nxt)
+        cycle = path[path.index(nxt):] + [nxt]
+        raise r.fail(f"corridors[{nxt}].next", "a route cycle with no way out: "
+                     + " -> ".join(net.corridor_ids[k] for k in cycle))
+    goals_reached = {s.goal for s in net.successors if s.goal is not None}
+    for g, gid in enumerate(net.goal_ids):
+        if g not in goals_reached:
+            raise r.fail(f"goals[{g}]", f"goal {gid!r} is unreachable: no corridor leads to it")
 
 
 def load_network(path: str | os.PathLike) -> Network:
@@ -360,6 +360,16 @@ class NetworkScenario(Scenario):
 
     def make_layout(self) -> Layout:
         return Layout(self.network.corridors, self.network.goals)
+
+    def corridor_labels(self) -> tuple[str, ...]:
+        return self.network.corridor_ids
+
+    def route_arrows(self) -> np.ndarray:
+        net = self.network
+        out = [np.concatenate([net.corridors[a].exit,
+                               net.corridors[c].entrance if c is not None else net.goals[g].position])
+               for a, c, g in net.route_edges()]
+        return np.array(out).reshape(-1, 4)
 
     def inflow_of(self, n_agents: int) -> np.ndarray:
         """``(N,)`` the inflow of each aircraft: shares by largest remainder, in contiguous blocks."""

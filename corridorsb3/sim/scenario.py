@@ -118,6 +118,15 @@ class Scenario(ABC):
         file's ``episode.episode_s``). Default: none."""
         return {}
 
+    def corridor_labels(self) -> tuple[str, ...]:
+        """A name per corridor, for plots. Default: ``C1``, ``C2``, ..."""
+        return tuple(f"C{k + 1}" for k in range(len(self.layout().corridors)))
+
+    def route_arrows(self) -> np.ndarray:
+        """``(A, 4)`` the route graph's arrows for plots, ``x0, y0, x1, y1`` in m: from a corridor's exit to each
+        corridor or goal that may follow it. Default: none (the plugins' routes are code)."""
+        return np.zeros((0, 4))
+
     @abstractmethod
     def make_layout(self) -> Layout:
         """Corridors and goals. Called once; the result is cached by :meth:`layout`."""

@@ -30,3 +30,4 @@ checkpoint_minutes: 5.0
 torch_threads: 1           # fastest on this 2-core machine (benchmarks/train_speed.py)
 env: {}                    # EnvConfig overrides, e.g. {reward: {goal: 20.0}}
 scenario_params: {}        # the scenario's dataclass fields
+warm_start: {}             # imitation warm start, e.g. {teacher: sequencer} (corridorsb3.learn.imitation)

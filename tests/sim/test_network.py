@@ -1,0 +1,205 @@
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import one_line_exit_2, run_cli_here
+from corridorsb3 import make_env
+from corridorsb3.analysis.evaluation import run_episodes
+from corridorsb3.analysis.metrics import compute_metrics
+from corridorsb3.control import make_controller
+from corridorsb3.envs.env import make_fleet
+from corridorsb3.sim.network import MAX_CORRIDORS, NetworkError, load_network, parse_network
+from corridorsb3.sim.registry import make_scenario
+
+NETWORKS = Path(__file__).resolve().parents[2] / "scenarios" / "networks"
+EXAMPLE = str(NETWORKS / "two-inflows.yaml")
+
+
+@pytest.mark.parametrize("name", ["single", "consecutive", "split"])
+def test_each_builtin_as_a_file_flies_like_its_plugin(name):
+    """Same seeds and actions: identical positions, rewards, observations and routes, step by step."""
+    for n in (3, 10):
+        plugin = make_fleet(name, n_agents=n, n_envs=3)
+        file = make_fleet(str(NETWORKS / f"{name}.yaml"), n_agents=n, n_envs=3)
+        plugin.reset([0, 1, 2], [7, 8, 9])
+        file.reset([0, 1, 2], [7, 8, 9])
+        rng = np.random.default_rng(n)
+        for _ in range(150):
+            u = rng.uniform(-1, 1, (3 * n, 2))
+            (ra, *_), (rb, *_) = plugin.step(u), file.step(u)
+            assert np.array_equal(plugin.pos, file.pos) and np.array_equal(ra, rb)
+            assert np.array_equal(plugin.observations(), file.observations())
+            assert plugin.routes == file.routes and np.array_equal(plugin.phase, file.phase)
+
+
+def test_example_network_has_what_the_format_promises():
+    net = load_network(EXAMPLE)
+    assert len(net.corridors) >= 6 and len(net.inflows) == 2 and len(net.goals) == 2
+    assert len(net.merges()) >= 2 and net.splits()
+    assert net.aircraft == 20 and net.episode_s == 300.0
+    env = make_env(EXAMPLE, n_agents=20)
+    assert env.config.episode_s == 300.0   # the file's episode setting
+    # Observation size does not depend on the fleet size.
+    assert make_env(EXAMPLE, n_agents=40).observation_space("aircraft_0").shape == \
+        make_env(EXAMPLE, n_agents=3).observation_space("aircraft_0").shape
+
+
+def test_inflows_spawn_upstream_of_their_own_corridors_at_separation():
+    sc = make_scenario(EXAMPLE)
+    fleet = make_fleet(EXAMPLE, n_agents=40)
+    fleet.reset([0], [3])
+    inflow = sc.inflow_of(40)
+    assert np.bincount(inflow).tolist() == [20, 20]
+    firsts = [r.corridors[0] for r in fleet.routes]
+    ids = sc.network.corridor_ids
+    assert {ids[c] for c, k in zip(firsts, inflow) if k == 0} == {"W1"}
+    assert {ids[c] for c, k in zip(firsts, inflow) if k == 1} == {"S1"}
+    d = np.hypot(*(fleet.pos[:, None] - fleet.pos[None]).transpose(2, 0, 1)) + np.eye(40) * 1e9
+    assert d.min() >= fleet.config.separation_m
+    assert (fleet.snapshot.s < 0).all()     # everyone before its first entrance
+
+
+def test_merges_splits_and_per_goal_metering_on_the_example():
+    """The sequencer flies the example: both goals get traffic, both branches of each split are taken, and the
+    arrivals at each goal are spaced by that goal's own interval (4 s north, 6 s east), which the metric reads."""
+    probe = make_env(EXAMPLE)
+    tr = run_episodes(make_controller("sequencer", probe.config, probe.obs_layout), EXAMPLE, 20, 4, seed=1)
+    net = load_network(EXAMPLE)
+    ids = net.corridor_ids
+    routes = {tuple(ids[c] for c in r if c >= 0) for r in tr.route.reshape(-1, tr.route.shape[-1])}
+    assert any("A" in r for r in routes) and any("B" in r for r in routes)      # M1's split
+    assert any("C" in r for r in routes) and any("M1" in r and "S1" in r for r in routes)  # S1's split
+    for e in range(tr.n_episodes):
+        for g, interval in ((net.goals[0], 6.0), (net.goals[1], 4.0)):
+            at = (np.abs(tr.goal[e] - [g.x_m, g.y_m]).sum(axis=1) < 1e-6) & (tr.arrival_step[e] >= 0)
+            assert at.any() and np.all(tr.goal_interval_s[e][at] == interval)
+            assert np.diff(np.sort(tr.arrival_step[e][at]) * tr.dt).min() >= interval
+    assert compute_metrics(tr).metering_pct == 100.0
+
+
+def test_each_goal_meters_at_its_own_interval():
+    """Four aircraft held at the goals in phase 3: the north goal accepts one per 4 s, the east one per 6 s."""
+    from corridorsb3.sim.scenario import Route
+
+    fleet = make_fleet(EXAMPLE, n_agents=4)
+    fleet.reset([0], [0])
+    fleet.routes[:] = [Route((3,), 1), Route((3,), 1), Route((6,), 0), Route((6,), 0)]
+    fleet.leg[:] = 1
+    fleet.phase[:] = 3
+    fleet._sync_routes()
+    at = fleet.goals[[1, 1, 0, 0]]
+    for _ in range(20):
+        fleet.pos[:] = at    # kept on the goal until accepted
+        fleet.refresh()
+        fleet.step(np.zeros((4, 2)))
+    north, east = np.sort(fleet.arrival_step[:2]), np.sort(fleet.arrival_step[2:])
+    assert np.diff(north)[0] == 4 and np.diff(east)[0] == 6
+
+
+def test_the_documented_example_is_the_shipped_file():
+    import re
+
+    doc = (NETWORKS.parents[1] / "docs" / "networks.md").read_text()
+    block = re.findall(r"```yaml\n(.*?)```", doc, re.S)[0]
+    a, b = parse_network(block, "docs"), load_network(EXAMPLE)
+    assert (a.corridors, a.successors, a.goals, a.inflows, a.aircraft, a.episode_s) == \
+        (b.corridors, b.successors, b.goals, b.inflows, b.aircraft, b.episode_s)
+
+
+def _base() -> dict:
+    return yaml.safe_load((NETWORKS / "two-inflows.yaml").read_text())
+
+
+def _mutated(change) -> str:
+    doc = copy.deepcopy(_base())
+    change(doc)
+    return yaml.safe_dump(doc)
+
+
+def _set(path, value):
+    def change(doc):
+        node = doc
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return change
+
+
+BAD = {
+    "unknown corridor id": (_set(["corridors", 0, "next"], "M9"), "corridors[0].next", "M9"),
+    "unknown goal id": (_set(["corridors", 3, "goal"], "G_west"), "corridors[3].goal", "G_west"),
+    "unknown inflow corridor": (_set(["inflows", 1, "corridor"], "Z"), "inflows[1].corridor", "Z"),
+    "cycle with no way out": (lambda d: (d["corridors"][3].pop("goal"), d["corridors"][3].update(next="A"),
+                                         d["corridors"][4].update(next="B")),
+                              "corridors[4].next", "a route cycle with no way out: A -> B -> A"),
+    "unreachable goal": (_set(["corridors", 3, "goal"], "G_east"), "goals[1]", "unreachable"),
+    "probabilities": (_set(["corridors", 2, "next"], {"A": 0.5, "B": 0.4}), "corridors[2].next", "sum to 0.9"),
+    "shares": (_set(["inflows", 0, "share"], 0.4), "inflows", "shares sum to 0.9"),
+    "non-finite length": (_set(["corridors", 1, "length_m"], float("nan")), "corridors[1].length_m", "finite"),
+    "negative width": (_set(["corridors", 1, "width_m"], -600), "corridors[1].width_m", "positive"),
+    "negative spawn depth": (_set(["inflows", 0, "spawn", "depth_m"], -5), "inflows[0].spawn.depth_m", ">= 0"),
+    "unknown key": (_set(["corridors", 0, "lenght_m"], 5), "corridors[0]", "lenght_m"),
+    "unknown top key": (_set(["aircraft"], 5), "network", "'aircraft'"),
+    "both next and goal": (_set(["corridors", 0, "goal"], "G_east"), "corridors[0]", "exactly one"),
+    "duplicate id": (_set(["corridors", 1, "id"], "W1"), "corridors[1].id", "duplicate"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_files_are_one_line_errors_naming_the_key(case):
+    change, where, what = BAD[case]
+    with pytest.raises(NetworkError) as err:
+        parse_network(_mutated(change), "bad.yaml")
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith("network bad.yaml") and where in msg and what in msg, msg
+
+
+def _overlapping() -> str:
+    """Both inflows spawn into the same small area, too small for 20 aircraft 300 m apart."""
+    def change(doc):
+        doc["corridors"][1].update(entrance_m=[-3000, 0], heading_deg=0)
+        for f in doc["inflows"]:
+            f["spawn"] = {"gap_m": 400, "depth_m": 600, "width_m": 900}
+    return _mutated(change)
+
+
+def test_overlapping_spawn_areas_that_cannot_hold_the_aircraft():
+    from corridorsb3.sim.network import network_scenario_class
+
+    net = parse_network(_overlapping(), "overlap.yaml")   # well formed, but crowded
+    with pytest.raises(NetworkError, match="cannot place 20 aircraft 300 m apart.*overlaps"):
+        network_scenario_class(net, "overlap.yaml")().validate()
+    network_scenario_class(net, "overlap.yaml")().check_capacity(4)   # fewer fit
+
+
+def test_size_bounds():
+    doc = _base()
+    doc["corridors"] = [dict(doc["corridors"][0], id=f"X{k}") for k in range(MAX_CORRIDORS + 1)]
+    with pytest.raises(NetworkError, match=f"at most {MAX_CORRIDORS}"):
+        parse_network(yaml.safe_dump(doc), "big.yaml")
+    with pytest.raises(NetworkError, match="larger than"):
+        parse_network("#" * (300 * 1024), "huge.yaml")
+    with pytest.raises(NetworkError, match="not valid YAML"):
+        parse_network("corridors: [", "broken.yaml")
+
+
+def test_cli_check_and_refusals(tmp_path):
+    ok = run_cli_here("scenarios", "--check", EXAMPLE, cwd=tmp_path)
+    assert ok.returncode == 0 and "7 corridors" in ok.stdout and "merges M1, M2" in ok.stdout
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(_mutated(BAD["unknown corridor id"][0]))
+    one_line_exit_2(run_cli_here("scenarios", "--check", str(bad), cwd=tmp_path), "corridors[0].next", "M9")
+    for args in (("eval", "--policy", "scripted", "--scenario", str(bad), "--json", "out.json"),
+                 ("train", "--scenario", str(bad), "--out", "m.zip"),
+                 ("plot", "--policy", "scripted", "--scenario", str(bad), "--out", "p.png")):
+        one_line_exit_2(run_cli_here(*args, cwd=tmp_path), "corridors[0].next")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]   # nothing written
+    one_line_exit_2(run_cli_here("scenarios", "--check", str(tmp_path / "none.yaml"), cwd=tmp_path),
+                    "cannot read")
+    crowded = tmp_path / "crowded.yaml"
+    crowded.write_text(_overlapping())
+    one_line_exit_2(run_cli_here("eval", "--policy", "scripted", "--scenario", str(crowded), "--agents", "3",
+                                 "--episodes", "1", cwd=tmp_path), "cannot place 20 aircraft", "episode.aircraft")
