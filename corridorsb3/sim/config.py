@@ -148,6 +148,14 @@ class RewardConfig:
         walls (our addition).
     :param goal: one-time reward R_goal for an accepted arrival at the final goal.
     :param clip: the total reward of a step is clipped to ``[-clip, clip]``.
+    :param gate_segments: measure the phase and progress terms to the nearest point of the entrance or exit gate
+        segment (the gate's width), as the authors' code does, instead of the gate's centre (#22).
+    :param headway: weight of the headway cost on the along-route gap ``g`` to the leader (the nearest aircraft
+        ahead on the route, within ``2 (d_s + v headway_s)``): 1 at ``g <= d_s``, falling linearly to 0 at
+        ``g = d_s + v headway_s`` (v: own speed), in every phase (the D2MAV-A / Flow merge shape; #22).
+    :param headway_s: the time headway of that cost.
+    :param leader_speed: weight of ``(v - v_min) / (v_max - v_min)`` for an aircraft that leads another within
+        the headway range: the leader keeps its speed instead of braking the stream (#22).
     """
 
     separation: float = 1.0
@@ -162,6 +170,10 @@ class RewardConfig:
     boundary: float = 0.5
     goal: float = 10.0
     clip: float = 20.0
+    gate_segments: bool = False
+    headway: float = 0.0
+    headway_s: float = 3.0
+    leader_speed: float = 0.0
 
     def validate(self) -> None:
         check_finite(self)
@@ -169,6 +181,10 @@ class RewardConfig:
             raise ValueError("RewardConfig.clip must be > 0")
         if self.separation_margin_m < 0 or self.alignment_radius_m < 0:
             raise ValueError("RewardConfig.separation_margin_m and alignment_radius_m must be >= 0")
+        if self.headway_s <= 0:
+            raise ValueError("RewardConfig.headway_s must be > 0")
+        if not isinstance(self.gate_segments, bool):
+            raise ValueError(f"RewardConfig.gate_segments must be true or false, got {self.gate_segments!r}")
 
 
 @dataclass(frozen=True)

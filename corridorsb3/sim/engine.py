@@ -165,6 +165,12 @@ class Fleet:
             aircraft_dx=snap.geometry.dx[:, :self.n_agents], aircraft_dy=snap.geometry.dy[:, :self.n_agents],
             aircraft_dist=snap.geometry.dist[:, :self.n_agents],
         )
+        if cfg.reward.gate_segments or cfg.reward.headway or cfg.reward.leader_speed:
+            h = cor[:, CHEADING]
+            events.reference_normal = np.stack([-np.sin(h), np.cos(h)], axis=1)
+            events.reference_half_width_m = np.where(self.phase == _DEPARTED, 0.0, 0.5 * cor[:, CWIDTH])
+            events.progress, events.speed = snap.progress, self.speed
+            events.speed_range_mps = (cfg.aircraft.v_min_mps, cfg.aircraft.v_max_mps)
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
         return reward, terms, arrived
 

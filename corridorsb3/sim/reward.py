@@ -9,7 +9,8 @@ import numpy as np
 from .config import RewardConfig
 from .geometry import clamp, not_self, pairwise
 
-TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal")
+TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal",
+         "headway", "leader_speed")
 
 
 @dataclass
@@ -36,6 +37,13 @@ class StepEvents:
     aircraft_dx: np.ndarray | None = None
     aircraft_dy: np.ndarray | None = None
     aircraft_dist: np.ndarray | None = None
+    # For the #22 terms: the reference gate's unit normal (N, 2) and half width (N,) m (0 for a goal: a point),
+    # each aircraft's route progress (N,) m and speed (N,) m/s, and the speed limits.
+    reference_normal: np.ndarray | None = None
+    reference_half_width_m: np.ndarray | None = None
+    progress: np.ndarray | None = None
+    speed: np.ndarray | None = None
+    speed_range_mps: tuple[float, float] = (0.0, 1.0)
 
 
 def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray, episodes: int = 1,
@@ -74,8 +82,12 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
     ds = separation_m
     reach = ds + weights.separation_margin_m
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
-    dist_km = np.hypot(*(ev.reference - ev.pos).T) / 1000.0
-    before_km = np.hypot(*(ev.reference - ev.pos_before).T) / 1000.0
+    if weights.gate_segments:
+        dist_km = _to_gate(ev, ev.pos) / 1000.0
+        before_km = _to_gate(ev, ev.pos_before) / 1000.0
+    else:
+        dist_km = np.hypot(*(ev.reference - ev.pos).T) / 1000.0
+        before_km = np.hypot(*(ev.reference - ev.pos_before).T) / 1000.0
     rows = np.stack([
         -weights.separation * sep,
         -weights.distance_per_km * dist_km,
@@ -87,5 +99,45 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
         -weights.boundary * ev.out_of_bounds,
         weights.goal * ev.arrived,
     ]) * ev.counted
-    total = clamp(rows.sum(axis=0), -weights.clip, weights.clip)
-    return total, dict(zip(TERMS, rows))
+    total = rows.sum(axis=0)
+    headway = leader = np.zeros_like(total)
+    if weights.headway or weights.leader_speed:
+        cost, leads = _headway(weights, separation_m, ev, episodes, given)
+        headway = -weights.headway * cost * ev.counted
+        lo, hi = ev.speed_range_mps
+        leader = weights.leader_speed * leads * clamp((ev.speed - lo) / (hi - lo), 0.0, 1.0) * ev.counted
+        total = total + headway + leader   # only when set, so that the default reward stays bit for bit
+    total = clamp(total, -weights.clip, weights.clip)
+    return total, dict(zip(TERMS, [*rows, headway, leader]))
+
+
+def _to_gate(ev: StepEvents, pos: np.ndarray) -> np.ndarray:
+    """Distance (m) from ``pos`` to the nearest point of each aircraft's reference gate segment (a point for a
+    goal)."""
+    rel = pos - ev.reference
+    across = clamp((rel * ev.reference_normal).sum(axis=1), -ev.reference_half_width_m, ev.reference_half_width_m)
+    return np.hypot(*(rel - across[:, None] * ev.reference_normal).T)
+
+
+def _headway(weights: RewardConfig, separation_m: float, ev: StepEvents, episodes: int,
+             offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
+    """Per aircraft: the headway cost in [0, 1] to its leader, and whether it leads someone within the headway
+    range (``(M,)`` each)."""
+    m = ev.pos.shape[0]
+    n = m // episodes
+    c = ev.counted.reshape(episodes, n)
+    prog = ev.progress.reshape(episodes, n)
+    ahead = prog[:, None, :] - prog[:, :, None]                                   # (B, i, j): j's lead over i
+    if offsets is None:
+        dist = pairwise(ev.pos.reshape(episodes, n, 2), c)[2]
+    else:
+        dist = np.where(c[:, None, :] & c[:, :, None] & not_self(n), offsets[2].reshape(episodes, n, n), np.inf)
+    want = separation_m + ev.speed.reshape(episodes, n) * weights.headway_s                # (B, i)
+    near = np.isfinite(dist) & (dist < 2.0 * want[..., None]) & (ahead > 0)
+    gap = np.where(near, ahead, np.inf).min(axis=2)                                      # (B, i)
+    cost = clamp((want - gap) / (want - separation_m), 0.0, 1.0)
+    cost = np.where(np.isfinite(gap), cost, 0.0)
+    # j leads i within the range: i's gap to j is below i's wanted gap.
+    follows = near & (ahead < want[..., None])
+    leads = follows.any(axis=1)                                                          # (B, j)
+    return cost.reshape(m), leads.reshape(m).astype(float)

@@ -76,3 +76,45 @@ def test_an_arrival_pays_the_goal_once_in_the_env():
         _, _, _, _, infos = env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
         goals.append(infos["aircraft_0"]["reward_terms"]["goal"])
     assert goals.count(10.0) == 1 and goals[-1] == 10.0
+
+
+def _placed(states, reward):
+    """One step of a single-corridor fleet with aircraft placed by hand at ``(s_m, lat_m, speed_mps)`` in the
+    corridor frame (phase from s), heading along the axis, holding speed; returns the step's terms."""
+    from corridorsb3.envs.env import make_fleet
+
+    fleet = make_fleet("single", n_agents=len(states), n_envs=1, reward=reward)
+    fleet.reset([0], [0])
+    x0, y0, h0 = fleet.corridors[0, :3]
+    for i, (s_m, lat_m, v) in enumerate(states):
+        fleet.pos[i] = [x0 + s_m * np.cos(h0) - lat_m * np.sin(h0), y0 + s_m * np.sin(h0) + lat_m * np.cos(h0)]
+        fleet.heading[i], fleet.speed[i], fleet.phase[i] = h0, v, 1 if s_m < 0 else 2
+    fleet.refresh()
+    hold = np.tile([0.0, -1.0 / 3.0], (len(states), 1))   # no turn, no acceleration
+    _, terms, _ = fleet.step(hold)
+    return terms
+
+
+def test_gate_segments_measure_to_the_gate_not_its_centre():
+    centre = _placed([(-1000.0, 200.0, 60.0)], {"distance_per_km": 1.0})["phase"][0]
+    segment = _placed([(-1000.0, 200.0, 60.0)], {"distance_per_km": 1.0, "gate_segments": True})["phase"][0]
+    after = 1000.0 - 60.0
+    assert segment == pytest.approx(-after / 1000.0, abs=1e-6)
+    assert centre == pytest.approx(-np.hypot(after, 200.0) / 1000.0, abs=1e-6)
+    # Outside the gate's width, the segment's end is the nearest point.
+    wide = _placed([(-1000.0, 500.0, 60.0)], {"distance_per_km": 1.0, "gate_segments": True})["phase"][0]
+    assert wide == pytest.approx(-np.hypot(after, 200.0) / 1000.0, abs=1e-6)
+
+
+def test_headway_grades_the_gap_to_the_leader_and_rewards_the_leader_for_speed():
+    w = {"headway": 1.0, "headway_s": 3.0, "leader_speed": 0.5}
+    # Follower 400 m behind at 60 m/s: wanted 300 + 180 m, so the cost is (480 - 400) / 180.
+    t = _placed([(1000.0, 0.0, 60.0), (600.0, 0.0, 60.0)], w)
+    assert t["headway"][1] == pytest.approx(-80.0 / 180.0, abs=1e-6) and t["headway"][0] == 0.0
+    v_frac = (60.0 - 30.8333) / (90.0 - 30.8333)
+    assert t["leader_speed"][0] == pytest.approx(0.5 * v_frac, rel=1e-3) and t["leader_speed"][1] == 0.0
+    close = _placed([(1000.0, 0.0, 60.0), (750.0, 0.0, 60.0)], w)["headway"][1]
+    far = _placed([(1000.0, 0.0, 60.0), (400.0, 0.0, 60.0)], w)
+    assert close == -1.0 and far["headway"][1] == 0.0 and far["leader_speed"][0] == 0.0
+    # Off by default: the packaged reward has no such terms.
+    assert not _placed([(1000.0, 0.0, 60.0), (750.0, 0.0, 60.0)], {})["headway"].any()
