@@ -1,6 +1,7 @@
 """Environment throughput with random actions and full observations, against PettingZoo MPE simple_spread.
 
     python benchmarks/env_speed.py [--seconds 3]
+    python benchmarks/env_speed.py --scenario scenarios/networks/two-inflows.yaml --vector-sizes 10 40 --name NAME
 
 Agent-steps/s = aircraft stepped per second of wall time (reset time included). MPE runs in the same process,
 same conditions (continuous actions, a reset when its episode ends). Also measures the training vectors
@@ -74,6 +75,25 @@ def time_vec(vec, seconds: float, seed: int = 0) -> float:
     return rate
 
 
+def vector_sizes(args) -> int:
+    """The batched vector's agent-steps/s at each fleet size, with the training default of 8 episode copies and
+    with 64, median of 3 runs each (random actions, auto-resets included)."""
+    from corridorsb3.envs.vec import make_vec_env
+
+    rows = []
+    for n in args.vector_sizes:
+        for copies in (8, 64):
+            rates = [time_vec(make_vec_env(args.scenario, n_agents=n, n_envs=copies, seed=k, backend="batched"),
+                              args.seconds) for k in range(3)]
+            rows.append({"scenario": args.scenario, "agents": n, "copies": copies,
+                         "agent_steps_per_s": round(float(np.median(rates))), "runs": [round(r) for r in rates]})
+            print(rows[-1])
+    import corridorsb3
+
+    write(args.name, {"corridorsb3_path": corridorsb3.__file__, "batched_vector": rows})
+    return 0
+
+
 def _mpe_spread():
     import importlib
 
@@ -91,7 +111,12 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--scenario", default="consecutive")
     parser.add_argument("--name", default="env_speed", help="results/NAME.json")
+    parser.add_argument("--vector-sizes", type=int, nargs="+", default=None,
+                        help="only the batched training vector at these fleet sizes (no mpe2 needed), e.g. on a "
+                             "network file: --scenario scenarios/networks/two-inflows.yaml --vector-sizes 10 20 40")
     args = parser.parse_args()
+    if args.vector_sizes:
+        return vector_sizes(args)
     from corridorsb3 import make_env
 
     try:
