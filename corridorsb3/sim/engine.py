@@ -73,6 +73,7 @@ class Fleet:
     def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
         """Start new episodes ``envs``; a seed of ``None`` continues that episode slot's generator."""
         n = self.n_agents
+        envs = [int(b) for b in envs]
         for b, seed in zip(envs, seeds):
             if seed is not None:
                 self.rngs[b] = np.random.default_rng(seed)
@@ -95,7 +96,7 @@ class Fleet:
             self.routes[rows] = routes
             self.last_arrival_s[b] = -np.inf
             self.step_count[b] = 0
-        self._sync_routes()
+        self._sync_routes(self._rows_of(np.asarray(envs, dtype=int)))
         self.refresh()
 
     def refresh(self) -> None:
@@ -202,18 +203,26 @@ class Fleet:
                                      "without a goal after its last corridor")
                 self.phase[i] = _DEPARTED
         if exited.any():
-            self._sync_routes()
+            self._sync_routes(np.flatnonzero(exited))
             return entered.astype(int) + exited.astype(int), None
         return entered.astype(int), (s1, lat1)
 
-    def _sync_routes(self) -> None:
-        """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits)."""
-        self._goal_idx = np.array([-1 if r.goal is None else r.goal for r in self.routes], dtype=int)
-        # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
-        self._final_leg = np.array([r.goal is not None and self.leg[i] >= len(r.corridors) - 1
-                                    for i, r in enumerate(self.routes)])
-        self._leg_start_m = np.array([self._starts_of(r.corridors)[min(self.leg[i], len(r.corridors) - 1)]
-                                      for i, r in enumerate(self.routes)])
+    def _sync_routes(self, rows: np.ndarray | None = None) -> None:
+        """Refresh the per-aircraft arrays derived from the routes (they change only on reset and on exits).
+
+        :param rows: only these aircraft (their routes or legs changed); default: all.
+        """
+        if rows is None or self._goal_idx.shape[0] != len(self.routes):
+            rows = np.arange(len(self.routes))
+            self._goal_idx = np.zeros(len(rows), dtype=int)
+            self._final_leg = np.zeros(len(rows), dtype=bool)
+            self._leg_start_m = np.zeros(len(rows))
+        for i in rows:
+            r, leg = self.routes[i], self.leg[i]
+            self._goal_idx[i] = -1 if r.goal is None else r.goal
+            # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
+            self._final_leg[i] = r.goal is not None and leg >= len(r.corridors) - 1
+            self._leg_start_m[i] = self._starts_of(r.corridors)[min(leg, len(r.corridors) - 1)]
 
     def _starts_of(self, corridors: tuple[int, ...]) -> np.ndarray:
         """Route distance (m) from the first entrance to each corridor's entrance: the corridors' lengths plus

@@ -314,6 +314,19 @@ def _eye(n: int, e: int) -> np.ndarray:
     return out
 
 
+def _two_nearest(dist: np.ndarray) -> np.ndarray:
+    """``(M, 2)``: the first two columns of ``np.argsort(dist, axis=1, kind="stable")`` (ties to the lower index)
+    without sorting the whole row: two ``argmin`` passes. ``dist`` ``(M, n)``, ``n >= 2``."""
+    rows = np.arange(dist.shape[0])
+    first = np.argmin(dist, axis=1)
+    rest = dist.copy()
+    rest[rows, first] = np.inf
+    second = np.argmin(rest, axis=1)
+    # A row left with only infinities: argmin gives column 0, and the sort the lowest column that is not first.
+    second = np.where(second == first, (first == 0).astype(second.dtype), second)
+    return np.stack([first, second], axis=1)
+
+
 def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, state: FleetState,
               out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Graph nodes ``(M, K, F)``, mask ``(M, K)``, the two nearest aircraft ``(M, 4)`` and their presence
@@ -353,7 +366,7 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, s
     present = np.zeros((m, 2))
     if n > 1:
         k2 = min(2, n - 1)
-        near = np.argsort(dist[:, :n], axis=1, kind="stable")[:, :k2]
+        near = _two_nearest(dist[:, :n])[:, :k2]
         ok = np.isfinite(dist[rows, near])
         bx, by = _body(dx[rows, near], dy[rows, near], ch, sh)
         nb[:, :k2, 0], nb[:, :k2, 1] = bx * inv_scale * ok, by * inv_scale * ok
