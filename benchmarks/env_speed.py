@@ -76,13 +76,14 @@ def time_vec(vec, seconds: float, seed: int = 0) -> float:
 
 
 def vector_sizes(args) -> int:
-    """The batched vector's agent-steps/s at each fleet size, with the training default of 8 episode copies and
-    with 64, median of 3 runs each (random actions, auto-resets included)."""
+    """The batched vector's agent-steps/s at each fleet size, median of 3 runs each (random actions, auto-resets
+    included): with the training default of 8 episode copies, with 64, and with 640 aircraft per step whatever
+    the fleet size (64 copies of 10, 16 of 40), so that sizes compare at the same batch."""
     from corridorsb3.envs.vec import make_vec_env
 
     rows = []
     for n in args.vector_sizes:
-        for copies in (8, 64):
+        for copies in sorted({8, 64, max(1, 640 // n)}):
             rates = [time_vec(make_vec_env(args.scenario, n_agents=n, n_envs=copies, seed=k, backend="batched"),
                               args.seconds) for k in range(3)]
             rows.append({"scenario": args.scenario, "agents": n, "copies": copies,

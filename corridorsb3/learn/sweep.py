@@ -71,6 +71,7 @@ def load_spec(path: str | os.PathLike) -> Spec:
     :raises ValueError: one line, naming what is wrong (unknown key, unknown scenario, bad value).
     """
     from ..envs.env import check_n_agents
+    from ..sim.network import is_network_path
     from ..sim.registry import load_class
     from .train_config import load_config, read_yaml_mapping
 
@@ -113,6 +114,10 @@ def load_spec(path: str | os.PathLike) -> Spec:
             raise ValueError(f"{where}: scenario must be a name")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"{where}: seed must be an integer >= 0, got {seed!r}")
+        if is_network_path(scenario):
+            # Ray runs a trial in its own folder: a network file is named by its absolute path (on a cluster, the
+            # file must be at that path on every node).
+            scenario = str(Path(scenario).resolve())
         try:
             load_class(scenario)
             extra: dict[str, Any] = {}

@@ -140,3 +140,21 @@ def test_summarise_over_seeds():
     assert 1.0 <= s["ci95_low"] < 2.0 < s["ci95_high"] <= 3.0
     assert summarise([1.0, 2.0, 3.0]) == s                       # seeded bootstrap: the same interval
     assert summarise([4.0]) == {"mean": 4.0, "std": 0.0, "ci95_low": 4.0, "ci95_high": 4.0}
+
+
+def test_a_network_file_in_a_spec_is_named_by_its_absolute_path(tmp_path, monkeypatch):
+    """Ray runs each trial in its own folder, so a relative network path is resolved when the spec is read."""
+    import shutil
+
+    from corridorsb3.learn.sweep import load_spec
+
+    root = Path(__file__).resolve().parents[2]
+    shutil.copy(root / "scenarios" / "networks" / "single.yaml", tmp_path / "net.yaml")
+    (tmp_path / "spec.yaml").write_text("grid:\n  scenario: [net.yaml]\n  seed: [0]\n")
+    monkeypatch.chdir(tmp_path)
+    (trial,) = load_spec("spec.yaml").trials
+    assert trial.scenario == str(tmp_path / "net.yaml")
+    (tmp_path / "bad.yaml").write_text("corridors: []\ngoals: []\ninflows: []\n")
+    (tmp_path / "spec2.yaml").write_text("grid:\n  scenario: [bad.yaml]\n")
+    with pytest.raises(ValueError, match=r"trial 0 .*network .*bad\.yaml: corridors: must be a non-empty list"):
+        load_spec("spec2.yaml")
