@@ -51,6 +51,7 @@ def _model(n_envs: int = 4):
     return model, make_controller("sequencer", probe.config, probe.obs_layout), probe.obs_layout
 
 
+@pytest.mark.slow
 def test_behaviour_cloning_reaches_a_stated_action_error():
     """12k states of the sequencer, 15 passes: the actor's mean action is within 0.30 RMS of the teacher's on
     held-out states of the teacher (the untrained actor is about 0.45 off)."""
