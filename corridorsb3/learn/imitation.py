@@ -59,12 +59,14 @@ def flying(obs: np.ndarray, layout: ObservationLayout) -> np.ndarray:
 
 
 def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: ObservationLayout, steps: int,
-            learner=None, gamma: float | None = None) -> tuple[Demonstrations, np.ndarray | None]:
+            learner=None, gamma: float | None = None,
+            stop: Callable[[], bool] = lambda: False) -> tuple[Demonstrations, np.ndarray | None]:
     """Fly ``steps`` agent-steps on ``venv`` and label every flying aircraft's state with the teacher's action.
 
     :param learner: the SB3 policy that flies (DAgger, or the value fit); ``None``: the teacher flies.
     :param gamma: also return each labelled state's discounted return (the tail bootstrapped with the learner's
         value estimate); needs ``learner``.
+    :param stop: polled every step; when it turns true, what was flown so far is returned.
     """
     data = Demonstrations(venv.observation_space.shape[0])
     obs = venv.reset()
@@ -72,6 +74,8 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
     n_steps = max(1, math.ceil(steps / per_step))
     keep_obs, keep_act, keep_rew, keep_done, keep_mask = [], [], [], [], []
     for _ in range(n_steps):
+        if stop() and keep_obs:
+            break
         local = obs[:, :layout.size]
         label = np.asarray(teacher(local), dtype=np.float32)
         mask = flying(local, layout)
@@ -89,9 +93,9 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
         return data, None
     with th.no_grad():
         tail = learner.predict_values(learner.obs_to_tensor(obs)[0]).cpu().numpy().reshape(-1)
-    ret = np.zeros((n_steps, per_step))
+    ret = np.zeros((len(keep_rew), per_step))
     g = tail
-    for t in range(n_steps - 1, -1, -1):
+    for t in range(len(keep_rew) - 1, -1, -1):
         g = keep_rew[t] + gamma * (1.0 - keep_done[t]) * g
         ret[t] = g
     return data, ret[mask].astype(np.float32)
@@ -152,13 +156,18 @@ def action_error(policy, data: Demonstrations) -> float:
 
 
 def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.ndarray], layout: ObservationLayout,
-               gamma: float, seed: int, log: Callable[[str], None] = print) -> dict[str, Any]:
+               gamma: float, seed: int, log: Callable[[str], None] = print,
+               stop: Callable[[], bool] = lambda: False) -> dict[str, Any]:
     """Clone the teacher into ``model.policy`` (with DAgger), reset the actor's log_std, fit the value head.
-    Returns a record for the model zip: the agent-steps flown and the action errors."""
+    Returns a record for the model zip: the agent-steps flown and the action errors.
+
+    :param stop: polled between and within the phases (a Ctrl-C): the warm start ends early, as far as it got.
+    """
     policy, venv = model.policy, model.get_env()
     rng = np.random.default_rng(seed)
     th.manual_seed(seed)
-    data, _ = collect(venv, teacher, layout, cfg.demo_steps)
+    log(f"warm start: the {cfg.teacher} flies {cfg.demo_steps} agent-steps")
+    data, _ = collect(venv, teacher, layout, cfg.demo_steps, stop=stop)
     record: dict[str, Any] = {"teacher": cfg.teacher, "demo_steps": cfg.demo_steps}
     record["rms_error_before"] = action_error(policy, data)
     loss = clone(policy, data, cfg.bc_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
@@ -168,15 +177,18 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
     with th.no_grad():
         policy.log_std.fill_(cfg.log_std)
     for k in range(cfg.dagger_rounds):
-        more, _ = collect(venv, teacher, layout, cfg.dagger_steps, learner=policy)
+        if stop():
+            record["stopped"] = True
+            return record
+        more, _ = collect(venv, teacher, layout, cfg.dagger_steps, learner=policy, stop=stop)
         before = action_error(policy, more)
         data.add(more.obs, more.actions)
         clone(policy, data, cfg.bc_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record[f"rms_error_dagger{k + 1}"] = after = action_error(policy, more)
         log(f"warm start: DAgger round {k + 1}: {len(more)} learner states, action error on them "
             f"{before:.3f} -> {after:.3f}")
-    if cfg.value_steps > 0:
-        flown, returns = collect(venv, teacher, layout, cfg.value_steps, learner=policy, gamma=gamma)
+    if cfg.value_steps > 0 and not stop():
+        flown, returns = collect(venv, teacher, layout, cfg.value_steps, learner=policy, gamma=gamma, stop=stop)
         loss = fit_value(policy, flown.obs, returns, cfg.value_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record["value_loss"] = loss
         log(f"warm start: value fit on {len(flown)} returns of the cloned policy, loss {loss:.3f}")

@@ -251,7 +251,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         clock.start()
         if warm.enabled and plan.resume is None:
             meta["warm_start_record"] = warm_start(model, warm, teacher, layout, float(cfg.gamma), plan.run_seed,
-                                                   log=say)
+                                                   log=say, stop=lambda: stop.signum is not None)
         model.learn(total_timesteps=plan.total - plan.done_before,
                     callback=CallbackList([j for j in jobs if j is not None]),
                     reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario}_seed{seed}")

@@ -99,3 +99,35 @@ def test_warm_start_then_resume_keeps_the_schedule(tmp_path):
     assert meta2["warm_start_record"] == rec
     assert meta2["imitation_weight"] == pytest.approx(cfg.weight_at(r2.timesteps))   # not restarted from 1.0
     assert meta2["imitation_weight"] < meta["imitation_weight"]
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_the_warm_start_saves_a_checkpoint(tmp_path):
+    import os
+    import select
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cfg = tmp_path / "ws.yaml"
+    cfg.write_text("n_envs: 2\nwarm_start: {teacher: sequencer, demo_steps: 100000000}\n")
+    proc = subprocess.Popen([sys.executable, "-m", "corridorsb3.cli", "train", "--scenario", "single", "--config",
+                             str(cfg), "--out", "m.zip", "--no-progress"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline, buf = time.time() + 60, ""
+    while time.time() < deadline and "warm start: the sequencer flies" not in buf:
+        ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.time()))
+        chunk = os.read(proc.stderr.fileno(), 4096) if ready else b""
+        if not chunk:
+            break
+        buf += chunk.decode(errors="replace")
+    if "warm start: the sequencer flies" not in buf:
+        proc.kill()
+        pytest.fail(f"the warm start never began within 60 s: {buf[-2000:]}")
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err[-3000:]
+    meta = read_meta(tmp_path / "m.ckpt.zip")
+    assert meta["warm_start_record"]["stopped"] and not (tmp_path / "m.zip").exists()
