@@ -23,6 +23,13 @@ def test_the_manifest_lists_every_shipped_zip():
     assert shipped == sorted(e["path"] for e in MANIFEST.values())
 
 
+def _flown(entry: dict) -> str:
+    """The scenario a shipped model flies: its name, or its network file (a path relative to the repository)."""
+    from corridorsb3.sim.network import is_network_path
+
+    return str(ROOT / entry["scenario"]) if is_network_path(entry["scenario"]) else entry["scenario"]
+
+
 @pytest.mark.parametrize("key", sorted(MANIFEST))
 def test_shipped_model(key):
     entry = MANIFEST[key]
@@ -37,7 +44,7 @@ def test_shipped_model(key):
     assert meta["wall_time_s"] == entry["wall_time_s"] and meta["timesteps"] == entry["timesteps"]
     kwargs = model_env_kwargs(meta)
     assert aircraft_preset_of(kwargs) == entry.get("aircraft", "paper")
-    tr = run_episodes(SB3Policy(policy), entry["scenario"], 3, episodes=4, seed=123, env_kwargs=kwargs)
+    tr = run_episodes(SB3Policy(policy), _flown(entry), 3, episodes=4, seed=123, env_kwargs=kwargs)
     m = compute_metrics(tr)
     # A trained model flies the route: a random or broken one arrives almost never.
     assert m.success_pct >= 50.0 and np.isfinite(m.conformance_pct)
@@ -47,7 +54,7 @@ def test_shipped_model(key):
 def test_shipped_model_flies_through_public_predict(key):
     entry = MANIFEST[key]
     policy, meta = load_policy(ROOT / entry["path"])
-    env = make_env(entry["scenario"], n_agents=6, seed=5, **model_env_kwargs(meta))
+    env = make_env(_flown(entry), n_agents=6, seed=5, **model_env_kwargs(meta))
     obs, _ = env.reset(seed=5)
     full = policy.observation_space.shape[0]
     for _ in range(30):
