@@ -14,8 +14,9 @@ import numpy as np
 
 from ..sim.config import EnvConfig
 from ..sim.geometry import wrap_angle
-from ..sim.observation import AGENT, ObservationLayout
+from ..sim.observation import ObservationLayout
 from ..sim.scenario import Phase
+from .ego import CorridorView
 
 
 @dataclass
@@ -41,18 +42,8 @@ class ScriptedController:
     transition_speed_mps: float = 50.0
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        obs = np.atleast_2d(np.asarray(obs, dtype=float))
-        es, ns = self.layout.ego_slices, self.layout.node_slices
-        scale = self.config.observation.position_scale_m
-        ego, nodes, mask = self.layout.split(obs)
-        length = ego[:, es["corridor_size"]][:, 0] * scale
-        width = ego[:, es["corridor_size"]][:, 1] * scale
-        s = ego[:, es["d_entrance"]][:, 0] * length
-        lat = ego[:, es["d_center"]][:, 0] * width
-        cos_e, sin_e = ego[:, es["heading_error"]].T
-        psi = np.arctan2(sin_e, cos_e)  # heading in the corridor frame
-        phase = np.argmax(ego[:, es["phase"]], axis=1) + 1
-        final = ego[:, es["final_leg"]][:, 0] > 0.5
+        view = CorridorView.of(obs, self.config, self.layout)
+        s, lat, psi, width, phase, final = view.s, view.lat, view.psi, view.width, view.phase, view.final
 
         carrot = s + np.maximum(self.lookahead_m, np.abs(lat))
         # Far off the axis before entry: aim at the entrance itself rather than a point inside.
@@ -60,27 +51,20 @@ class ScriptedController:
                           carrot)
         desired = np.arctan2(-lat, carrot - s)
         err = wrap_angle(desired - psi)
-        goal = ego[:, es["goal"]]
+        goal = view.goal
         to_goal = np.arctan2(goal[:, 1], goal[:, 0])
         err = np.where((phase == Phase.DEPARTED) & final, to_goal, err)
         turn = np.clip(err / self.turn_gain_rad, -1.0, 1.0)
 
         # Spacing: yield to any aircraft further along the route by less than the wanted gap. Progress is the
         # along-axis coordinate once level with the corridor, and minus the distance to the entrance before.
-        rel = nodes[..., ns["rel_pos"]] * scale
-        is_air = (mask > 0.5) & (nodes[..., ns["entity_type"]][..., AGENT] > 0.5)
-        c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
-        s_j = s[:, None] + rel[..., 0] * c - rel[..., 1] * sn
-        lat_j = lat[:, None] + rel[..., 0] * sn + rel[..., 1] * c
+        s_j, lat_j = view.s_j, view.lat_j
         rho_i = np.where(s >= 0, s, -np.hypot(s, lat))
         rho_j = np.where(s_j >= 0, s_j, -np.hypot(s_j, lat_j))
         lead = rho_j - rho_i[:, None]
         want = self.gap_factor * self.config.separation_m
-        yield_ = (is_air & (lead > 0) & (lead < want)).any(axis=1)
-        speed = (ego[:, es["speed"]][:, 0] + 1.0) / 2.0
-        ac = self.config.aircraft
-        v = ac.v_min_mps + speed * (ac.v_max_mps - ac.v_min_mps)
-        hold_slow = (phase == Phase.INSIDE) & ~final & (v > self.transition_speed_mps)
+        yield_ = (view.aircraft & (lead > 0) & (lead < want)).any(axis=1)
+        hold_slow = (phase == Phase.INSIDE) & ~final & (view.v > self.transition_speed_mps)
         accel = np.where(yield_ | hold_slow, -1.0, 1.0)
         accel = np.where(np.abs(err) > self.slow_turn_rad, -1.0, accel)
         return np.stack([turn, accel], axis=1).astype(np.float32)

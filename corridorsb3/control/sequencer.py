@@ -28,8 +28,9 @@ import numpy as np
 
 from ..sim.config import EnvConfig
 from ..sim.geometry import wrap_angle
-from ..sim.observation import AGENT, ObservationLayout
+from ..sim.observation import ObservationLayout
 from ..sim.scenario import Phase
+from .ego import CorridorView
 
 
 @dataclass
@@ -82,34 +83,24 @@ class SequencerController:
         return np.where(dlat < self.lane_clearance_m, np.sqrt(np.maximum(spacing ** 2 - dlat ** 2, 0.0)), 0.0)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        obs = np.atleast_2d(np.asarray(obs, dtype=float))
         cfg, ac = self.config, self.config.aircraft
-        es, ns = self.layout.ego_slices, self.layout.node_slices
+        ns = self.layout.node_slices
         scale = cfg.observation.position_scale_m
-        ego, nodes, mask = self.layout.split(obs)
-        length = ego[:, es["corridor_size"]][:, 0] * scale
-        width = ego[:, es["corridor_size"]][:, 1] * scale
-        s = ego[:, es["d_entrance"]][:, 0] * length
-        lat = ego[:, es["d_center"]][:, 0] * width
-        cos_e, sin_e = ego[:, es["heading_error"]].T
-        psi = np.arctan2(sin_e, cos_e)                                   # heading in the corridor frame
-        phase = np.argmax(ego[:, es["phase"]], axis=1) + 1
-        final = ego[:, es["final_leg"]][:, 0] > 0.5
-        v = ac.v_min_mps + 0.5 * (ego[:, es["speed"]][:, 0] + 1.0) * (ac.v_max_mps - ac.v_min_mps)
+        view = CorridorView.of(obs, cfg, self.layout)
+        length, width, s, lat, psi = view.length, view.width, view.s, view.lat, view.psi
+        phase, final, v, nodes = view.phase, view.final, view.v, view.nodes
         approach = phase == Phase.APPROACH
         to_goal = (phase == Phase.DEPARTED) & final
 
         # Others in this corridor's frame: positions, velocities, lanes.
         c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
-        rel = nodes[..., ns["rel_pos"]] * scale
         rvel = nodes[..., ns["rel_vel"]] * ac.v_max_mps
-        s_j = s[:, None] + rel[..., 0] * c - rel[..., 1] * sn
-        lat_j = lat[:, None] + rel[..., 0] * sn + rel[..., 1] * c
+        s_j, lat_j = view.s_j, view.lat_j
         vx_b, vy_b = v[:, None] + rvel[..., 0], rvel[..., 1]             # their velocity, my body frame
         vs_j = vx_b * c - vy_b * sn
         speed_j = np.maximum(np.hypot(vx_b, vy_b), ac.v_min_mps)
         ahead = nodes[..., ns["route_ahead"]][..., 0] * scale
-        is_air = (mask > 0.5) & (nodes[..., ns["entity_type"]][..., AGENT] > 0.5) & (ahead > -self.slot_horizon_m)
+        is_air = view.aircraft & (ahead > -self.slot_horizon_m)
 
         lane = (0.5 * width - 120.0) if self.lane_half_width_m is None else np.full_like(width, self.lane_half_width_m)
         lane = np.maximum(lane, 0.0)
@@ -132,7 +123,7 @@ class SequencerController:
         lanes = np.concatenate([aim[:, None], aim_j], axis=1)
         speeds = np.maximum(np.concatenate([v[:, None], speed_j], axis=1), self.slot_speed_mps)
         order = np.argsort(key, axis=1, kind="stable")
-        rows = np.arange(obs.shape[0])[:, None]
+        rows = np.arange(s.shape[0])[:, None]
         e_sorted, l_sorted, v_sorted = earliest[rows, order], lanes[rows, order], speeds[rows, order]
         slot = np.full(e_sorted.shape, np.nan)
         for k in range(e_sorted.shape[1]):
@@ -178,7 +169,7 @@ class SequencerController:
         side = np.where(lat >= 0, 1.0, -1.0)                                 # turn outwards, away from the axis
         desired = desired + side * stretch
         err = wrap_angle(desired - psi)
-        goal = ego[:, es["goal"]]
+        goal = view.goal
         err = np.where(to_goal, np.arctan2(goal[:, 1], goal[:, 0]), err)
         turn = np.clip(err / self.turn_gain_rad, -1.0, 1.0)
         return np.stack([turn, u_accel], axis=1).astype(np.float32)
