@@ -84,8 +84,8 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
         else:
             action, _ = learner.predict(obs, deterministic=False)
         new_obs, reward, done, _ = venv.step(np.clip(action, -1.0, 1.0))
-        keep_obs.append(obs), keep_act.append(label), keep_mask.append(mask)
-        keep_rew.append(reward), keep_done.append(done)
+        for kept, value in zip((keep_obs, keep_act, keep_mask, keep_rew, keep_done), (obs, label, mask, reward, done)):
+            kept.append(value)
         obs = new_obs
     mask = np.stack(keep_mask)
     data.add(np.stack(keep_obs)[mask], np.stack(keep_act)[mask])
@@ -101,19 +101,18 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
     return data, ret[mask].astype(np.float32)
 
 
-def clone(policy, data: Demonstrations, epochs: int, batch_size: int, learning_rate: float,
-          rng: np.random.Generator) -> float:
-    """Behaviour cloning: ``epochs`` passes of mean-squared error between the actor's mean action and the
-    teacher's. Returns the last pass's mean loss."""
-    opt = th.optim.Adam([p for n, p in policy.named_parameters() if not _is_value(n, policy)], lr=learning_rate)
-    obs, act = th.as_tensor(data.obs), th.as_tensor(data.actions)
+def _regress(params: list[th.nn.Parameter], loss_of: Callable[[th.Tensor], th.Tensor], n: int, epochs: int,
+             batch_size: int, learning_rate: float, rng: np.random.Generator) -> float:
+    """``epochs`` shuffled passes of Adam on ``params`` over ``n`` samples, minibatch loss ``loss_of(indices)``.
+    Returns the last pass's mean loss."""
+    opt = th.optim.Adam(params, lr=learning_rate)
     loss_sum = 0.0
     for _ in range(epochs):
-        order = rng.permutation(len(data))
+        order = rng.permutation(n)
         loss_sum, count = 0.0, 0
-        for start in range(0, len(order), batch_size):
+        for start in range(0, n, batch_size):
             idx = th.as_tensor(order[start:start + batch_size])
-            loss = th.mean((actor_mean(policy, obs[idx]) - act[idx]) ** 2)
+            loss = loss_of(idx)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -123,29 +122,24 @@ def clone(policy, data: Demonstrations, epochs: int, batch_size: int, learning_r
     return loss_sum
 
 
-def _is_value(name: str, policy) -> bool:
-    return name.startswith(("value_net", "mlp_extractor.value_net", "vf_features_extractor")) or name == "log_std"
+def clone(policy, data: Demonstrations, epochs: int, batch_size: int, learning_rate: float,
+          rng: np.random.Generator) -> float:
+    """Behaviour cloning: ``epochs`` passes of mean-squared error between the actor's mean action and the
+    teacher's, on every parameter but the critic's and ``log_std``. Returns the last pass's mean loss."""
+    critic = {id(p) for p in _value_parameters(policy)} | {id(policy.log_std)}
+    obs, act = th.as_tensor(data.obs), th.as_tensor(data.actions)
+    return _regress([p for p in policy.parameters() if id(p) not in critic],
+                    lambda idx: th.mean((actor_mean(policy, obs[idx]) - act[idx]) ** 2), len(data), epochs,
+                    batch_size, learning_rate, rng)
 
 
 def fit_value(policy, obs: np.ndarray, returns: np.ndarray, epochs: int, batch_size: int, learning_rate: float,
               rng: np.random.Generator) -> float:
     """Regress the value function on returns, the critic's parameters only. Returns the last pass's loss."""
-    opt = th.optim.Adam(_value_parameters(policy), lr=learning_rate)
     o, r = th.as_tensor(obs), th.as_tensor(returns)
-    loss_sum = 0.0
-    for _ in range(epochs):
-        order = rng.permutation(len(o))
-        loss_sum, count = 0.0, 0
-        for start in range(0, len(order), batch_size):
-            idx = th.as_tensor(order[start:start + batch_size])
-            loss = th.mean((policy.predict_values(o[idx]).reshape(-1) - r[idx]) ** 2)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            loss_sum += loss.item() * len(idx)
-            count += len(idx)
-        loss_sum /= max(count, 1)
-    return loss_sum
+    return _regress(_value_parameters(policy), lambda idx: th.mean((policy.predict_values(o[idx]).reshape(-1)
+                                                                    - r[idx]) ** 2),
+                    len(o), epochs, batch_size, learning_rate, rng)
 
 
 def action_error(policy, data: Demonstrations) -> float:
