@@ -157,3 +157,25 @@ def one_line_exit_2(r: subprocess.CompletedProcess, *words: str) -> str:
     for w in words:
         assert w in lines[0], lines[0]
     return lines[0]
+
+
+def read_stderr_until(proc: subprocess.Popen, text: str, what: str, timeout_s: float = 60.0) -> str:
+    """Read a child's stderr until ``text`` appears; returns what was read. ``select`` bounds each read, so a child
+    that hangs silently fails the test (killed, naming ``what``) instead of blocking it."""
+    import os
+    import select
+    import time
+
+    import pytest
+
+    deadline, buf = time.time() + timeout_s, ""
+    while time.time() < deadline and text not in buf:
+        ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.time()))
+        chunk = os.read(proc.stderr.fileno(), 4096) if ready else b""
+        if not chunk:
+            break
+        buf += chunk.decode(errors="replace")
+    if text not in buf:
+        proc.kill()
+        pytest.fail(f"{what} within {timeout_s:.0f} s: {buf[-2000:]}")
+    return buf

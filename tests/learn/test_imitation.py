@@ -3,7 +3,7 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from conftest import one_line_exit_2, run_cli_here
+from conftest import one_line_exit_2, read_stderr_until, run_cli_here
 from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_env
 from corridorsb3.envs.vec import make_vec_env
@@ -103,8 +103,6 @@ def test_warm_start_then_resume_keeps_the_schedule(tmp_path):
 
 @pytest.mark.slow
 def test_ctrl_c_during_the_warm_start_saves_a_checkpoint(tmp_path):
-    import os
-    import select
     import signal
     import subprocess
     import sys
@@ -115,16 +113,7 @@ def test_ctrl_c_during_the_warm_start_saves_a_checkpoint(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "corridorsb3.cli", "train", "--scenario", "single", "--config",
                              str(cfg), "--out", "m.zip", "--no-progress"], cwd=tmp_path, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    deadline, buf = time.time() + 60, ""
-    while time.time() < deadline and "warm start: the sequencer flies" not in buf:
-        ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.time()))
-        chunk = os.read(proc.stderr.fileno(), 4096) if ready else b""
-        if not chunk:
-            break
-        buf += chunk.decode(errors="replace")
-    if "warm start: the sequencer flies" not in buf:
-        proc.kill()
-        pytest.fail(f"the warm start never began within 60 s: {buf[-2000:]}")
+    read_stderr_until(proc, "warm start: the sequencer flies", "the warm start never began")
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)

@@ -1,6 +1,4 @@
 import json
-import os
-import select
 import signal
 import subprocess
 import sys
@@ -14,7 +12,7 @@ from corridorsb3.learn.modelio import load_policy, read_meta
 from corridorsb3.sim.observation import OBS_LAYOUT_VERSION
 from corridorsb3.learn.train_config import load_hyperparams, schedule
 from corridorsb3.learn.training import train
-from conftest import one_line_exit_2 as _one_line_exit_2, run_cli_here as _cli
+from conftest import one_line_exit_2 as _one_line_exit_2, read_stderr_until, run_cli_here as _cli
 
 pytestmark = pytest.mark.slow  # trains models or runs the CLI in fresh processes
 
@@ -82,18 +80,7 @@ def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, 
                              "--timesteps", "10000000", "--out", "m.zip", "--config", str(cfg)],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # Wait until the run is learning (the progress bar has moved), then interrupt it.
-    deadline = time.time() + 60
-    buf = ""
-    while time.time() < deadline and "step/s" not in buf:
-        # select bounds each read: a child that hangs silently fails the test instead of blocking it.
-        ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.time()))
-        chunk = os.read(proc.stderr.fileno(), 4096) if ready else b""
-        if not chunk:
-            break
-        buf += chunk.decode(errors="replace")
-    if "step/s" not in buf:
-        proc.kill()
-        pytest.fail(f"the training never reported progress within 60 s: {buf[-2000:]}")
+    buf = read_stderr_until(proc, "step/s", "the training never reported progress")
     time.sleep(2.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
