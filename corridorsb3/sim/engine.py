@@ -46,6 +46,8 @@ class Fleet:
         self.layout = scenario.layout()
         self.corridors = self.layout.corridor_array()
         self.goals = self.layout.goal_array()
+        self._own_interval_s = np.array([np.nan if g.metering_interval_s is None else g.metering_interval_s
+                                         for g in self.layout.goals], dtype=float)
         self._exits = np.array([c.exit for c in self.layout.corridors])
         self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
         self.state_layout = StateLayout(n_agents, len(self.corridors), len(self.goals))
@@ -117,8 +119,7 @@ class Fleet:
     @property
     def goal_interval_s(self) -> np.ndarray:
         """``(G,)`` each goal's metering interval, s: its own, or the env's (read now: the config may change)."""
-        return np.array([self.config.metering_interval_s if g.metering_interval_s is None else g.metering_interval_s
-                         for g in self.layout.goals])
+        return np.where(np.isnan(self._own_interval_s), self.config.metering_interval_s, self._own_interval_s)
 
     def time_s(self) -> np.ndarray:
         """``(M,)`` time of each aircraft's episode."""
@@ -212,12 +213,7 @@ class Fleet:
 
         :param rows: only these aircraft (their routes or legs changed); default: all.
         """
-        if rows is None or self._goal_idx.shape[0] != len(self.routes):
-            rows = np.arange(len(self.routes))
-            self._goal_idx = np.zeros(len(rows), dtype=int)
-            self._final_leg = np.zeros(len(rows), dtype=bool)
-            self._leg_start_m = np.zeros(len(rows))
-        for i in rows:
+        for i in range(len(self.routes)) if rows is None else rows:
             r, leg = self.routes[i], self.leg[i]
             self._goal_idx[i] = -1 if r.goal is None else r.goal
             # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.

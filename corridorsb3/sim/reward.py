@@ -58,17 +58,25 @@ def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarr
     """
     m = pos.shape[0]
     n = m // episodes
-    c = counted.reshape(episodes, n)
-    if offsets is None:
-        dx, dy, dist = pairwise(pos.reshape(episodes, n, 2), c)                  # (B, N, N): j rel. i
-    else:
-        dx, dy, raw = (a.reshape(episodes, n, n) for a in offsets)
-        dist = np.where(c[:, None, :] & c[:, :, None] & not_self(n), raw, np.inf)
+    dx, dy, dist = _counted_offsets(pos, counted, episodes, offsets)
     h = heading.reshape(episodes, n)
     ahead = dx * np.cos(h)[..., None] + dy * np.sin(h)[..., None] > 0.0
     front = np.where(ahead, dist, np.inf).min(axis=2, initial=np.inf)
     back = np.where(ahead, np.inf, dist).min(axis=2, initial=np.inf)
     return front.reshape(m), back.reshape(m), dist.min(axis=2, initial=np.inf).reshape(m)
+
+
+def _counted_offsets(pos: np.ndarray, counted: np.ndarray, episodes: int,
+                     offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(dx, dy, dist)`` ``(B, N, N)`` of aircraft j relative to i within each episode; ``dist`` is ``inf``
+    unless both are counted (and for oneself). ``offsets``: the engine's ``(M, N)`` arrays, or ``None``."""
+    n = pos.shape[0] // episodes
+    c = counted.reshape(episodes, n)
+    if offsets is None:
+        return pairwise(pos.reshape(episodes, n, 2), c)
+    dx, dy, raw = (a.reshape(episodes, n, n) for a in offsets)
+    return dx, dy, np.where(c[:, None, :] & c[:, :, None] & not_self(n), raw, np.inf)
 
 
 def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
@@ -125,13 +133,9 @@ def _headway(weights: RewardConfig, separation_m: float, ev: StepEvents, episode
     range (``(M,)`` each)."""
     m = ev.pos.shape[0]
     n = m // episodes
-    c = ev.counted.reshape(episodes, n)
     prog = ev.progress.reshape(episodes, n)
     ahead = prog[:, None, :] - prog[:, :, None]                                   # (B, i, j): j's lead over i
-    if offsets is None:
-        dist = pairwise(ev.pos.reshape(episodes, n, 2), c)[2]
-    else:
-        dist = np.where(c[:, None, :] & c[:, :, None] & not_self(n), offsets[2].reshape(episodes, n, n), np.inf)
+    dist = _counted_offsets(ev.pos, ev.counted, episodes, offsets)[2]
     want = separation_m + ev.speed.reshape(episodes, n) * weights.headway_s                # (B, i)
     near = np.isfinite(dist) & (dist < 2.0 * want[..., None]) & (ahead > 0)
     gap = np.where(near, ahead, np.inf).min(axis=2)                                      # (B, i)
