@@ -1,0 +1,21 @@
+# #22 item 6 ablation (scripts/ablation_warm.sh): models/configs/ws-sequencer-gap.yaml, the recipe of the shipped
+# single model, with one ingredient changed: no DAgger rounds; the teacher flies their 300k agent-steps instead
+# (600k demonstrations), so the data set has the same size.
+policy_kwargs:
+  embed_dim: 32
+  n_heads: 2
+  net_arch: {pi: [64], vf: [64]}
+  log_std_init: -0.5
+  critic: central
+warm_start:
+  teacher: sequencer
+  demo_steps: 600000
+  dagger_rounds: 0
+  dagger_steps: 150000
+  bc_epochs: 10
+  value_steps: 100000
+  log_std: -1.0
+  imitation_weight: 1.0
+  imitation_decay_steps: 3000000
+env:
+  reward: {gate_segments: true, headway: 0.3, headway_s: 2.0, leader_speed: 0.1}
