@@ -2,12 +2,15 @@
 
     python benchmarks/train_speed.py [--timesteps 49152] [--threads 1] [--policies graph] \
         [--vectors 8x256 64x32] [--backends supersuit batched null] [--n-epochs 8] [--batch-sizes 1536] \
-        [--critics local central]
+        [--critics local central] [--compile off on]
 
 Agent-steps/s = PPO timesteps (one aircraft, one step) per second of ``model.learn`` wall time, rollouts and
 updates included, with the packaged ``consecutive`` hyperparameters (3 aircraft per copy, batch 1536, 8 epochs)
 except the vector: ``CxS`` is C env copies with ``n_steps`` S, so 8x256 and 64x32 both collect 6,144
 agent-steps per rollout. A vector of ``--null`` costs nothing to step: it gives the PPO-only ceiling.
+``--compile on`` trains with the ``compile: true`` hyperparameter (torch.compile of the policy's networks). Every
+row first learns one rollout (and one update) that is not timed: there a compiled policy compiles, and its
+seconds are reported as ``warmup_s``.
 """
 
 from __future__ import annotations
@@ -61,7 +64,8 @@ class NullVec:
 
 
 def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int, n_steps: int,
-            n_epochs: int | None = None, batch_size: int | None = None, critic: str = "local") -> dict:
+            n_epochs: int | None = None, batch_size: int | None = None, critic: str = "local",
+            compile_policy: bool = False) -> dict:
     import torch as th
     from stable_baselines3 import PPO
 
@@ -86,12 +90,23 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
                 seed=0, device="cpu")
     params = sum(p.numel() for p in model.policy.parameters())
     start = time.perf_counter()
-    model.learn(timesteps)
+    if compile_policy:
+        from corridorsb3.learn.training import compile_policy as compile_networks
+
+        compile_networks(model.policy, vec.reset())
+    model.learn(n_envs * h["n_agents"] * n_steps)
+    warmup = time.perf_counter() - start
+    done = model.num_timesteps
+    start = time.perf_counter()
+    model.learn(timesteps, reset_num_timesteps=False)
     wall = time.perf_counter() - start
     vec.close()
-    return {"policy": policy, "critic": critic if policy == "graph" else "local", "backend": backend, "copies": n_envs, "aircraft": h["n_agents"], "n_steps": n_steps,
-            "n_epochs": n_epochs, "batch_size": batch_size, "torch_threads": threads, "parameters": params, "timesteps": model.num_timesteps,
-            "wall_s": round(wall, 2), "agent_steps_per_s": round(model.num_timesteps / wall)}
+    steps = model.num_timesteps - done
+    return {"policy": policy, "critic": critic if policy == "graph" else "local", "compile": compile_policy,
+            "backend": backend, "copies": n_envs, "aircraft": h["n_agents"], "n_steps": n_steps,
+            "n_epochs": n_epochs, "batch_size": batch_size, "torch_threads": threads, "parameters": params,
+            "warmup_s": round(warmup, 2), "timesteps": steps, "wall_s": round(wall, 2),
+            "agent_steps_per_s": round(steps / wall)}
 
 
 def main() -> int:
@@ -106,6 +121,8 @@ def main() -> int:
     parser.add_argument("--batch-sizes", type=int, nargs="+", default=[None], help="default: the YAML's")
     parser.add_argument("--critics", nargs="+", choices=["local", "central"], default=["local"],
                         help="the graph policy's value function (central: CentralCriticPolicy; batched only)")
+    parser.add_argument("--compile", nargs="+", choices=["off", "on"], default=["off"],
+                        help="torch.compile the policy (the compile: true hyperparameter)")
     parser.add_argument("--name", default="train_speed", help="results/NAME.json")
     args = parser.parse_args()
     rows = []
@@ -119,9 +136,10 @@ def main() -> int:
                             for critic in args.critics:
                                 if critic == "central" and (policy != "graph" or backend == "supersuit"):
                                     continue
-                                rows.append(measure(policy, threads, args.timesteps, backend, n_envs, n_steps,
-                                                    epochs, batch, critic))
-                                print(rows[-1], flush=True)
+                                for comp in args.compile:
+                                    rows.append(measure(policy, threads, args.timesteps, backend, n_envs,
+                                                        n_steps, epochs, batch, critic, comp == "on"))
+                                    print(rows[-1], flush=True)
     import corridorsb3
 
     write(args.name, {"rows": rows, "corridorsb3_path": corridorsb3.__file__})

@@ -117,7 +117,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
         ("deconfliction_penalty", args.deconfliction_penalty),
         ("env", {"aircraft": args.aircraft} if args.aircraft else None),
-        ("warm_start", {"teacher": args.warm_start} if args.warm_start else None)) if value is not None}
+        ("warm_start", {"teacher": args.warm_start} if args.warm_start else None),
+        ("compile", True if args.compile else None)) if value is not None}
     if args.resume and args.warm_start:
         raise UsageError("--warm-start starts a new run; a resumed run keeps its own warm start and imitation "
                          "schedule")
@@ -377,6 +378,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--warm-start", choices=[t for t in TEACHERS if t != "none"], default=None,
                    help="clone this controller (behaviour cloning, then DAgger) before PPO, then imitate it with a "
                         "decaying weight (YAML: warm_start)")
+    p.add_argument("--compile", action="store_true",
+                   help="torch.compile the policy for training: faster updates after a minute of compiling; "
+                        "needs a C++ compiler (YAML: compile)")
     p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
     p.add_argument("--max-minutes", type=_positive_float, default=None,
                    help="stop and save once the run (all resumed stages included) has trained this long")

@@ -36,17 +36,19 @@ class EgoAttention(nn.Module):
 
     def forward(self, ego: th.Tensor, items: th.Tensor, present: th.Tensor) -> th.Tensor:
         b = ego.shape[0]
-        kv = th.cat([self.null_kv.expand(b, 1, -1), self.key_value(items)], dim=1)  # (B, K+1, 2D)
-        k, v = kv.chunk(2, dim=-1)
         h, dh = self.n_heads, self.head_dim
-        q = self.query(ego).view(b, h, dh)
-        k = k.view(b, -1, h, dh)
-        v = v.view(b, -1, h, dh)
-        scores = th.einsum("bhd,bkhd->bhk", q, k) / math.sqrt(dh)                   # (B, H, K+1)
+        # Products and sums instead of einsum: with one query and a few keys per row, einsum's batched matmuls
+        # of 1 x dh by dh x K and the copies around them cost more than the arithmetic (a profile of PPO's update).
+        # The null item is scored apart, so that the items' keys and values are never copied into a larger tensor.
+        k, v = self.key_value(items).view(b, -1, 2, h, dh).unbind(2)                # (B, K, H, dh) each
+        null_k, null_v = self.null_kv.view(2, h, dh)
+        q = self.query(ego).view(b, 1, h, dh) / math.sqrt(dh)
+        scores = th.cat([(q[:, 0] * null_k).sum(-1, keepdim=True).transpose(1, 2),
+                         (q * k).sum(-1)], dim=1)                                     # (B, K+1, H)
         keep = th.cat([present.new_ones(b, 1), present], dim=1)                      # null always kept
-        scores = scores.masked_fill(~keep[:, None, :], float("-inf"))
-        attn = th.softmax(scores, dim=-1)
-        return self.out(th.einsum("bhk,bkhd->bhd", attn, v).reshape(b, h * dh))
+        attn = th.softmax(scores.masked_fill(~keep[:, :, None], float("-inf")), dim=1)
+        mixed = attn[:, :1].transpose(1, 2) * null_v + (attn[:, 1:, :, None] * v).sum(1)   # (B, H, dh)
+        return self.out(mixed.reshape(b, h * dh))
 
 
 class GraphAttentionExtractor(BaseFeaturesExtractor):

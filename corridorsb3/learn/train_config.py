@@ -52,6 +52,8 @@ class TrainConfig:
     :param deconfliction_penalty: reward cost of the layer's squared correction per step.
     :param warm_start: imitation warm start (:class:`WarmStartConfig`): a teacher
         controller, behaviour cloning and DAgger before PPO, then a decaying imitation term in PPO.
+    :param compile: ``torch.compile`` the policy's networks for the run (the same function, fused kernels; a
+        minute or so of compiling at the start; needs a C++ compiler). The saved weights are unaffected.
     """
 
     n_agents: int | list[int]
@@ -80,6 +82,7 @@ class TrainConfig:
     deconfliction: str = "none"
     deconfliction_penalty: float = 0.0
     warm_start: dict[str, Any] = dataclasses.field(default_factory=dict)
+    compile: bool = False
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
@@ -219,12 +222,12 @@ class WarmStartConfig:
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
 HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
 #: Keys a complete configuration may lack (older model zips).
-OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start")
+OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
 STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
-               "deconfliction", "deconfliction_penalty")
+               "deconfliction", "deconfliction_penalty", "compile")
 
 
 #: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
@@ -280,6 +283,11 @@ def _schedule_value(value: Any, key: str, hi: float) -> None:
 def _one_of(value: Any, key: str, choices: tuple[str, ...]) -> None:
     if not isinstance(value, str) or value not in choices:
         raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _boolean(value: Any, key: str) -> None:
+    if not isinstance(value, bool):
+        raise ValueError(f"hyperparameter {key} must be true or false, got {value!r}")
 
 
 def _mapping(value: Any, key: str) -> None:
@@ -342,6 +350,7 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "env": lambda v: _env_overrides(v),
         "scenario_params": lambda v: _mapping(v, "scenario_params"),
         "warm_start": lambda v: _warm_start(v),
+        "compile": lambda v: _boolean(v, "compile"),
     }
     for key, check in checks.items():
         if key in hyper:

@@ -188,7 +188,37 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     if plan.resume is not None:
         _load_resumed(plan, model)
         log(f"resuming {plan.resume} at {plan.done_before} timesteps")
+    if cfg.compile:
+        compile_policy(model.policy, venv.reset())
     return venv, model, meta
+
+
+#: The networks of an SB3 actor-critic that :func:`compile_policy` compiles (the two linear heads are left out:
+#: alone they gain nothing, and each compiled module is a graph boundary).
+COMPILED_MODULES = ("features_extractor", "pi_features_extractor", "vf_features_extractor", "mlp_extractor")
+
+
+def compile_policy(policy: th.nn.Module, probe_obs: np.ndarray) -> None:
+    """``torch.compile`` the networks of ``policy`` (:data:`COMPILED_MODULES`) in place, so its state dict, and
+    so the saved zip, keep their keys. Dynamic shapes from the start: rollouts, minibatches, the evaluation and
+    the warm start each have their own batch size. A forward on ``probe_obs`` ``(B, obs_dim)`` compiles the
+    inference graph here, so that a machine that cannot compile fails before training starts.
+
+    :raises ValueError: one line, when compiling fails (no C++ compiler, an unsupported torch).
+    """
+    seen = set()
+    for name in COMPILED_MODULES:
+        module = getattr(policy, name, None)
+        if module is not None and id(module) not in seen:
+            seen.add(id(module))
+            module.compile(dynamic=True)
+    try:
+        with th.no_grad():
+            policy(th.as_tensor(probe_obs, dtype=th.float32))
+    except Exception as exc:  # inductor raises many types; the user needs one line and the way out
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
+        raise ValueError(f"compile: torch.compile failed ({type(exc).__name__}: {first}); "
+                         f"train with compile: false") from None
 
 
 def _load_resumed(plan: RunPlan, model: PPO) -> None:

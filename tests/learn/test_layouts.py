@@ -42,10 +42,13 @@ def test_a_layout_1_zip_flies_as_the_code_that_trained_it():
     assert meta["obs_layout"]["version"] == 1 and OBS_LAYOUT_VERSION == 2
     policy, meta = load_policy(LAYOUT1_ZIP)
     rows, _ = evaluate_rows(SB3Policy(policy), "split", [3, 5], 10, seed=0, env_kwargs=model_env_kwargs(meta))
+    # The same flights: every count and rate exactly; distances up to the float rounding of the attention,
+    # which since #22 sums its products directly instead of through einsum's batched matmuls (about 1e-6).
     for got, want in zip(rows, recorded["rows"]):
-        for key in ("conformance_pct", "success_pct", "completion_s", "intervention_pct", "delta_d_count",
-                    "min_separation_m", "delta_d_episode_median_m"):
+        for key in ("conformance_pct", "success_pct", "completion_s", "intervention_pct", "delta_d_count"):
             assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-9), key
+        for key in ("min_separation_m", "delta_d_episode_median_m", "delta_d_mean_m"):
+            assert got[key] == pytest.approx(want[key], rel=1e-5), key
     # And through SB3's public predict, from the observations the env builds today (layout 2).
     env = make_env("split", n_agents=4, seed=1)
     obs, _ = env.reset(seed=1)

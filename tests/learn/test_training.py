@@ -299,3 +299,55 @@ def test_central_critic_trains_through_the_stages_and_acts_from_local_observatio
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--config", "ss.yaml", "--out", "c.zip",
                                  cwd=tmp_path))
     assert "batched vector" in line and not (tmp_path / "c.zip").exists()
+
+
+def test_compile_trains_the_same_function_and_saves_weights_an_eager_policy_loads(tmp_path):
+    # compile: true compiles the networks in place: the zip's weights keep their keys, and the compiled
+    # networks compute what the eager ones compute (up to float rounding of fused kernels).
+    import torch as th
+
+    from corridorsb3.learn.training import COMPILED_MODULES, build, plan_run
+
+    hyper = _hyper("single", policy_kwargs=dict(SMALL["policy_kwargs"], critic="central"), compile=True)
+    plan = plan_run("single", hyper, tmp_path / "p.zip", seed=3, total_timesteps=512)
+    venv, model, meta = build(plan, log=lambda m: None)
+    try:
+        policy = model.policy
+        compiled = [n for n in COMPILED_MODULES if getattr(policy, n, None) is not None]
+        assert all(getattr(policy, n)._compiled_call_impl is not None for n in compiled)
+        obs = th.as_tensor(venv.reset())
+        with th.no_grad():
+            fast = policy.get_distribution(obs).distribution.mean, policy.predict_values(obs)
+            for n in compiled:
+                getattr(policy, n)._compiled_call_impl = None   # the same weights, eager
+            slow = policy.get_distribution(obs).distribution.mean, policy.predict_values(obs)
+        for a, b in zip(fast, slow):
+            assert th.allclose(a, b, atol=1e-5) and not th.equal(a, th.zeros_like(a))
+    finally:
+        venv.close()
+    out = tmp_path / "c.zip"
+    train("single", hyper, out=out, seed=3, total_timesteps=600, progress=False, log=lambda m: None)
+    assert read_meta(out)["hyperparams"]["compile"] is True
+    eager, _ = load_policy(out)
+    assert not any(getattr(getattr(eager, n, None), "_compiled_call_impl", None) for n in COMPILED_MODULES)
+    assert eager.predict(np.zeros((2, meta["obs_layout"]["size"]), np.float32), deterministic=True)[0].shape == (2, 2)
+
+
+def test_compile_failure_and_bad_value_are_one_line_errors(tmp_path, monkeypatch):
+    import torch as th
+
+    def no_compiler(self, **kwargs):
+        def fail(*args, **kw):
+            raise RuntimeError("InvalidCxxCompiler: No working C++ compiler found\nlong traceback text")
+        self._compiled_call_impl = fail
+
+    monkeypatch.setattr(th.nn.Module, "compile", no_compiler)
+    with pytest.raises(ValueError, match=r"^compile: torch.compile failed \(RuntimeError: InvalidCxxCompiler: No "
+                                         r"working C\+\+ compiler found\); train with compile: false$"):
+        train("single", _hyper("single", compile=True), out=tmp_path / "c.zip", total_timesteps=600,
+              progress=False, log=lambda m: None)
+    assert not list(tmp_path.iterdir())
+    (tmp_path / "bad.yaml").write_text("compile: 1\n")
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--config", "bad.yaml", "--out", "c.zip",
+                                 cwd=tmp_path))
+    assert "compile must be true or false" in line and not (tmp_path / "c.zip").exists()

@@ -28,6 +28,7 @@ eval_freq: 250000          # agent-steps between evaluations
 eval_episodes: 20
 checkpoint_minutes: 5.0
 torch_threads: 1           # fastest on this 2-core machine (benchmarks/train_speed.py)
+compile: false             # torch.compile the policy for training (benchmarks/train_speed.py --compile)
 env: {}                    # EnvConfig overrides, e.g. {reward: {goal: 20.0}}
 scenario_params: {}        # the scenario's dataclass fields
 warm_start: {}             # imitation warm start, e.g. {teacher: sequencer} (corridorsb3.learn.imitation)
