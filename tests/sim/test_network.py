@@ -203,3 +203,17 @@ def test_cli_check_and_refusals(tmp_path):
     crowded.write_text(_overlapping())
     one_line_exit_2(run_cli_here("eval", "--policy", "scripted", "--scenario", str(crowded), "--agents", "3",
                                  "--episodes", "1", cwd=tmp_path), "cannot place 20 aircraft", "episode.aircraft")
+
+
+@pytest.mark.parametrize("name", ["dogleg", "long-single"])
+def test_the_held_out_layouts_are_flyable_and_no_shipped_model_trained_on_them(name):
+    # scripts/transfer_results.sh measures transfer on them: a layout the sequencer cannot fly would measure
+    # the file, not the models.
+    import json
+
+    path = str(NETWORKS / "held-out" / f"{name}.yaml")
+    probe = make_env(path, n_agents=3)
+    tr = run_episodes(make_controller("sequencer", probe.config, probe.obs_layout), path, 3, 10, seed=0)
+    assert compute_metrics(tr).success_pct >= 90.0
+    manifest = json.loads((NETWORKS.parents[1] / "models" / "MANIFEST.json").read_text())
+    assert all(Path(e["scenario"]).stem != name for e in manifest.values())
