@@ -325,9 +325,12 @@ def test_compile_trains_the_same_function_and_saves_weights_an_eager_policy_load
             assert th.allclose(a, b, atol=1e-5) and not th.equal(a, th.zeros_like(a))
     finally:
         venv.close()
-    out = tmp_path / "c.zip"
-    train("single", hyper, out=out, seed=3, total_timesteps=600, progress=False, log=lambda m: None)
+    out, again = tmp_path / "c.zip", tmp_path / "again.zip"
+    for path in (out, again):
+        train("single", hyper, out=path, seed=3, total_timesteps=600, progress=False, log=lambda m: None)
     assert read_meta(out)["hyperparams"]["compile"] is True
+    with zipfile.ZipFile(out) as a, zipfile.ZipFile(again) as b:   # the same seed, the same run
+        assert a.read("policy.pth") == b.read("policy.pth")
     eager, _ = load_policy(out)
     assert not any(getattr(getattr(eager, n, None), "_compiled_call_impl", None) for n in COMPILED_MODULES)
     assert eager.predict(np.zeros((2, meta["obs_layout"]["size"]), np.float32), deterministic=True)[0].shape == (2, 2)
