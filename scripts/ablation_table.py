@@ -31,7 +31,7 @@ def main() -> int:
         print(f"ablation_table.py: error: no candidate lines in {args.selection}", file=sys.stderr)
         return 2
     prefix = os.path.commonprefix([r["path"][:-4] for r in runs])
-    print("| run | agent-steps | wall s | BC error (teacher's states) | cells of 15 | S + C - I | "
+    print("| run | agent-steps | wall s | clone RMS action error, before -> last round | cells of 15 | S + C - I | "
           "N=3 S / T / I | N=5 S / T / I | N=10 C / S / T / I |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in runs:
