@@ -41,8 +41,9 @@ def main() -> int:
             print(f"ablation_table.py: error: {exc}", file=sys.stderr)
             return 2
         rec = meta.get("warm_start_record") or {}
-        err = (f"{rec['rms_error_before']:.3f} -> {rec.get('rms_error_dagger2', rec.get('rms_error_dagger1', rec['rms_error_bc'])):.3f}"
-               if rec else "-")
+        rounds = sorted((int(k[len("rms_error_dagger"):]), v) for k, v in rec.items()
+                        if k.startswith("rms_error_dagger"))
+        err = f"{rec['rms_error_before']:.3f} -> {(rounds[-1][1] if rounds else rec['rms_error_bc']):.3f}" if rec else "-"
         rows = {int(m["n"]): m for m in ROW.finditer(r["rows"])}
         a, b, c = rows[3], rows[5], rows[10]
         print(f"| {r['path'][len(prefix):-4] or r['path']} | {meta['timesteps'] / 1e6:.2f}M | {meta['wall_time_s']:,.0f} | "

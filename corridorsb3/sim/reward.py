@@ -56,14 +56,18 @@ def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarr
     :param offsets: ``(dx, dy, dist)`` ``(M, n)`` of the episode's aircraft relative to each row, whatever their
         state (the engine's snapshot); computed from ``pos`` when ``None``.
     """
-    m = pos.shape[0]
-    n = m // episodes
-    dx, dy, dist = _counted_offsets(pos, counted, episodes, offsets)
-    h = heading.reshape(episodes, n)
+    return _front_back(*_counted_offsets(pos, counted, episodes, offsets), heading)
+
+
+def _front_back(dx: np.ndarray, dy: np.ndarray, dist: np.ndarray, heading: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`front_back_distances` from :func:`_counted_offsets`' ``(B, N, N)`` arrays; ``heading`` ``(M,)``."""
+    b, n, _ = dist.shape
+    h = heading.reshape(b, n)
     ahead = dx * np.cos(h)[..., None] + dy * np.sin(h)[..., None] > 0.0
     front = np.where(ahead, dist, np.inf).min(axis=2, initial=np.inf)
     back = np.where(ahead, np.inf, dist).min(axis=2, initial=np.inf)
-    return front.reshape(m), back.reshape(m), dist.min(axis=2, initial=np.inf).reshape(m)
+    return front.reshape(b * n), back.reshape(b * n), dist.min(axis=2, initial=np.inf).reshape(b * n)
 
 
 def _counted_offsets(pos: np.ndarray, counted: np.ndarray, episodes: int,
@@ -86,7 +90,8 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
     :param episodes: rows are this many equal, contiguous episodes (aircraft interact only within one).
     """
     given = None if ev.aircraft_dist is None else (ev.aircraft_dx, ev.aircraft_dy, ev.aircraft_dist)
-    front, back, nearest = front_back_distances(ev.pos, ev.heading, ev.counted, episodes, offsets=given)
+    offsets = _counted_offsets(ev.pos, ev.counted, episodes, given)    # shared with the headway term
+    front, back, nearest = _front_back(*offsets, ev.heading)
     ds = separation_m
     reach = ds + weights.separation_margin_m
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
@@ -110,7 +115,7 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
     total = rows.sum(axis=0)
     headway = leader = np.zeros_like(total)
     if weights.headway or weights.leader_speed:
-        cost, leads = _headway(weights, separation_m, ev, episodes, given)
+        cost, leads = _headway(weights, separation_m, ev, offsets[2])
         headway = -weights.headway * cost * ev.counted
         lo, hi = ev.speed_range_mps
         leader = weights.leader_speed * leads * clamp((ev.speed - lo) / (hi - lo), 0.0, 1.0) * ev.counted
@@ -127,15 +132,14 @@ def _to_gate(ev: StepEvents, pos: np.ndarray) -> np.ndarray:
     return np.hypot(*(rel - across[:, None] * ev.reference_normal).T)
 
 
-def _headway(weights: RewardConfig, separation_m: float, ev: StepEvents, episodes: int,
-             offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
+def _headway(weights: RewardConfig, separation_m: float, ev: StepEvents,
+             dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per aircraft: the headway cost in [0, 1] to its leader, and whether it leads someone within the headway
-    range (``(M,)`` each)."""
-    m = ev.pos.shape[0]
-    n = m // episodes
+    range (``(M,)`` each). ``dist``: :func:`_counted_offsets`' ``(B, N, N)`` distances."""
+    episodes, n, _ = dist.shape
+    m = episodes * n
     prog = ev.progress.reshape(episodes, n)
     ahead = prog[:, None, :] - prog[:, :, None]                                   # (B, i, j): j's lead over i
-    dist = _counted_offsets(ev.pos, ev.counted, episodes, offsets)[2]
     want = separation_m + ev.speed.reshape(episodes, n) * weights.headway_s                # (B, i)
     near = np.isfinite(dist) & (dist < 2.0 * want[..., None]) & (ahead > 0)
     gap = np.where(near, ahead, np.inf).min(axis=2)                                      # (B, i)
