@@ -20,6 +20,20 @@ ROW = re.compile(r"N=(?P<n>\d+): C (?P<C>[\d.]+) S (?P<S>[\d.]+) T (?P<T>[\d.]+)
                  r"I (?P<I>[\d.]+)")
 
 
+def clone_error(rec: dict) -> str:
+    """The clone's action error before cloning and after the last round, in sample; then, where the zip records
+    them (since #30), the same on held-out states: teacher states after cloning alone, learner states after the
+    last DAgger round. Zips before #30 have in-sample figures only ("in-sample only")."""
+    if not rec:
+        return "-"
+    last = max((int(k[len("rms_error_dagger"):]) for k in rec if re.fullmatch(r"rms_error_dagger\d+", k)),
+               default=0)
+    key = f"rms_error_dagger{last}" if last else "rms_error_bc"
+    text = f"{rec['rms_error_before']:.3f} -> {rec[key]:.3f}"
+    held = rec.get(f"{key}_held_out")
+    return text + (f" (held out: {held:.3f})" if held is not None else " (in-sample only)")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("selection")
@@ -31,7 +45,8 @@ def main() -> int:
         print(f"ablation_table.py: error: no candidate lines in {args.selection}", file=sys.stderr)
         return 2
     prefix = os.path.commonprefix([r["path"][:-4] for r in runs])
-    print("| run | agent-steps | wall s | clone RMS action error, before -> last round | cells of 15 | S + C - I | "
+    print("| run | agent-steps | wall s | clone RMS action error, before -> last round (held-out states) | "
+          "cells of 15 | S + C - I | "
           "N=3 S / T / I | N=5 S / T / I | N=10 C / S / T / I |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in runs:
@@ -41,9 +56,7 @@ def main() -> int:
             print(f"ablation_table.py: error: {exc}", file=sys.stderr)
             return 2
         rec = meta.get("warm_start_record") or {}
-        rounds = sorted((int(k[len("rms_error_dagger"):]), v) for k, v in rec.items()
-                        if k.startswith("rms_error_dagger"))
-        err = f"{rec['rms_error_before']:.3f} -> {(rounds[-1][1] if rounds else rec['rms_error_bc']):.3f}" if rec else "-"
+        err = clone_error(rec)
         rows = {int(m["n"]): m for m in ROW.finditer(r["rows"])}
         a, b, c = rows[3], rows[5], rows[10]
         print(f"| {r['path'][len(prefix):-4] or r['path']} | {meta['timesteps'] / 1e6:.2f}M | {meta['wall_time_s']:,.0f} | "

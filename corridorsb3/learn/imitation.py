@@ -12,10 +12,13 @@ mapping of a training config.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 import torch as th
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 
@@ -58,47 +61,124 @@ def flying(obs: np.ndarray, layout: ObservationLayout) -> np.ndarray:
     return obs[:, layout.ego_slices["done"].start] < 0.5
 
 
+#: Every HELD_OUT_EVERY-th episode copy of the vector (copy index ``k % HELD_OUT_EVERY == HELD_OUT_EVERY - 1``,
+#: or the last copy of a smaller vector) is held out of cloning: its states measure the action error out of
+#: sample. Whole copies, not rows: an aircraft's successive states, and its neighbours', are nearly alike.
+HELD_OUT_EVERY = 8
+
+
+def held_out_rows(sizes: Sequence[int]) -> np.ndarray:
+    """``(sum(sizes),)`` bool: the sub-envs of the held-out copies (none for a one-copy vector)."""
+    sizes = [int(n) for n in sizes]
+    copy = np.repeat(np.arange(len(sizes)), sizes)
+    if len(sizes) < 2:
+        return np.zeros(copy.shape, bool)
+    if len(sizes) < HELD_OUT_EVERY:
+        return copy == len(sizes) - 1
+    return copy % HELD_OUT_EVERY == HELD_OUT_EVERY - 1
+
+
+@dataclass
+class Flight:
+    """What :func:`collect` flew, per step ``t`` and sub-env ``e``, for value targets.
+
+    :param obs: ``(T, E, obs_dim)`` the observations acted on.
+    :param rewards: ``(T, E)``.
+    :param terminated: ``(T, E)`` bool: the sub-env's episode ended there with no future (an arrival).
+    :param truncated: ``(T, E)`` bool: it ended at the time limit; its future is worth ``V(terminal_obs)``.
+    :param terminal_obs: ``(K, obs_dim)`` the last observations of the truncated ends, in ``(t, e)`` order.
+    :param tail_obs: ``(E, obs_dim)`` the observations after the last step (still flying: bootstrapped).
+    :param mask: ``(T, E)`` bool: the rows labelled (flying aircraft).
+    """
+
+    obs: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    terminal_obs: np.ndarray
+    tail_obs: np.ndarray
+    mask: np.ndarray
+
+
+def discounted_returns(rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray,
+                       truncated_values: np.ndarray, tail_values: np.ndarray, gamma: float) -> np.ndarray:
+    """Return targets ``(T, E)`` as PPO bootstraps them: ``G_t = r_t + gamma * V(terminal) `` at a time-out,
+    ``G_t = r_t`` at a termination, ``G_t = r_t + gamma * G_{t+1}`` otherwise, and ``G_T = V(tail)`` after the
+    last step.
+
+    :param truncated_values: ``(T, E)`` the value of each time-out's terminal observation (read only where
+        ``truncated``).
+    :param tail_values: ``(E,)`` the value of the observations after the last step.
+    """
+    ended = np.asarray(terminated, bool) | np.asarray(truncated, bool)
+    out = np.zeros(np.shape(rewards), dtype=np.float64)
+    g = np.asarray(tail_values, dtype=np.float64)
+    for t in range(len(rewards) - 1, -1, -1):
+        future = np.where(truncated[t], truncated_values[t], np.where(ended[t], 0.0, g))
+        g = rewards[t] + gamma * future
+        out[t] = g
+    return out
+
+
 def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: ObservationLayout, steps: int,
-            learner=None, gamma: float | None = None,
-            stop: Callable[[], bool] = lambda: False) -> tuple[Demonstrations, np.ndarray | None]:
+            learner=None, stop: Callable[[], bool] = lambda: False,
+            held_out: np.ndarray | None = None) -> tuple[Demonstrations, Demonstrations, Flight]:
     """Fly ``steps`` agent-steps on ``venv`` and label every flying aircraft's state with the teacher's action.
 
     :param learner: the SB3 policy that flies (DAgger, or the value fit); ``None``: the teacher flies.
-    :param gamma: also return each labelled state's discounted return (the tail bootstrapped with the learner's
-        value estimate); needs ``learner``.
     :param stop: polled every step; when it turns true, what was flown so far is returned.
+    :param held_out: ``(num_envs,)`` bool: sub-envs whose states go to the second data set, not the first
+        (:func:`held_out_rows`); ``None``: none.
+    :returns: the labelled states of the other sub-envs, those of the held-out ones, and the whole flight.
     """
-    data = Demonstrations(venv.observation_space.shape[0])
+    dim = venv.observation_space.shape[0]
     obs = venv.reset()
     per_step = venv.num_envs
     n_steps = max(1, math.ceil(steps / per_step))
-    keep_obs, keep_act, keep_rew, keep_done, keep_mask = [], [], [], [], []
+    kept: dict[str, list] = {k: [] for k in ("obs", "label", "mask", "reward", "term", "trunc")}
+    terminal_obs = []
     for _ in range(n_steps):
-        if stop() and keep_obs:
+        if stop() and kept["obs"]:
             break
         local = obs[:, :layout.size]
         label = np.asarray(teacher(local), dtype=np.float32)
-        mask = flying(local, layout)
         if learner is None:
             action = label
         else:
             action, _ = learner.predict(obs, deterministic=False)
-        new_obs, reward, done, _ = venv.step(np.clip(action, -1.0, 1.0))
-        for kept, value in zip((keep_obs, keep_act, keep_mask, keep_rew, keep_done), (obs, label, mask, reward, done)):
-            kept.append(value)
+        new_obs, reward, done, infos = venv.step(np.clip(action, -1.0, 1.0))
+        trunc = np.array([bool(d and info.get("TimeLimit.truncated", False)) for d, info in zip(done, infos)])
+        terminal_obs += [infos[e]["terminal_observation"] for e in np.flatnonzero(trunc)]
+        for key, value in zip(kept, (obs, label, flying(local, layout), reward, done & ~trunc, trunc)):
+            kept[key].append(value)
         obs = new_obs
-    mask = np.stack(keep_mask)
-    data.add(np.stack(keep_obs)[mask], np.stack(keep_act)[mask])
-    if gamma is None:
-        return data, None
+    flight = Flight(np.stack(kept["obs"]), np.stack(kept["reward"]), np.stack(kept["term"]),
+                    np.stack(kept["trunc"]), np.array(terminal_obs, np.float32).reshape(-1, dim), obs,
+                    np.stack(kept["mask"]))
+    out = np.zeros(per_step, bool) if held_out is None else np.asarray(held_out, bool)
+    labels = np.stack(kept["label"])
+    sets = []
+    for rows in (~out, out):
+        m = flight.mask & rows[None, :]
+        data = Demonstrations(dim)
+        data.add(flight.obs[m], labels[m])
+        sets.append(data)
+    return sets[0], sets[1], flight
+
+
+def value_targets(policy, flight: Flight, gamma: float) -> np.ndarray:
+    """The return targets of the flight's labelled rows, bootstrapped with ``policy``'s value estimates."""
     with th.no_grad():
-        tail = learner.predict_values(learner.obs_to_tensor(obs)[0]).cpu().numpy().reshape(-1)
-    ret = np.zeros((len(keep_rew), per_step))
-    g = tail
-    for t in range(len(keep_rew) - 1, -1, -1):
-        g = keep_rew[t] + gamma * (1.0 - keep_done[t]) * g
-        ret[t] = g
-    return data, ret[mask].astype(np.float32)
+        def values(o: np.ndarray) -> np.ndarray:
+            if len(o) == 0:
+                return np.zeros(0)
+            return policy.predict_values(th.as_tensor(o, dtype=th.float32)).cpu().numpy().reshape(-1)
+
+        at_trunc = np.zeros(flight.rewards.shape)
+        at_trunc[flight.truncated] = values(flight.terminal_obs)   # boolean indexing runs in (t, e) order
+        tail = values(flight.tail_obs)
+    ret = discounted_returns(flight.rewards, flight.terminated, flight.truncated, at_trunc, tail, gamma)
+    return ret[flight.mask].astype(np.float32)
 
 
 def _regress(params: list[th.nn.Parameter], loss_of: Callable[[th.Tensor], th.Tensor], n: int, epochs: int,
@@ -150,53 +230,72 @@ def action_error(policy, data: Demonstrations) -> float:
 
 
 def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.ndarray], layout: ObservationLayout,
-               gamma: float, seed: int, log: Callable[[str], None] = print,
+               gamma: float, seed: int, sizes: Sequence[int] | None = None, log: Callable[[str], None] = print,
                stop: Callable[[], bool] = lambda: False) -> dict[str, Any]:
-    """Clone the teacher into ``model.policy`` (with DAgger), reset the actor's log_std, fit the value head.
-    Returns a record for the model zip: the agent-steps flown and the action errors.
+    """Clone the teacher into ``model.policy`` (with DAgger), then fit the value head. The actor's log std is
+    left as built (``policy_kwargs.log_std_init``): cloning fits the mean only. Returns a record for the model zip:
+    the agent-steps flown and the action errors, in sample (``rms_error_bc``, ``rms_error_daggerK``: on the
+    states just trained on) and out of sample (``..._held_out``: on the held-out copies' states, see
+    :func:`held_out_rows`; NaN for a one-copy vector).
 
+    :param sizes: aircraft in each copy of the model's vector (default: one copy, nothing held out).
     :param stop: polled between and within the phases (a Ctrl-C): the warm start ends early, as far as it got.
     """
     policy, venv = model.policy, model.get_env()
     rng = np.random.default_rng(seed)
     th.manual_seed(seed)
+    held_out = held_out_rows(sizes if sizes is not None else [venv.num_envs])
     log(f"warm start: the {cfg.teacher} flies {cfg.demo_steps} agent-steps")
-    data, _ = collect(venv, teacher, layout, cfg.demo_steps, stop=stop)
-    record: dict[str, Any] = {"teacher": cfg.teacher, "demo_steps": cfg.demo_steps}
+    data, test, _ = collect(venv, teacher, layout, cfg.demo_steps, stop=stop, held_out=held_out)
+    record: dict[str, Any] = {"teacher": cfg.teacher, "demo_steps": cfg.demo_steps,
+                              "held_out_states": len(test)}
     record["rms_error_before"] = action_error(policy, data)
     loss = clone(policy, data, cfg.bc_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
     record["rms_error_bc"] = action_error(policy, data)
-    log(f"warm start: cloned {cfg.teacher} on {len(data)} states, loss {loss:.4f}, "
-        f"action error {record['rms_error_before']:.3f} -> {record['rms_error_bc']:.3f}")
-    with th.no_grad():
-        policy.log_std.fill_(cfg.log_std)
+    record["rms_error_bc_held_out"] = action_error(policy, test)
+    log(f"warm start: cloned {cfg.teacher} on {len(data)} states, loss {loss:.4f}, action error "
+        f"{record['rms_error_before']:.3f} -> {record['rms_error_bc']:.3f} "
+        f"(held-out teacher states: {record['rms_error_bc_held_out']:.3f})")
     for k in range(cfg.dagger_rounds):
         if stop():
             record["stopped"] = True
             return record
-        more, _ = collect(venv, teacher, layout, cfg.dagger_steps, learner=policy, stop=stop)
+        more, more_test, _ = collect(venv, teacher, layout, cfg.dagger_steps, learner=policy, stop=stop,
+                                     held_out=held_out)
         before = action_error(policy, more)
+        record[f"rms_error_dagger{k + 1}_before_held_out"] = action_error(policy, more_test)
         data.add(more.obs, more.actions)
         clone(policy, data, cfg.bc_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record[f"rms_error_dagger{k + 1}"] = after = action_error(policy, more)
+        record[f"rms_error_dagger{k + 1}_held_out"] = action_error(policy, more_test)
         log(f"warm start: DAgger round {k + 1}: {len(more)} learner states, action error on them "
-            f"{before:.3f} -> {after:.3f}")
+            f"{before:.3f} -> {after:.3f} (held-out learner states: "
+            f"{record[f'rms_error_dagger{k + 1}_before_held_out']:.3f} -> "
+            f"{record[f'rms_error_dagger{k + 1}_held_out']:.3f})")
     if cfg.value_steps > 0 and not stop():
-        flown, returns = collect(venv, teacher, layout, cfg.value_steps, learner=policy, gamma=gamma, stop=stop)
-        loss = fit_value(policy, flown.obs, returns, cfg.value_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
+        _, _, flight = collect(venv, teacher, layout, cfg.value_steps, learner=policy, stop=stop)
+        obs = flight.obs[flight.mask]
+        # The targets bootstrap from the critic at time-outs and at the tail; an unfitted critic's guesses
+        # would stay in them, so the targets are recomputed after each round of fitting.
+        for r in range(cfg.value_rounds):
+            returns = value_targets(policy, flight, gamma)
+            loss = fit_value(policy, obs, returns, cfg.value_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record["value_loss"] = loss
-        log(f"warm start: value fit on {len(flown)} returns of the cloned policy, loss {loss:.3f}")
-    with th.no_grad():
-        policy.log_std.fill_(cfg.log_std)
+        log(f"warm start: value fit on {len(obs)} returns of the cloned policy, {cfg.value_rounds} rounds, "
+            f"loss {loss:.3f}")
     record["steps_flown"] = int(cfg.demo_steps + cfg.dagger_rounds * cfg.dagger_steps + cfg.value_steps)
     return record
 
 
 class ImitationTerm(BaseCallback):
-    """The imitation term in PPO: after each rollout, ``imitation_batches`` gradient steps of
+    """The imitation term in PPO: after each PPO update, ``imitation_batches`` gradient steps of
     ``weight * MSE(actor mean, teacher action)`` on the rollout's own states (so the teacher keeps labelling the
     learner's states, as in DAgger), with the weight of :meth:`WarmStartConfig.weight_at` for the run's agent-steps
     so far (a resumed stage continues the schedule).
+
+    After the update, not before: the rollout's log-probabilities were stored by the policy that flew it, so PPO's
+    ratios start at 1 and its ``approx_kl`` and ``clip_fraction`` measure PPO alone; the next rollout is flown
+    (and its values estimated) by the policy the term left. :class:`ImitationPPO` calls :meth:`after_update`.
 
     :param meta: the run's model description; ``imitation_weight`` in it follows the schedule (what a zip saved
         now records).
@@ -217,12 +316,16 @@ class ImitationTerm(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        weight = self.cfg.weight_at(int(self.model.num_timesteps))
+        self.meta["imitation_weight"] = self.cfg.weight_at(int(self.model.num_timesteps))
+
+    def after_update(self, model) -> None:
+        """The term's gradient steps on ``model``'s policy, from the rollout the update just used."""
+        weight = self.cfg.weight_at(int(model.num_timesteps))
         self.meta["imitation_weight"] = weight
         if weight <= 0.0:
             return
-        policy = self.model.policy
-        obs = self.model.rollout_buffer.observations.reshape(-1, policy.observation_space.shape[0])
+        policy = model.policy
+        obs = model.rollout_buffer.observations.reshape(-1, policy.observation_space.shape[0])
         local = obs[:, :self.layout.size]
         rows = np.flatnonzero(flying(local, self.layout))
         if rows.size == 0:
@@ -235,5 +338,23 @@ class ImitationTerm(BaseCallback):
             loss = weight * th.mean((actor_mean(policy, o[idx]) - label[idx]) ** 2)
             policy.optimizer.zero_grad()
             loss.backward()
-            th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
+            th.nn.utils.clip_grad_norm_(policy.parameters(), model.max_grad_norm)
             policy.optimizer.step()
+        policy.set_training_mode(False)
+
+
+class ImitationPPO(PPO):
+    """SB3's PPO, with :attr:`imitation` (an :class:`ImitationTerm`, or ``None``) applied after each update.
+
+    With ``imitation`` ``None`` or at weight 0 it is PPO, update for update.
+    """
+
+    imitation: ImitationTerm | None = None
+
+    def _excluded_save_params(self) -> list[str]:
+        return super()._excluded_save_params() + ["imitation"]  # the teacher and the run's meta: not the zip's
+
+    def train(self) -> None:
+        super().train()
+        if self.imitation is not None:
+            self.imitation.after_update(self)

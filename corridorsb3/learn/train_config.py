@@ -152,8 +152,9 @@ class WarmStartConfig:
     :param bc_batch_size: minibatch of the cloning loss.
     :param bc_learning_rate: Adam's step size for cloning and the value fit.
     :param value_steps: agent-steps flown by the cloned policy to fit the value function to their returns.
-    :param value_epochs: passes over those returns.
-    :param log_std: the actor's log standard deviation after cloning (PPO explores from there).
+    :param value_epochs: passes over those returns, per round.
+    :param value_rounds: rounds of the value fit; each recomputes the return targets, which bootstrap from the
+        critic at time-outs, with the critic the previous round fitted.
     :param imitation_weight: weight of the imitation term in PPO at the start of the run.
     :param imitation_decay_steps: agent-steps over which that weight decays linearly to 0 (counted from the run's
         start, resumed stages included).
@@ -169,7 +170,7 @@ class WarmStartConfig:
     bc_learning_rate: float = 1e-3
     value_steps: int = 100_000
     value_epochs: int = 8
-    log_std: float = -1.0
+    value_rounds: int = 3
     imitation_weight: float = 1.0
     imitation_decay_steps: int = 2_000_000
     imitation_batches: int = 4
@@ -178,6 +179,9 @@ class WarmStartConfig:
     def from_dict(cls, value: Mapping[str, Any] | None) -> "WarmStartConfig":
         """:raises ValueError: one line naming the key ``warm_start.X``."""
         value = dict(value or {})
+        if "log_std" in value:
+            raise ValueError("warm_start.log_std is gone: the actor's initial log std has one home, "
+                             "policy_kwargs.log_std_init, which the warm start keeps (set that instead)")
         names = {f.name: f for f in dataclasses.fields(cls)}
         unknown = sorted(str(k) for k in value if k not in names)
         if unknown:
@@ -198,12 +202,14 @@ class WarmStartConfig:
                 if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                     raise ValueError(f"hyperparameter {where} must be a finite number, got {v!r}")
                 v = float(v)
-                if key != "log_std" and v < 0:
+                if v < 0:
                     raise ValueError(f"hyperparameter {where} must be >= 0, got {v!r}")
             out[key] = v
         cfg = cls(**out)
         if cfg.bc_batch_size < 1:
             raise ValueError("hyperparameter warm_start.bc_batch_size must be >= 1")
+        if cfg.value_rounds < 1:
+            raise ValueError("hyperparameter warm_start.value_rounds must be >= 1")
         return cfg
 
     @property
@@ -217,6 +223,15 @@ class WarmStartConfig:
             return 0.0
         return self.imitation_weight * max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
 
+
+
+def from_model_zip(hyper: Mapping[str, Any]) -> dict[str, Any]:
+    """A model zip's recorded ``hyperparams``, in today's keys. Zips before the one home of the initial std
+    recorded ``warm_start.log_std``; it was applied when they were trained, and their weights carry it."""
+    hyper = dict(hyper)
+    if isinstance(hyper.get("warm_start"), dict) and "log_std" in hyper["warm_start"]:
+        hyper["warm_start"] = {k: v for k, v in hyper["warm_start"].items() if k != "log_std"}
+    return hyper
 
 
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.

@@ -23,8 +23,8 @@ from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RunClock, S
 from ..sim.config import resolved_env
 from ..sim.observation import OBS_LAYOUT_VERSION
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
-from .imitation import ImitationTerm, warm_start
-from .train_config import TrainConfig, WarmStartConfig, _integer, _number, schedule
+from .imitation import ImitationPPO, ImitationTerm, warm_start
+from .train_config import TrainConfig, WarmStartConfig, _integer, _number, from_model_zip, schedule
 
 
 @dataclass
@@ -105,7 +105,7 @@ def plan_run(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | o
                                  f"{resume_meta['obs_layout']['version']}; it still flies (eval, plot), but training "
                                  f"continues only on the layout this corridorsb3 builds ({OBS_LAYOUT_VERSION})")
         # The resumed run's settings, except what may change between stages of a curriculum.
-        cfg = TrainConfig.from_dict(resume_meta["hyperparams"]).staged(given)
+        cfg = TrainConfig.from_dict(from_model_zip(resume_meta["hyperparams"])).staged(given)
         try:
             done_before = _integer(resume_meta.get("timesteps"), "timesteps of the resumed model", 0, 10**11)
             resumed_total = _integer(resume_meta.get("total_timesteps"), "total_timesteps of the resumed model",
@@ -177,7 +177,7 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     net = network_record(plan.scenario)
     if net is not None:
         meta["network"] = net  # the file's content and sha256: what the model was trained on, byte for byte
-    model = PPO(
+    model = ImitationPPO(
         policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=plan.run_seed, device="cpu", verbose=0,
         learning_rate=schedule(cfg.learning_rate), n_steps=int(cfg.n_steps), batch_size=int(cfg.batch_size),
         n_epochs=int(cfg.n_epochs), gamma=float(cfg.gamma), gae_lambda=float(cfg.gae_lambda),
@@ -189,7 +189,9 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         _load_resumed(plan, model)
         log(f"resuming {plan.resume} at {plan.done_before} timesteps")
     if cfg.compile:
-        compile_policy(model.policy, venv.reset())
+        # A probe of zeros, not venv.reset(): a reset would use up the vector's pending seed, and a compiled run
+        # would then fly other episodes than an eager run of the same seed.
+        compile_policy(model.policy, np.zeros((venv.num_envs,) + venv.observation_space.shape, np.float32))
     return venv, model, meta
 
 
@@ -275,13 +277,15 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     imitation = None
     if warm.enabled and warm.imitation_weight > 0:
         imitation = ImitationTerm(warm, teacher, layout, int(cfg.batch_size), plan.run_seed, meta)
+        model.imitation = imitation
     with StopFlag() as stop:
         jobs = [bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
                 StopOnSignal(stop), imitation]
         clock.start()
         if warm.enabled and plan.resume is None:
             meta["warm_start_record"] = warm_start(model, warm, teacher, layout, float(cfg.gamma), plan.run_seed,
-                                                   log=say, stop=lambda: stop.signum is not None)
+                                                   sizes=cfg.fleet_sizes, log=say,
+                                                   stop=lambda: stop.signum is not None)
         model.learn(total_timesteps=plan.total - plan.done_before,
                     callback=CallbackList([j for j in jobs if j is not None]),
                     reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario}_seed{seed}")

@@ -5,7 +5,7 @@ policy_kwargs:
   embed_dim: 32
   n_heads: 2
   net_arch: {pi: [64], vf: [64]}
-  log_std_init: -0.5
+  log_std_init: -1.0        # the actor's std after cloning: PPO explores from there
   critic: central
 warm_start:
   teacher: sequencer
@@ -14,7 +14,6 @@ warm_start:
   dagger_steps: 150000
   bc_epochs: 10
   value_steps: 100000
-  log_std: -1.0
   imitation_weight: 1.0
   imitation_decay_steps: 3000000
 env:

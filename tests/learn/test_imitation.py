@@ -8,7 +8,7 @@ from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_env
 from corridorsb3.envs.vec import make_vec_env
 from corridorsb3.learn.imitation import action_error, actor_mean, clone, collect
-from corridorsb3.learn.modelio import policy_class, policy_kwargs, read_meta
+from corridorsb3.learn.modelio import load_policy, policy_class, policy_kwargs, read_meta
 from corridorsb3.learn.train_config import WarmStartConfig, check_hyperparams, load_hyperparams
 from corridorsb3.learn.training import train
 
@@ -19,6 +19,18 @@ def test_the_imitation_weight_decays_to_zero_at_its_step():
     assert cfg.weight_at(0) == 2.0 and cfg.weight_at(250) == 1.5 and cfg.weight_at(500) == 1.0
     assert cfg.weight_at(999) > 0.0 and cfg.weight_at(1000) == 0.0 and cfg.weight_at(10**6) == 0.0
     assert WarmStartConfig().weight_at(0) == 0.0             # no teacher: no imitation term
+
+
+def test_the_initial_std_has_one_home():
+    with pytest.raises(ValueError, match=r"^warm_start.log_std is gone: .*policy_kwargs.log_std_init"):
+        check_hyperparams({"warm_start": {"teacher": "sequencer", "log_std": -1.0}}, partial=True)
+    # A zip of before keeps resuming: its recorded key was applied when it trained.
+    from corridorsb3.learn.train_config import TrainConfig, from_model_zip
+
+    old = load_hyperparams("single")
+    old["warm_start"] = {"teacher": "sequencer", "log_std": -1.0}
+    cfg = TrainConfig.from_dict(from_model_zip(old))
+    assert cfg.warm_start == {"teacher": "sequencer"}
 
 
 @pytest.mark.parametrize("value, words", [
@@ -56,8 +68,8 @@ def test_behaviour_cloning_reaches_a_stated_action_error():
     """12k states of the sequencer, 15 passes: the actor's mean action is within 0.30 RMS of the teacher's on
     held-out states of the teacher (the untrained actor is about 0.45 off)."""
     model, teacher, layout = _model()
-    train_set, _ = collect(model.get_env(), teacher, layout, 12_000)
-    held_out, _ = collect(model.get_env(), teacher, layout, 3_000)
+    train_set, _, _ = collect(model.get_env(), teacher, layout, 12_000)
+    held_out, _, _ = collect(model.get_env(), teacher, layout, 3_000)
     before = action_error(model.policy, held_out)
     clone(model.policy, train_set, epochs=15, batch_size=512, learning_rate=1e-3, rng=np.random.default_rng(0))
     after = action_error(model.policy, held_out)
@@ -77,13 +89,20 @@ def test_warm_start_then_resume_keeps_the_schedule(tmp_path):
               "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]},
                                 "critic": "central"},
               "warm_start": {"teacher": "sequencer", "demo_steps": 2000, "dagger_steps": 1000, "value_steps": 1000,
-                             "bc_epochs": 2, "log_std": -1.3, "imitation_decay_steps": 6000}})
+                             "bc_epochs": 2, "imitation_decay_steps": 6000}})
+    h["policy_kwargs"]["log_std_init"] = -1.3
     lines = []
     out = tmp_path / "a.zip"
     r1 = train("single", h, out=out, seed=2, total_timesteps=1500, progress=False, log=lines.append)
     meta = read_meta(out)
     rec = meta["warm_start_record"]
     assert rec["teacher"] == "sequencer" and rec["rms_error_bc"] < rec["rms_error_before"]
+    # Out of sample as well: the held-out copy's states (copy 1 of 2), teacher's and learner's.
+    assert rec["held_out_states"] > 0 and 0 < rec["rms_error_bc_held_out"] < rec["rms_error_before"] + 0.1
+    assert rec["rms_error_dagger1_held_out"] > 0 and "rms_error_dagger1_before_held_out" in rec
+    # One home of the initial std: the warm start keeps policy_kwargs.log_std_init.
+    policy, _ = load_policy(out)
+    assert float(policy.log_std.detach().mean()) == pytest.approx(-1.3, abs=0.01)   # PPO moved it a little
     assert any("DAgger round 1" in line for line in lines)
     cfg = WarmStartConfig.from_dict(meta["hyperparams"]["warm_start"])
     # The weight used by the last rollout: the schedule at that rollout's end.
@@ -120,3 +139,126 @@ def test_ctrl_c_during_the_warm_start_saves_a_checkpoint(tmp_path):
     assert proc.returncode == 130 and "Traceback" not in err, err[-3000:]
     meta = read_meta(tmp_path / "m.ckpt.zip")
     assert meta["warm_start_record"]["stopped"] and not (tmp_path / "m.zip").exists()
+
+
+def test_value_targets_bootstrap_a_time_out_and_stop_at_an_arrival():
+    """A hand-made flight of two sub-envs over four steps, gamma 0.5: sub-env 0 times out at step 1 (its terminal
+    observation is worth 10) and flies a new episode; sub-env 1 arrives at step 2. The tails are worth 5 and 7."""
+    from corridorsb3.learn.imitation import discounted_returns
+
+    rewards = np.array([[1, 1], [1, 2], [1, 3], [1, 4]], float)
+    terminated = np.zeros((4, 2), bool)
+    terminated[2, 1] = True
+    truncated = np.zeros((4, 2), bool)
+    truncated[1, 0] = True
+    at_trunc = np.zeros((4, 2))
+    at_trunc[1, 0] = 10.0
+    got = discounted_returns(rewards, terminated, truncated, at_trunc, np.array([5.0, 7.0]), gamma=0.5)
+    want = np.array([[1 + 0.5 * 6, 1 + 0.5 * 3.5],      # 4, 2.75
+                     [1 + 0.5 * 10, 2 + 0.5 * 3],       # the time-out bootstraps; the step before the arrival
+                     [1 + 0.5 * 3.5, 3],                # the arrival: its reward, no future
+                     [1 + 0.5 * 5, 4 + 0.5 * 7]])       # the tails
+    np.testing.assert_array_equal(got, want)
+
+
+def test_the_flight_marks_time_outs_and_the_value_fit_bootstraps_them():
+    from corridorsb3.learn.imitation import value_targets
+
+    probe = make_env("single", n_agents=3)
+    venv = make_vec_env("single", n_agents=3, n_envs=2, seed=4, episode_s=20.0)
+    teacher = make_controller("sequencer", probe.config, probe.obs_layout)
+    model = PPO(policy_class({"policy": "graph", "policy_kwargs": {"embed_dim": 16, "n_heads": 2},
+                              "obs_layout": probe.obs_layout.to_dict(), "critic_slots": 0}), venv, seed=0,
+                policy_kwargs=policy_kwargs({"policy": "graph", "policy_kwargs": {"embed_dim": 16, "n_heads": 2},
+                                             "obs_layout": probe.obs_layout.to_dict(), "critic_slots": 0}),
+                device="cpu", n_steps=16, batch_size=96)
+    _, _, flight = collect(venv, teacher, probe.obs_layout, 6 * 30, learner=model.policy)
+    # 20 s episodes of 1 s steps: every sub-env times out (no aircraft arrives that soon) at step 20.
+    assert flight.truncated.sum() == 6 and flight.truncated[19].all() and not flight.terminated.any()
+    assert flight.terminal_obs.shape == (6, venv.observation_space.shape[0])
+    ret = value_targets(model.policy, flight, gamma=0.9)
+    with th.no_grad():
+        v_end = model.policy.predict_values(th.as_tensor(flight.terminal_obs)).numpy().reshape(-1)
+    full = np.zeros(flight.rewards.shape)
+    full[flight.mask] = ret
+    np.testing.assert_allclose(full[19], flight.rewards[19] + 0.9 * v_end, rtol=1e-5, atol=1e-5)
+
+
+def test_held_out_copies_never_reach_the_training_set():
+    from corridorsb3.learn.imitation import held_out_rows
+
+    assert np.flatnonzero(held_out_rows([3] * 8)).tolist() == [21, 22, 23]
+    assert np.flatnonzero(held_out_rows([3] * 16)).tolist() == [21, 22, 23, 45, 46, 47]
+    assert np.flatnonzero(held_out_rows([3, 5])).tolist() == [3, 4, 5, 6, 7]
+    assert not held_out_rows([5]).any()
+    model, teacher, layout = _model(n_envs=4)
+    held = held_out_rows([3] * 4)
+    train_set, test, flight = collect(model.get_env(), teacher, layout, 1200, held_out=held)
+    assert len(test) == flight.mask[:, held].sum() > 0 and len(train_set) == flight.mask[:, ~held].sum()
+    rows = flight.obs[flight.mask & held[None, :]]
+    np.testing.assert_array_equal(test.obs, rows)
+
+
+def _imitation_model(weight: float, cls):
+    from corridorsb3.learn.imitation import ImitationPPO, ImitationTerm
+
+    probe = make_env("single", n_agents=3)
+    meta = {"policy": "graph", "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}},
+            "obs_layout": probe.obs_layout.to_dict(), "critic_slots": 0}
+    venv = make_vec_env("single", n_agents=3, n_envs=2, seed=3)
+    model = cls(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=0, device="cpu", n_steps=64,
+                batch_size=128, n_epochs=2)
+    term = None
+    if cls is ImitationPPO:
+        cfg = WarmStartConfig.from_dict({"teacher": "sequencer", "imitation_weight": weight,
+                                         "imitation_decay_steps": 10**6, "imitation_batches": 8})
+        term = ImitationTerm(cfg, make_controller("sequencer", probe.config, probe.obs_layout), probe.obs_layout, 128,
+                             seed=1)
+        model.imitation = term
+    return model, term
+
+
+def test_with_weight_0_the_update_is_plain_ppo():
+    from corridorsb3.learn.imitation import ImitationPPO
+
+    plain, _ = _imitation_model(0.0, PPO)
+    plain.learn(3 * 6 * 64)            # before the second model is built: PPO(seed=...) seeds torch globally
+    ours, term = _imitation_model(0.0, ImitationPPO)
+    ours.learn(3 * 6 * 64, callback=term)
+    for (name, a), b in zip(plain.policy.state_dict().items(), ours.policy.state_dict().values()):
+        assert th.equal(a, b), name
+
+
+def test_with_weight_above_0_ppo_ratios_start_at_1():
+    """The imitation term moves the actor after PPO's update, so the next rollout's stored log-probabilities are
+    the flying policy's own: on each update's first minibatch, every ratio is 1 (up to float rounding)."""
+    from corridorsb3.learn.imitation import ImitationPPO
+
+    model, term = _imitation_model(1.0, ImitationPPO)
+    gaps, moved, fresh = [], [], [False]
+    buf = model.rollout_buffer
+    minibatches = buf.get
+
+    def first_ratio_checked(batch_size=None):
+        for batch in minibatches(batch_size):
+            if fresh[0]:   # the update's first minibatch, before PPO's first gradient step
+                with th.no_grad():
+                    _, logp, _ = model.policy.evaluate_actions(batch.observations, batch.actions)
+                gaps.append(float(th.max(th.abs(th.exp(logp - batch.old_log_prob) - 1.0))))
+                fresh[0] = False
+            yield batch
+
+    buf.get = first_ratio_checked
+    update = model.train
+
+    def update_then_check_the_term_moved_the_actor():
+        fresh[0] = True
+        update()
+        after_ppo = [p.detach().clone() for p in model.policy.parameters()]
+        term.after_update(model)          # what ImitationPPO.train just did once; a second pass must move it too
+        moved.append(any(not th.equal(a, p) for a, p in zip(after_ppo, model.policy.parameters())))
+
+    model.train = update_then_check_the_term_moved_the_actor
+    model.learn(3 * 6 * 64, callback=term)
+    assert len(gaps) == 3 and max(gaps) < 1e-4, gaps
+    assert all(moved) and term.meta["imitation_weight"] > 0.99

@@ -315,7 +315,13 @@ def test_compile_trains_the_same_function_and_saves_weights_an_eager_policy_load
         policy = model.policy
         compiled = [n for n in COMPILED_MODULES if getattr(policy, n, None) is not None]
         assert all(getattr(policy, n)._compiled_call_impl is not None for n in compiled)
-        obs = th.as_tensor(venv.reset())
+        first = venv.reset()
+        # Compiling kept the vector's seed: the first episodes are an eager run's of the same seed.
+        eager_venv, _, _ = build(plan_run("single", dict(hyper, compile=False), tmp_path / "e.zip", seed=3,
+                                          total_timesteps=512), log=lambda m: None)
+        np.testing.assert_array_equal(first, eager_venv.reset())
+        eager_venv.close()
+        obs = th.as_tensor(first)
         with th.no_grad():
             fast = policy.get_distribution(obs).distribution.mean, policy.predict_values(obs)
             for n in compiled:
