@@ -48,9 +48,12 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
         for path in args.check:
             if not is_network_path(path):
                 raise UsageError(f"--check {path}: a network file ends in .yaml or .yml")
+            from .envs.env import resolve
+
             cls = load_class(path)
-            cls().validate()
+            scenario, config = resolve(cls())
             net = cls.network
+            scenario.check_fleet(net.aircraft or 1, config)  # the file's own fleet, or the geometry alone
             print(f"{path}: ok: {len(net.corridors)} corridors, {len(net.goals)} goals, {len(net.inflows)} inflows, "
                   f"merges {', '.join(net.merges()) or 'none'}, splits {', '.join(net.splits()) or 'none'}; "
                   f"sha256 {net.sha256[:12]}")

@@ -17,6 +17,7 @@ from ..sim.geometry import wrap_angle
 from ..sim.observation import ObservationLayout
 from ..sim.scenario import Phase
 from .ego import CorridorView
+from .params import ControllerParams
 
 
 @dataclass
@@ -25,21 +26,31 @@ class ScriptedController:
 
     :param config: the env's configuration (for scales and limits).
     :param layout: the env's observation layout.
-    :param lookahead_m: carrot distance ahead along the centreline.
+    :param lookahead_m: carrot distance ahead along the centreline; ``None``: from the config
+        (:class:`~corridorsb3.control.params.ControllerParams`, as are the other ``None`` defaults).
     :param turn_gain_rad: heading error at which the turn command saturates.
     :param slow_turn_rad: beyond this heading error the aircraft flies at minimum speed, to turn tighter.
     :param gap_factor: desired spacing in route progress to the aircraft ahead, in separation minima.
     :param transition_speed_mps: speed held inside a corridor that is not the last of the route, so that the
         turn into the next one is tight enough.
+    :param far_off_width_fraction: before the gate, farther off the axis than this share of the width, aim at the
+        entrance itself.
     """
 
     config: EnvConfig
     layout: ObservationLayout
-    lookahead_m: float = 700.0
+    lookahead_m: float | None = None
     turn_gain_rad: float = 0.3
     slow_turn_rad: float = 0.35
     gap_factor: float = 2.0
-    transition_speed_mps: float = 50.0
+    transition_speed_mps: float | None = None
+    far_off_width_fraction: float | None = None
+
+    def __post_init__(self) -> None:
+        derived = ControllerParams.from_config(self.config)
+        for name in ("lookahead_m", "transition_speed_mps", "far_off_width_fraction"):
+            if getattr(self, name) is None:
+                setattr(self, name, getattr(derived, name))
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         view = CorridorView.of(obs, self.config, self.layout)
@@ -47,7 +58,7 @@ class ScriptedController:
 
         carrot = s + np.maximum(self.lookahead_m, np.abs(lat))
         # Far off the axis before entry: aim at the entrance itself rather than a point inside.
-        carrot = np.where((phase == Phase.APPROACH) & (np.abs(lat) > 0.25 * width), np.minimum(carrot, 0.0),
+        carrot = np.where((phase == Phase.APPROACH) & (np.abs(lat) > self.far_off_width_fraction * width), np.minimum(carrot, 0.0),
                           carrot)
         desired = np.arctan2(-lat, carrot - s)
         err = wrap_angle(desired - psi)

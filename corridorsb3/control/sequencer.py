@@ -31,6 +31,7 @@ from ..sim.geometry import wrap_angle
 from ..sim.observation import ObservationLayout
 from ..sim.scenario import Phase
 from .ego import CorridorView
+from .params import ControllerParams
 
 
 @dataclass
@@ -41,7 +42,9 @@ class SequencerController:
     :param layout: the env's observation layout; it needs the sequencing node features (version 2).
     :param margin_m: spacing wanted beyond ``config.separation_m``, m.
     :param headway_s: time headway added to the wanted gap inside a corridor, s.
-    :param lane_half_width_m: largest lateral offset aimed at; default: half the width less 120 m.
+    :param lane_half_width_m: largest lateral offset aimed at; default: half the width less ``lane_inset_m``.
+    :param lane_inset_m: the lanes' distance from the walls. This and the other ``None`` defaults come from the
+        config (:class:`~corridorsb3.control.params.ControllerParams`).
     :param two_lanes: aim at one of two lanes, at plus or minus ``lane_half_width_m`` on the side the aircraft
         comes from (they are then more than the separation apart); otherwise at the offset itself, clamped.
     :param lane_clearance_m: aircraft at least this far apart across the axis do not space along it. Default:
@@ -56,6 +59,8 @@ class SequencerController:
     :param slot_horizon_m: aircraft farther than this behind on the route are not scheduled.
     :param slot_speed_mps: the least speed a slot interval assumes of the aircraft ahead after the gate: a
         slowed leader speeds up inside, and intervals at its gate speed would cascade into ever later slots.
+    :param far_off_width_fraction: before the gate, farther off the lane than this share of the width, aim at
+        the entrance itself.
     """
 
     config: EnvConfig
@@ -63,19 +68,26 @@ class SequencerController:
     margin_m: float = 200.0
     headway_s: float = 0.0
     lane_half_width_m: float | None = None
-    lookahead_m: float = 700.0
+    lane_inset_m: float | None = None
+    lookahead_m: float | None = None
     turn_gain_rad: float = 0.3
     speed_gain_s: float = 4.0
     max_stretch_rad: float = 1.2
-    transition_speed_mps: float = 50.0
+    transition_speed_mps: float | None = None
     slot_horizon_m: float = 4000.0
-    slot_speed_mps: float = 90.0
+    slot_speed_mps: float | None = None
     two_lanes: bool = True
     lane_clearance_m: float = float("inf")
+    far_off_width_fraction: float | None = None
 
     def __post_init__(self) -> None:
         if "route_ahead" not in self.layout.node_slices:
             raise ValueError("the sequencer needs observation layout 2 (the sequencing node features)")
+        derived = ControllerParams.from_config(self.config)
+        for name in ("lane_inset_m", "lookahead_m", "transition_speed_mps", "slot_speed_mps",
+                     "far_off_width_fraction"):
+            if getattr(self, name) is None:
+                setattr(self, name, getattr(derived, name))
 
     def _spacing_at(self, dlat: np.ndarray, spacing: float) -> np.ndarray:
         """Along-axis spacing wanted to an aircraft ``dlat`` m across: ``spacing`` on the same line, none from
@@ -102,7 +114,7 @@ class SequencerController:
         ahead = nodes[..., ns["route_ahead"]][..., 0] * scale
         is_air = view.aircraft & (ahead > -self.slot_horizon_m)
 
-        lane = (0.5 * width - 120.0) if self.lane_half_width_m is None else np.full_like(width, self.lane_half_width_m)
+        lane = (0.5 * width - self.lane_inset_m) if self.lane_half_width_m is None else np.full_like(width, self.lane_half_width_m)
         lane = np.maximum(lane, 0.0)
         if self.two_lanes:
             aim, aim_j = np.where(lat >= 0, lane, -lane), np.where(lat_j >= 0, lane[:, None], -lane[:, None])
@@ -159,7 +171,7 @@ class SequencerController:
         # 1. and 4. Steering: a carrot on the lane; before the gate, stretched when the slot is later than v_min
         # can make it.
         carrot = s + np.maximum(self.lookahead_m, np.abs(lat - aim))
-        far_off = approach & (np.abs(lat - aim) > 0.25 * width)
+        far_off = approach & (np.abs(lat - aim) > self.far_off_width_fraction * width)
         carrot = np.where(far_off, np.minimum(carrot, 0.0), carrot)
         desired = np.arctan2(aim - lat, carrot - s)
         with np.errstate(invalid="ignore"):

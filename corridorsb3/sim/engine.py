@@ -39,6 +39,7 @@ class Fleet:
     """
 
     def __init__(self, scenario: Scenario, n_agents: int, config: EnvConfig, n_envs: int = 1) -> None:
+        scenario.check_fleet(n_agents, config)  # a size that cannot be spawned on every seed: refused here
         self.scenario = scenario
         self.config = config
         self.n_agents = n_agents

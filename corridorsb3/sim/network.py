@@ -20,7 +20,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .geometry import Corridor, rotate, wrap_angle
-from .scenario import Goal, Layout, Route, Scenario, Spawn
+from .scenario import Goal, Layout, Route, Scenario, Spawn, draw_separated, lattice_points
 
 NETWORK_FORMAT = 1
 MAX_FILE_BYTES = 256 * 1024
@@ -89,13 +89,12 @@ class Network:
     sha256: str
 
     def merges(self) -> list[str]:
-        """Ids of corridors that more than one corridor leads into."""
+        """Ids of corridors that more than one corridor leads into (inflows are not corridors: two inflows into
+        one corridor share its spawn side, they do not merge two routes)."""
         count = np.zeros(len(self.corridors), dtype=int)
         for s in self.successors:
             for c in set(s.corridors):
                 count[c] += 1
-        for f in self.inflows:
-            count[f.corridor] += 1
         return [self.corridor_ids[c] for c in np.flatnonzero(count > 1)]
 
     def splits(self) -> list[str]:
@@ -221,11 +220,16 @@ def parse_network(text: str, source: str = "<string>") -> Network:
                 raise r.fail(f"{path}.next", "an empty split")
             ids = [_lookup(r, c_ids, key, f"{path}.next.{key}", "corridor") for key in nxt]
             probs = [r.number(p, f"{path}.next.{key}", low=0.0, bound=1.0) for key, p in nxt.items()]
+            for key, p in zip(nxt, probs):
+                if p == 0:
+                    raise r.fail(f"{path}.next.{key}", "a branch of probability 0 is never flown; remove it")
             if abs(sum(probs) - 1.0) > _PROBABILITY_TOLERANCE:
                 raise r.fail(f"{path}.next", f"probabilities sum to {sum(probs):g}, not 1")
             successors.append(Successor(tuple(ids), tuple(probs)))
         else:
             successors.append(Successor((_lookup(r, c_ids, nxt, f"{path}.next", "corridor"),), (1.0,)))
+        if k in successors[-1].corridors:
+            raise r.fail(f"{path}.next", f"corridor {c_ids[k]!r} leads into itself")
 
     goals = []
     for k, g in enumerate(raw_g):
@@ -404,25 +408,57 @@ class NetworkScenario(Scenario):
         pick = int(np.searchsorted(np.cumsum(succ.probabilities), u, side="right"))
         return self._extend(route.corridors + (succ.corridors[min(pick, len(succ.corridors) - 1)],))
 
+    def lattice_placement(self, n_agents: int, config: EnvConfig) -> list[np.ndarray]:
+        """Per inflow, the ``(count, 2)`` world positions (m) of its aircraft in a deterministic placement at
+        separation: the inflows take turns, each the next point of its spawn area's hexagonal lattice that is
+        clear of every point taken so far. It is what the spawn falls back on, and the test of whether a size fits.
+
+        :raises NetworkError: when an inflow's lattice runs out (too small, or overlapped by another's).
+        """
+        counts = np.bincount(self.inflow_of(n_agents), minlength=len(self.network.inflows))
+        lattices = []
+        for f in self.network.inflows:
+            c, a = self.network.corridors[f.corridor], f.spawn
+            local = lattice_points((-a.gap_m - a.depth_m, -a.gap_m), (-0.5 * a.width_m, 0.5 * a.width_m),
+                                   config.separation_m)
+            lattices.append(c.entrance + rotate(local, c.heading_rad) if len(local) else local)
+        chosen: list[list[np.ndarray]] = [[] for _ in lattices]
+        taken = np.zeros((0, 2))
+        next_point = [0] * len(lattices)
+        while any(len(chosen[j]) < counts[j] for j in range(len(lattices))):
+            for j, grid in enumerate(lattices):
+                if len(chosen[j]) == counts[j]:
+                    continue
+                while next_point[j] < len(grid):
+                    p = grid[next_point[j]]
+                    next_point[j] += 1
+                    if len(taken) == 0 or np.hypot(*(taken - p).T).min() >= config.separation_m:
+                        chosen[j].append(p)
+                        taken = np.concatenate([taken, p[None]])
+                        break
+                else:
+                    raise NetworkError(self._full_message(j, len(chosen[j]), int(counts[j]), n_agents, config))
+        return [np.array(c).reshape(-1, 2) for c in chosen]
+
     def spawn(self, rng: np.random.Generator, n_agents: int, config: EnvConfig) -> Spawn:
         inflow = self.inflow_of(n_agents)
         pos = np.empty((n_agents, 2))
-        noise = np.empty(n_agents)
+        noise = np.array([self.network.inflows[k].spawn.heading_noise_rad for k in inflow])
         for i, k in enumerate(inflow):
             f = self.network.inflows[k]
             c, a = self.network.corridors[f.corridor], f.spawn
-            noise[i] = a.heading_noise_rad
-            for _ in range(200):
-                local = np.array([rng.uniform(-a.gap_m - a.depth_m, -a.gap_m),
-                                  rng.uniform(-0.5 * a.width_m, 0.5 * a.width_m)])
-                p = c.entrance + rotate(local[None], c.heading_rad)[0]
-                if i == 0 or np.min(np.hypot(*(pos[:i] - p).T)) >= config.separation_m:
-                    pos[i] = p
-                    break
+            p = draw_separated(rng, np.array([-a.gap_m - a.depth_m, -0.5 * a.width_m]),
+                               np.array([-a.gap_m, 0.5 * a.width_m]),
+                               lambda q, c=c: c.entrance + rotate(q, c.heading_rad), pos[:i], config.separation_m)
+            if p is not None:
+                pos[i] = p
             else:
-                raise ValueError(f"network {self.name}: cannot place {n_agents} aircraft {config.separation_m:.0f} m "
-                                 f"apart in the spawn areas (inflow {f.id!r} is full, or overlaps another); "
-                                 "enlarge them (spawn.depth_m, spawn.width_m) or use fewer aircraft")
+                # Crowded, or an unlucky draw: every aircraft from the deterministic placement, in an order drawn
+                # at random. check_fleet (at make_env) made sure that it holds the fleet.
+                for j, placed in enumerate(self.lattice_placement(n_agents, config)):
+                    rows = np.flatnonzero(inflow == j)
+                    pos[rows] = placed[rng.permutation(len(rows))]
+                break
         entrances = np.array([self.network.corridors[self.network.inflows[k].corridor].entrance for k in inflow])
         to_entrance = entrances - pos
         heading = np.arctan2(to_entrance[:, 1], to_entrance[:, 0])
@@ -431,21 +467,92 @@ class NetworkScenario(Scenario):
         speed = rng.uniform(ac.v_min_mps, ac.v_max_mps, n_agents)
         return Spawn(pos, np.asarray(heading, dtype=float), speed)
 
+    def _full_message(self, j: int, held: int, wanted: int, n_agents: int, config: EnvConfig) -> str:
+        own = " (episode.aircraft)" if self.network.aircraft == n_agents else ""
+        share = f"not {n_agents}{own}" if wanted == n_agents else f"and {n_agents} aircraft{own} put {wanted} there"
+        return (f"network {self.name}: the spawn area of inflow {self.network.inflows[j].id!r} holds at most {held} "
+                f"aircraft {config.separation_m:.0f} m apart (fewer where it overlaps another's), {share}; enlarge it "
+                "(spawn.depth_m, spawn.width_m) or use fewer aircraft")
+
     def validate(self) -> None:
-        # The file was validated when it was read; what is left is whether its spawn areas hold the aircraft.
-        if self.network.aircraft is not None:
-            self.check_capacity(self.network.aircraft)
+        # The file was validated when it was read; its spawn areas and geometry are checked against the fleet size
+        # and the observation's scales when an env is built (check_fleet).
+        pass
+
+    def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
+        """``n_agents`` aircraft fit the spawn areas on every seed (:meth:`lattice_placement`), and the geometry
+        stays within what the observation encodes (:func:`check_observable`).
+
+        :raises NetworkError: one line, with the limit.
+        """
+        self.lattice_placement(n_agents, config)
+        check_observable(self.network, config, self.name)
 
     def check_capacity(self, n_agents: int, config: EnvConfig | None = None) -> None:
-        """Whether ``n_agents`` aircraft can be placed at separation (one seeded try, as a reset would).
+        """:meth:`check_fleet` under ``config`` (default: the packaged one)."""
+        self.check_fleet(n_agents, config or EnvConfig())
 
-        :raises NetworkError: naming the inflows.
-        """
-        try:
-            self.spawn(np.random.default_rng(0), n_agents, config or EnvConfig())
-        except ValueError as exc:
-            raise NetworkError(f"{exc} (episode.aircraft {n_agents})" if self.network.aircraft == n_agents
-                               else str(exc)) from None
+
+def check_observable(net: Network, config: EnvConfig, name: str) -> None:
+    """Every state the network's layout implies is encoded without clipping: the observation clips each feature to
+    ``+-observation.clip``, and the controllers decode the features linearly, so a clipped one would be a wrong
+    state. Checked: each corridor's size (``L, w / position_scale_m``); the spawn areas in their corridor's frame
+    each exit in the next corridor's frame and each goal in its last corridor's (``s / L``, ``(L - s) / L``,
+    ``lat / w``, counting the width of the gate the aircraft comes through); and the distance from each spawn area
+    and exit to the goals (``/ position_scale_m``). An aircraft that flies far past its goal can still leave that
+    range: no layout bounds a flight.
+
+    :raises NetworkError: one line naming the corridor, the feature and the limit.
+    """
+    clip, scale = config.observation.clip, config.observation.position_scale_m
+
+    def fail(what: str, value: float, fix: str) -> NetworkError:
+        return NetworkError(f"network {name}: {what} would be encoded as {value:.3g}, beyond the observation's clip "
+                            f"of +-{clip:g} (observation.clip); {fix}")
+
+    def in_frame(c: Corridor, points: np.ndarray, slack_m: float, cid: str, where: str) -> None:
+        rel = points - c.entrance
+        ax = np.array([np.cos(c.heading_rad), np.sin(c.heading_rad)])
+        s_ax = np.abs(rel @ ax) + slack_m
+        lat = np.abs(rel @ np.array([-ax[1], ax[0]])) + slack_m
+        d_exit = 1.0 + float(s_ax.max()) / c.length_m     # (L - s) / L for s upstream of the entrance
+        if d_exit > clip:
+            raise fail(f"{where}, {s_ax.max():.0f} m along corridor {cid!r} (length {c.length_m:g} m): its "
+                       "distance to the exit (L - s) / L", d_exit,
+                       f"make {cid!r} at least {math.ceil(s_ax.max() / (clip - 1))} m long, or bring {where} nearer")
+        if lat.max() / c.width_m > clip:
+            raise fail(f"{where}, {lat.max():.0f} m across corridor {cid!r} (width {c.width_m:g} m): its lateral "
+                       "offset lat / w", float(lat.max() / c.width_m),
+                       f"make {cid!r} at least {math.ceil(lat.max() / clip)} m wide, or bring {where} nearer its axis")
+
+    goals = np.array([g.position for g in net.goals]).reshape(-1, 2)
+
+    def to_goals(points: np.ndarray, where: str) -> None:
+        far = float(np.hypot(*(points[:, None, :] - goals[None, :, :]).reshape(-1, 2).T).max()) / scale
+        if far > clip:
+            raise fail(f"the goals, seen from {where}", float(far), f"keep every goal within {clip * scale:.0f} m "
+                       "of where aircraft fly, or raise observation.position_scale_m")
+
+    for cid, c in zip(net.corridor_ids, net.corridors):
+        for value, what in ((c.length_m, "length"), (c.width_m, "width")):
+            if value / scale > clip:
+                raise fail(f"corridor {cid!r}'s {what} {value:g} m", value / scale,
+                           f"keep it within {clip * scale:.0f} m, or raise observation.position_scale_m")
+    for f in net.inflows:
+        c, a = net.corridors[f.corridor], f.spawn
+        corners = np.array([[s_, l_] for s_ in (-a.gap_m, -a.gap_m - a.depth_m)
+                            for l_ in (-0.5 * a.width_m, 0.5 * a.width_m)])
+        world = c.entrance + rotate(corners, c.heading_rad)
+        in_frame(c, world, 0.0, net.corridor_ids[f.corridor], f"the spawn area of inflow {f.id!r}")
+        to_goals(world, f"the spawn area of inflow {f.id!r}")
+    for a, b, g in net.route_edges():
+        if b is None:   # after the last exit, the goal in the last corridor's frame
+            in_frame(net.corridors[a], goals[g][None, :], 0.0, net.corridor_ids[a], f"goal {net.goal_ids[g]!r}")
+            continue
+        exit_ = net.corridors[a].exit[None, :]
+        in_frame(net.corridors[b], exit_, 0.5 * net.corridors[a].width_m, net.corridor_ids[b],
+                 f"the exit of {net.corridor_ids[a]!r}")
+        to_goals(exit_, f"the exit of {net.corridor_ids[a]!r}")
 
 
 def network_scenario_class(network: Network, name: str) -> type[NetworkScenario]:

@@ -155,6 +155,22 @@ class Scenario(ABC):
         speed = rng.uniform(ac.v_min_mps, ac.v_max_mps, n_agents)
         return Spawn(pos, np.asarray(heading, dtype=float), speed)
 
+    def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
+        """Whether ``n_agents`` aircraft can fly this scenario under ``config``, on every seed: called when an env
+        or a vector is built, so that a reset hours into a training cannot fail. Default: the spawn area holds
+        them (its :func:`lattice_points`), where :meth:`spawn` is the base class's.
+
+        :raises ValueError: one line naming the limit.
+        """
+        if type(self).spawn is not Scenario.spawn:
+            return  # a plugin's own spawn: its own business
+        held = len(lattice_points((-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
+                                  (-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m), config.separation_m))
+        if n_agents > held:
+            raise ValueError(f"scenario {self.name!r}: its spawn area holds at most {held} aircraft "
+                             f"{config.separation_m:.0f} m apart, not {n_agents}; enlarge it (spawn_depth_m, "
+                             "spawn_width_m) or use fewer aircraft")
+
     def validate(self) -> None:
         """Every numeric parameter is finite, the spawn area is not negative, and the layout can be built.
 
@@ -185,23 +201,66 @@ class Scenario(ABC):
         return self._layout
 
 
+def lattice_points(s_range: tuple[float, float], lat_range: tuple[float, float], min_dist_m: float) -> np.ndarray:
+    """``(K, 2)`` points of a hexagonal lattice of spacing ``min_dist_m`` in a rectangle (corridor frame: x = s,
+    y = lat), pairwise at least ``min_dist_m`` apart: the placement that :func:`_separated_points` falls back on,
+    and so the spawn area's capacity."""
+    # A hair over the minimum, so that rounding cannot bring neighbours under it; the counts forgive the same
+    # hair, so the outermost points may lie a micrometre beyond the area's edge.
+    d = float(min_dist_m) * (1.0 + 1e-9)
+    if d <= 0:
+        return np.zeros((0, 2))
+    (s0, s1), (l0, l1) = sorted(s_range), sorted(lat_range)
+    rows = []
+    for k in range(int(np.floor((s1 - s0) / (d * np.sqrt(3.0) / 2.0) + 1e-6)) + 1):
+        start = l0 + (0.5 * d if k % 2 else 0.0)
+        lats = start + d * np.arange(max(0, int(np.floor((l1 - start) / d + 1e-6)) + 1))
+        rows.append(np.stack([np.full(lats.shape, s1 - k * d * np.sqrt(3.0) / 2.0), lats], axis=1))
+    return np.concatenate(rows) if rows else np.zeros((0, 2))
+
+
+def draw_separated(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, to_frame, placed: np.ndarray,
+                   min_dist_m: float, max_tries: int = 200) -> np.ndarray | None:
+    """The first of up to ``max_tries`` uniform draws in the box ``[low, high]`` (``(2,)`` each) that lies, mapped
+    by ``to_frame`` (``(T, 2) -> (T, 2)``), at least ``min_dist_m`` from every row of ``placed``; ``None`` if none
+    does. It leaves ``rng`` exactly where drawing one candidate at a time and stopping at the first good one would
+    (the same candidates, in the same order), at a fraction of the cost: all tries are drawn and checked at once,
+    and then the generator is rewound past the ones used."""
+    state = rng.bit_generator.state
+    cand = to_frame(rng.uniform(low, high, size=(max_tries, 2)))   # the doubles of max_tries (low, high) pairs
+    k = 0 if len(placed) == 0 else None
+    for lo, hi in ((0, 8), (8, max_tries)) if k is None else ():   # most draws succeed early
+        c = cand[lo:hi]
+        ok = (np.hypot(c[:, None, 0] - placed[None, :, 0], c[:, None, 1] - placed[None, :, 1])
+              >= min_dist_m).all(axis=1)
+        if ok.any():
+            k = lo + int(np.argmax(ok))
+            break
+    rng.bit_generator.state = state
+    rng.random(2 * (max_tries if k is None else k + 1))   # one double per coordinate, as rng.uniform takes
+    return None if k is None else cand[k]
+
+
 def _separated_points(rng: np.random.Generator, n: int, min_dist_m: float,
                       s_range: tuple[float, float], lat_range: tuple[float, float],
                       max_tries: int = 200) -> np.ndarray:
     """``n`` uniform points in a rectangle (axis-aligned in the corridor frame: x = s, y = lat), pairwise at
-    least ``min_dist_m`` apart, by sequential rejection sampling."""
+    least ``min_dist_m`` apart, by sequential rejection sampling. Where that fails (a crowded area, an unlucky
+    draw), ``n`` points of the area's :func:`lattice_points` drawn at random: so a size the lattice holds is
+    placed on every seed, and the same seed gives the same points."""
     pts = np.empty((n, 2))
+    low, high = np.array([s_range[0], lat_range[0]]), np.array([s_range[1], lat_range[1]])
     for i in range(n):
-        for _ in range(max_tries):
-            p = np.array([rng.uniform(*s_range), rng.uniform(*lat_range)])
-            if i == 0 or np.min(np.hypot(*(pts[:i] - p).T)) >= min_dist_m:
-                pts[i] = p
-                break
+        p = draw_separated(rng, low, high, lambda q: q, pts[:i], min_dist_m, max_tries)
+        if p is not None:
+            pts[i] = p
         else:
-            raise ValueError(
-                f"cannot place {n} aircraft {min_dist_m:.0f} m apart in the spawn area; enlarge it "
-                "(spawn_depth_m, spawn_width_m) or use fewer aircraft"
-            )
+            grid = lattice_points(s_range, lat_range, min_dist_m)
+            if len(grid) < n:
+                raise ValueError(
+                    f"cannot place {n} aircraft {min_dist_m:.0f} m apart in the spawn area (it holds {len(grid)}); "
+                    "enlarge it (spawn_depth_m, spawn_width_m) or use fewer aircraft")
+            return grid[np.sort(rng.choice(len(grid), n, replace=False))]
     return pts
 
 

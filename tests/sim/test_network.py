@@ -145,6 +145,11 @@ BAD = {
     "unknown top key": (_set(["aircraft"], 5), "network", "'aircraft'"),
     "both next and goal": (_set(["corridors", 0, "goal"], "G_east"), "corridors[0]", "exactly one"),
     "duplicate id": (_set(["corridors", 1, "id"], "W1"), "corridors[1].id", "duplicate"),
+    "self-loop": (_set(["corridors", 0, "next"], "W1"), "corridors[0].next", "leads into itself"),
+    "self-loop in a split": (_set(["corridors", 2, "next"], {"M1": 0.5, "B": 0.5}), "corridors[2].next",
+                             "leads into itself"),
+    "zero-probability branch": (_set(["corridors", 2, "next"], {"A": 1.0, "B": 0.0}), "corridors[2].next.B",
+                                "probability 0"),
 }
 
 
@@ -170,9 +175,15 @@ def test_overlapping_spawn_areas_that_cannot_hold_the_aircraft():
     from corridorsb3.sim.network import network_scenario_class
 
     net = parse_network(_overlapping(), "overlap.yaml")   # well formed, but crowded
-    with pytest.raises(NetworkError, match="cannot place 20 aircraft 300 m apart.*overlaps"):
-        network_scenario_class(net, "overlap.yaml")().validate()
-    network_scenario_class(net, "overlap.yaml")().check_capacity(4)   # fewer fit
+    scenario = network_scenario_class(net, "overlap.yaml")()
+    scenario.validate()     # the file itself is fine: its fleet is checked when an env of some size is built
+    with pytest.raises(NetworkError, match=r"the spawn area of inflow 'south' holds at most 5 aircraft 300 m apart "
+                                           r"\(fewer where it overlaps another's\), and 20 aircraft "
+                                           r"\(episode.aircraft\) put 10 there"):
+        scenario.check_capacity(20)
+    scenario.check_capacity(4)   # fewer fit
+    with pytest.raises(ValueError, match="holds at most"):
+        make_env(scenario, n_agents=20)
 
 
 def test_size_bounds():
@@ -201,8 +212,14 @@ def test_cli_check_and_refusals(tmp_path):
                     "cannot read")
     crowded = tmp_path / "crowded.yaml"
     crowded.write_text(_overlapping())
-    one_line_exit_2(run_cli_here("eval", "--policy", "scripted", "--scenario", str(crowded), "--agents", "3",
-                                 "--episodes", "1", cwd=tmp_path), "cannot place 20 aircraft", "episode.aircraft")
+    # Its own 20 aircraft do not fit: --check and a run at that size say so; 3 aircraft fly.
+    one_line_exit_2(run_cli_here("scenarios", "--check", str(crowded), cwd=tmp_path), "holds at most",
+                    "episode.aircraft")
+    one_line_exit_2(run_cli_here("eval", "--policy", "scripted", "--scenario", str(crowded), "--agents", "20",
+                                 "--episodes", "1", cwd=tmp_path), "holds at most")
+    r = run_cli_here("eval", "--policy", "scripted", "--scenario", str(crowded), "--agents", "3", "--episodes", "1",
+                     "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
 
 
 @pytest.mark.parametrize("name", ["dogleg", "long-single"])
@@ -217,3 +234,110 @@ def test_the_held_out_layouts_are_flyable_and_no_shipped_model_trained_on_them(n
     assert compute_metrics(tr).success_pct >= 90.0
     manifest = json.loads((NETWORKS.parents[1] / "models" / "MANIFEST.json").read_text())
     assert all(Path(e["scenario"]).stem != name for e in manifest.values())
+
+
+def test_merges_are_corridors_that_several_corridors_lead_into():
+    assert load_network(EXAMPLE).merges() == ["M1", "M2"]
+    # An inflow is not a corridor: M1 fed by the inflow and by S1 alone is no merge.
+    doc = _base()
+    doc["corridors"] = [c for c in doc["corridors"] if c["id"] != "W1"]
+    doc["inflows"][0]["corridor"] = "M1"
+    assert parse_network(yaml.safe_dump(doc), "feeder.yaml").merges() == ["M2"]
+
+
+def _every_shipped_file():
+    return sorted(str(p) for p in NETWORKS.rglob("*.yaml"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", _every_shipped_file(), ids=lambda p: Path(p).stem)
+def test_the_largest_accepted_fleet_spawns_on_every_seed(path):
+    """make_env accepts a size only if every reset can place it: 300 seeds at the largest accepted size place
+    every aircraft at separation, and one more aircraft is refused by name."""
+    from corridorsb3.envs.env import MAX_AGENTS
+
+    probe = make_env(path)
+    scenario, config = probe.scenario, probe.config
+
+    def fits(n):
+        try:
+            scenario.check_fleet(n, config)
+            return True
+        except ValueError:
+            return False
+
+    largest = max(n for n in range(1, MAX_AGENTS + 1) if fits(n))
+    make_env(path, n_agents=largest)
+    if largest < MAX_AGENTS:
+        with pytest.raises(ValueError, match="holds at most"):
+            make_env(path, n_agents=largest + 1)
+    for seed in range(300):
+        pos = scenario.spawn(np.random.default_rng(seed), largest, config).pos
+        d = np.hypot(*(pos[:, None] - pos[None]).transpose(2, 0, 1)) + np.eye(largest) * 1e9
+        assert d.min() >= config.separation_m, seed
+
+
+def _tiny_corridor() -> str:
+    """The first corridor is 150 m x 100 m, with the default spawn area upstream: states the clip cannot hold."""
+    doc = {"corridors": [{"id": "T", "entrance_m": [0, 0], "heading_deg": 0, "length_m": 150, "width_m": 100,
+                          "goal": "G"}],
+           "goals": [{"id": "G", "position_m": [1150, 0]}],
+           "inflows": [{"id": "in", "corridor": "T", "share": 1.0,
+                        "spawn": {"gap_m": 400, "depth_m": 1800, "width_m": 3000}}]}
+    return yaml.safe_dump(doc)
+
+
+def test_geometry_the_observation_cannot_carry_is_refused_with_the_limit(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(_tiny_corridor())
+    with pytest.raises(ValueError, match=r"2200 m along corridor 'T' \(length 150 m\).* encoded as 15.7, beyond "
+                                         r"the observation's clip of \+-10 .*at least 245 m long"):
+        make_env(str(path), n_agents=3)
+    one_line_exit_2(run_cli_here("scenarios", "--check", str(path), cwd=tmp_path), "beyond the observation's clip")
+    # Long enough, but too narrow for the spawn area's 1500 m half-width.
+    path.write_text(_tiny_corridor().replace("length_m: 150", "length_m: 1500"))
+    with pytest.raises(ValueError, match=r"1500 m across corridor 'T' \(width 100 m\).*at least 150 m wide"):
+        make_env(str(path), n_agents=3)
+    # A wider clip carries it.
+    make_env(str(path), n_agents=3, observation={"clip": 20.0})
+
+
+@pytest.mark.parametrize("case", ["example", "dogleg", "borderline"])
+def test_the_controllers_decode_the_state_the_engine_has(case, tmp_path):
+    """Encode, then decode through CorridorView: each aircraft's corridor frame coordinates, heading error, speed
+    and corridor size, as the engine has them, from the spawn through the flight. ``borderline``: a corridor
+    just long and wide enough for its spawn area (what the geometry check accepts is what decodes)."""
+    from corridorsb3.control.ego import CorridorView
+
+    path = {"example": EXAMPLE, "dogleg": str(NETWORKS / "held-out" / "dogleg.yaml")}.get(case)
+    if path is None:
+        path = str(tmp_path / "borderline.yaml")
+        Path(path).write_text(_tiny_corridor().replace("length_m: 150", "length_m: 245").replace("width_m: 100",
+                                                                                              "width_m: 150"))
+    env = make_env(path, n_agents=12, seed=3)
+    obs, _ = env.reset(seed=3)
+    seq = make_controller("sequencer", env.config, env.obs_layout)
+    fleet = env.fleet
+    # The borderline layout is checked at the spawn, the state its check is about: later, an aircraft that misses
+    # the 150 m gate or overshoots its goal flies beyond what any layout check bounds (its s / L then clips).
+    for t in range(1 if case == "borderline" else 80):
+        # Up to the last exit: after it an aircraft steers by its goal features.
+        rows = np.flatnonzero(fleet.active & (fleet.phase < 3))
+        o = fleet.observations()[rows]
+        view = CorridorView.of(o, env.config, env.obs_layout)
+        cor = fleet.corridors[fleet.corridor[rows]]
+        rel = fleet.pos[rows] - cor[:, :2]
+        ax = np.stack([np.cos(cor[:, 2]), np.sin(cor[:, 2])], axis=1)
+        s_ax = (rel * ax).sum(axis=1)
+        lat = rel[:, 1] * ax[:, 0] - rel[:, 0] * ax[:, 1]
+        np.testing.assert_allclose(view.s, s_ax, atol=0.05, rtol=1e-5)       # float32 features
+        np.testing.assert_allclose(view.lat, lat, atol=0.05, rtol=1e-5)
+        np.testing.assert_allclose(view.length, cor[:, 3], rtol=1e-6)
+        np.testing.assert_allclose(view.width, cor[:, 4], rtol=1e-6)
+        np.testing.assert_allclose(view.v, fleet.speed[rows], atol=1e-4)
+        err = np.angle(np.exp(1j * (fleet.heading[rows] - cor[:, 2])))
+        np.testing.assert_allclose(np.angle(np.exp(1j * (view.psi - err))), 0.0, atol=1e-5)
+        actions = seq(np.stack([obs[a] for a in env.agents]))
+        obs, *_ = env.step({a: actions[k] for k, a in enumerate(env.agents)})
+        if not env.agents:
+            break
