@@ -14,6 +14,10 @@ from .control import CONTROLLERS
 from .learn.train_config import TEACHERS
 
 
+#: The scenario a baseline (``--policy scripted|sequencer``) flies without ``--scenario``.
+DEFAULT_BASELINE_SCENARIO = "consecutive"
+
+
 class UsageError(Exception):
     """Bad input from the user: reported in one line, exit status 2."""
 
@@ -45,19 +49,30 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
         from .sim.network import is_network_path
         from .sim.registry import load_class
 
-        for path in args.check:
-            if not is_network_path(path):
-                raise UsageError(f"--check {path}: a network file ends in .yaml or .yml")
-            from .envs.env import resolve
+        from .envs.env import resolve
+        from .sim.network import plausibility_warnings
 
-            cls = load_class(path)
-            scenario, config = resolve(cls())
-            net = cls.network
-            scenario.check_fleet(net.aircraft or 1, config)  # the file's own fleet, or the geometry alone
-            print(f"{path}: ok: {len(net.corridors)} corridors, {len(net.goals)} goals, {len(net.inflows)} inflows, "
-                  f"merges {', '.join(net.merges()) or 'none'}, splits {', '.join(net.splits()) or 'none'}; "
-                  f"sha256 {net.sha256[:12]}")
-        return 0
+        failed = 0
+        for path in args.check:   # every file, even after a bad one
+            try:
+                if not is_network_path(path):
+                    raise UsageError(f"--check {path}: a network file ends in .yaml or .yml")
+                cls = load_class(path)
+                scenario, config = resolve(cls())
+                net = cls.network
+                scenario.check_fleet(net.aircraft or 1, config)  # the file's own fleet, or the geometry alone
+            except (UsageError, ValueError, OSError) as exc:
+                print(f"corridorsb3: error: {exc}", file=sys.stderr)
+                failed += 1
+                continue
+            for warning in plausibility_warnings(net, config):
+                print(f"warning: {warning}", file=sys.stderr)
+            print(f"{path}: ok: {_count(len(net.corridors), 'corridor')}, {_count(len(net.goals), 'goal')}, "
+                  f"{_count(len(net.inflows), 'inflow')}, merges {', '.join(net.merges()) or 'none'}, "
+                  f"splits {', '.join(net.splits()) or 'none'}; sha256 {net.sha256[:12]}")
+        if failed and len(args.check) > 1:
+            print(f"corridorsb3: {failed} of {len(args.check)} files failed the check", file=sys.stderr)
+        return 2 if failed else 0
 
     rows = describe()
     w_name = max([len(r.name) for r in rows] + [4])
@@ -68,13 +83,43 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warn_network(scenario: str, env_kwargs: dict) -> None:
+    """Print a network file's plausibility warnings (nothing for a plugin scenario)."""
+    from .sim.network import is_network_path, plausibility_warnings
+
+    if is_network_path(scenario):
+        from .envs.env import resolve
+        from .sim.registry import load_class
+
+        cls = load_class(scenario)
+        _, config = resolve(cls(), **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
+        for warning in plausibility_warnings(cls.network, config):
+            print(f"warning: {warning}", file=sys.stderr)
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
+    from .sim.registry import load_class
+
+    sizes = args.agents or [load_class(args.scenario).default_hyperparams().get("n_agents", 3)]
+    for k, n in enumerate(sizes):
+        if k:
+            print()
+        _demo_one(args.scenario, int(n), args.seed, args.aircraft)
+    return 0
+
+
+def _demo_one(scenario: str, n_agents: int, seed: int, aircraft: str) -> None:
     from .control.scripted import ScriptedController
     from .envs.env import make_env
+    from .sim.geometry import pairwise
 
-    env = make_env(args.scenario, n_agents=args.agents, seed=args.seed, aircraft=args.aircraft)
+    env = make_env(scenario, n_agents=n_agents, seed=seed, aircraft=aircraft)
     ctrl = ScriptedController(env.config, env.obs_layout)
-    obs, _ = env.reset(seed=args.seed)
+    obs, _ = env.reset(seed=seed)
     n = env.n_agents
     min_sep = np.full(n, np.inf)
     legs = np.zeros(n, dtype=int)
@@ -82,14 +127,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
         agents = list(env.agents)
         acts = ctrl(np.stack([obs[a] for a in agents]))
         obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
-        from .sim.geometry import pairwise
-
         present = env.active | (env.arrival_step == env.step_count)   # those that arrived this step count
         _, _, d = pairwise(env.pos, present)
         min_sep = np.minimum(min_sep, d.min(axis=1))
         legs = np.maximum(legs, env.leg)
-    print(f"scenario {args.scenario}, {n} aircraft ({args.aircraft} preset), seed {args.seed}, scripted controller, "
-          f"{env.time_s:.0f} s flown")
+    from .analysis.tables import scenario_label
+
+    print(f"scenario {scenario_label(scenario, 200)}, {n} aircraft ({aircraft} preset), seed {seed}, scripted "
+          f"controller, {env.time_s:.0f} s flown")
     print(f"{'aircraft':<12} {'arrived':>7} {'time_s':>7} {'corridors':>9} {'min_sep_m':>9}")
     for i, agent in enumerate(env.possible_agents):
         arrived = env.arrival_step[i] >= 0
@@ -98,7 +143,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(f"{agent:<12} {'yes' if arrived else 'no':>7} {t:>7} "
               f"{legs[i]}/{len(env.routes[i].corridors):<7} {ms:>9}")
     print(f"arrived: {int((env.arrival_step >= 0).sum())}/{n}")
-    return 0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -111,7 +155,14 @@ class _Parser(argparse.ArgumentParser):
 def cmd_train(args: argparse.Namespace) -> int:
     from .sim.registry import load_class
 
+    if args.scenario is None:
+        if not args.resume:
+            raise UsageError("--scenario is required (or --resume a model, which names its own)")
+        from .learn.modelio import read_meta
+
+        args.scenario = read_meta(args.resume)["scenario"]
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
+    _warn_network(args.scenario, {"aircraft": args.aircraft} if args.aircraft else {})
     from .learn.train_config import STAGED_KEYS, load_config, read_config
     from .learn.training import train
 
@@ -137,11 +188,17 @@ def cmd_train(args: argparse.Namespace) -> int:
         hyper = load_config(args.scenario, args.config).merged(flags)
     from pathlib import Path
 
-    out = args.out or f"runs/{Path(args.scenario).stem}.zip"  # a network file's runs/NAME.zip
-    if args.out is None:
-        import os
-
-        os.makedirs("runs", exist_ok=True)
+    out = args.out
+    if out is None:   # runs/NAME.zip (a network file's stem), or the next free runs/NAME-K.zip
+        stem = Path(args.scenario).stem
+        out, k = f"runs/{stem}.zip", 1
+        while Path(out).exists() and not args.force:
+            k += 1
+            out = f"runs/{stem}-{k}.zip"
+        if k > 1:
+            print(f"note: runs/{stem}.zip exists; writing {out} (--force overwrites)", file=sys.stderr)
+    elif Path(out).exists() and not args.force:
+        raise UsageError(f"--out {out} exists; pass --force to overwrite it, or name another --out")
     result = train(args.scenario, hyper, out=out, seed=args.seed, resume=args.resume,
                    total_timesteps=args.timesteps, tensorboard=args.tensorboard, progress=not args.no_progress,
                    log=lambda msg: print(msg, file=sys.stderr),
@@ -161,15 +218,22 @@ def _policy_and_scenario(args: argparse.Namespace):
     the aircraft preset flown."""
     from .envs.env import make_env
     from .learn.modelio import aircraft_preset_of
+    from .sim.network import is_network_path
     from .sim.registry import load_class
 
     aircraft = {"aircraft": args.aircraft} if args.aircraft else {}
     if args.policy in CONTROLLERS:
-        scenario = args.scenario or "consecutive"
+        if args.model:
+            raise UsageError(f"--model {args.model} and --policy {args.policy} name two policies; give --model "
+                             f"alone to fly the model, or --policy {args.policy} --scenario NAME for the baseline")
+        scenario = args.scenario or DEFAULT_BASELINE_SCENARIO
+        if args.scenario is None:
+            print(f"note: --policy {args.policy} flies {scenario} (no --scenario given)", file=sys.stderr)
         load_class(scenario)
         from .control import make_controller
 
         probe = make_env(scenario, **aircraft)
+        _warn_network(scenario, aircraft)
         return (make_controller(args.policy, probe.config, probe.obs_layout), scenario, aircraft,
                 f"{args.policy}, aircraft {probe.config.aircraft.preset}")
     if not args.model:
@@ -179,9 +243,8 @@ def _policy_and_scenario(args: argparse.Namespace):
 
     meta = read_meta(args.model)  # checks the file before torch is imported
     scenario = args.scenario or meta["scenario"]
-    if args.scenario is None and meta.get("network") and not os.path.exists(scenario):
-        raise UsageError(f"the model's network file {scenario} is not here (the zip records its content, sha256 "
-                         f"{meta['network']['sha256'][:12]}); pass --scenario FILE")
+    if args.scenario is None and meta.get("network") and is_network_path(scenario) and not os.path.exists(scenario):
+        scenario = _recorded_network(meta)
     load_class(scenario)
     from .learn.modelio import network_note
 
@@ -196,8 +259,27 @@ def _policy_and_scenario(args: argparse.Namespace):
         if flown != trained:
             print(f"note: the model was trained with aircraft {trained}, flown here with {flown}", file=sys.stderr)
     make_env(scenario, **env_kwargs)  # a model's env or scenario parameters this package refuses: one line
+    _warn_network(scenario, env_kwargs)
     policy, meta = load_policy(args.model)
     return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, aircraft {aircraft_preset_of(env_kwargs)}"
+
+
+def _recorded_network(meta: dict) -> str:
+    """The scenario to fly for a model whose network file is not where it was trained: the installed file with the
+    same content, or else the text the zip recorded (said on stderr, one line)."""
+    from .sim.network import load_network
+    from .sim.registry import installed_networks, register_recorded_network
+
+    path, sha = meta["scenario"], meta["network"]["sha256"]
+    for name, installed in installed_networks().items():
+        if load_network(installed).sha256 == sha:
+            print(f"note: the model's network file {path} is not here; flying the installed {name} "
+                  f"({installed}), the same file (sha256 {sha[:12]})", file=sys.stderr)
+            return name
+    register_recorded_network(path, meta["network"]["text"])
+    print(f"note: the model's network file {path} is not here; flying the copy recorded in the model "
+          f"(sha256 {sha[:12]})", file=sys.stderr)
+    return path
 
 
 def _check_sizes(scenario: str, sizes: Sequence[int], env_kwargs: dict) -> None:
@@ -246,25 +328,34 @@ def cmd_eval(args: argparse.Namespace) -> int:
     bar.close()
     params = env_kwargs.get("scenario_params")
     print(format_table(rows, label + (f" (scenario_params {params})" if params else "")
-                       + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")))
+                       + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""),
+                       wide=args.wide))
     # Every output of the run is written together, or none is.
     outputs = []
-    if args.json:
-        from .learn.modelio import aircraft_preset_of
+    from .learn.modelio import aircraft_preset_of
 
-        doc = {"rows": rows, "model": label, "aircraft": aircraft_preset_of(env_kwargs),
-               "package_version": __version__}
+    # Each row says what flew where, so that rows of several runs can be told apart once combined.
+    who = {"policy": args.policy, "model": args.model if args.policy == "model" else None,
+           "setting": aircraft_preset_of(env_kwargs)}
+    tagged = [{**who, **row} for row in rows]
+    if args.json:
+        doc = {"rows": tagged, **who, "scenario": scenario, "label": label,
+               "aircraft": who["setting"], "package_version": __version__}
         outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(doc, indent=2) + "\n")))
     if args.csv:
-        outputs.append((Path(args.csv), lambda p: _write_csv(p, rows)))
+        outputs.append((Path(args.csv), lambda p: _write_csv(p, tagged)))
     if args.trajectories:
         Path(args.trajectories).mkdir(parents=True, exist_ok=True)
+        from .analysis.tables import scenario_label
+
         for n, tr in zip(args.agents, trajectories):
-            outputs.append((Path(args.trajectories) / f"{scenario}_{n}.npz", tr.write_npz))
+            outputs.append((Path(args.trajectories) / f"{scenario_label(scenario, 200)}_{n}.npz", tr.write_npz))
     if outputs:
         with atomic_paths([p for p, _ in outputs]) as tmps:
             for (_, write), tmp in zip(outputs, tmps):
                 write(tmp)
+        for path, _ in outputs:
+            print(f"wrote {path}", file=sys.stderr)
     return 0
 
 
@@ -277,18 +368,25 @@ def _write_csv(path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
-def format_table(rows: list[dict], label: str) -> str:
-    """Rows laid out like the paper's Table 1 (:data:`~corridorsb3.analysis.tables.EVAL_TABLE`), under a line
-    naming the policy. Δd is given in both forms: per episode (median, mean ± std over episodes, and the share of
-    clean episodes) and pooled over every violating pair-step (mean ± std, count)."""
-    from .analysis.tables import EVAL_TABLE, text_table
+def format_table(rows: list[dict], label: str, wide: bool = False) -> str:
+    """Rows laid out like the paper's Table 1 under a line naming the policy, then a line per column saying what
+    it holds. By default Table 1's cells and the safety columns, within 100 characters
+    (:data:`~corridorsb3.analysis.tables.EVAL_TABLE_COMPACT`); ``wide``: every column
+    (:data:`~corridorsb3.analysis.tables.EVAL_TABLE`: Δd in both forms, per episode and pooled)."""
+    from .analysis.tables import COLUMN_HELP, EVAL_TABLE, EVAL_TABLE_COMPACT, text_table
 
-    return f"policy: {label}\n" + text_table(rows, EVAL_TABLE)
+    names = EVAL_TABLE if wide else EVAL_TABLE_COMPACT
+    legend = "; ".join(COLUMN_HELP[n] for n in names if n in COLUMN_HELP)
+    import textwrap
+
+    return (f"policy: {label}\n" + text_table(rows, names) + "\n"
+            + textwrap.fill(legend + ("" if wide else "; --wide: every column"), width=100))
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from .learn.modelio import aircraft_preset_of
     from .learn.training import check_writable_dir
 
     if not args.out.lower().endswith(".png"):
@@ -298,20 +396,28 @@ def cmd_plot(args: argparse.Namespace) -> int:
         if not args.gif.lower().endswith(".gif"):
             raise UsageError(f"--gif must be a .gif file, got {args.gif}")
         check_writable_dir(Path(args.gif), "animation")
+    if len(args.agents) != 1:
+        raise UsageError(f"plot draws one episode: give one --agents, not {len(args.agents)}")
+    n_agents = args.agents[0]
     policy, scenario, env_kwargs, label = _policy_and_scenario(args)
-    _check_sizes(scenario, [args.agents], env_kwargs)
+    _check_sizes(scenario, [n_agents], env_kwargs)
     from .analysis.evaluation import run_episodes
     from .analysis.plotting import animate_episode, plot_episode
 
-    tr = run_episodes(policy, scenario, args.agents, 1, seed=args.seed, env_kwargs=env_kwargs,
+    from .analysis.tables import scenario_label
+
+    tr = run_episodes(policy, scenario, n_agents, 1, seed=args.seed, env_kwargs=env_kwargs,
                       deconfliction=args.deconfliction)
     arrived = int((tr.arrival_step[0] >= 0).sum())
-    title = (f"{scenario}, {args.agents} aircraft, seed {args.seed}, {label}"
+    flown = Path(args.model).name if args.policy == "model" else args.policy   # the file, not its whole path
+    title = (f"{scenario_label(scenario, 200)}, {n_agents} aircraft, seed {args.seed}, {flown}, "
+             f"aircraft {aircraft_preset_of(env_kwargs)}"
              + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")
-             + f": {arrived}/{args.agents} arrived")
+             + f": {arrived}/{n_agents} arrived")
     plot_episode(tr, args.out, title=title)
     print(f"wrote {args.out}")
     if args.gif:
+        print(f"drawing {tr.n_steps + 1} frames to {args.gif} ...", file=sys.stderr)
         animate_episode(tr, args.gif)
         print(f"wrote {args.gif}")
     return 0
@@ -340,32 +446,72 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+DESCRIPTION = """corridorsb3: decentralised multi-agent RL for fixed-wing aircraft in Advanced Air Mobility corridors.
+Train a shared PPO policy, evaluate models and baseline controllers on the paper's metrics, plot flights, check
+network files. Usage errors print one line and exit with status 2."""
+
+#: What every ``--agents`` takes: one or more fleet sizes.
+AGENTS_HELP = "aircraft per episode: one or more fleet sizes"
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, but not the ``None`` of an option whose default is explained in its help."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default is None or action.default is False or action.default == argparse.SUPPRESS \
+                or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
+def _common(p: argparse.ArgumentParser, agents_default, agents_help: str = AGENTS_HELP) -> None:
+    p.add_argument("--agents", type=_positive_int, nargs="+", default=agents_default, help=agents_help)
+    p.add_argument("--seed", type=int, default=0, help="seed of the episodes (train: also of PPO)")
+
+
+def _flyer(p: argparse.ArgumentParser, layer_help: str) -> None:
+    """The options of eval and plot that choose what flies and how."""
+    p.add_argument("--model", default=None, help="model zip, loaded without unpickling (--policy model)")
+    p.add_argument("--policy", choices=["model", *CONTROLLERS], default="model",
+                   help="the --model zip, or a baseline controller: scripted (yield rule) or sequencer (slots, "
+                        "lanes)")
+    p.add_argument("--scenario", default=None,
+                   help=f"scenario name, installed network name or network file (default: the model's own; "
+                        f"{DEFAULT_BASELINE_SCENARIO} for a baseline controller)")
+    p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none", help=layer_help)
+    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
+                   help="aircraft preset to fly (default: the model's own limits; paper for a baseline controller)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="corridorsb3", description=__doc__)
+    parser = _Parser(prog="corridorsb3", description=DESCRIPTION)
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"corridorsb3 {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("scenarios", help="list the installed scenario plugins, or check network files")
+    def add(name: str, text: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=text, description=text, formatter_class=_Help)
+
+    p = add("scenarios", "list the installed scenario plugins and network files, or check network files")
     p.add_argument("--check", nargs="+", metavar="FILE", default=None,
-                   help="validate network files (docs/networks.md) without flying them")
+                   help="validate network files (docs/networks.md) without flying them; every file is reported")
     p.set_defaults(func=cmd_scenarios)
 
-    p = sub.add_parser("demo", help="fly one episode with the scripted controller and summarise it")
-    p.add_argument("--scenario", default="consecutive")
-    p.add_argument("--agents", type=_positive_int, default=3)
-    p.add_argument("--seed", type=int, default=0)
+    p = add("demo", "fly one episode per fleet size with the scripted controller and summarise each aircraft")
+    p.add_argument("--scenario", default="consecutive", help="scenario name, installed network name or file")
+    _common(p, None, AGENTS_HELP + " (default: the scenario's own, else 3)")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default="paper", help="aircraft preset")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("train", help="train a shared PPO policy on a scenario")
-    p.add_argument("--scenario", required=True)
-    p.add_argument("--agents", type=_positive_int, nargs="+", default=None,
-                   help="aircraft per episode (default: YAML); several sizes mix them over the env copies")
+    p = add("train", "train a shared PPO policy on a scenario")
+    p.add_argument("--scenario", default=None,
+                   help="scenario name, installed network name or file (default with --resume: the model's)")
+    _common(p, None, AGENTS_HELP + "; several mix them over the env copies (default: YAML)")
     p.add_argument("--timesteps", type=_positive_int, default=None,
-                   help="total agent-steps to reach (default: YAML, or the resumed run's total)")
-    p.add_argument("--seed", type=int, default=0)
+                   help="total agent-steps to reach, rounded up to whole rollouts (default: YAML, or the resumed "
+                        "run's total)")
     p.add_argument("--n-envs", type=_positive_int, default=None, help="env copies (default: YAML)")
     p.add_argument("--vec", choices=["batched", "supersuit"], default=None,
                    help="training vector: batched (on the Fleet engine) or supersuit (default: YAML, batched)")
@@ -375,7 +521,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reward cost of the layer's squared correction per step (default: YAML, 0)")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
                    help="aircraft preset (default: YAML env.aircraft, else paper)")
-    p.add_argument("--out", default=None, help="model zip (default: runs/SCENARIO.zip)")
+    p.add_argument("--out", default=None,
+                   help="model zip (default: runs/SCENARIO.zip, or runs/SCENARIO-K.zip if that exists)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out (and its .best/.ckpt zips)")
     p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
     p.add_argument("--warm-start", choices=[t for t in TEACHERS if t != "none"], default=None,
@@ -390,44 +538,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
 
-    p = sub.add_parser("eval", help="evaluate a model (or the scripted baseline) on the paper's metrics")
-    p.add_argument("--model", default=None, help="model zip (loaded without unpickling)")
-    p.add_argument("--scenario", default=None, help="default: the model's own scenario")
-    p.add_argument("--agents", type=_positive_int, nargs="+", default=[3, 5, 10])
-    p.add_argument("--episodes", type=_positive_int, default=100)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", default=None, help="write the rows as JSON")
-    p.add_argument("--csv", default=None, help="write the rows as CSV")
-    p.add_argument("--trajectories", default=None, help="write DIR/{scenario}_{agents}.npz per row")
-    p.add_argument("--policy", choices=["model", *CONTROLLERS], default="model",
-                   help="a --model zip, or a baseline controller: scripted (yield rule) or sequencer (slots, lanes)")
-    p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
-                   help="tactical safety layer under the policy (metrics are of the flown trajectories)")
-    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
-                   help="aircraft preset to fly (default: the model's own limits; paper for a baseline controller)")
-    p.add_argument("--no-progress", action="store_true")
+    p = add("eval", "evaluate a model (or a baseline controller) on the paper's metrics")
+    _flyer(p, "tactical safety layer under the policy (metrics are of the flown trajectories)")
+    _common(p, [3, 5, 10])
+    p.add_argument("--episodes", type=_positive_int, default=100, help="episodes per fleet size")
+    p.add_argument("--json", default=None, help="write the rows as JSON (with policy, model, setting, scenario)")
+    p.add_argument("--csv", default=None, help="write the rows as CSV (with policy, model, setting columns)")
+    p.add_argument("--trajectories", default=None, help="write DIR/NAME_AGENTS.npz per row")
+    p.add_argument("--wide", action="store_true", help="every column (Δd in both forms, clean%%, filter%%)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_eval)
 
-    p = sub.add_parser("plot", help="fly one episode and draw the trajectories to PNG (and GIF)")
-    p.add_argument("--model", default=None)
-    p.add_argument("--scenario", default=None)
-    p.add_argument("--agents", type=_positive_int, default=10)
-    p.add_argument("--seed", type=int, default=0)
+    p = add("plot", "fly one episode and draw the trajectories to PNG (and GIF)")
+    _flyer(p, "tactical safety layer under the policy; the plot marks where it intervened")
+    _common(p, [10], AGENTS_HELP + " (plot draws one)")
     p.add_argument("--out", required=True, help="PNG file")
-    p.add_argument("--gif", default=None, help="also write an animation")
-    p.add_argument("--policy", choices=["model", *CONTROLLERS], default="model",
-                   help="a --model zip, or a baseline controller: scripted (yield rule) or sequencer (slots, lanes)")
-    p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none",
-                   help="tactical safety layer under the policy; the plot marks where it intervened")
-    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
-                   help="aircraft preset to fly (default: the model's own limits; paper for a baseline controller)")
+    p.add_argument("--gif", default=None, help="also write an animation to this .gif")
     p.set_defaults(func=cmd_plot)
 
-    p = sub.add_parser("sweep", help="train and evaluate a grid of configurations on Ray Tune")
+    p = add("sweep", "train and evaluate a grid of configurations on Ray Tune")
     p.add_argument("spec", help="sweep YAML: grid, fixed, eval")
     p.add_argument("--out", required=True, help="folder for the trials, results.json and results.md")
     p.add_argument("--address", default=None, help="join this Ray cluster (default: start a local Ray)")
-    p.add_argument("--cpus-per-trial", type=_positive_float, default=1.0)
+    p.add_argument("--cpus-per-trial", type=_positive_float, default=1.0, help="CPUs reserved per trial")
     p.add_argument("--max-concurrent", type=_positive_int, default=None, help="default: as the CPUs allow")
     p.add_argument("--storage", default=None,
                    help="Tune's storage path or URI (default OUT/ray); shared by all nodes of a cluster")

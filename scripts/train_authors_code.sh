@@ -12,7 +12,7 @@ name="$1"; seed="${2:-0}"; out="${3:-runs/ac-$name}"
 budget="${BUDGET_MINUTES:-58}"
 steps() { awk -v b="$budget" -v x="$1" 'BEGIN { printf "%d", x * b / 58 }'; }
 minutes() { awk -v b="$budget" -v x="$1" 'BEGIN { printf "%g", x * b / 58 }'; }
-cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$name" --seed "$seed" --no-progress)
+cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$name" --seed "$seed" --no-progress --force)
 "${cli[@]}" --config models/configs/ac-stage1-route.yaml --timesteps "$(steps 3000000)" \
   --max-minutes "$(minutes 20)" --out "$out-s1.zip"
 "${cli[@]}" --resume "$out-s1.zip" --config models/configs/fleet5-stage2.yaml --timesteps "$(steps 5400000)" \

@@ -20,7 +20,7 @@ budget="${BUDGET_MINUTES:-59}"
 stage1="${STAGE1_CONFIG:-models/configs/ctde-stage1-route.yaml}"
 steps() { awk -v b="$budget" -v x="$1" 'BEGIN { printf "%d", x * b / 59 }'; }
 minutes() { awk -v b="$budget" -v x="$1" 'BEGIN { printf "%g", x * b / 59 }'; }
-cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$name" --seed "$seed" --no-progress)
+cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$name" --seed "$seed" --no-progress --force)
 if [[ "${CURRICULUM:-1}" == 0 ]]; then
   "${cli[@]}" --config models/configs/ablation-no-curriculum.yaml --timesteps "$(steps 8000000)" \
     --max-minutes "$budget" --out "$out-s4.zip"

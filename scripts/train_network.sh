@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 file="${1:-scenarios/networks/two-inflows.yaml}"; seed="${2:-0}"; out="${3:-runs/net-$(basename "$file" .yaml)}"
 budget="${BUDGET_MINUTES:-58}"
 half=$(awk -v b="$budget" 'BEGIN { printf "%g", b / 2 }')
-cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$file" --seed "$seed" --no-progress)
+cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$file" --seed "$seed" --no-progress --force)
 "${cli[@]}" --config models/configs/network-stage1.yaml --timesteps 20000000 --max-minutes "$half" --out "$out-s1.zip"
 "${cli[@]}" --resume "$out-s1.zip" --config models/configs/network-stage2.yaml --timesteps 40000000 \
   --max-minutes "$budget" --out "$out-s2.zip"

@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 name="$1"; seed="${2:-0}"; out="${3:-runs/ws-$name}"
 budget="${BUDGET_MINUTES:-58}"; mixed="${MIXED_MINUTES:-0}"
 first=$(awk -v b="$budget" -v m="$mixed" 'BEGIN { printf "%g", b - m }')
-cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$name" --seed "$seed" --no-progress)
+cli=(${CORRIDORSB3:-.venv/bin/corridorsb3} train --scenario "$name" --seed "$seed" --no-progress --force)
 "${cli[@]}" --config "${CONFIG:-models/configs/ws-sequencer.yaml}" --timesteps 20000000 --max-minutes "$first" \
   ${TRAIN_ARGS:-} --out "$out.zip"
 if [ "$mixed" != 0 ]; then

@@ -67,7 +67,7 @@ COLUMNS: dict[str, Column] = {
     "C": _col("C%", "conformance_pct", 1),
     "S": _col("S%", "success_pct", 1),
     "T": _col("T s", "completion_s", 1),
-    "free": _col("(free s)", "free_flight_s", 1, 8),
+    "free": _col("free s", "free_flight_s", 1, 6),
     "dd_median": _col("Δd ep. med m", "delta_d_episode_median_m", 0, 12),
     "dd_episode": Column("Δd ep. m±sd", _pm("delta_d_episode_mean_m", "delta_d_episode_std_m"), 12),
     "clean": _col("clean%", "clean_episodes_pct", 0),
@@ -83,6 +83,25 @@ COLUMNS: dict[str, Column] = {
 #: ``corridorsb3 eval``: Table 1's columns, then the extra ones.
 EVAL_TABLE = ("scenario", "N", "C", "S", "T", "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
               "I", "M", "min_sep", "los_episodes", "filter")
+#: ``corridorsb3 eval`` by default: Table 1's cells and the safety columns, within 100 characters.
+EVAL_TABLE_COMPACT = ("scenario", "N", "C", "S", "T", "dd_median", "I", "M", "min_sep", "los_episodes")
+#: One line under a table per column, what it holds (docs/reference.md, *Metrics*, has the definitions).
+COLUMN_HELP = {
+    "C": "C% conformance: traversal samples inside the corridor walls",
+    "S": "S% success: aircraft that reach their goal through every gate",
+    "T": "T s: time of an episode's last arrival (150 s if one does not arrive)",
+    "free": "free s: the longest route's straight-leg time at v_max",
+    "dd_median": "Δd ep. med m: median over episodes of the mean shortfall below 300 m in traversals",
+    "dd_episode": "Δd ep. m±sd: its mean ± std over episodes",
+    "clean": "clean%: episodes without such a shortfall",
+    "dd_pooled": "Δd pooled m: shortfall below 300 m over every close pair-step, mean ± std",
+    "dd_count": "Δd count: those pair-steps",
+    "I": "I% intervention: traversal samples with another aircraft closer than 300 m",
+    "M": "M% metering: consecutive arrivals at a goal at least the interval apart",
+    "min_sep": "min sep m: the smallest distance between two flying aircraft",
+    "los_episodes": "LoS ep%: episodes with a loss of separation",
+    "filter": "filter%: steps where the deconfliction layer changed an action",
+}
 #: Beside the paper's Table 1 (``scripts/compare_paper.py``).
 PAPER_TABLE = ("C", "S", "T", "dd_median", "dd_episode", "dd_pooled", "I", "M", "min_sep")
 #: The sweep's summary: mean ± std over training seeds of each number.

@@ -8,6 +8,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import signal
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -82,18 +83,75 @@ class ModelSaver:
         raise ValueError(f"could not write {self.out} nor any fallback; the run is lost")
 
 
+class RolloutSignal(BaseCallback):
+    """A learning signal per rollout, long before the first evaluation: the mean reward of the aircraft episodes
+    that ended in it, the share of them that arrived (the rest timed out), and the share of flying aircraft-steps
+    in a loss of separation (nearest sensed aircraft closer than the minimum, from the observations the policy
+    saw). Logged as ``rollout/arrival_rate``, ``rollout/los_share`` (and SB3's ``rollout/ep_rew_mean``) for
+    TensorBoard; :attr:`last` holds the latest for the progress bar.
+
+    :param layout: the observation layout (``done``, ``neighbours``, ``neighbour_present`` slices).
+    :param position_scale_m: the observation's position scale.
+    :param separation_m: the separation minimum.
+    """
+
+    def __init__(self, layout, position_scale_m: float, separation_m: float) -> None:
+        super().__init__(verbose=0)
+        self.layout, self.scale, self.sep = layout, float(position_scale_m), float(separation_m)
+        self.last: dict[str, float] | None = None
+        self._rewards: list[float] = []
+        self._arrived = 0
+        self._ended = 0
+
+    def _on_rollout_start(self) -> None:
+        self._rewards, self._arrived, self._ended = [], 0, 0
+
+    def _on_step(self) -> bool:
+        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+            if done:
+                self._ended += 1
+                self._arrived += not info.get("TimeLimit.truncated", False)
+                if "episode" in info:
+                    self._rewards.append(float(info["episode"]["r"]))
+        return True
+
+    def _on_rollout_end(self) -> None:
+        es = self.layout.ego_slices
+        obs = self.model.rollout_buffer.observations.reshape(-1, self.model.observation_space.shape[0])
+        flying = obs[:, es["done"].start] < 0.5
+        near = obs[:, es["neighbours"].start:es["neighbours"].start + 2] * self.scale
+        present = obs[:, es["neighbour_present"].start] > 0.5
+        los = flying & present & (np.hypot(near[:, 0], near[:, 1]) < self.sep)
+        self.last = {"los_share": float(los.sum() / max(flying.sum(), 1))}
+        if self._ended:
+            self.last["arrival_rate"] = self._arrived / self._ended
+        if self._rewards:
+            self.last["reward"] = float(np.mean(self._rewards))
+        for key in ("arrival_rate", "los_share"):
+            if key in self.last:
+                self.logger.record(f"rollout/{key}", self.last[key])
+
+
 class ProgressBar(BaseCallback):
-    """A tqdm bar of agent-steps with the speed and the last evaluation's S and C.
+    """A tqdm bar of agent-steps with the speed, the last rollout's learning signal (:class:`RolloutSignal`: mean
+    episode reward R, arrivals, losses of separation) and the last evaluation's S and C. Its time left honours the
+    wall-time budget.
 
     :param desc: the bar's label.
     :param total: the run's target agent-steps; the bar shows the first rollout boundary past it, where PPO
         actually stops.
     :param last_metrics: returns the last evaluation's metrics, or ``None``.
+    :param signal: the run's :class:`RolloutSignal`, or ``None``.
+    :param clock: the run's clock and ``max_wall_s`` its budget (``None``: none), for the time left.
     """
 
-    def __init__(self, desc: str, total: int, last_metrics: Callable[[], Any]) -> None:
+    BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} [{elapsed}, {rate_fmt}{postfix}]"
+
+    def __init__(self, desc: str, total: int, last_metrics: Callable[[], Any], signal: RolloutSignal | None = None,
+                 clock: RunClock | None = None, max_wall_s: float | None = None) -> None:
         super().__init__(verbose=0)
         self.desc, self.total, self.last_metrics = desc, total, last_metrics
+        self.signal, self.clock, self.max_wall_s = signal, clock, max_wall_s
         self.bar = None
 
     def _on_training_start(self) -> None:
@@ -101,19 +159,40 @@ class ProgressBar(BaseCallback):
 
         self._t0, self._start_steps = time.time(), self.num_timesteps
         rollout = int(self.model.n_steps) * int(self.model.n_envs)
-        end = self.num_timesteps + -(-(self.total - self.num_timesteps) // rollout) * rollout
-        self.bar = tqdm(total=end, initial=self.num_timesteps, unit="step", dynamic_ncols=True, desc=self.desc)
+        self.end = self.num_timesteps + -(-(self.total - self.num_timesteps) // rollout) * rollout
+        self.bar = tqdm(total=self.end, initial=self.num_timesteps, unit="step", dynamic_ncols=True, desc=self.desc,
+                        bar_format=self.BAR_FORMAT)
+
+    def time_left_s(self) -> float | None:
+        """The smaller of the steps' time left at the speed so far and the budget's; ``None`` before any step."""
+        done = self.num_timesteps - self._start_steps
+        if done <= 0:
+            return None
+        left = (self.end - self.num_timesteps) / done * (time.time() - self._t0)
+        if self.max_wall_s is not None and self.clock is not None:
+            left = min(left, max(self.max_wall_s - self.clock.wall_time_s(), 0.0))
+        return left
 
     def _on_step(self) -> bool:
+        if self.n_calls % 20:  # redrawing every step costs more than the step
+            return True
         self.bar.n = self.num_timesteps
-        fps = (self.num_timesteps - self._start_steps) / max(time.time() - self._t0, 1e-9)
-        post = {"fps": f"{fps:.0f}"}
+        post = {}
+        left = self.time_left_s()
+        if left is not None:
+            post["left"] = str(_dt.timedelta(seconds=int(left)))
+        sig = self.signal.last if self.signal is not None else None
+        if sig:
+            if "reward" in sig:
+                post["R"] = f"{sig['reward']:.1f}"
+            if "arrival_rate" in sig:
+                post["arr"] = f"{100 * sig['arrival_rate']:.0f}%"
+            post["LoS"] = f"{100 * sig['los_share']:.1f}%"
         m = self.last_metrics()
         if m is not None:
             post.update(S=f"{m.success_pct:.0f}%", C=f"{m.conformance_pct:.0f}%")
         self.bar.set_postfix(post, refresh=False)
-        if self.n_calls % 20 == 0:  # redrawing every step costs more than the step
-            self.bar.refresh()
+        self.bar.refresh()
         return True
 
     def _on_training_end(self) -> None:
@@ -121,8 +200,10 @@ class ProgressBar(BaseCallback):
         self.bar.close()
 
     def write(self, line: str) -> None:
-        """A line above the bar."""
-        self.bar.write(line)
+        """A line above the bar (before the bar exists, as the warm start writes: a plain line on stderr)."""
+        from tqdm.auto import tqdm
+
+        tqdm.write(line, file=sys.stderr)
 
 
 class PeriodicEvaluation(BaseCallback):

@@ -18,8 +18,8 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList
 
 from .. import __version__
-from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RunClock, StopFlag, StopOnSignal,
-                        TimedCheckpoint, WallTimeLimit, sibling)
+from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSignal, RunClock, StopFlag,
+                        StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
 from ..sim.config import resolved_env
 from ..sim.observation import OBS_LAYOUT_VERSION
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
@@ -68,9 +68,20 @@ class RunPlan:
 
 
 def check_writable_dir(path: Path, what: str) -> None:
+    """Whether ``path`` can be written: its folder is created if missing (where its nearest existing ancestor is
+    writable), so ``--out runs/x.zip`` works on a fresh checkout.
+
+    :raises ValueError: one line.
+    """
     folder = path.parent if path.parent != Path("") else Path(".")
     if not folder.is_dir():
-        raise ValueError(f"cannot write {what} {path}: folder {folder} does not exist")
+        ancestor = folder
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+            raise ValueError(f"cannot write {what} {path}: folder {folder} does not exist and cannot be created "
+                             f"({ancestor} is not a writable folder)")
+        folder.mkdir(parents=True, exist_ok=True)
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"cannot write {what} {path}: folder {folder} is not writable")
     if path.exists() and (path.is_dir() or not os.access(path, os.W_OK)):
@@ -267,7 +278,13 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         if plan.resume is not None:
             meta["warm_start_record"] = read_meta(plan.resume).get("warm_start_record")
     clock = RunClock(plan.wall_before_s)
-    bar = ProgressBar(f"train {scenario}", plan.total, lambda: evaluation.last_metrics) if progress else None
+    from ..envs.env import make_env as _make_env
+
+    probe = _make_env(plan.scenario, n_agents=cfg.fleet_sizes[0], **plan.env_kwargs)
+    rollout_signal = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m,
+                                   probe.config.separation_m)
+    bar = ProgressBar(f"train {scenario}", plan.total, lambda: evaluation.last_metrics, rollout_signal, clock,
+                      max_wall_s) if progress else None
     say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
     saver = ModelSaver(meta, plan.out, clock, say)
     sizes = meta["n_agents"] if isinstance(meta["n_agents"], list) else [meta["n_agents"]]
@@ -279,8 +296,13 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         imitation = ImitationTerm(warm, teacher, layout, int(cfg.batch_size), plan.run_seed, meta)
         model.imitation = imitation
     with StopFlag() as stop:
-        jobs = [bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
+        jobs = [rollout_signal, bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
                 StopOnSignal(stop), imitation]
+        rollout = int(cfg.n_steps) * int(venv.num_envs)
+        to_go = plan.total - plan.done_before
+        if to_go % rollout:
+            say(f"note: training {-(-to_go // rollout) * rollout:,} agent-steps: {to_go:,} rounded up to whole "
+                f"rollouts of {rollout:,} (n_steps {int(cfg.n_steps)} x {venv.num_envs} aircraft sub-envs)")
         clock.start()
         if warm.enabled and plan.resume is None:
             meta["warm_start_record"] = warm_start(model, warm, teacher, layout, float(cfg.gamma), plan.run_seed,

@@ -129,8 +129,12 @@ class _Reader:
         return NetworkError(f"network {self.source}: {path}: {message}" if path else f"network {self.source}: {message}")
 
     def mapping(self, value: Any, path: str, keys: set[str], required: tuple[str, ...] = ()) -> dict:
+        if value is None and not path:
+            raise self.fail(path, "the file is empty; a network file has corridors, goals and inflows "
+                                  "(docs/networks.md)")
         if not isinstance(value, dict):
-            raise self.fail(path, f"must be a mapping, got {type(value).__name__}")
+            kind = {list: "a list", str: "a text", type(None): "nothing"}.get(type(value), type(value).__name__)
+            raise self.fail(path, f"must be a mapping of key: value entries, got {kind}")
         unknown = sorted(str(k) for k in value if k not in keys)
         if unknown:
             raise self.fail(path, f"unknown key {unknown[0]!r}; known: {', '.join(sorted(keys))}")
@@ -158,7 +162,8 @@ class _Reader:
         if low is not None and v < low:
             raise self.fail(path, f"must be >= {low:g}, got {value!r}")
         if abs(v) > bound:
-            raise self.fail(path, f"must be at most {bound:g} in size, got {value!r}")
+            raise self.fail(path, f"must be in [{low:g}, {bound:g}], got {value!r}" if low is not None
+                            else f"must be within +-{bound:g}, got {value!r}")
         return v
 
     def point(self, value: Any, path: str) -> tuple[float, float]:
@@ -493,6 +498,40 @@ class NetworkScenario(Scenario):
         self.check_fleet(n_agents, config or EnvConfig())
 
 
+#: A gap from a corridor's exit to the next one's entrance longer than this many turn radii at full speed, plus the
+#: separation, is flagged: a joined route turns within about one radius (paper preset: 1.2 km).
+GAP_WARNING_TURN_RADII = 3.0
+
+
+def plausibility_warnings(net: Network, config: EnvConfig) -> list[str]:
+    """What a file may not mean, one line each (warnings, not errors: the file is valid): a ``heading_rad`` beyond
+    2 pi (degrees under the radians key?), and a gap between an exit and the next entrance longer than
+    :data:`GAP_WARNING_TURN_RADII` turn radii at full speed plus the separation (a misplaced corridor?)."""
+    import yaml
+
+    out = []
+    try:
+        raw = yaml.safe_load(net.text).get("corridors", [])
+    except (yaml.YAMLError, AttributeError):
+        raw = []
+    for k, c in enumerate(raw if isinstance(raw, list) else []):
+        h = c.get("heading_rad") if isinstance(c, dict) else None
+        if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > 2 * math.pi:
+            out.append(f"network {net.name}: corridors[{k}].heading_rad is {h:g}, beyond 2 pi: degrees under the "
+                       f"radians key? (heading_deg takes degrees)")
+    ac = config.aircraft
+    limit = GAP_WARNING_TURN_RADII * ac.v_max_mps / ac.omega_max_radps + config.separation_m
+    for a, b, _ in net.route_edges():
+        if b is None:
+            continue
+        gap = float(np.hypot(*(net.corridors[b].entrance - net.corridors[a].exit)))
+        if gap > limit:
+            out.append(f"network {net.name}: the exit of {net.corridor_ids[a]!r} is {gap / 1000:.1f} km from the "
+                       f"entrance of {net.corridor_ids[b]!r}, which follows it: more than {GAP_WARNING_TURN_RADII:g} "
+                       f"turn radii plus the separation ({limit / 1000:.1f} km); a misplaced corridor?")
+    return out
+
+
 def check_observable(net: Network, config: EnvConfig, name: str) -> None:
     """Every state the network's layout implies is encoded without clipping: the observation clips each feature to
     ``+-observation.clip``, and the controllers decode the features linearly, so a clipped one would be a wrong
@@ -559,6 +598,8 @@ def network_scenario_class(network: Network, name: str) -> type[NetworkScenario]
     """The :class:`NetworkScenario` subclass that flies ``network``, registered under ``name`` (its path)."""
     return type("Network", (NetworkScenario,), {
         "network": network, "name": name, "__module__": __name__,
-        "description": f"network file: {len(network.corridors)} corridors, {len(network.goals)} goals, "
-                       f"{len(network.inflows)} inflows",
+        "description": "network file: " + ", ".join(
+            f"{n} {noun}{'' if n == 1 else 's'}" for n, noun in ((len(network.corridors), "corridor"),
+                                                               (len(network.goals), "goal"),
+                                                               (len(network.inflows), "inflow"))),
     })

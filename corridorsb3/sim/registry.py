@@ -35,8 +35,42 @@ def _entry_points() -> dict[str, Any]:
 
 
 def available() -> list[str]:
-    """Names of all installed scenarios, sorted."""
+    """Names of all installed scenario plugins, sorted (the installed network files: :func:`installed_networks`)."""
     return sorted(_entry_points())
+
+
+def installed_networks() -> dict[str, str]:
+    """The network files installed with the package (``scenarios/networks``, package data), by name (the file's
+    stem) -> path, so that ``--scenario two-inflows`` works from any folder. A plugin of the same name wins."""
+    from importlib import resources
+
+    try:
+        root = resources.files("corridorsb3_scenarios") / "networks"
+    except ModuleNotFoundError:
+        return {}
+    out: dict[str, str] = {}
+    stack = [root]
+    while stack:
+        folder = stack.pop()
+        for item in sorted(folder.iterdir(), key=lambda t: t.name):
+            if item.is_dir():
+                stack.append(item)
+            elif item.name.endswith((".yaml", ".yml")):
+                out.setdefault(item.name.rsplit(".", 1)[0], str(item))
+    return out
+
+
+#: Networks known by their recorded text only (a model zip's, when its file is gone): path -> file text.
+_RECORDED: dict[str, str] = {}
+
+
+def register_recorded_network(name: str, text: str) -> None:
+    """Make ``load_class(name)`` fly the network ``text`` (validated as a file would be) while no file ``name``
+    exists: a model records its network's text, so it flies where the file is not."""
+    from .network import parse_network
+
+    parse_network(text, name)
+    _RECORDED[name] = text
 
 
 def load_class(name: str) -> type[Scenario]:
@@ -46,13 +80,20 @@ def load_class(name: str) -> type[Scenario]:
     :raises UnknownScenarioError: naming the available scenarios.
     :raises NetworkError: for a network file that cannot be flown (a ``ValueError``, one line).
     """
-    from .network import is_network_path, load_network, network_scenario_class
+    import os
+
+    from .network import is_network_path, load_network, network_scenario_class, parse_network
 
     if is_network_path(name):
+        if name in _RECORDED and not os.path.exists(name):
+            return network_scenario_class(parse_network(_RECORDED[name], name), name)
         return network_scenario_class(load_network(name), name)
     eps = _entry_points()
     if name not in eps:
-        names = ", ".join(sorted(eps)) or "none installed"
+        nets = installed_networks()
+        if name in nets:
+            return network_scenario_class(load_network(nets[name]), name)
+        names = ", ".join(sorted(eps) + sorted(set(nets) - set(eps))) or "none installed"
         raise UnknownScenarioError(f"unknown scenario {name!r}; available: {names}")
     cls = eps[name].load()
     if not (isinstance(cls, type) and issubclass(cls, Scenario)):
@@ -75,13 +116,23 @@ def make_scenario(name: str, **params: Any) -> Scenario:
 
 
 def describe() -> list[ScenarioInfo]:
-    """Name, module and one-line description of every installed scenario."""
+    """Name, module (or a network's installed path) and one-line description of every installed scenario: the
+    plugins, then the installed network files that no plugin's name shadows."""
     out = []
-    for name, ep in sorted(_entry_points().items()):
+    eps = _entry_points()
+    for name, ep in sorted(eps.items()):
         module = ep.value.split(":")[0]
         try:
             desc = load_class(name).description or "(no description)"
         except Exception as exc:  # a broken plugin must not hide the others
             desc = f"(failed to load: {type(exc).__name__}: {exc})"
         out.append(ScenarioInfo(name, module, desc))
+    for name, path in sorted(installed_networks().items()):
+        if name in eps:
+            continue
+        try:
+            desc = load_class(name).description
+        except Exception as exc:
+            desc = f"(failed to load: {type(exc).__name__}: {exc})"
+        out.append(ScenarioInfo(name, path, desc))
     return out

@@ -138,8 +138,9 @@ def test_eval_usage_errors(model_zip, tmp_path):
     m = str(model_zip)
     assert "must be > 0" in _one_line_exit_2(_cli("eval", "--model", m, "--agents", "0", cwd=tmp_path))
     assert "must be > 0" in _one_line_exit_2(_cli("eval", "--model", m, "--episodes", "0", cwd=tmp_path))
-    assert "does not exist" in _one_line_exit_2(_cli("eval", "--model", m, "--json", "no/dir/x.json",
-                                                     cwd=tmp_path))
+    (tmp_path / "afile").write_text("")
+    assert "cannot be created" in _one_line_exit_2(_cli("eval", "--model", m, "--json", "afile/dir/x.json",
+                                                        cwd=tmp_path))
     assert "--model is required" in _one_line_exit_2(_cli("eval", cwd=tmp_path))
 
 
@@ -166,8 +167,9 @@ def test_plot_png_and_gif(model_zip, tmp_path):
     assert (tmp_path / "t.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert "must be a .png" in _one_line_exit_2(_cli("plot", "--model", str(model_zip), "--out", "t.jpg",
                                                      cwd=tmp_path))
-    assert "does not exist" in _one_line_exit_2(_cli("plot", "--model", str(model_zip), "--out", "no/t.png",
-                                                     cwd=tmp_path))
+    (tmp_path / "afile").write_text("")
+    assert "cannot be created" in _one_line_exit_2(_cli("plot", "--model", str(model_zip), "--out", "afile/t.png",
+                                                        cwd=tmp_path))
 
 
 def test_memory_stays_flat_over_100_episodes():

@@ -104,8 +104,9 @@ def test_bad_input(tmp_path):
         _cli("train", "--scenario", "nope", cwd=tmp_path))
     assert "must be > 0" in _one_line_exit_2(_cli("train", "--scenario", "single", "--timesteps", "0",
                                                   cwd=tmp_path))
-    assert "does not exist" in _one_line_exit_2(_cli("train", "--scenario", "single", "--out",
-                                                     "no/such/dir/m.zip", cwd=tmp_path))
+    (tmp_path / "afile").write_text("")   # a folder under a file cannot be created
+    assert "cannot be created" in _one_line_exit_2(_cli("train", "--scenario", "single", "--out",
+                                                        "afile/dir/m.zip", cwd=tmp_path))
     assert "cannot read config" in _one_line_exit_2(_cli("train", "--scenario", "single", "--config",
                                                          "missing.yaml", cwd=tmp_path))
     (tmp_path / "bad.yaml").write_text("learning_rat: 1\n")
