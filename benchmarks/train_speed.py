@@ -93,7 +93,9 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     if compile_policy:
         from corridorsb3.learn.training import compile_policy as compile_networks
 
-        compile_networks(model.policy, vec.reset())
+        # Zeros, as training probes: a reset here would use up the vector's seed, so the compiled row would fly
+        # other episodes than the eager one.
+        compile_networks(model.policy, np.zeros((vec.num_envs,) + vec.observation_space.shape, np.float32))
     model.learn(n_envs * h["n_agents"] * n_steps)
     warmup = time.perf_counter() - start
     done = model.num_timesteps

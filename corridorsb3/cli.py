@@ -77,7 +77,7 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     rows = describe()
     w_name = max([len(r.name) for r in rows] + [4])
     w_mod = max([len(r.module) for r in rows] + [6])
-    print(f"{'name':<{w_name}}  {'module':<{w_mod}}  description")
+    print(f"{'name':<{w_name}}  {'module or file':<{w_mod}}  description")
     for r in rows:
         print(f"{r.name:<{w_name}}  {r.module:<{w_mod}}  {r.description}")
     return 0
@@ -417,8 +417,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
     plot_episode(tr, args.out, title=title)
     print(f"wrote {args.out}")
     if args.gif:
-        print(f"drawing {tr.n_steps + 1} frames to {args.gif} ...", file=sys.stderr)
-        animate_episode(tr, args.gif)
+        from tqdm.auto import tqdm
+
+        with tqdm(unit="frame", desc=f"gif {Path(args.gif).name}", file=sys.stderr) as bar:
+            def advance(frame: int, n_frames: int) -> None:
+                bar.total = n_frames
+                bar.update(1)
+
+            animate_episode(tr, args.gif, progress=advance)
         print(f"wrote {args.gif}")
     return 0
 

@@ -5,8 +5,8 @@
 #   authors-code: models/authors-code/NAME.zip -> models/results/authors-code/NAME_seedS.json
 # Each file is written atomically by `corridorsb3 eval --json`.
 #   bash scripts/results.sh [paper|authors-code ...]
-# Environment: SCENARIOS (default "single consecutive split") evaluates only those; the comparison is printed
-# once all three of a seed are there.
+# Environment: SCENARIOS (default "single consecutive split") evaluates only those; MODELS=0 re-runs only the
+# controllers' rows (keeping the models' files); the comparison is printed once all three of a seed are there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -17,8 +17,10 @@ for preset in "${presets[@]}"; do
   mkdir -p "models/results/$sub"
   for name in ${SCENARIOS:-single consecutive split}; do
     for seed in 0 1 2; do
-      .venv/bin/corridorsb3 eval --model "models/$sub$name.zip" --agents 3 5 10 --episodes 100 --seed "$seed" \
-        --no-progress --json "models/results/$sub${name}_seed${seed}.json" > /dev/null
+      if [[ "${MODELS:-1}" != 0 ]]; then
+        .venv/bin/corridorsb3 eval --model "models/$sub$name.zip" --agents 3 5 10 --episodes 100 --seed "$seed" \
+          --no-progress --json "models/results/$sub${name}_seed${seed}.json" > /dev/null
+      fi
       for ctrl in scripted sequencer; do
         .venv/bin/corridorsb3 eval --policy "$ctrl" --aircraft "$preset" --scenario "$name" --agents 3 5 10 \
           --episodes 100 --seed "$seed" --no-progress --json "models/results/${sub}${ctrl}_${name}_seed${seed}.json" \

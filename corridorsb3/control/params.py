@@ -22,8 +22,10 @@ class ControllerParams:
     :param lookahead_m: carrot distance ahead along the centreline or lane. 700 m under the paper preset, 0.58
         turn radii at full speed (``v_max_mps / omega_max_radps``); it scales with that radius, so a more agile
         aircraft aims closer.
-    :param lane_inset_m: the sequencer's lanes lie this far inside the corridor's walls. 120 m under the paper
-        preset: room for the overshoot of lining up, which scales with the same turn radius.
+    :param lane_inset_m: the sequencer's lanes lie this far inside the corridor's walls: room for its lateral
+        tracking error. Not scaled with the aircraft: scaled with the turn radius (24 m under ``authors-code``) it
+        put the lanes so near the walls that one aircraft in ten left the corridor (S 89 % at single/3, 40
+        episodes), while 120 m flies S 100 % under both presets (docs/results.md).
     :param transition_speed_mps: speed held inside a corridor that is not the route's last, so that the turn into
         the next one is tight enough. 50 m/s under the paper preset, a turn radius of 667 m; it keeps that radius
         (it scales with ``omega_max_radps``), within ``[v_min_mps, v_max_mps]``.
@@ -46,7 +48,7 @@ class ControllerParams:
         # Ratios to the tuned aircraft, so that the paper preset gives the tuned numbers to the last bit.
         radius = (ac.v_max_mps / ac.omega_max_radps) / (_TUNED.v_max_mps / _TUNED.omega_max_radps)
         turn = ac.omega_max_radps / _TUNED.omega_max_radps
-        return cls(lookahead_m=base.lookahead_m * radius, lane_inset_m=base.lane_inset_m * radius,
+        return cls(lookahead_m=base.lookahead_m * radius, lane_inset_m=base.lane_inset_m,
                    transition_speed_mps=min(max(base.transition_speed_mps * turn, ac.v_min_mps), ac.v_max_mps),
                    slot_speed_mps=base.slot_speed_mps * (ac.v_max_mps / _TUNED.v_max_mps),
                    far_off_width_fraction=base.far_off_width_fraction)

@@ -40,7 +40,9 @@ def draw_airspace(ax, corridors: np.ndarray, goals: np.ndarray, goal_radius_m: f
         ax.plot(*corners[[0, 3]].T, color="#2e8b57", lw=2.5, zorder=2)
         ax.plot(*corners[[1, 2]].T, color="#c0392b", lw=2.5, zorder=2)
         mid = 0.5 * (c.entrance + c.exit) / 1000.0
-        ax.text(*mid, f"C{k + 1}" if labels is None else str(labels[k]), ha="center", va="center", fontsize=8, color="#4a6fa5", zorder=2)
+        # Above the tracks and the separation marks, on a pale box, so that the corridor's name stays readable.
+        ax.text(*mid, f"C{k + 1}" if labels is None else str(labels[k]), ha="center", va="center", fontsize=8,
+                color="#4a6fa5", zorder=6, bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.7))
     for g in np.asarray(goals):
         ax.add_patch(Circle(g / 1000.0, goal_radius_m / 1000.0, facecolor="none", edgecolor="#8e44ad",
                             lw=1.5, ls="--", zorder=2))

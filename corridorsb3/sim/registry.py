@@ -134,5 +134,7 @@ def describe() -> list[ScenarioInfo]:
             desc = load_class(name).description
         except Exception as exc:
             desc = f"(failed to load: {type(exc).__name__}: {exc})"
-        out.append(ScenarioInfo(name, path, desc))
+        shown = path.replace("\\", "/")
+        shown = "corridorsb3_scenarios/" + shown[shown.rindex("networks/"):] if "networks/" in shown else shown
+        out.append(ScenarioInfo(name, shown, desc))
     return out

@@ -35,18 +35,22 @@ def model_zip(tmp_path_factory):
 
 def test_eval_cli_table_json_csv_trajectories(model_zip, tmp_path):
     r = _cli("eval", "--model", str(model_zip), "--agents", "2", "3", "--episodes", "3", "--json", "r.json",
-             "--csv", "r.csv", "--trajectories", "trj", "--no-progress", cwd=tmp_path)
+             "--csv", "r.csv", "--trajectories", "trj", "--no-progress", "--wide", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "C%" in r.stdout and "Δd ep. med" in r.stdout and "Δd pooled" in r.stdout and "clean%" in r.stdout
+    assert "wrote r.json" in r.stderr and "wrote r.csv" in r.stderr
     doc = json.loads((tmp_path / "r.json").read_text())
     assert [row["agents"] for row in doc["rows"]] == [2, 3]
     keys = {"scenario", "agents", "episodes", "seed", "conformance_pct", "success_pct", "completion_s",
             "delta_d_mean_m", "delta_d_std_m", "delta_d_count", "delta_d_episode_median_m",
             "delta_d_episode_mean_m", "delta_d_episode_std_m", "clean_episodes_pct", "intervention_pct",
             "metering_pct", "min_separation_m"}
-    assert keys <= set(doc["rows"][0]) and doc["model"] and doc["package_version"]
+    assert keys <= set(doc["rows"][0]) and doc["model"] == str(model_zip) and doc["package_version"]
+    assert (doc["policy"], doc["setting"], doc["scenario"]) == ("model", "paper", "single")
+    assert {(row["policy"], row["model"], row["setting"]) for row in doc["rows"]} == {("model", str(model_zip),
+                                                                                      "paper")}
     header = (tmp_path / "r.csv").read_text().splitlines()[0]
-    assert header.startswith("scenario,agents") and "delta_d_episode_median_m" in header
+    assert header.startswith("policy,model,setting,scenario,agents") and "delta_d_episode_median_m" in header
     assert "clean_episodes_pct" in header
     tr = Trajectories.load_npz(tmp_path / "trj" / "single_3.npz")
     # The trajectory file alone gives every printed figure again.

@@ -4,8 +4,8 @@ import pytest
 
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import evaluate_rows
-from corridorsb3.analysis.tables import (COLUMNS, DECONFLICTION_TABLE, EVAL_TABLE, PAPER_TABLE, SWEEP_TABLE,
-                                         columns, markdown_table, text_table)
+from corridorsb3.analysis.tables import (COLUMN_HELP, COLUMNS, DECONFLICTION_TABLE, EVAL_TABLE, EVAL_TABLE_COMPACT,
+                                         PAPER_TABLE, SWEEP_TABLE, columns, markdown_table, text_table)
 from corridorsb3.cli import main
 from corridorsb3.control.scripted import ScriptedController
 
@@ -28,7 +28,7 @@ def _cells(line: str, names) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("names", [EVAL_TABLE, PAPER_TABLE, SWEEP_TABLE, DECONFLICTION_TABLE])
+@pytest.mark.parametrize("names", [EVAL_TABLE, EVAL_TABLE_COMPACT, PAPER_TABLE, SWEEP_TABLE, DECONFLICTION_TABLE])
 def test_every_row_fills_exactly_the_header_columns(rows, names):
     header, *body = text_table(rows, names).splitlines()
     assert [c.strip() for c in _cells(header, names)] == [COLUMNS[n].header for n in names]
@@ -37,14 +37,21 @@ def test_every_row_fills_exactly_the_header_columns(rows, names):
         assert all(c.strip() for c in _cells(line, names))
 
 
-def test_the_cli_prints_the_spec(rows, capsys, tmp_path):
+@pytest.mark.parametrize("wide", [False, True])
+def test_the_cli_prints_the_spec(rows, capsys, tmp_path, wide):
+    names = EVAL_TABLE if wide else EVAL_TABLE_COMPACT
     assert main(["eval", "--policy", "scripted", "--scenario", "split", "--agents", "3", "10", "--episodes", "3",
-                 "--seed", "1", "--deconfliction", "cbf", "--no-progress"]) == 0
+                 "--seed", "1", "--deconfliction", "cbf", "--no-progress"] + (["--wide"] if wide else [])) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("policy: scripted, aircraft paper")
-    assert lines[1:] == text_table(rows, EVAL_TABLE).splitlines()
-    for line in lines[2:]:
-        _cells(line, EVAL_TABLE)
+    table = text_table(rows, names).splitlines()
+    assert lines[1:1 + len(table)] == table
+    for line in lines[2:1 + len(table)]:
+        _cells(line, names)
+    # Then what each column holds, every one of them, in lines that fit 100 columns, as the table does.
+    legend = " ".join(lines[1 + len(table):])
+    assert all(COLUMN_HELP[n].split(":")[0] in legend for n in names if n in COLUMN_HELP)
+    assert all(len(line) <= 100 for line in lines[1:]) != wide   # the wide table does not fit
 
 
 def test_markdown_rows_must_match_the_headers():

@@ -20,7 +20,8 @@ def test_the_paper_preset_gives_the_tuned_constants_exactly():
 
 def test_authors_code_agility_shortens_the_lengths_and_lifts_the_transition_speed():
     p = _params(aircraft="authors-code")   # 5 x the turn rate: a fifth of the turn radius at full speed
-    assert p.lookahead_m == pytest.approx(140.0) and p.lane_inset_m == pytest.approx(24.0)
+    assert p.lookahead_m == pytest.approx(140.0)
+    assert p.lane_inset_m == 120.0   # a wall margin for tracking error, not a turn (see ControllerParams)
     # The 667 m turn radius of the paper's 50 m/s is flown at 250 m/s: capped at full speed.
     assert p.transition_speed_mps == pytest.approx(90.0) and p.slot_speed_mps == pytest.approx(90.0)
 
@@ -28,7 +29,7 @@ def test_authors_code_agility_shortens_the_lengths_and_lifts_the_transition_spee
 def test_a_speed_override_moves_what_depends_on_speed():
     p = _params(aircraft={"v_max_mps": 70.0})
     radius = (70.0 / 0.075) / 1200.0
-    assert p.lookahead_m == pytest.approx(700.0 * radius) and p.lane_inset_m == pytest.approx(120.0 * radius)
+    assert p.lookahead_m == pytest.approx(700.0 * radius) and p.lane_inset_m == 120.0
     assert p.slot_speed_mps == pytest.approx(70.0) and p.transition_speed_mps == pytest.approx(50.0)
     slow = _params(aircraft={"omega_max_radps": 0.03})       # 50 m/s would need 20 m/s: floored at v_min
     assert slow.transition_speed_mps == pytest.approx(make_env("single").config.aircraft.v_min_mps)

@@ -120,7 +120,7 @@ def test_bad_input(tmp_path):
     assert r.returncode == 0, r.stderr
     (tmp_path / "split.zip").write_bytes(b"precious")
     line = _one_line_exit_2(_cli("train", "--scenario", "split", "--resume", "single.zip", "--out", "split.zip",
-                                 cwd=tmp_path))
+                                 "--force", cwd=tmp_path))
     assert "trained on scenario 'single'" in line
     assert (tmp_path / "split.zip").read_bytes() == b"precious"
     # A zip of another observation layout.

@@ -85,7 +85,9 @@ def test_a_model_records_and_replays_its_preset(tmp_path, capsys):
     assert "aircraft authors-code" in printed.out.splitlines()[0]
     import json
 
-    assert json.loads((tmp_path / "r.json").read_text())["rows"] == own
+    written = json.loads((tmp_path / "r.json").read_text())["rows"]
+    assert [{k: v for k, v in row.items() if k not in ("policy", "model", "setting")} for row in written] == own
+    assert {row["setting"] for row in written} == {"authors-code"}
     assert main(["eval", "--model", str(out), "--agents", "3", "--episodes", "2", "--aircraft", "paper",
                  "--no-progress"]) == 0
     printed = capsys.readouterr()
