@@ -31,7 +31,8 @@ KEEP_EVERY = 20
 # enough by a factor of a thousand. A change of any constant of the dynamics or the reward by 1e-6 relative moves
 # float64 quantities by about 1e-6 of their scale, a thousand times the tolerance. float32 arrays (the vector's
 # observations and rewards) cannot resolve better than their own rounding (6e-8 relative), and a float64
-# difference of one ulp can flip a float32 rounding, so they get a few float32 ulps of their scale.
+# difference of one ulp can flip a float32 rounding, so they get about ten float32 ulps of their scale; the
+# float64 arrays (the flown env's rewards, the evaluation's trajectories) carry the 1e-6 guard.
 RTOL_64 = 1e-9
 RTOL_32 = 1e-6
 
@@ -158,6 +159,35 @@ def env_rollout(scenario: str, **overrides) -> dict[str, np.ndarray]:
     return res
 
 
+def flown_env_rollout(scenario: str, **overrides) -> dict[str, np.ndarray]:
+    """The PettingZoo env flown by the scripted controller, 10 aircraft: arrivals, metering and the goal reward
+    happen (random actions never arrive), and the rewards are float64, so every reward constant shows."""
+    from corridorsb3 import make_env
+    from corridorsb3.control.scripted import ScriptedController
+
+    env = make_env(scenario, n_agents=10, **overrides)
+    ctrl = ScriptedController(env.config, env.obs_layout)
+    obs, _ = env.reset(seed=4)
+    n = len(env.possible_agents)
+    rewards, ended, states = [], [], []
+    t = 0
+    while env.agents:
+        actions = ctrl(np.stack([obs[a] for a in env.agents]))
+        obs, rew, term, trunc, _ = env.step({a: actions[k] for k, a in enumerate(env.agents)})
+        row, end = np.zeros(n), np.zeros(n, np.int8)
+        for k, a in enumerate(env.possible_agents):
+            if a in rew:
+                row[k] = rew[a]
+                end[k] = 1 if term[a] else (2 if trunc[a] else 0)
+        rewards.append(row)
+        ended.append(end)
+        t += 1
+        if t % KEEP_EVERY == 0:
+            states.append(env.state())
+    return {"reward": np.stack(rewards), "ended": np.stack(ended), "state": np.stack(states),
+            "arrival_step": np.asarray(env.arrival_step).copy()}
+
+
 def eval_rollout(scenario: str, layer: str, **overrides) -> dict[str, np.ndarray]:
     """:param overrides: :class:`~corridorsb3.sim.config.EnvConfig` fields (the perturbation test's)."""
     from corridorsb3 import make_env
@@ -184,6 +214,7 @@ def cases() -> dict[str, callable]:
     out = {}
     for s in SCENARIOS:
         out[f"env/{s}"] = lambda s=s: env_rollout(s)
+        out[f"flown/{s}"] = lambda s=s: flown_env_rollout(s)
         for layer in LAYERS:
             out[f"eval/{s}/{layer}"] = lambda s=s, layer=layer: eval_rollout(s, layer)
             for slots in (0, 5):

@@ -79,7 +79,7 @@ def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, ti
     colors = _colors(n)
     fig = _figure((13.0, 9.0), dpi=110)
     gs = fig.add_gridspec(2, n_snapshots + 1, height_ratios=[3.0, 1.3],
-                          width_ratios=[1.0] * n_snapshots + [0.55])
+                          width_ratios=[1.0] * n_snapshots + [0.7])
     ax = fig.add_subplot(gs[0, :n_snapshots])
     draw_airspace(ax, cors, goals, tr.goal_radius_m, tr.corridor_labels, tr.route_arrows)
     every = max(1, int(round(arrow_every_s / tr.dt)))
@@ -115,7 +115,7 @@ def plot_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0, ti
     handles = [Line2D([], [], color="#2e8b57", lw=2.5, label="entrance gate"),
                Line2D([], [], color="#c0392b", lw=2.5, label="exit gate"),
                Line2D([], [], marker="*", color="#8e44ad", ls="none", ms=10, label="goal"),
-               Line2D([], [], marker="x", color="red", ls="none", label=f"loss of sep. < {tr.sep_min_m:.0f} m"),
+               Line2D([], [], marker="x", color="red", ls="none", label=f"< {tr.sep_min_m:.0f} m apart"),
                Line2D([], [], marker="o", color="grey", ls="none", ms=4, label="start")]
     if hit.any():
         handles.append(Line2D([], [], marker="o", mfc="none", mec="#e67e22", ls="none", ms=6,

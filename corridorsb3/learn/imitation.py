@@ -62,16 +62,18 @@ def flying(obs: np.ndarray, layout: ObservationLayout) -> np.ndarray:
 
 
 #: Every HELD_OUT_EVERY-th episode copy of the vector (copy index ``k % HELD_OUT_EVERY == HELD_OUT_EVERY - 1``,
-#: or the last copy of a smaller vector) is held out of cloning: its states measure the action error out of
-#: sample. Whole copies, not rows: an aircraft's successive states, and its neighbours', are nearly alike.
+#: or the last copy of a vector of 4 to 7 copies) is held out of cloning: its states measure the action error
+#: out of sample. Whole copies, not rows: an aircraft's successive states, and its neighbours', are nearly alike.
+#: Fewer than 4 copies hold none out (it would take a third of the data or more); their held-out figures are
+#: ``None``.
 HELD_OUT_EVERY = 8
 
 
 def held_out_rows(sizes: Sequence[int]) -> np.ndarray:
-    """``(sum(sizes),)`` bool: the sub-envs of the held-out copies (none for a one-copy vector)."""
+    """``(sum(sizes),)`` bool: the sub-envs of the held-out copies (none for fewer than 4 copies)."""
     sizes = [int(n) for n in sizes]
     copy = np.repeat(np.arange(len(sizes)), sizes)
-    if len(sizes) < 2:
+    if len(sizes) < 4:
         return np.zeros(copy.shape, bool)
     if len(sizes) < HELD_OUT_EVERY:
         return copy == len(sizes) - 1
@@ -166,8 +168,12 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
     return sets[0], sets[1], flight
 
 
-def value_targets(policy, flight: Flight, gamma: float) -> np.ndarray:
-    """The return targets of the flight's labelled rows, bootstrapped with ``policy``'s value estimates."""
+def value_targets(policy, flight: Flight, gamma: float, layout: ObservationLayout | None = None) -> np.ndarray:
+    """The return targets of the flight's labelled rows, bootstrapped with ``policy``'s value estimates.
+
+    :param layout: where the ``done`` flag is; an aircraft that has arrived stays frozen with reward 0 until its
+        episode ends, so its tail is worth exactly 0 (the critic is never fitted on such states).
+    """
     with th.no_grad():
         def values(o: np.ndarray) -> np.ndarray:
             if len(o) == 0:
@@ -177,6 +183,8 @@ def value_targets(policy, flight: Flight, gamma: float) -> np.ndarray:
         at_trunc = np.zeros(flight.rewards.shape)
         at_trunc[flight.truncated] = values(flight.terminal_obs)   # boolean indexing runs in (t, e) order
         tail = values(flight.tail_obs)
+    if layout is not None:
+        tail = np.where(flying(flight.tail_obs[:, :layout.size], layout), tail, 0.0)
     ret = discounted_returns(flight.rewards, flight.terminated, flight.truncated, at_trunc, tail, gamma)
     return ret[flight.mask].astype(np.float32)
 
@@ -222,8 +230,11 @@ def fit_value(policy, obs: np.ndarray, returns: np.ndarray, epochs: int, batch_s
                     len(o), epochs, batch_size, learning_rate, rng)
 
 
-def action_error(policy, data: Demonstrations) -> float:
-    """Root-mean-square difference between the actor's clipped mean action and the teacher's."""
+def action_error(policy, data: Demonstrations) -> float | None:
+    """Root-mean-square difference between the actor's clipped mean action and the teacher's (``None`` for no
+    states: a zip's JSON has no NaN)."""
+    if len(data) == 0:
+        return None
     with th.no_grad():
         mean = actor_mean(policy, th.as_tensor(data.obs)).clamp(-1.0, 1.0)
     return float(th.sqrt(th.mean((mean - th.as_tensor(data.actions)) ** 2)))
@@ -255,7 +266,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
     record["rms_error_bc_held_out"] = action_error(policy, test)
     log(f"warm start: cloned {cfg.teacher} on {len(data)} states, loss {loss:.4f}, action error "
         f"{record['rms_error_before']:.3f} -> {record['rms_error_bc']:.3f} "
-        f"(held-out teacher states: {record['rms_error_bc_held_out']:.3f})")
+        f"(held-out teacher states: {_fmt(record['rms_error_bc_held_out'])})")
     for k in range(cfg.dagger_rounds):
         if stop():
             record["stopped"] = True
@@ -270,21 +281,29 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
         record[f"rms_error_dagger{k + 1}_held_out"] = action_error(policy, more_test)
         log(f"warm start: DAgger round {k + 1}: {len(more)} learner states, action error on them "
             f"{before:.3f} -> {after:.3f} (held-out learner states: "
-            f"{record[f'rms_error_dagger{k + 1}_before_held_out']:.3f} -> "
-            f"{record[f'rms_error_dagger{k + 1}_held_out']:.3f})")
+            f"{_fmt(record[f'rms_error_dagger{k + 1}_before_held_out'])} -> "
+            f"{_fmt(record[f'rms_error_dagger{k + 1}_held_out'])})")
     if cfg.value_steps > 0 and not stop():
         _, _, flight = collect(venv, teacher, layout, cfg.value_steps, learner=policy, stop=stop)
         obs = flight.obs[flight.mask]
         # The targets bootstrap from the critic at time-outs and at the tail; an unfitted critic's guesses
         # would stay in them, so the targets are recomputed after each round of fitting.
+        loss = float("nan")
         for r in range(cfg.value_rounds):
-            returns = value_targets(policy, flight, gamma)
+            if stop():
+                record["stopped"] = True
+                break
+            returns = value_targets(policy, flight, gamma, layout)
             loss = fit_value(policy, obs, returns, cfg.value_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record["value_loss"] = loss
         log(f"warm start: value fit on {len(obs)} returns of the cloned policy, {cfg.value_rounds} rounds, "
             f"loss {loss:.3f}")
     record["steps_flown"] = int(cfg.demo_steps + cfg.dagger_rounds * cfg.dagger_steps + cfg.value_steps)
     return record
+
+
+def _fmt(error: float | None) -> str:
+    return "none held out" if error is None else f"{error:.3f}"
 
 
 class ImitationTerm(BaseCallback):

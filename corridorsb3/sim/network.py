@@ -549,16 +549,27 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
         return NetworkError(f"network {name}: {what} would be encoded as {value:.3g}, beyond the observation's clip "
                             f"of +-{clip:g} (observation.clip); {fix}")
 
+    if clip <= 1.0:
+        raise NetworkError(f"network {name}: observation.clip {clip:g} cannot encode a corridor's own exit "
+                           "((L - s) / L is 1 at its entrance); use a clip above 1 (default 10)")
+
     def in_frame(c: Corridor, points: np.ndarray, slack_m: float, cid: str, where: str) -> None:
         rel = points - c.entrance
         ax = np.array([np.cos(c.heading_rad), np.sin(c.heading_rad)])
-        s_ax = np.abs(rel @ ax) + slack_m
+        s_signed = rel @ ax
+        # s / L and (L - s) / L at the points, each moved by the slack either way along the axis: upstream of the
+        # entrance (L - s) / L is the larger, downstream of it s / L.
+        up = max(0.0, -(float(s_signed.min()) - slack_m))        # farthest upstream of the entrance, m
+        down = max(0.0, float(s_signed.max()) + slack_m)         # farthest downstream of the entrance, m
         lat = np.abs(rel @ np.array([-ax[1], ax[0]])) + slack_m
-        d_exit = 1.0 + float(s_ax.max()) / c.length_m     # (L - s) / L for s upstream of the entrance
-        if d_exit > clip:
-            raise fail(f"{where}, {s_ax.max():.0f} m along corridor {cid!r} (length {c.length_m:g} m): its "
-                       "distance to the exit (L - s) / L", d_exit,
-                       f"make {cid!r} at least {math.ceil(s_ax.max() / (clip - 1))} m long, or bring {where} nearer")
+        if (c.length_m + up) / c.length_m > clip:
+            raise fail(f"{where}, {up:.0f} m upstream of corridor {cid!r} (length {c.length_m:g} m): its distance "
+                       "to the exit (L - s) / L", (c.length_m + up) / c.length_m,
+                       f"make {cid!r} at least {math.ceil(up / (clip - 1))} m long, or bring {where} nearer")
+        if down / c.length_m > clip:
+            raise fail(f"{where}, {down:.0f} m past the entrance of corridor {cid!r} (length {c.length_m:g} m): its "
+                       "distance from the entrance s / L", down / c.length_m,
+                       f"make {cid!r} at least {math.ceil(down / clip)} m long, or bring {where} nearer")
         if lat.max() / c.width_m > clip:
             raise fail(f"{where}, {lat.max():.0f} m across corridor {cid!r} (width {c.width_m:g} m): its lateral "
                        "offset lat / w", float(lat.max() / c.width_m),
@@ -566,11 +577,26 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
 
     goals = np.array([g.position for g in net.goals]).reshape(-1, 2)
 
-    def to_goals(points: np.ndarray, where: str) -> None:
-        far = float(np.hypot(*(points[:, None, :] - goals[None, :, :]).reshape(-1, 2).T).max()) / scale
+    def reachable_goals(corridor: int) -> list[int]:
+        """The goals an aircraft in ``corridor`` may be sent to (its own goal feature carries one of them; others
+        are seen only within the sensing radius)."""
+        out, seen, stack = set(), set(), [corridor]
+        while stack:
+            k = stack.pop()
+            if k in seen:
+                continue
+            seen.add(k)
+            if net.successors[k].goal is not None:
+                out.add(net.successors[k].goal)
+            stack += list(net.successors[k].corridors)
+        return sorted(out)
+
+    def to_goals(points: np.ndarray, corridor: int, where: str) -> None:
+        own = goals[reachable_goals(corridor)]
+        far = float(np.hypot(*(points[:, None, :] - own[None, :, :]).reshape(-1, 2).T).max()) / scale
         if far > clip:
-            raise fail(f"the goals, seen from {where}", float(far), f"keep every goal within {clip * scale:.0f} m "
-                       "of where aircraft fly, or raise observation.position_scale_m")
+            raise fail(f"the goals, seen from {where}", float(far), f"keep each goal within {clip * scale:.0f} m "
+                       "of where aircraft bound for it fly, or raise observation.position_scale_m")
 
     for cid, c in zip(net.corridor_ids, net.corridors):
         for value, what in ((c.length_m, "length"), (c.width_m, "width")):
@@ -583,7 +609,7 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
                             for l_ in (-0.5 * a.width_m, 0.5 * a.width_m)])
         world = c.entrance + rotate(corners, c.heading_rad)
         in_frame(c, world, 0.0, net.corridor_ids[f.corridor], f"the spawn area of inflow {f.id!r}")
-        to_goals(world, f"the spawn area of inflow {f.id!r}")
+        to_goals(world, f.corridor, f"the spawn area of inflow {f.id!r}")
     for a, b, g in net.route_edges():
         if b is None:   # after the last exit, the goal in the last corridor's frame
             in_frame(net.corridors[a], goals[g][None, :], 0.0, net.corridor_ids[a], f"goal {net.goal_ids[g]!r}")
@@ -591,7 +617,7 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
         exit_ = net.corridors[a].exit[None, :]
         in_frame(net.corridors[b], exit_, 0.5 * net.corridors[a].width_m, net.corridor_ids[b],
                  f"the exit of {net.corridor_ids[a]!r}")
-        to_goals(exit_, f"the exit of {net.corridor_ids[a]!r}")
+        to_goals(exit_, b, f"the exit of {net.corridor_ids[a]!r}")
 
 
 def network_scenario_class(network: Network, name: str) -> type[NetworkScenario]:

@@ -6,16 +6,18 @@ equal. Floats must agree within ``RTOL_64 = 1e-9`` (float64) or ``RTOL_32 = 1e-6
 array's largest magnitude. Why those values: numpy's SIMD kernels of sin, cos, arctan2, hypot, ... differ by CPU
 and release in the last bit or two. Emulating that by moving every such result of the engine by one ulp at
 random, up or down, moved no float64 array by more than 8.4e-13 of its scale over the 160 steps
-(``python tests/rollouts.py --check --ulp-noise 0``, 2026-12-17), thousands of times below the tolerance; while a change of one constant by 1e-6 relative moves them by about 1e-6 (the two tests at the
-end show that the comparison then fails). float32 arrays round to about 6e-8, so they get a few of their own ulps.
+(``python tests/rollouts.py --check --ulp-noise 0``, 2026-12-17), a thousand times below the tolerance; a change
+of one constant by 1e-6 relative moves them by about 1e-6, and the tests at the end show that the comparison
+then fails, for every numeric constant of the reward and the aircraft. float32 arrays round to about 6e-8 of
+their scale, so they get about ten of their own ulps; the float64 arrays carry the 1e-6 guard.
 A failure names the numpy version and the CPU features, so that a report from another machine is readable.
 """
 
 import numpy as np
 import pytest
 
-from rollouts import LAYERS, SCENARIOS, check_case, env_rollout, eval_rollout, load_recorded, machine, \
-    vector_rollout
+from rollouts import LAYERS, SCENARIOS, check_case, env_rollout, eval_rollout, flown_env_rollout, load_recorded, \
+    machine, vector_rollout
 
 RECORDED = load_recorded()
 
@@ -36,6 +38,11 @@ def test_vector_and_evaluation_rollouts_are_unchanged(scenario, layer):
     for slots in (0, 5):
         _assert_matches(f"vec/{scenario}/3/critic{slots}/{layer}", vector_rollout(scenario, 3, slots, layer))
     _assert_matches(f"eval/{scenario}/{layer}", eval_rollout(scenario, layer))
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_flown_env_rollouts_are_unchanged(scenario):
+    _assert_matches(f"flown/{scenario}", flown_env_rollout(scenario))
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
@@ -73,6 +80,36 @@ def test_a_reward_constant_changed_by_1e_6_fails_the_comparison():
     assert any(p.startswith("env/single:reward") for p in problems), problems
     # ... and nothing else moved: the reward does not feed back into the flight.
     assert all(p.startswith("env/single:reward") for p in problems), problems
+
+
+def _constants():
+    import dataclasses
+
+    from corridorsb3.sim.config import AircraftConfig, RewardConfig
+
+    for group, cfg in (("reward", RewardConfig()), ("aircraft", AircraftConfig())):
+        for f in dataclasses.fields(cfg):
+            v = getattr(cfg, f.name)
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and v != 0:
+                yield group, f.name, v
+
+
+#: Constants no recording can see at 1e-6: a threshold that no recorded state lies within 1e-6 of (an aircraft
+#: 600 m from its reference, to the millimetre), the reward's clip, which no step reaches, and the headway's
+#: time, whose term is off by default (its weight is 0). tests/sim/test_reward.py checks the clip and the
+#: headway term directly.
+UNSEEN = {("reward", "alignment_radius_m"), ("reward", "clip"), ("reward", "headway_s")}
+
+
+@pytest.mark.parametrize("group, name, value", list(_constants()), ids=lambda v: str(v))
+def test_every_constant_of_the_reward_and_the_aircraft_is_guarded(group, name, value):
+    """Each numeric constant of RewardConfig and AircraftConfig, changed by 1e-6 relative, fails the comparison
+    of single's random-action or scripted flight (those in UNSEEN are asserted to stay unseen, so that the list
+    cannot go stale)."""
+    change = {group: {name: value * (1 + 1e-6)}}
+    problems = check_case("env/single", env_rollout("single", **change), RECORDED["env/single"]) + \
+        check_case("flown/single", flown_env_rollout("single", **change), RECORDED["flown/single"])
+    assert bool(problems) != ((group, name) in UNSEEN), problems
 
 
 def test_failure_messages_name_the_machine():

@@ -97,9 +97,9 @@ def test_warm_start_then_resume_keeps_the_schedule(tmp_path):
     meta = read_meta(out)
     rec = meta["warm_start_record"]
     assert rec["teacher"] == "sequencer" and rec["rms_error_bc"] < rec["rms_error_before"]
-    # Out of sample as well: the held-out copy's states (copy 1 of 2), teacher's and learner's.
-    assert rec["held_out_states"] > 0 and 0 < rec["rms_error_bc_held_out"] < rec["rms_error_before"] + 0.1
-    assert rec["rms_error_dagger1_held_out"] > 0 and "rms_error_dagger1_before_held_out" in rec
+    # Two copies are too few to hold one out: the held-out figures are null, not NaN, in the zip's JSON.
+    assert rec["held_out_states"] == 0 and rec["rms_error_bc_held_out"] is None
+    assert rec["rms_error_dagger1_held_out"] is None and "rms_error_dagger1_before_held_out" in rec
     # One home of the initial std: the warm start keeps policy_kwargs.log_std_init.
     policy, _ = load_policy(out)
     assert float(policy.log_std.detach().mean()) == pytest.approx(-1.3, abs=0.01)   # PPO moved it a little
@@ -189,8 +189,8 @@ def test_held_out_copies_never_reach_the_training_set():
 
     assert np.flatnonzero(held_out_rows([3] * 8)).tolist() == [21, 22, 23]
     assert np.flatnonzero(held_out_rows([3] * 16)).tolist() == [21, 22, 23, 45, 46, 47]
-    assert np.flatnonzero(held_out_rows([3, 5])).tolist() == [3, 4, 5, 6, 7]
-    assert not held_out_rows([5]).any()
+    assert np.flatnonzero(held_out_rows([3, 3, 3, 5])).tolist() == [9, 10, 11, 12, 13]
+    assert not held_out_rows([5]).any() and not held_out_rows([3, 5, 3]).any()   # too few copies
     model, teacher, layout = _model(n_envs=4)
     held = held_out_rows([3] * 4)
     train_set, test, flight = collect(model.get_env(), teacher, layout, 1200, held_out=held)
@@ -262,3 +262,33 @@ def test_with_weight_above_0_ppo_ratios_start_at_1():
     model.learn(3 * 6 * 64, callback=term)
     assert len(gaps) == 3 and max(gaps) < 1e-4, gaps
     assert all(moved) and term.meta["imitation_weight"] > 0.99
+
+
+class _ValueOfFirstFeature:
+    """A stand-in critic: the value of an observation is its first feature."""
+
+    def predict_values(self, obs):
+        return obs[:, :1]
+
+
+def test_time_outs_at_different_steps_bootstrap_from_their_own_terminal_observation():
+    """Sub-env 1 times out at step 0 and sub-env 0 at step 2: each time-out reads its own terminal observation,
+    in (step, sub-env) order, and a frozen (arrived) aircraft's tail is worth 0, whatever the critic says."""
+    from corridorsb3.learn.imitation import Flight, value_targets
+
+    layout = make_env("single").obs_layout
+    dim = layout.size
+    done = layout.ego_slices["done"].start
+    obs = np.zeros((3, 2, dim), np.float32)
+    terminal = np.zeros((2, dim), np.float32)
+    terminal[0, 0], terminal[1, 0] = 7.0, 3.0      # (t=0, e=1) first, then (t=2, e=0)
+    truncated = np.array([[False, True], [False, False], [True, False]])
+    tail = np.zeros((2, dim), np.float32)
+    tail[:, 0] = 100.0                              # the critic's guess for both tails
+    tail[1, done] = 1.0                             # sub-env 1's aircraft has arrived and is frozen
+    flight = Flight(obs, np.ones((3, 2)), np.zeros((3, 2), bool), truncated, terminal, tail, np.ones((3, 2), bool))
+    got = value_targets(_ValueOfFirstFeature(), flight, gamma=0.5, layout=layout).reshape(3, 2)
+    want = np.array([[1 + 0.5 * (1 + 0.5 * (1 + 0.5 * 3.0)), 1 + 0.5 * 7.0],
+                     [1 + 0.5 * (1 + 0.5 * 3.0), 1 + 0.5 * (1 + 0.5 * 0.0)],
+                     [1 + 0.5 * 3.0, 1 + 0.5 * 0.0]])
+    np.testing.assert_allclose(got, want, rtol=1e-6)

@@ -290,7 +290,7 @@ def _tiny_corridor() -> str:
 def test_geometry_the_observation_cannot_carry_is_refused_with_the_limit(tmp_path):
     path = tmp_path / "tiny.yaml"
     path.write_text(_tiny_corridor())
-    with pytest.raises(ValueError, match=r"2200 m along corridor 'T' \(length 150 m\).* encoded as 15.7, beyond "
+    with pytest.raises(ValueError, match=r"2200 m upstream of corridor 'T' \(length 150 m\).* encoded as 15.7, beyond "
                                          r"the observation's clip of \+-10 .*at least 245 m long"):
         make_env(str(path), n_agents=3)
     one_line_exit_2(run_cli_here("scenarios", "--check", str(path), cwd=tmp_path), "beyond the observation's clip")
@@ -300,6 +300,26 @@ def test_geometry_the_observation_cannot_carry_is_refused_with_the_limit(tmp_pat
         make_env(str(path), n_agents=3)
     # A wider clip carries it.
     make_env(str(path), n_agents=3, observation={"clip": 20.0})
+    # A clip that cannot carry any corridor: one line, not a traceback.
+    with pytest.raises(ValueError, match="observation.clip 1 cannot encode"):
+        make_env(str(NETWORKS / "single.yaml"), observation={"clip": 1.0})
+    # Goals are checked from where aircraft bound for them fly: two chains 30 km apart are fine.
+    two = {"corridors": [{"id": "A", "entrance_m": [0, 0], "heading_deg": 0, "length_m": 1600, "width_m": 600,
+                          "goal": "GA"},
+                         {"id": "B", "entrance_m": [30000, 0], "heading_deg": 0, "length_m": 1600, "width_m": 600,
+                          "goal": "GB"}],
+           "goals": [{"id": "GA", "position_m": [2600, 0]}, {"id": "GB", "position_m": [32600, 0]}],
+           "inflows": [{"id": "a", "corridor": "A", "share": 0.5}, {"id": "b", "corridor": "B", "share": 0.5}]}
+    (tmp_path / "two.yaml").write_text(yaml.safe_dump(two))
+    make_env(str(tmp_path / "two.yaml"), n_agents=4)
+    # A goal far past a short last corridor: s / L, not (L - s) / L, and the size that would pass.
+    far = dict(two, corridors=[dict(two["corridors"][0], length_m=200)], goals=[two["goals"][0]],
+               inflows=[{"id": "a", "corridor": "A", "share": 1.0,
+                         "spawn": {"gap_m": 400, "depth_m": 1000, "width_m": 1000}}])
+    (tmp_path / "far.yaml").write_text(yaml.safe_dump(far))
+    with pytest.raises(ValueError, match=r"goal 'GA', 2600 m past the entrance of corridor 'A' .* s / L would be "
+                                         r"encoded as 13,.*at least 260 m long"):
+        make_env(str(tmp_path / "far.yaml"), n_agents=3)
 
 
 @pytest.mark.parametrize("case", ["example", "dogleg", "borderline"])
