@@ -65,7 +65,7 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
                 print(f"corridorsb3: error: {exc}", file=sys.stderr)
                 failed += 1
                 continue
-            for warning in plausibility_warnings(net, config):
+            for warning in plausibility_warnings(net, config, path):
                 print(f"warning: {warning}", file=sys.stderr)
             print(f"{path}: ok: {_count(len(net.corridors), 'corridor')}, {_count(len(net.goals), 'goal')}, "
                   f"{_count(len(net.inflows), 'inflow')}, merges {', '.join(net.merges()) or 'none'}, "
@@ -93,7 +93,7 @@ def _warn_network(scenario: str, env_kwargs: dict) -> None:
 
         cls = load_class(scenario)
         _, config = resolve(cls(), **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
-        for warning in plausibility_warnings(cls.network, config):
+        for warning in plausibility_warnings(cls.network, config, scenario):
             print(f"warning: {warning}", file=sys.stderr)
 
 
@@ -104,7 +104,8 @@ def _count(n: int, noun: str) -> str:
 def cmd_demo(args: argparse.Namespace) -> int:
     from .sim.registry import load_class
 
-    sizes = args.agents or [load_class(args.scenario).default_hyperparams().get("n_agents", 3)]
+    own = load_class(args.scenario).default_hyperparams().get("n_agents", 3)
+    sizes = args.agents or (list(own) if isinstance(own, (list, tuple)) else [own])
     for k, n in enumerate(sizes):
         if k:
             print()
@@ -153,6 +154,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def cmd_train(args: argparse.Namespace) -> int:
+    from .sim.network import is_network_path
     from .sim.registry import load_class
 
     if args.scenario is None:
@@ -160,7 +162,10 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise UsageError("--scenario is required (or --resume a model, which names its own)")
         from .learn.modelio import read_meta
 
-        args.scenario = read_meta(args.resume)["scenario"]
+        meta = read_meta(args.resume)
+        args.scenario = meta["scenario"]
+        if meta.get("network") and is_network_path(args.scenario) and not os.path.exists(args.scenario):
+            args.scenario = _recorded_network(meta)
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
     _warn_network(args.scenario, {"aircraft": args.aircraft} if args.aircraft else {})
     from .learn.train_config import STAGED_KEYS, load_config, read_config
@@ -188,21 +193,39 @@ def cmd_train(args: argparse.Namespace) -> int:
         hyper = load_config(args.scenario, args.config).merged(flags)
     from pathlib import Path
 
+    from .learn.callbacks import sibling
+
+    def taken(path: str) -> list[Path]:
+        """The run's outputs that exist already: the zip, its .best and .ckpt (not the zip it resumes)."""
+        p = Path(path)
+        resumed = Path(args.resume).resolve() if args.resume else None
+        return [q for q in (p, sibling(p, "best"), sibling(p, "ckpt")) if q.exists() and q.resolve() != resumed]
+
     out = args.out
     if out is None:   # runs/NAME.zip (a network file's stem), or the next free runs/NAME-K.zip
         stem = Path(args.scenario).stem
         out, k = f"runs/{stem}.zip", 1
-        while Path(out).exists() and not args.force:
+        while taken(out) and not args.force:
             k += 1
             out = f"runs/{stem}-{k}.zip"
         if k > 1:
-            print(f"note: runs/{stem}.zip exists; writing {out} (--force overwrites)", file=sys.stderr)
-    elif Path(out).exists() and not args.force:
-        raise UsageError(f"--out {out} exists; pass --force to overwrite it, or name another --out")
+            print(f"note: runs/{stem}.zip (or its .best/.ckpt) exists; writing {out} (--force overwrites)",
+                  file=sys.stderr)
+    elif taken(out) and not args.force:
+        raise UsageError(f"--out {out}: {', '.join(map(str, taken(out)))} exists; pass --force to overwrite, or "
+                         "name another --out")
+    import time
+
+    started = time.time()
     result = train(args.scenario, hyper, out=out, seed=args.seed, resume=args.resume,
                    total_timesteps=args.timesteps, tensorboard=args.tensorboard, progress=not args.no_progress,
                    log=lambda msg: print(msg, file=sys.stderr),
                    max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
+    # A .best or .ckpt left by an earlier run that --force overwrote would pass for this run's: removed.
+    for stale in taken(out):
+        if stale != Path(out) and stale.stat().st_mtime < started:
+            stale.unlink()
+            print(f"note: removed {stale}, left by the run that --force overwrote", file=sys.stderr)
     if result.interrupted:
         return 128 + int(result.signum)  # 130 for Ctrl-C, 143 for SIGTERM
     best = f"; best evaluation {result.best_score:.1f} in {result.best_path}" if result.best_path else ""
@@ -275,7 +298,7 @@ def _recorded_network(meta: dict) -> str:
         if load_network(installed).sha256 == sha:
             print(f"note: the model's network file {path} is not here; flying the installed {name} "
                   f"({installed}), the same file (sha256 {sha[:12]})", file=sys.stderr)
-            return name
+            return installed   # the path: a plugin of the same name (single, ...) is not this network
     register_recorded_network(path, meta["network"]["text"])
     print(f"note: the model's network file {path} is not here; flying the copy recorded in the model "
           f"(sha256 {sha[:12]})", file=sys.stderr)
@@ -421,7 +444,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
         with tqdm(unit="frame", desc=f"gif {Path(args.gif).name}", file=sys.stderr) as bar:
             def advance(frame: int, n_frames: int) -> None:
-                bar.total = n_frames
+                if bar.total != n_frames:   # the first call gives the total
+                    bar.total = n_frames
+                    bar.refresh()
+                    return
                 bar.update(1)
 
             animate_episode(tr, args.gif, progress=advance)
@@ -471,9 +497,10 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
-def _common(p: argparse.ArgumentParser, agents_default, agents_help: str = AGENTS_HELP) -> None:
+def _common(p: argparse.ArgumentParser, agents_default, agents_help: str = AGENTS_HELP,
+            seed_help: str = "seed of the episodes") -> None:
     p.add_argument("--agents", type=_positive_int, nargs="+", default=agents_default, help=agents_help)
-    p.add_argument("--seed", type=int, default=0, help="seed of the episodes (train: also of PPO)")
+    p.add_argument("--seed", type=int, default=0, help=seed_help)
 
 
 def _flyer(p: argparse.ArgumentParser, layer_help: str) -> None:
@@ -514,7 +541,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("train", "train a shared PPO policy on a scenario")
     p.add_argument("--scenario", default=None,
                    help="scenario name, installed network name or file (default with --resume: the model's)")
-    _common(p, None, AGENTS_HELP + "; several mix them over the env copies (default: YAML)")
+    _common(p, None, AGENTS_HELP + "; several mix them over the env copies (default: YAML)",
+            "seed of the run (its episodes and PPO)")
     p.add_argument("--timesteps", type=_positive_int, default=None,
                    help="total agent-steps to reach, rounded up to whole rollouts (default: YAML, or the resumed "
                         "run's total)")

@@ -21,7 +21,7 @@ def main() -> int:
     body, scenarios = [], set()
     for path in args.results:
         doc = json.loads(Path(path).read_text())
-        label = doc.get("model", "?")
+        label = doc.get("label") or doc.get("model") or "?"   # "label" since #34; "model" held it before
         for r in doc["rows"]:
             scenarios.add(r["scenario"])
             body.append([label, *(c.render(r) for c in cols)])

@@ -70,36 +70,58 @@ def test_installed_networks_go_by_name_from_any_folder(tmp_path):
     assert doc["scenario"] == "two-inflows" and doc["policy"] == "sequencer" and doc["model"] is None
 
 
+def _recorded_as(path: Path, scenario: str, text: str) -> Path:
+    """A copy of the shipped network model that records ``scenario`` and the network ``text``."""
+    import hashlib
+
+    with zipfile.ZipFile(NETWORK_MODEL) as src, zipfile.ZipFile(path, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "corridorsb3.json":
+                meta = json.loads(data)
+                meta["scenario"] = scenario
+                meta["network"] = {"name": Path(scenario).stem, "text": text,
+                                   "sha256": hashlib.sha256(text.encode()).hexdigest()}
+                data = json.dumps(meta).encode()
+            dst.writestr(item, data)
+    return path
+
+
 def test_a_network_model_flies_from_another_folder(tmp_path):
     r = run_cli_here("eval", "--model", str(NETWORK_MODEL), "--agents", "3", "--episodes", "1", "--no-progress",
                      cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "flying the installed two-inflows" in r.stderr and "the same file" in r.stderr
     # A model whose file is gone and is no installed one: it flies the text it recorded, and says so.
-    copy = tmp_path / "custom.zip"
-    with zipfile.ZipFile(NETWORK_MODEL) as src, zipfile.ZipFile(copy, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "corridorsb3.json":
-                meta = json.loads(data)
-                text = meta["network"]["text"].replace("name: two-inflows", "name: gone")
-                import hashlib
-
-                meta["scenario"] = "lost/gone.yaml"
-                meta["network"] = {"name": "gone", "text": text, "sha256": hashlib.sha256(text.encode()).hexdigest()}
-                data = json.dumps(meta).encode()
-            dst.writestr(item, data)
+    text = (ROOT / "scenarios" / "networks" / "two-inflows.yaml").read_text().replace("name: two-inflows",
+                                                                                     "name: gone")
+    copy = _recorded_as(tmp_path / "custom.zip", "lost/gone.yaml", text)
     r = run_cli_here("eval", "--model", str(copy), "--agents", "3", "--episodes", "1", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "the model's network file lost/gone.yaml is not here; flying the copy recorded in the model" in r.stderr
     assert "gone" in r.stdout
+    # The installed single.yaml shares its name with the single plugin: the network flies, not the plugin.
+    single = ROOT / "scenarios" / "networks" / "single.yaml"
+    copy = _recorded_as(tmp_path / "single-net.zip", "scenarios/networks/single.yaml", single.read_text())
+    r = run_cli_here("eval", "--model", str(copy), "--agents", "3", "--episodes", "1", "--no-progress", "--json",
+                     "s.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "flying the installed single" in r.stderr and "flown here on scenario" not in r.stderr
+    assert json.loads((tmp_path / "s.json").read_text())["scenario"].endswith("networks/single.yaml")
 
 
-def test_plot_creates_its_folder_and_titles_the_file_not_its_path(tmp_path):
-    r = run_cli_here("plot", "--policy", "scripted", "--scenario", "split", "--agents", "4", "--out", "runs/s.png",
-                     cwd=tmp_path)
+def test_plot_creates_its_folder_and_titles_the_file_not_its_path(tmp_path, monkeypatch):
+    import corridorsb3.analysis.plotting as plotting
+
+    titles = []
+    draw = plotting.plot_episode
+    monkeypatch.setattr(plotting, "plot_episode", lambda tr, path, title="", **kw: (titles.append(title),
+                                                                                    draw(tr, path, title=title, **kw)))
+    r = run_cli_here("plot", "--model", str(NETWORK_MODEL), "--agents", "4", "--out", "runs/s.png", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "runs" / "s.png").read_bytes()[:4] == b"\x89PNG"
+    assert titles[0].startswith("two-inflows, 4 aircraft, seed 0, two-inflows.zip, aircraft paper: ")
+    assert str(ROOT) not in titles[0]
     one_line_exit_2(run_cli_here("plot", "--policy", "scripted", "--agents", "3", "4", "--out", "p.png",
                                  cwd=tmp_path), "plot draws one episode")
 
@@ -122,7 +144,7 @@ def test_train_says_how_it_rounds_and_never_overwrites_unasked(tmp_path):
     zip_bytes = (tmp_path / "runs" / "single.zip").read_bytes()
     second = run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "700", "--no-progress",
                           cwd=tmp_path)
-    assert second.returncode == 0 and "runs/single.zip exists; writing runs/single-2.zip" in second.stderr
+    assert second.returncode == 0 and "runs/single.zip (or its .best/.ckpt) exists; writing runs/single-2.zip" in second.stderr
     assert (tmp_path / "runs" / "single.zip").read_bytes() == zip_bytes and (tmp_path / "runs" / "single-2.zip").exists()
     one_line_exit_2(run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "700",
                                  "--out", "runs/single.zip", cwd=tmp_path), "exists; pass --force")
@@ -130,6 +152,14 @@ def test_train_says_how_it_rounds_and_never_overwrites_unasked(tmp_path):
     forced = run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "700", "--out",
                           "runs/single.zip", "--force", "--no-progress", "--seed", "4", cwd=tmp_path)
     assert forced.returncode == 0 and (tmp_path / "runs" / "single.zip").read_bytes() != zip_bytes
+    # An earlier run's .best or .ckpt counts as taken too, and --force clears what the new run did not write.
+    (tmp_path / "runs" / "other.ckpt.zip").write_bytes(b"an interrupted run")
+    one_line_exit_2(run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "700",
+                                 "--out", "runs/other.zip", cwd=tmp_path), "runs/other.ckpt.zip exists")
+    r = run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "700", "--out",
+                     "runs/other.zip", "--force", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0 and "removed runs/other.ckpt.zip" in r.stderr
+    assert not (tmp_path / "runs" / "other.ckpt.zip").exists()
     # --resume names its own scenario.
     more = run_cli_here("train", "--resume", "runs/single.zip", "--timesteps", "3000", "--out", "more.zip",
                         "--no-progress", cwd=tmp_path)
@@ -158,9 +188,22 @@ def test_the_rollout_signal_reports_arrivals_rewards_and_losses(tmp_path):
     ended = [info["r"] for info in model.ep_info_buffer]
     assert signal.last["reward"] == pytest.approx(np.mean(ended[-6 * 3:]), rel=1e-6)   # 3 episodes of 6 aircraft
     assert 0.0 <= signal.last["los_share"] <= 1.0
+    # Read against a 3 km minimum, larger than the spawn area, nearly every flying aircraft is in a loss: the share
+    # reads the nearest sensed neighbour's distance, not some other feature.
+    wide = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m, 3000.0)
+    wide.init_callback(model)
+    wide.on_rollout_end()
+    assert wide.last["los_share"] > 0.9 > signal.last["los_share"] > 0.0
     # A lone aircraft never loses separation.
     lone = PPO(policy_class(meta), make_vec_env("single", n_agents=1, n_envs=2, seed=1), policy_kwargs=policy_kwargs(meta),
                seed=0, device="cpu", n_steps=32, batch_size=64, n_epochs=1)
     alone = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m, probe.config.separation_m)
     lone.learn(64, callback=alone)
     assert alone.last["los_share"] == 0.0
+
+
+def test_demo_flies_a_networks_own_fleet_and_every_size_asked(tmp_path):
+    r = run_cli_here("demo", "--scenario", "two-inflows", cwd=tmp_path)
+    assert r.returncode == 0 and "two-inflows, 20 aircraft" in r.stdout and "arrived:" in r.stdout
+    r = run_cli_here("demo", "--scenario", "single", "--agents", "2", "4", cwd=tmp_path)
+    assert r.stdout.count("arrived:") == 2 and "single, 4 aircraft" in r.stdout

@@ -174,6 +174,9 @@ def animate_episode(tr: Trajectories, path: str | os.PathLike, episode: int = 0,
         ax.set_title(f"t = {t * tr.dt:.0f} s")
         return []
 
-    anim = FuncAnimation(fig, frame, frames=list(range(0, end + 1, every)), blit=False)
+    frames = list(range(0, end + 1, every))
+    if progress is not None:
+        progress(0, len(frames))   # the total, before the first frame
+    anim = FuncAnimation(fig, frame, frames=frames, blit=False)
     with atomic_path(path, suffix=".gif") as tmp:
         anim.save(str(tmp), writer=PillowWriter(fps=fps), progress_callback=progress)

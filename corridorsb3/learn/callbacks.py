@@ -87,8 +87,9 @@ class RolloutSignal(BaseCallback):
     """A learning signal per rollout, long before the first evaluation: the mean reward of the aircraft episodes
     that ended in it, the share of them that arrived (the rest timed out), and the share of flying aircraft-steps
     in a loss of separation (nearest sensed aircraft closer than the minimum, from the observations the policy
-    saw). Logged as ``rollout/arrival_rate``, ``rollout/los_share`` (and SB3's ``rollout/ep_rew_mean``) for
-    TensorBoard; :attr:`last` holds the latest for the progress bar.
+    saw). Logged as ``rollout/episode_reward``, ``rollout/arrival_rate`` and ``rollout/los_share`` for
+    TensorBoard (beside SB3's ``rollout/ep_rew_mean`` over 100 episodes); :attr:`last` holds the latest for the
+    progress bar (a rollout in which no episode ended keeps the previous reward and arrival rate).
 
     :param layout: the observation layout (``done``, ``neighbours``, ``neighbour_present`` slices).
     :param position_scale_m: the observation's position scale.
@@ -122,14 +123,15 @@ class RolloutSignal(BaseCallback):
         near = obs[:, es["neighbours"].start:es["neighbours"].start + 2] * self.scale
         present = obs[:, es["neighbour_present"].start] > 0.5
         los = flying & present & (np.hypot(near[:, 0], near[:, 1]) < self.sep)
-        self.last = {"los_share": float(los.sum() / max(flying.sum(), 1))}
+        # A rollout in which no episode ended (300 s episodes, 256-step rollouts) keeps the last R and arr.
+        self.last = dict(self.last or {}, los_share=float(los.sum() / max(flying.sum(), 1)))
         if self._ended:
             self.last["arrival_rate"] = self._arrived / self._ended
         if self._rewards:
             self.last["reward"] = float(np.mean(self._rewards))
-        for key in ("arrival_rate", "los_share"):
+        for key, tag in (("arrival_rate", "arrival_rate"), ("los_share", "los_share"), ("reward", "episode_reward")):
             if key in self.last:
-                self.logger.record(f"rollout/{key}", self.last[key])
+                self.logger.record(f"rollout/{tag}", self.last[key])
 
 
 class ProgressBar(BaseCallback):

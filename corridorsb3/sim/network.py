@@ -503,12 +503,16 @@ class NetworkScenario(Scenario):
 GAP_WARNING_TURN_RADII = 3.0
 
 
-def plausibility_warnings(net: Network, config: EnvConfig) -> list[str]:
+def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = None) -> list[str]:
     """What a file may not mean, one line each (warnings, not errors: the file is valid): a ``heading_rad`` beyond
     2 pi (degrees under the radians key?), and a gap between an exit and the next entrance longer than
-    :data:`GAP_WARNING_TURN_RADII` turn radii at full speed plus the separation (a misplaced corridor?)."""
+    :data:`GAP_WARNING_TURN_RADII` turn radii at full speed plus the separation (a misplaced corridor?).
+
+    :param source: how the file is named in the lines, as errors name it (default: its ``name``).
+    """
     import yaml
 
+    who = source or net.name
     out = []
     try:
         raw = yaml.safe_load(net.text).get("corridors", [])
@@ -517,7 +521,7 @@ def plausibility_warnings(net: Network, config: EnvConfig) -> list[str]:
     for k, c in enumerate(raw if isinstance(raw, list) else []):
         h = c.get("heading_rad") if isinstance(c, dict) else None
         if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > 2 * math.pi:
-            out.append(f"network {net.name}: corridors[{k}].heading_rad is {h:g}, beyond 2 pi: degrees under the "
+            out.append(f"network {who}: corridors[{k}].heading_rad is {h:g}, beyond 2 pi: degrees under the "
                        f"radians key? (heading_deg takes degrees)")
     ac = config.aircraft
     limit = GAP_WARNING_TURN_RADII * ac.v_max_mps / ac.omega_max_radps + config.separation_m
@@ -526,7 +530,7 @@ def plausibility_warnings(net: Network, config: EnvConfig) -> list[str]:
             continue
         gap = float(np.hypot(*(net.corridors[b].entrance - net.corridors[a].exit)))
         if gap > limit:
-            out.append(f"network {net.name}: the exit of {net.corridor_ids[a]!r} is {gap / 1000:.1f} km from the "
+            out.append(f"network {who}: the exit of {net.corridor_ids[a]!r} is {gap / 1000:.1f} km from the "
                        f"entrance of {net.corridor_ids[b]!r}, which follows it: more than {GAP_WARNING_TURN_RADII:g} "
                        f"turn radii plus the separation ({limit / 1000:.1f} km); a misplaced corridor?")
     return out
