@@ -196,10 +196,13 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .learn.callbacks import sibling
 
     def taken(path: str) -> list[Path]:
-        """The run's outputs that exist already: the zip, its .best and .ckpt (not the zip it resumes)."""
+        """The outputs of another run that exist already: the zip, its .best and .ckpt. None when this run
+        resumes one of them: it continues that run (an interrupted run's ``--resume X.ckpt.zip --out X.zip``)."""
         p = Path(path)
-        resumed = Path(args.resume).resolve() if args.resume else None
-        return [q for q in (p, sibling(p, "best"), sibling(p, "ckpt")) if q.exists() and q.resolve() != resumed]
+        family = (p, sibling(p, "best"), sibling(p, "ckpt"))
+        if args.resume and Path(args.resume).resolve() in {q.resolve() for q in family}:
+            return []
+        return [q for q in family if q.exists()]
 
     out = args.out
     if out is None:   # runs/NAME.zip (a network file's stem), or the next free runs/NAME-K.zip
