@@ -12,6 +12,8 @@ import yaml
 
 from conftest import one_line_exit_2, run_cli_here
 
+pytestmark = pytest.mark.slow  # flies the CLI on episodes and trains; the quick subset keeps the unit tests
+
 ROOT = Path(__file__).resolve().parents[1]
 NETWORK_MODEL = ROOT / "models" / "networks" / "two-inflows.zip"
 
@@ -133,7 +135,6 @@ def _small_config(tmp_path: Path) -> str:
     return str(path)
 
 
-@pytest.mark.slow
 def test_train_says_how_it_rounds_and_never_overwrites_unasked(tmp_path):
     cfg = _small_config(tmp_path)
     first = run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "800", "--no-progress",
@@ -166,7 +167,6 @@ def test_train_says_how_it_rounds_and_never_overwrites_unasked(tmp_path):
     assert more.returncode == 0, more.stderr
 
 
-@pytest.mark.slow
 def test_the_rollout_signal_reports_arrivals_rewards_and_losses(tmp_path):
     from stable_baselines3 import PPO
 

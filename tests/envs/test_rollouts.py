@@ -101,6 +101,7 @@ def _constants():
 UNSEEN = {("reward", "alignment_radius_m"), ("reward", "clip"), ("reward", "headway_s")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("group, name, value", list(_constants()), ids=lambda v: str(v))
 def test_every_constant_of_the_reward_and_the_aircraft_is_guarded(group, name, value):
     """Each numeric constant of RewardConfig and AircraftConfig, changed by 1e-6 relative, fails the comparison
