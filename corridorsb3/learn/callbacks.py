@@ -108,12 +108,12 @@ class RolloutSignal(BaseCallback):
         self._rewards, self._arrived, self._ended = [], 0, 0
 
     def _on_step(self) -> bool:
-        for done, info in zip(self.locals["dones"], self.locals["infos"]):
-            if done:
-                self._ended += 1
-                self._arrived += not info.get("TimeLimit.truncated", False)
-                if "episode" in info:
-                    self._rewards.append(float(info["episode"]["r"]))
+        infos = self.locals["infos"]
+        for e in np.flatnonzero(self.locals["dones"]):   # every step of training: only the ended sub-envs
+            self._ended += 1
+            self._arrived += not infos[e].get("TimeLimit.truncated", False)
+            if "episode" in infos[e]:
+                self._rewards.append(float(infos[e]["episode"]["r"]))
         return True
 
     def _on_rollout_end(self) -> None:

@@ -247,7 +247,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
     left as built (``policy_kwargs.log_std_init``): cloning fits the mean only. Returns a record for the model zip:
     the agent-steps flown and the action errors, in sample (``rms_error_bc``, ``rms_error_daggerK``: on the
     states just trained on) and out of sample (``..._held_out``: on the held-out copies' states, see
-    :func:`held_out_rows`; NaN for a one-copy vector).
+    :func:`held_out_rows`; ``None`` for fewer than 4 copies).
 
     :param sizes: aircraft in each copy of the model's vector (default: one copy, nothing held out).
     :param stop: polled between and within the phases (a Ctrl-C): the warm start ends early, as far as it got.

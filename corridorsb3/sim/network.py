@@ -51,6 +51,16 @@ class SpawnArea:
     width_m: float = 3000.0
     heading_noise_rad: float = 0.35
 
+    @property
+    def s_range(self) -> tuple[float, float]:
+        """Along the axis from the entrance, m: ``(far edge, near edge)``, both negative (upstream)."""
+        return (-self.gap_m - self.depth_m, -self.gap_m)
+
+    @property
+    def lat_range(self) -> tuple[float, float]:
+        """Across the axis, m."""
+        return (-0.5 * self.width_m, 0.5 * self.width_m)
+
 
 @dataclass(frozen=True)
 class Inflow:
@@ -424,8 +434,7 @@ class NetworkScenario(Scenario):
         lattices = []
         for f in self.network.inflows:
             c, a = self.network.corridors[f.corridor], f.spawn
-            local = lattice_points((-a.gap_m - a.depth_m, -a.gap_m), (-0.5 * a.width_m, 0.5 * a.width_m),
-                                   config.separation_m)
+            local = lattice_points(a.s_range, a.lat_range, config.separation_m)
             lattices.append(c.entrance + rotate(local, c.heading_rad) if len(local) else local)
         chosen: list[list[np.ndarray]] = [[] for _ in lattices]
         taken = np.zeros((0, 2))
@@ -452,8 +461,8 @@ class NetworkScenario(Scenario):
         for i, k in enumerate(inflow):
             f = self.network.inflows[k]
             c, a = self.network.corridors[f.corridor], f.spawn
-            p = draw_separated(rng, np.array([-a.gap_m - a.depth_m, -0.5 * a.width_m]),
-                               np.array([-a.gap_m, 0.5 * a.width_m]),
+            (s_lo, s_hi), (l_lo, l_hi) = a.s_range, a.lat_range
+            p = draw_separated(rng, np.array([s_lo, l_lo]), np.array([s_hi, l_hi]),
                                lambda q, c=c: c.entrance + rotate(q, c.heading_rad), pos[:i], config.separation_m)
             if p is not None:
                 pos[i] = p
@@ -479,11 +488,6 @@ class NetworkScenario(Scenario):
                 f"aircraft {config.separation_m:.0f} m apart (fewer where it overlaps another's), {share}; enlarge it "
                 "(spawn.depth_m, spawn.width_m) or use fewer aircraft")
 
-    def validate(self) -> None:
-        # The file was validated when it was read; its spawn areas and geometry are checked against the fleet size
-        # and the observation's scales when an env is built (check_fleet).
-        pass
-
     def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
         """``n_agents`` aircraft fit the spawn areas on every seed (:meth:`lattice_placement`), and the geometry
         stays within what the observation encodes (:func:`check_observable`).
@@ -492,10 +496,6 @@ class NetworkScenario(Scenario):
         """
         self.lattice_placement(n_agents, config)
         check_observable(self.network, config, self.name)
-
-    def check_capacity(self, n_agents: int, config: EnvConfig | None = None) -> None:
-        """:meth:`check_fleet` under ``config`` (default: the packaged one)."""
-        self.check_fleet(n_agents, config or EnvConfig())
 
 
 #: A gap from a corridor's exit to the next one's entrance longer than this many turn radii at full speed, plus the
@@ -609,8 +609,7 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
                            f"keep it within {clip * scale:.0f} m, or raise observation.position_scale_m")
     for f in net.inflows:
         c, a = net.corridors[f.corridor], f.spawn
-        corners = np.array([[s_, l_] for s_ in (-a.gap_m, -a.gap_m - a.depth_m)
-                            for l_ in (-0.5 * a.width_m, 0.5 * a.width_m)])
+        corners = np.array([[s_, l_] for s_ in a.s_range for l_ in a.lat_range])
         world = c.entrance + rotate(corners, c.heading_rad)
         in_frame(c, world, 0.0, net.corridor_ids[f.corridor], f"the spawn area of inflow {f.id!r}")
         to_goals(world, f.corridor, f"the spawn area of inflow {f.id!r}")

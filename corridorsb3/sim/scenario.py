@@ -142,11 +142,8 @@ class Scenario(ABC):
     def spawn(self, rng: np.random.Generator, n_agents: int, config: EnvConfig) -> Spawn:
         """Random states upstream of the first corridor, at least ``separation_m`` apart, pointed at it."""
         first = self.layout().corridors[0]
-        pos_local = _separated_points(
-            rng, n_agents, config.separation_m,
-            s_range=(-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
-            lat_range=(-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m),
-        )
+        s_range, lat_range = self._spawn_box()
+        pos_local = _separated_points(rng, n_agents, config.separation_m, s_range=s_range, lat_range=lat_range)
         pos = first.entrance + rotate(pos_local, first.heading_rad)
         to_entrance = first.entrance - pos
         heading = np.arctan2(to_entrance[:, 1], to_entrance[:, 0])
@@ -154,6 +151,11 @@ class Scenario(ABC):
         ac = config.aircraft
         speed = rng.uniform(ac.v_min_mps, ac.v_max_mps, n_agents)
         return Spawn(pos, np.asarray(heading, dtype=float), speed)
+
+    def _spawn_box(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The spawn area in the first corridor's frame: ``(s range, lat range)``, m."""
+        return ((-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
+                (-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m))
 
     def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
         """Whether ``n_agents`` aircraft can fly this scenario under ``config``, on every seed: called when an env
@@ -164,8 +166,7 @@ class Scenario(ABC):
         """
         if type(self).spawn is not Scenario.spawn:
             return  # a plugin's own spawn: its own business
-        held = len(lattice_points((-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
-                                  (-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m), config.separation_m))
+        held = len(lattice_points(*self._spawn_box(), config.separation_m))
         if n_agents > held:
             raise ValueError(f"scenario {self.name!r}: its spawn area holds at most {held} aircraft "
                              f"{config.separation_m:.0f} m apart, not {n_agents}; enlarge it (spawn_depth_m, "

@@ -11,6 +11,7 @@ from corridorsb3.analysis.evaluation import run_episodes
 from corridorsb3.analysis.metrics import compute_metrics
 from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_fleet
+from corridorsb3.sim.config import EnvConfig
 from corridorsb3.sim.network import MAX_CORRIDORS, NetworkError, load_network, parse_network
 from corridorsb3.sim.registry import make_scenario
 
@@ -180,8 +181,8 @@ def test_overlapping_spawn_areas_that_cannot_hold_the_aircraft():
     with pytest.raises(NetworkError, match=r"the spawn area of inflow 'south' holds at most 5 aircraft 300 m apart "
                                            r"\(fewer where it overlaps another's\), and 20 aircraft "
                                            r"\(episode.aircraft\) put 10 there"):
-        scenario.check_capacity(20)
-    scenario.check_capacity(4)   # fewer fit
+        scenario.check_fleet(20, EnvConfig())
+    scenario.check_fleet(4, EnvConfig())   # fewer fit
     with pytest.raises(ValueError, match="holds at most"):
         make_env(scenario, n_agents=20)
 
