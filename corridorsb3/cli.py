@@ -67,8 +67,7 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
                 continue
             for warning in plausibility_warnings(net, config, path):
                 print(f"warning: {warning}", file=sys.stderr)
-            print(f"{path}: ok: {_count(len(net.corridors), 'corridor')}, {_count(len(net.goals), 'goal')}, "
-                  f"{_count(len(net.inflows), 'inflow')}, merges {', '.join(net.merges()) or 'none'}, "
+            print(f"{path}: ok: {net.counts()}, merges {', '.join(net.merges()) or 'none'}, "
                   f"splits {', '.join(net.splits()) or 'none'}; sha256 {net.sha256[:12]}")
         if failed and len(args.check) > 1:
             print(f"corridorsb3: {failed} of {len(args.check)} files failed the check", file=sys.stderr)
@@ -95,10 +94,6 @@ def _warn_network(scenario: str, env_kwargs: dict) -> None:
         _, config = resolve(cls(), **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
         for warning in plausibility_warnings(cls.network, config, scenario):
             print(f"warning: {warning}", file=sys.stderr)
-
-
-def _count(n: int, noun: str) -> str:
-    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

@@ -98,6 +98,11 @@ class Network:
     text: str
     sha256: str
 
+    def counts(self) -> str:
+        """``"7 corridors, 2 goals, 2 inflows"`` (``"1 corridor"``, not ``"1 corridors"``)."""
+        return ", ".join(f"{n} {noun}{'' if n == 1 else 's'}" for n, noun in (
+            (len(self.corridors), "corridor"), (len(self.goals), "goal"), (len(self.inflows), "inflow")))
+
     def merges(self) -> list[str]:
         """Ids of corridors that more than one corridor leads into (inflows are not corridors: two inflows into
         one corridor share its spawn side, they do not merge two routes)."""
@@ -627,8 +632,5 @@ def network_scenario_class(network: Network, name: str) -> type[NetworkScenario]
     """The :class:`NetworkScenario` subclass that flies ``network``, registered under ``name`` (its path)."""
     return type("Network", (NetworkScenario,), {
         "network": network, "name": name, "__module__": __name__,
-        "description": "network file: " + ", ".join(
-            f"{n} {noun}{'' if n == 1 else 's'}" for n, noun in ((len(network.corridors), "corridor"),
-                                                               (len(network.goals), "goal"),
-                                                               (len(network.inflows), "inflow"))),
+        "description": f"network file: {network.counts()}",
     })
