@@ -316,22 +316,7 @@ def _check_sizes(scenario: str, sizes: Sequence[int], env_kwargs: dict) -> None:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
-    import json
-    from pathlib import Path
-
-    from . import __version__
-    from .fileio import atomic_paths
-    from .learn.training import check_writable_dir
-
-    for flag, path in (("--json", args.json), ("--csv", args.csv)):
-        if path:
-            check_writable_dir(Path(path), flag[2:])
-    if args.trajectories:
-        tdir = Path(args.trajectories)
-        if tdir.exists() and not tdir.is_dir():
-            raise UsageError(f"--trajectories {tdir} is not a folder")
-        # An existing folder must be writable; a new one needs a writable parent.
-        check_writable_dir(tdir / "probe" if tdir.is_dir() else tdir, "trajectories")
+    _check_outputs(args)
     policy, scenario, env_kwargs, label = _policy_and_scenario(args)
     _check_sizes(scenario, args.agents, env_kwargs)
 
@@ -351,33 +336,134 @@ def cmd_eval(args: argparse.Namespace) -> int:
     print(format_table(rows, label + (f" (scenario_params {params})" if params else "")
                        + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""),
                        wide=args.wide))
-    # Every output of the run is written together, or none is.
-    outputs = []
+    _write_outputs(args, rows, trajectories, scenario, label, env_kwargs)
+    return 0
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """--json, --csv and --trajectories can be written, before anything is flown."""
+    from pathlib import Path
+
+    from .learn.training import check_writable_dir
+
+    for flag, path in (("--json", args.json), ("--csv", args.csv)):
+        if path:
+            check_writable_dir(Path(path), flag[2:])
+    if args.trajectories:
+        tdir = Path(args.trajectories)
+        if tdir.exists() and not tdir.is_dir():
+            raise UsageError(f"--trajectories {tdir} is not a folder")
+        # An existing folder must be writable; a new one needs a writable parent.
+        check_writable_dir(tdir / "probe" if tdir.is_dir() else tdir, "trajectories")
+
+
+def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, scenario: str, label: str,
+                   env_kwargs: dict, extra: dict | None = None) -> None:
+    """--json, --csv and --trajectories of eval and bluesky: every output of the run is written together, or none
+    is. ``extra`` goes into the JSON document (what else describes the run)."""
+    import json
+    from pathlib import Path
+
+    from . import __version__
+    from .analysis.tables import scenario_label
+    from .fileio import atomic_paths
     from .learn.modelio import aircraft_preset_of
 
+    outputs = []
     # Each row says what flew where, so that rows of several runs can be told apart once combined.
     who = {"policy": args.policy, "model": args.model if args.policy == "model" else None,
            "setting": aircraft_preset_of(env_kwargs)}
     tagged = [{**who, **row} for row in rows]
     if args.json:
         doc = {"rows": tagged, **who, "scenario": scenario, "label": label,
-               "aircraft": who["setting"], "package_version": __version__}
+               "aircraft": who["setting"], "package_version": __version__, **(extra or {})}
         outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(doc, indent=2) + "\n")))
     if args.csv:
         outputs.append((Path(args.csv), lambda p: _write_csv(p, tagged)))
     if args.trajectories:
         Path(args.trajectories).mkdir(parents=True, exist_ok=True)
-        from .analysis.tables import scenario_label
-
-        for n, tr in zip(args.agents, trajectories):
-            outputs.append((Path(args.trajectories) / f"{scenario_label(scenario, 200)}_{n}.npz", tr.write_npz))
+        for row, tr in zip(rows, trajectories):
+            outputs.append((Path(args.trajectories) / f"{scenario_label(scenario, 200)}_{row['agents']}.npz",
+                            tr.write_npz))
     if outputs:
         with atomic_paths([p for p, _ in outputs]) as tmps:
             for (_, write), tmp in zip(outputs, tmps):
                 write(tmp)
         for path, _ in outputs:
             print(f"wrote {path}", file=sys.stderr)
+
+
+def cmd_bluesky(args: argparse.Namespace) -> int:
+    from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig
+
+    try:
+        import bluesky  # noqa: F401  (the extra; checked before anything is loaded or flown)
+    except ImportError:
+        raise UsageError(INSTALL_HINT) from None
+    bconfig = BlueSkyConfig(actype=args.actype, bank_deg=args.bank_deg, ref_lat_deg=args.ref_lat,
+                            ref_lon_deg=args.ref_lon, resolution=args.resolution, workdir=args.bluesky_dir,
+                            substeps=args.substeps)
+    bconfig.validate()
+    if args.bluesky_dir and os.path.exists(args.bluesky_dir) and not os.path.isdir(args.bluesky_dir):
+        raise UsageError(f"--bluesky-dir {args.bluesky_dir} is not a folder")
+    _check_outputs(args)
+    policy, scenario, env_kwargs, label = _policy_and_scenario(args)
+    _check_sizes(scenario, args.agents, env_kwargs)
+
+    import torch as th
+    from tqdm.auto import tqdm
+
+    from .analysis.crosscheck import gap_rows, los_agreement
+    from .analysis.evaluation import evaluate_rows
+    from .bridges.bluesky import BlueSkyWorld
+    from .learn.modelio import aircraft_preset_of
+
+    th.set_num_threads(1)
+    preset = aircraft_preset_of(env_kwargs)
+    world = BlueSkyWorld(bconfig, preset=preset)
+    flown = (f"BlueSky {world.actype}, bank {bconfig.bank_deg:g} deg, resolution {bconfig.resolution}"
+             + (f", {bconfig.substeps} substeps" if bconfig.substeps > 1 else "")
+             + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""))
+    bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"bluesky {scenario}",
+               disable=args.no_progress)
+    rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
+                                       env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
+                                       deconfliction=args.deconfliction, world=world, batch_envs=1)
+    bar.close()
+    settings = {"simulator": "bluesky", "actype": world.actype, "bank_deg": bconfig.bank_deg,
+                "substeps": bconfig.substeps,
+                "resolution": bconfig.resolution, "ref_lat_deg": bconfig.ref_lat_deg,
+                "ref_lon_deg": bconfig.ref_lon_deg}
+    for row, tr in zip(rows, trajectories):
+        row.update(settings, **los_agreement(tr))
+    print(format_table(rows, f"{label}, flown in {flown}", wide=args.wide))
+    for row in rows:
+        agree = row["los_only_ours"] == 0 and row["los_only_simulator"] == 0
+        print(f"{row['agents']} aircraft: loss-of-separation pair-steps, ours {row['los_pair_steps']}, BlueSky's "
+              f"{row['simulator_los_pair_steps']}: " + ("the same pairs at the same samples" if agree else
+              f"{row['los_only_ours']} only ours, {row['los_only_simulator']} only BlueSky's, within "
+              f"{row['los_disagreement_margin_m']:.3g} m of the separation"))
+    extra = {"bluesky": settings}
+    if args.compare:
+        engine_rows, _ = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
+                                       env_kwargs=env_kwargs, deconfliction=args.deconfliction)
+        print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
+        keys = GAP_KEYS
+        gaps = gap_rows(rows, engine_rows, keys)
+        print("BlueSky minus engine, per row: " + "; ".join(
+            f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in keys) for g in gaps))
+        extra.update(engine_rows=engine_rows, gap_rows=gaps)
+    _write_outputs(args, rows, trajectories, scenario, f"{label}, flown in {flown}", env_kwargs, extra)
     return 0
+
+
+#: The metrics whose BlueSky-minus-engine gap ``bluesky --compare`` reports.
+GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct",
+            "metering_pct", "delta_d_count", "min_separation_m")
+
+
+def _signed(value) -> str:
+    return "n/a" if value is None else f"{value:+.3g}"
 
 
 def _write_csv(path, rows: list[dict]) -> None:
@@ -417,6 +503,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
         if not args.gif.lower().endswith(".gif"):
             raise UsageError(f"--gif must be a .gif file, got {args.gif}")
         check_writable_dir(Path(args.gif), "animation")
+    if args.trajectories:
+        return _plot_recorded(args)
     if len(args.agents) != 1:
         raise UsageError(f"plot draws one episode: give one --agents, not {len(args.agents)}")
     n_agents = args.agents[0]
@@ -449,6 +537,36 @@ def cmd_plot(args: argparse.Namespace) -> int:
                 bar.update(1)
 
             animate_episode(tr, args.gif, progress=advance)
+        print(f"wrote {args.gif}")
+    return 0
+
+
+def _plot_recorded(args: argparse.Namespace) -> int:
+    """``plot --trajectories FILE``: draw an episode recorded by eval or bluesky, without flying anything."""
+    from pathlib import Path
+
+    from .analysis.plotting import animate_episode, plot_episode
+    from .analysis.trajectories import Trajectories
+
+    if args.model or args.policy != "model" or args.scenario:
+        raise UsageError("--trajectories draws a recorded file; --model, --policy and --scenario fly a new episode")
+    path = Path(args.trajectories)
+    if not path.is_file():
+        raise UsageError(f"--trajectories {path}: no such file")
+    try:
+        tr = Trajectories.load_npz(path)
+    except (KeyError, TypeError, ValueError, OSError) as exc:
+        raise UsageError(f"--trajectories {path} is not a recorded trajectories file ({exc})") from None
+    if not 0 <= args.episode < tr.n_episodes:
+        raise UsageError(f"--episode {args.episode}: {path} holds episodes 0-{tr.n_episodes - 1}")
+    arrived = int((tr.arrival_step[args.episode] >= 0).sum())
+    flown = "BlueSky" if tr.simulator_los is not None else "corridorsb3's engine"
+    title = (f"{path.name}, episode {args.episode}, {tr.n_agents} aircraft, flown in {flown}: "
+             f"{arrived}/{tr.n_agents} arrived")
+    plot_episode(tr, args.out, episode=args.episode, title=title)
+    print(f"wrote {args.out}")
+    if args.gif:
+        animate_episode(tr, args.gif, episode=args.episode)
         print(f"wrote {args.gif}")
     return 0
 
@@ -586,7 +704,37 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, [10], AGENTS_HELP + " (plot draws one)")
     p.add_argument("--out", required=True, help="PNG file")
     p.add_argument("--gif", default=None, help="also write an animation to this .gif")
+    p.add_argument("--trajectories", default=None,
+                   help="draw this recorded file (eval or bluesky --trajectories) instead of flying an episode")
+    p.add_argument("--episode", type=int, default=0, help="with --trajectories: which of its episodes")
     p.set_defaults(func=cmd_plot)
+
+    p = add("bluesky", "fly a model (or a baseline controller) in BlueSky, TU Delft's air-traffic simulator "
+                       "(the [bluesky] extra, GPL-3.0), on the paper's metrics and BlueSky's own LoS count")
+    _flyer(p, "the package's tactical layer under the policy (BlueSky's own: --resolution mvp)")
+    _common(p, [3, 5, 10], seed_help="seed of the episodes (the same spawns as eval's)")
+    p.add_argument("--episodes", type=_positive_int, default=20, help="episodes per fleet size")
+    p.add_argument("--actype", default=None,
+                   help="BlueSky aircraft type (default: EC35, the closest envelope to both presets; docs/bluesky.md)")
+    p.add_argument("--bank-deg", type=_positive_float, default=25.0, help="autopilot bank limit, deg")
+    p.add_argument("--resolution", choices=["off", "mvp"], default="off",
+                   help="BlueSky's own conflict resolution (RESO MVP, horizontal, the mvp layer's look-ahead)")
+    p.add_argument("--substeps", type=_positive_int, default=1,
+                   help="BlueSky steps per env step (its DT is the env's over this; targets held)")
+    p.add_argument("--ref-lat", type=float, default=0.0, help="latitude of the layout's origin, deg")
+    p.add_argument("--ref-lon", type=float, default=0.0, help="longitude of the layout's origin, deg")
+    p.add_argument("--bluesky-dir", default=None,
+                   help="BlueSky's folder (settings, navigation cache: later starts take 6 s, not 15); "
+                        "default: a temporary folder, removed at exit")
+    p.add_argument("--compare", action="store_true",
+                   help="also fly the package's engine on the same seeds; print its table and the gap")
+    p.add_argument("--json", default=None, help="write the rows as JSON (with the BlueSky settings)")
+    p.add_argument("--csv", default=None, help="write the rows as CSV")
+    p.add_argument("--trajectories", default=None,
+                   help="write DIR/NAME_AGENTS.npz per row (BlueSky's states; plot --trajectories draws them)")
+    p.add_argument("--wide", action="store_true", help="every column (Δd in both forms, clean%%, filter%%)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_bluesky)
 
     p = add("sweep", "train and evaluate a grid of configurations on Ray Tune")
     p.add_argument("spec", help="sweep YAML: grid, fixed, eval")

@@ -32,7 +32,7 @@ def episode_seed(seed: int, episode: int, stream: int = EVAL_STREAM) -> int:
 def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episodes: int, seed: int = 0,
                  batch_envs: int = 20, env_kwargs: Mapping[str, Any] | None = None,
                  stream: int = EVAL_STREAM, on_batch: Callable[[int], None] | None = None,
-                 deconfliction: str = "none") -> Trajectories:
+                 deconfliction: str = "none", world: "World | None" = None) -> Trajectories:
     """Fly ``episodes`` episodes with ``policy`` and record them.
 
     :param policy: maps observations ``(B, size)`` to actions ``(B, 2)``; called once per step for all active
@@ -42,6 +42,8 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     :param on_batch: called with the number of episodes finished after each batch (for progress bars).
     :param deconfliction: a layer of :mod:`corridorsb3.control.deconfliction` between the policy and the aircraft; the
         trajectories are the flown ones, with ``intervened`` marking where it changed an action.
+    :param world: what flies the actions (:class:`World`); default: the package's own engine. Another
+        simulator's world may need ``batch_envs=1``.
     """
     from ..control.deconfliction import make_layer
 
@@ -54,14 +56,32 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     while done < episodes:
         b = min(fleet.n_envs, episodes - done)
         seeds = [episode_seed(seed, done + k, stream) for k in range(b)]
-        parts.append(_run_batch(policy, fleet, seeds, layer))
+        parts.append(_run_batch(policy, fleet, seeds, layer, world or World()))
         done += b
         if on_batch is not None:
             on_batch(done)
     return concatenate(parts)
 
 
-def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Trajectories:
+class World:
+    """What flies a batch's actions: by default the package's engine (:meth:`Fleet.step`). A bridge to another
+    simulator overrides the three hooks, flies the commands there and hands the flown states back to
+    :meth:`Fleet.move`, so that the rules, observations and recording stay the package's own."""
+
+    def begin(self, fleet: Fleet, rows: int) -> None:
+        """The batch's episodes were just reset; ``rows`` aircraft of ``fleet`` are flown."""
+
+    def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
+        """Fly one step of normalised actions ``u`` ``(M, 2)`` for episodes ``envs``."""
+        fleet.step(u, envs)
+
+    def end(self, samples: int) -> dict[str, np.ndarray]:
+        """The batch is over after ``samples`` samples; extra :class:`Trajectories` fields it recorded."""
+        return {}
+
+
+def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world: World | None = None
+               ) -> Trajectories:
     from ..control.deconfliction import filter_fleet
 
     b, n = len(seeds), fleet.n_agents
@@ -72,7 +92,9 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
     speed = np.zeros((t_max + 1, rows))
     active = np.zeros((t_max + 1, rows), dtype=bool)
     intervened = np.zeros((t_max + 1, rows), dtype=bool)
+    world = world or World()
     fleet.reset(range(b), seeds)
+    world.begin(fleet, rows)
     envs = np.arange(b)
 
     def record(t: int) -> None:
@@ -90,7 +112,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
             if layer is not None and layer.name != "none":
                 u, hit = filter_fleet(layer, fleet, u)
                 intervened[t] = hit[:rows]
-            fleet.step(u, envs)
+            world.step(fleet, u, envs)
         record(t)
     r = max(len(rt.corridors) for rt in fleet.routes[:rows])
     route = np.full((rows, r), -1, dtype=int)
@@ -114,7 +136,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None) -> Tr
         corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
         goal_interval_s=goal_interval.reshape(b, n),
         corridor_labels=np.array(fleet.scenario.corridor_labels()), route_arrows=fleet.scenario.route_arrows(),
-        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened),
+        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened), **world.end(t_max + 1),
     )
 
 
@@ -132,7 +154,8 @@ class SB3Policy:
 
 def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], episodes: int, seed: int = 0,
                   env_kwargs: Mapping[str, Any] | None = None, on_batch: Callable[[int], None] | None = None,
-                  deconfliction: str = "none") -> tuple[list[dict], list[Trajectories]]:
+                  deconfliction: str = "none", world: World | None = None, batch_envs: int = 20
+                  ) -> tuple[list[dict], list[Trajectories]]:
     """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of :func:`~corridorsb3.analysis.metrics.compute_metrics`)
     and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes."""
     from .metrics import compute_metrics
@@ -142,7 +165,7 @@ def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], ep
     for k, n in enumerate(sizes):
         tr = run_episodes(policy, scenario, n, episodes, seed=seed, env_kwargs=env_kwargs,
                           on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)),
-                          deconfliction=deconfliction)
+                          deconfliction=deconfliction, world=world, batch_envs=batch_envs)
         trajectories.append(tr)
         rows.append({"scenario": name, "agents": n, "episodes": episodes, "seed": seed,
                      "deconfliction": deconfliction, **compute_metrics(tr).to_dict()})

@@ -36,6 +36,9 @@ class Trajectories:
         their own); NaN where no goal was assigned; ``None``: ``metering_interval_s`` for every goal.
     :param corridor_labels: ``(C,)`` the corridors' names, for plots (``None``: C1, C2, ...).
     :param route_arrows: ``(A, 4)`` the route graph's arrows, ``x0, y0, x1, y1`` in m, for plots.
+    :param simulator_los: ``(E, T+1, N, N)`` bool, symmetric: the pairs that the simulator which flew the
+        episodes found in loss of separation at each sample by its own conflict detection (BlueSky's, through
+        :mod:`corridorsb3.bridges.bluesky`); ``None`` for the package's engine.
     """
 
     dt: float
@@ -55,6 +58,7 @@ class Trajectories:
     goal_interval_s: np.ndarray | None = None
     corridor_labels: np.ndarray | None = None
     route_arrows: np.ndarray | None = None
+    simulator_los: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.intervened is None:
@@ -79,7 +83,8 @@ class Trajectories:
 
     def write_npz(self, path: str | os.PathLike) -> None:
         """Write to ``path`` directly (the caller makes it atomic, e.g. with several files at once)."""
-        arrays = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        # An absent optional field stays absent: a None would need pickling to load.
+        arrays = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self) if getattr(self, f.name) is not None}
         with open(path, "wb") as fh:
             np.savez_compressed(fh, **arrays)
 
@@ -119,4 +124,6 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         goal_interval_s=(None if any(p.goal_interval_s is None for p in parts)
                          else np.concatenate([p.goal_interval_s for p in parts])),
         corridor_labels=first.corridor_labels, route_arrows=first.route_arrows,
+        simulator_los=(None if any(p.simulator_los is None for p in parts)
+                       else np.concatenate([p.simulator_los for p in parts])),
     )

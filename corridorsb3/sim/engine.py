@@ -134,13 +134,24 @@ class Fleet:
         each over all ``M`` aircraft (zero / False outside the stepped, active ones).
         """
         cfg = self.config
-        stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
-        counted = self.active & stepped[self.env_of]
         omega, accel = scale_action(u, cfg.aircraft)
-        s0, lat0 = self.snapshot.s, self.snapshot.lat
-        pos_before = self.pos
         new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
                                               cfg.aircraft)
+        return self.move(new_pos, new_hdg, new_spd, envs)
+
+    def move(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None):
+        """Advance episodes ``envs`` (default: all) by one step to states flown by some other model of the
+        aircraft (another simulator: :mod:`corridorsb3.bridges.bluesky`), then apply the rules as :meth:`step`
+        does: gates, routes, metering and arrivals, the snapshot and the reward.
+
+        :param new_pos: ``(M, 2)`` m; ``new_hdg`` ``(M,)`` rad; ``new_spd`` ``(M,)`` m/s, after the step. Rows of
+            other episodes and of inactive aircraft are ignored. Returns what :meth:`step` returns.
+        """
+        cfg = self.config
+        stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
+        counted = self.active & stepped[self.env_of]
+        s0, lat0 = self.snapshot.s, self.snapshot.lat
+        pos_before = self.pos
         self.pos = np.where(counted[:, None], new_pos, self.pos)
         self.heading = np.where(counted, wrap_angle(new_hdg), self.heading)
         self.speed = np.where(counted, new_spd, self.speed)

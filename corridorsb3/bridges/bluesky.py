@@ -1,0 +1,309 @@
+"""Flying the package's policies in BlueSky, TU Delft's open air-traffic simulator (``bluesky-simulator``,
+GPL-3.0, the optional ``[bluesky]`` extra): an independent check of the dynamics and of the metrics.
+
+The package keeps everything but the motion. Each episode is spawned by the package's engine, seed for seed as
+``eval`` spawns it, and each aircraft becomes a BlueSky aircraft at that position, heading and speed. At every
+step the observation is the package's own, built from BlueSky's state; the policy's turn rate and acceleration
+become a heading and a speed target one step ahead (the autopilot's HDG and SPD); BlueSky's autopilot and
+performance model fly them (a bank-limited turn, the type's acceleration and speed envelope); the flown state
+comes back to :meth:`~corridorsb3.sim.engine.Fleet.move`, which applies the package's gates, metering and
+arrivals. An aircraft that arrives is deleted from BlueSky (arrived aircraft are invisible in the package too).
+
+Geometry: the layout's metres lie on an equirectangular tangent plane at ``ref_lat_deg, ref_lon_deg``, x east
+and y north, with BlueSky's Earth radius. BlueSky moves aircraft and measures distances with the same
+flat-Earth formulas about the local latitude, so at the default reference on the equator the two agree to
+about 1e-7 of a distance; farther north they differ by about ``tan(lat) * (y / R)`` of a distance.
+
+Separation: BlueSky's state-based conflict detection runs with its protected zone at the package's separation
+(``ZONER``); its loss-of-separation pairs are recorded at every sample
+(:attr:`~corridorsb3.analysis.trajectories.Trajectories.simulator_los`) so that the package's metric can be
+checked against them (:func:`~corridorsb3.analysis.crosscheck.los_agreement`). ``resolution="mvp"`` turns on
+BlueSky's own Modified Voltage Potential resolution (``RESO MVP``, horizontal only), with the look-ahead and
+margin of the package's ``mvp`` layer.
+
+BlueSky is a set of module-level singletons, so one process holds one BlueSky: :func:`start` initialises it once
+(in ``workdir``, or in a temporary folder removed at exit: nothing goes to ``~/bluesky``) and every
+:class:`BlueSkyWorld` flies in it, one episode at a time.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import io
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..analysis.evaluation import World
+from ..control.deconfliction import MVP
+from ..sim.dynamics import scale_action
+from ..sim.engine import Fleet
+from ..sim.geometry import wrap_angle
+
+#: BlueSky's mean Earth radius (``bluesky.tools.aero.Rearth``), m.
+EARTH_RADIUS_M = 6_371_000.0
+NM_M = 1852.0
+FT_M = 0.3048
+
+INSTALL_HINT = "BlueSky is not installed: pip install 'corridorsb3[bluesky]' (bluesky-simulator, GPL-3.0)"
+
+#: The BlueSky type flown for each aircraft preset, and why (docs/bluesky.md has the measured envelopes).
+#: Both presets fly 31-90 m/s (60-175 kt). BlueSky's fixed-wing types (OpenAP's airliners and C550, its own
+#: AT45, DH8D, ...) cannot fly below 64-72 m/s, so they would cut off the lower half of the envelope that the
+#: policies use to hold a slot; the EC35 (EC135, OpenAP's rotorcraft file) flies 0-72 m/s with 3.5 m/s^2 of
+#: acceleration, the closest envelope: it loses only 72-90 m/s. Its turns are bank-limited like any type's.
+ACTYPE_BY_PRESET: dict[str, str] = {"paper": "EC35", "authors-code": "EC35", "custom": "EC35"}
+
+
+class BlueSkyMissing(RuntimeError):
+    """The ``[bluesky]`` extra is not installed (the message says how to install it)."""
+
+
+@dataclass(frozen=True)
+class BlueSkyConfig:
+    """How the package's episodes are flown in BlueSky.
+
+    :param actype: BlueSky aircraft type; ``None``: :data:`ACTYPE_BY_PRESET` for the flown preset.
+    :param bank_deg: the autopilot's bank limit (BlueSky's default 25 deg): turn rate ``g tan(bank) / v``.
+    :param altitude_m: every aircraft flies level at this altitude (1,000 ft).
+    :param ref_lat_deg: latitude of the layout's origin.
+    :param ref_lon_deg: longitude of the layout's origin.
+    :param resolution: ``"off"``, or ``"mvp"`` for BlueSky's own conflict resolution (``RESO MVP``).
+    :param workdir: BlueSky's folder (settings, navigation cache, output); ``None``: a temporary one.
+    :param substeps: BlueSky steps per env step (its ``DT`` is the env's step over this), the targets held.
+        BlueSky moves each step along the heading and speed it reached at the end of it (Euler), so a turn's
+        path is offset by up to one step of travel (``v dt``) from the exact arc; substeps shrink that.
+    """
+
+    actype: str | None = None
+    bank_deg: float = 25.0
+    altitude_m: float = 1000.0 * FT_M
+    ref_lat_deg: float = 0.0
+    ref_lon_deg: float = 0.0
+    resolution: str = "off"
+    workdir: str | None = None
+    substeps: int = 1
+
+    def validate(self) -> None:
+        if not isinstance(self.substeps, int) or not 1 <= self.substeps <= 100:
+            raise ValueError(f"substeps must be an integer in [1, 100], got {self.substeps!r}")
+        if not 0.0 < self.bank_deg < 90.0:
+            raise ValueError(f"bank_deg must be in (0, 90), got {self.bank_deg!r}")
+        if not -80.0 <= self.ref_lat_deg <= 80.0:
+            raise ValueError(f"ref_lat_deg must be in [-80, 80] (the flat-Earth formulas fail near the poles), "
+                             f"got {self.ref_lat_deg!r}")
+        if not -180.0 <= self.ref_lon_deg <= 180.0:
+            raise ValueError(f"ref_lon_deg must be in [-180, 180], got {self.ref_lon_deg!r}")
+        if not 0.0 < self.altitude_m <= 3000.0:
+            raise ValueError(f"altitude_m must be in (0, 3000], got {self.altitude_m!r}")
+        if self.resolution not in ("off", "mvp"):
+            raise ValueError(f"resolution must be 'off' or 'mvp', got {self.resolution!r}")
+
+
+@dataclass(frozen=True)
+class TangentPlane:
+    """The layout's metres (x east, y north) on the Earth, about a reference point (equirectangular)."""
+
+    lat0_deg: float
+    lon0_deg: float
+
+    def to_latlon(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(N, 2)`` m -> latitudes, longitudes ``(N,)`` in degrees."""
+        lat = self.lat0_deg + np.degrees(pos[:, 1] / EARTH_RADIUS_M)
+        lon = self.lon0_deg + np.degrees(pos[:, 0] / (EARTH_RADIUS_M * np.cos(np.radians(self.lat0_deg))))
+        return lat, lon
+
+    def to_xy(self, lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
+        """Latitudes, longitudes ``(N,)`` in degrees -> ``(N, 2)`` m."""
+        x = np.radians(np.asarray(lon) - self.lon0_deg) * EARTH_RADIUS_M * np.cos(np.radians(self.lat0_deg))
+        y = np.radians(np.asarray(lat) - self.lat0_deg) * EARTH_RADIUS_M
+        return np.stack([x, y], axis=1)
+
+
+def compass_deg(heading_rad: np.ndarray) -> np.ndarray:
+    """The package's heading (rad, anticlockwise from east) as BlueSky's (deg, clockwise from north)."""
+    return np.mod(90.0 - np.degrees(heading_rad), 360.0)
+
+
+def heading_rad(compass: np.ndarray) -> np.ndarray:
+    """BlueSky's heading (deg, clockwise from north) as the package's (rad, anticlockwise from east)."""
+    return wrap_angle(np.radians(90.0 - np.asarray(compass, dtype=float)))
+
+
+class _QuietScreen:
+    """BlueSky's screen object without a screen (as BlueSky-Gym runs it): messages are kept, not printed."""
+
+    def __init__(self) -> None:
+        self.messages: list[str] = []
+
+    def echo(self, text: str = "", flags: int = 0) -> None:
+        self.messages.append(str(text))
+
+    def update(self) -> None:
+        pass
+
+    def reset(self) -> None:
+        pass
+
+    def __getattr__(self, name: str) -> Any:   # every other screen call (route display, ...) does nothing
+        return lambda *args, **kwargs: None
+
+
+_started: dict[str, Any] = {}
+
+
+def start(workdir: str | None = None):
+    """The process's BlueSky, initialised on first use in ``workdir`` (created if needed) or a temporary folder.
+
+    :raises BlueSkyMissing: without the ``[bluesky]`` extra.
+    """
+    if _started:
+        return _started["bs"]
+    try:
+        import bluesky as bs
+    except ImportError:
+        raise BlueSkyMissing(INSTALL_HINT) from None
+    if workdir is None:
+        folder = tempfile.mkdtemp(prefix="corridorsb3-bluesky-")
+        atexit.register(shutil.rmtree, folder, True)
+    else:
+        folder = str(Path(workdir).resolve())
+        Path(folder).mkdir(parents=True, exist_ok=True)
+    out = io.StringIO()
+    # BlueSky reports its start-up (config, navigation data, missing optional modules) on stdout.
+    with contextlib.redirect_stdout(out):
+        bs.init(mode="sim", detached=True, workdir=folder)
+    bs.scr = _QuietScreen()
+    _started.update(bs=bs, workdir=folder, log=out.getvalue())
+    return bs
+
+
+def started_workdir() -> str | None:
+    """BlueSky's folder in this process, once :func:`start` ran."""
+    return _started.get("workdir")
+
+
+def known_types(bs) -> set[str] | None:
+    """The types BlueSky's OpenAP performance model flies as themselves (``None`` for another model)."""
+    coeff = getattr(bs.traf.perf, "coeff", None)
+    if coeff is None or not hasattr(coeff, "actypes_rotor"):
+        return None
+    return {t.upper() for t in coeff.actypes_rotor} | {t.upper() for t in coeff.actypes_fixwing}
+
+
+def _command(bs, line: str) -> None:
+    """Run one stack command now; a refused one raises with BlueSky's own words."""
+    screen = bs.scr
+    before = len(screen.messages)
+    bs.stack.stack(line)
+    bs.stack.process()
+    said = " ".join(screen.messages[before:])
+    if "error" in said.lower() or "unknown" in said.lower() or "doesn't exist" in said.lower():
+        raise ValueError(f"BlueSky refused {line!r}: {said}")
+
+
+class BlueSkyWorld(World):
+    """A :class:`~corridorsb3.analysis.evaluation.World` that flies each episode in BlueSky (one at a time).
+
+    :param config: :class:`BlueSkyConfig`.
+    :param preset: the flown aircraft preset, for the default type.
+    """
+
+    def __init__(self, config: BlueSkyConfig, preset: str = "paper") -> None:
+        config.validate()
+        self.config = config
+        self.actype = (config.actype or ACTYPE_BY_PRESET.get(preset, "EC35")).upper()
+        self.plane = TangentPlane(config.ref_lat_deg, config.ref_lon_deg)
+        self.bs = start(config.workdir)
+        known = known_types(self.bs)
+        if known is not None and self.actype not in known:
+            # OpenAP would silently fly a B744 in its place.
+            raise ValueError(f"unknown BlueSky type {self.actype!r} for its performance model; known: "
+                             f"{', '.join(sorted(known))}")
+        self._ids: list[str] = []
+        self._flying = np.zeros(0, dtype=int)
+        self._los: list[np.ndarray] = []
+        self._n = 0
+        self.aircraft_steps = 0
+
+    # --- the episode ---------------------------------------------------------------------------------------
+    def begin(self, fleet: Fleet, rows: int) -> None:
+        if fleet.n_envs != 1:
+            raise ValueError("BlueSky flies one episode at a time: build the fleet with n_envs=1 (batch_envs=1)")
+        bs, cfg = self.bs, self.config
+        bs.traf.reset()
+        mvp = MVP()
+        for line in (f"DT {fleet.config.dt_s / cfg.substeps:.12g}", "ASAS ON", f"ZONER {fleet.config.separation_m / NM_M:.10f}",
+                     "RESO MVP" if cfg.resolution == "mvp" else "RESO OFF"):
+            _command(bs, line)
+        if cfg.resolution == "mvp":
+            # The package's mvp layer predicts as far ahead and protects the same radius.
+            for line in (f"DTLOOK {mvp.lookahead_s:g}", f"RFACH {mvp.margin:g}", "RMETHH BOTH", "RMETHV OFF"):
+                _command(bs, line)
+        self._n = rows
+        self._ids = [f"AC{i:03d}" for i in range(rows)]
+        lat, lon = self.plane.to_latlon(fleet.pos[:rows])
+        alt = np.full(rows, cfg.altitude_m)
+        from bluesky.tools.aero import vtas2cas
+
+        bs.traf.cre(list(self._ids), actype=self.actype, aclat=lat, aclon=lon,
+                    achdg=compass_deg(fleet.heading[:rows]), acalt=alt, acspd=vtas2cas(fleet.speed[:rows], alt))
+        if list(bs.traf.id) != self._ids or bs.traf.type[0] != self.actype:
+            raise ValueError(f"BlueSky did not create the {rows} {self.actype} aircraft asked for")
+        bs.traf.ap.bankdef[:] = np.radians(cfg.bank_deg)
+        self._flying = np.arange(rows)
+        self._los = [self._loss_of_separation()]
+
+    def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
+        bs, rows = self.bs, self._flying
+        from bluesky.tools.aero import vtas2cas
+
+        if [bs.traf.id[k] for k in range(bs.traf.ntraf)] != [self._ids[r] for r in rows]:
+            raise RuntimeError("BlueSky's aircraft are not the ones this world created (another caller?)")
+        ac, dt = fleet.config.aircraft, fleet.config.dt_s
+        omega, accel = scale_action(u[rows], ac)
+        idx = np.arange(rows.size)
+        # One step ahead: the autopilot turns at its bank-limited rate and accelerates at the type's limit.
+        bs.traf.ap.selhdgcmd(idx, np.mod(bs.traf.hdg - np.degrees(omega * dt), 360.0))
+        tas = np.clip(fleet.speed[rows] + accel * dt, ac.v_min_mps, ac.v_max_mps)
+        bs.traf.ap.selspdcmd(idx, vtas2cas(tas, bs.traf.alt))
+        for _ in range(self.config.substeps):
+            bs.sim.step()
+        if abs(bs.sim.simdt * self.config.substeps - dt) > 1e-9:
+            raise RuntimeError(f"BlueSky stepped {bs.sim.simdt} s, not the env's {dt} s over {self.config.substeps}")
+        pos, hdg, spd = fleet.pos.copy(), fleet.heading.copy(), fleet.speed.copy()
+        pos[rows] = self.plane.to_xy(bs.traf.lat, bs.traf.lon)
+        hdg[rows] = heading_rad(bs.traf.hdg)
+        spd[rows] = bs.traf.tas
+        fleet.move(pos, hdg, spd, envs)
+        self.aircraft_steps += rows.size
+        gone = ~fleet.active[rows]
+        if gone.any():
+            bs.traf.delete(np.flatnonzero(gone))
+            self._flying = rows[~gone]
+        self._los.append(self._loss_of_separation())
+
+    def end(self, samples: int) -> dict[str, np.ndarray]:
+        los = np.zeros((1, samples, self._n, self._n), dtype=bool)
+        los[0, :len(self._los)] = np.array(self._los)
+        if self.bs.traf.ntraf:
+            self.bs.traf.delete(np.arange(self.bs.traf.ntraf))
+        return {"simulator_los": los}
+
+    def _loss_of_separation(self) -> np.ndarray:
+        """``(N, N)``: the pairs BlueSky's own state-based detection finds in loss of separation now."""
+        bs = self.bs
+        out = np.zeros((self._n, self._n), dtype=bool)
+        if bs.traf.ntraf < 2:
+            return out
+        cd = bs.traf.cd
+        found = cd.detect(bs.traf, bs.traf, cd.rpz, cd.hpz, cd.dtlookahead)
+        row_of = {acid: int(acid[2:]) for acid in self._ids}
+        for a, b in found[1]:   # lospairs, each pair from both sides
+            out[row_of[a], row_of[b]] = out[row_of[b], row_of[a]] = True
+        return out
