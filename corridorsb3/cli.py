@@ -428,7 +428,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
                disable=args.no_progress)
     rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
-                                       deconfliction=args.deconfliction, world=world, batch_envs=1)
+                                       deconfliction=args.deconfliction, world=world)
     bar.close()
     settings = {"simulator": "bluesky", "actype": world.actype, "bank_deg": bconfig.bank_deg,
                 "substeps": bconfig.substeps,

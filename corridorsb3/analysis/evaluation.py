@@ -42,8 +42,7 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     :param on_batch: called with the number of episodes finished after each batch (for progress bars).
     :param deconfliction: a layer of :mod:`corridorsb3.control.deconfliction` between the policy and the aircraft; the
         trajectories are the flown ones, with ``intervened`` marking where it changed an action.
-    :param world: what flies the actions (:class:`World`); default: the package's own engine. Another
-        simulator's world may need ``batch_envs=1``.
+    :param world: what flies the actions (:class:`World`); default: the package's own engine.
     """
     from ..control.deconfliction import make_layer
 

@@ -14,8 +14,8 @@ and y north, with BlueSky's Earth radius. BlueSky moves aircraft and measures di
 flat-Earth formulas about the local latitude, so at the default reference on the equator the two agree to
 about 1e-7 of a distance; farther north they differ by about ``tan(lat) * (y / R)`` of a distance.
 
-Separation: BlueSky's state-based conflict detection runs with its protected zone at the package's separation
-(``ZONER``); its loss-of-separation pairs are recorded at every sample
+Separation: BlueSky's state-based conflict detection, with its protected zone at the package's separation
+(``ZONER``), runs at every sample; its loss-of-separation pairs are recorded
 (:attr:`~corridorsb3.analysis.trajectories.Trajectories.simulator_los`) so that the package's metric can be
 checked against them (:func:`~corridorsb3.analysis.crosscheck.los_agreement`). ``resolution="mvp"`` turns on
 BlueSky's own Modified Voltage Potential resolution (``RESO MVP``, horizontal only), with the look-ahead and
@@ -23,7 +23,8 @@ margin of the package's ``mvp`` layer.
 
 BlueSky is a set of module-level singletons, so one process holds one BlueSky: :func:`start` initialises it once
 (in ``workdir``, or in a temporary folder removed at exit: nothing goes to ``~/bluesky``) and every
-:class:`BlueSkyWorld` flies in it, one episode at a time.
+:class:`BlueSkyWorld` flies in it: the episodes of a batch side by side, 100 km apart, so that one BlueSky step and
+one policy call serve them all.
 """
 
 from __future__ import annotations
@@ -49,6 +50,9 @@ from ..sim.geometry import wrap_angle
 EARTH_RADIUS_M = 6_371_000.0
 NM_M = 1852.0
 FT_M = 0.3048
+
+#: Episodes of one batch fly this far apart (east-west) in one BlueSky simulation.
+EPISODE_SPACING_M = 100_000.0
 
 INSTALL_HINT = "BlueSky is not installed: pip install 'corridorsb3[bluesky]' (bluesky-simulator, GPL-3.0)"
 
@@ -196,6 +200,16 @@ def known_types(bs) -> set[str] | None:
     return {t.upper() for t in coeff.actypes_rotor} | {t.upper() for t in coeff.actypes_fixwing}
 
 
+def _state_based_detect(bs, traf):
+    """BlueSky's state-based conflict detection (``StateBased``, what ``ASAS ON`` selects) on ``traf`` now: its
+    confpairs, lospairs, ... The method uses none of its object's state. (BlueSky 1.1.1's compiled
+    ``cstatebased.detect`` finds no pairs when called so: not used.)"""
+    from bluesky.traffic.asas.statebased import StateBased
+
+    cd = bs.traf.cd
+    return StateBased.detect(None, traf, traf, cd.rpz, cd.hpz, cd.dtlookahead)
+
+
 def _command(bs, line: str) -> None:
     """Run one stack command now; a refused one raises with BlueSky's own words."""
     screen = bs.scr
@@ -208,7 +222,7 @@ def _command(bs, line: str) -> None:
 
 
 class BlueSkyWorld(World):
-    """A :class:`~corridorsb3.analysis.evaluation.World` that flies each episode in BlueSky (one at a time).
+    """A :class:`~corridorsb3.analysis.evaluation.World` that flies a batch's episodes in BlueSky.
 
     :param config: :class:`BlueSkyConfig`.
     :param preset: the flown aircraft preset, for the default type.
@@ -228,26 +242,33 @@ class BlueSkyWorld(World):
         self._ids: list[str] = []
         self._flying = np.zeros(0, dtype=int)
         self._los: list[np.ndarray] = []
-        self._n = 0
+        self._episodes = self._n = 0
         self.aircraft_steps = 0
 
-    # --- the episode ---------------------------------------------------------------------------------------
+    # --- the batch -----------------------------------------------------------------------------------------
     def begin(self, fleet: Fleet, rows: int) -> None:
-        if fleet.n_envs != 1:
-            raise ValueError("BlueSky flies one episode at a time: build the fleet with n_envs=1 (batch_envs=1)")
         bs, cfg = self.bs, self.config
         bs.traf.reset()
         mvp = MVP()
-        for line in (f"DT {fleet.config.dt_s / cfg.substeps:.12g}", "ASAS ON", f"ZONER {fleet.config.separation_m / NM_M:.10f}",
+        # Detection inside BlueSky's step is only needed to resolve; the LoS count runs the detector itself, once
+        # per sample, so without resolution the step skips it.
+        for line in (f"DT {fleet.config.dt_s / cfg.substeps:.12g}",
+                     "ASAS ON" if cfg.resolution == "mvp" else "ASAS OFF",
                      "RESO MVP" if cfg.resolution == "mvp" else "RESO OFF"):
             _command(bs, line)
+        bs.traf.cd.setrpz(fleet.config.separation_m / NM_M)   # ZONER, in full precision
         if cfg.resolution == "mvp":
             # The package's mvp layer predicts as far ahead and protects the same radius.
             for line in (f"DTLOOK {mvp.lookahead_s:g}", f"RFACH {mvp.margin:g}", "RMETHH BOTH", "RMETHV OFF"):
                 _command(bs, line)
-        self._n = rows
-        self._ids = [f"AC{i:03d}" for i in range(rows)]
-        lat, lon = self.plane.to_latlon(fleet.pos[:rows])
+        n = fleet.n_agents
+        self._n, self._episodes = n, rows // n
+        self._ids = [f"E{b:03d}A{i:03d}" for b in range(self._episodes) for i in range(n)]
+        self._row_of = {acid: k for k, acid in enumerate(self._ids)}
+        # The episodes of a batch fly side by side in one simulation, EPISODE_SPACING_M apart along x: far beyond
+        # any look-ahead or sensing, so none sees another; along x the plane is the same at every offset.
+        self._offset = np.stack([np.repeat(np.arange(self._episodes) * EPISODE_SPACING_M, n), np.zeros(rows)], 1)
+        lat, lon = self.plane.to_latlon(fleet.pos[:rows] + self._offset)
         alt = np.full(rows, cfg.altitude_m)
         from bluesky.tools.aero import vtas2cas
 
@@ -263,7 +284,9 @@ class BlueSkyWorld(World):
         bs, rows = self.bs, self._flying
         from bluesky.tools.aero import vtas2cas
 
-        if [bs.traf.id[k] for k in range(bs.traf.ntraf)] != [self._ids[r] for r in rows]:
+        # BlueSky keeps its aircraft in creation order and a deletion closes the gap, so its k-th aircraft is
+        # the k-th of ours still flying.
+        if bs.traf.ntraf != rows.size or (rows.size and bs.traf.id[-1] != self._ids[rows[-1]]):
             raise RuntimeError("BlueSky's aircraft are not the ones this world created (another caller?)")
         ac, dt = fleet.config.aircraft, fleet.config.dt_s
         omega, accel = scale_action(u[rows], ac)
@@ -277,7 +300,7 @@ class BlueSkyWorld(World):
         if abs(bs.sim.simdt * self.config.substeps - dt) > 1e-9:
             raise RuntimeError(f"BlueSky stepped {bs.sim.simdt} s, not the env's {dt} s over {self.config.substeps}")
         pos, hdg, spd = fleet.pos.copy(), fleet.heading.copy(), fleet.speed.copy()
-        pos[rows] = self.plane.to_xy(bs.traf.lat, bs.traf.lon)
+        pos[rows] = self.plane.to_xy(bs.traf.lat, bs.traf.lon) - self._offset[rows]
         hdg[rows] = heading_rad(bs.traf.hdg)
         spd[rows] = bs.traf.tas
         fleet.move(pos, hdg, spd, envs)
@@ -289,20 +312,26 @@ class BlueSkyWorld(World):
         self._los.append(self._loss_of_separation())
 
     def end(self, samples: int) -> dict[str, np.ndarray]:
-        los = np.zeros((1, samples, self._n, self._n), dtype=bool)
-        los[0, :len(self._los)] = np.array(self._los)
+        los = np.zeros((self._episodes, samples, self._n, self._n), dtype=bool)
+        los[:, :len(self._los)] = np.moveaxis(np.array(self._los), 0, 1)
         if self.bs.traf.ntraf:
             self.bs.traf.delete(np.arange(self.bs.traf.ntraf))
         return {"simulator_los": los}
 
     def _loss_of_separation(self) -> np.ndarray:
-        """``(N, N)``: the pairs BlueSky's own state-based detection finds in loss of separation now."""
-        bs = self.bs
-        out = np.zeros((self._n, self._n), dtype=bool)
+        """``(B, N, N)``: the pairs BlueSky's own state-based detection finds in loss of separation now."""
+        bs, n = self.bs, self._n
+        out = np.zeros((self._episodes, n, n), dtype=bool)
         if bs.traf.ntraf < 2:
             return out
-        cd = bs.traf.cd
-        found = cd.detect(bs.traf, bs.traf, cd.rpz, cd.hpz, cd.dtlookahead)
+        for a, b in _state_based_detect(bs, bs.traf)[1]:   # lospairs, each pair from both sides
+            ea, ia = divmod(self._row_of[a], n)
+            eb, ib = divmod(self._row_of[b], n)
+            if ea != eb:
+                raise RuntimeError(f"BlueSky found {a} and {b} of two episodes in loss of separation")
+            out[ea, ia, ib] = True
+        return out
+        found = _state_based_detect(bs, bs.traf)
         row_of = {acid: int(acid[2:]) for acid in self._ids}
         for a, b in found[1]:   # lospairs, each pair from both sides
             out[row_of[a], row_of[b]] = out[row_of[b], row_of[a]] = True

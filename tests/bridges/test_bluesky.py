@@ -63,7 +63,7 @@ def test_bluesky_finds_the_pairs_we_count(workdir, lat0):
     fleet = _fleet_placed(pos, np.zeros(4), np.full(4, 50.0))
     world = BlueSkyWorld(BlueSkyConfig(workdir=workdir, ref_lat_deg=lat0, ref_lon_deg=4.37))
     world.begin(fleet, 4)
-    found = world._loss_of_separation()
+    found = world._loss_of_separation()[0]
     want = np.zeros((4, 4), dtype=bool)
     want[0, 1] = want[1, 0] = want[1, 2] = want[2, 1] = True
     np.testing.assert_array_equal(found, want)
@@ -106,8 +106,8 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
     env = make_env("single", **SHORT)
     policy = make_controller("sequencer", env.config, env.obs_layout)
     world = BlueSkyWorld(BlueSkyConfig(workdir=workdir, ref_lat_deg=52.0, ref_lon_deg=4.37))
-    flown = run_episodes(policy, "single", 3, 2, seed=4, batch_envs=1, env_kwargs=SHORT, world=world)
-    engine = run_episodes(policy, "single", 3, 2, seed=4, env_kwargs=SHORT)
+    flown = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT, world=world)
+    engine = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT)
     # Spawned as eval spawns them, seed for seed; then flown by BlueSky (the paths differ).
     np.testing.assert_allclose(flown.pos[:, 0], engine.pos[:, 0], atol=1e-6)
     assert not np.allclose(flown.pos[:, -1], engine.pos[:, -1])
@@ -124,6 +124,11 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
     assert agreement["los_only_ours"] == agreement["los_only_simulator"] == 0
     assert agreement["los_pair_steps"] == compute_metrics(flown).delta_d_count
     np.testing.assert_array_equal(flown.simulator_los, los_pairs(flown))
+    # Episodes flown side by side in one simulation (the default) or one at a time: the same flights.
+    alone = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT, world=world, batch_envs=1)
+    np.testing.assert_array_equal(alone.arrival_step, flown.arrival_step)
+    np.testing.assert_array_equal(alone.simulator_los, flown.simulator_los)
+    np.testing.assert_allclose(alone.pos, flown.pos, atol=1e-6)
     # BlueSky's count survives the trajectory file.
     flown.save_npz(tmp_path / "t.npz")
     back = Trajectories.load_npz(tmp_path / "t.npz")
