@@ -75,7 +75,8 @@ class World:
         fleet.step(u, envs)
 
     def end(self, samples: int) -> dict[str, np.ndarray]:
-        """The batch is over after ``samples`` samples; extra :class:`Trajectories` fields it recorded."""
+        """The batch is over after ``samples`` samples; extra :class:`Trajectories` fields it recorded
+        (``intervened`` ``(B, samples, N)`` is joined to the package's layer's with or)."""
         return {}
 
 
@@ -123,6 +124,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
             goal[i] = fleet.goals[rt.goal]
             goal_interval[i] = fleet.goal_interval_s[rt.goal]
     cfg = fleet.config
+    extra = world.end(t_max + 1)
 
     def per_episode(a: np.ndarray) -> np.ndarray:  # (T+1, B*N, ...) -> (B, T+1, N, ...)
         return np.moveaxis(a.reshape(t_max + 1, b, n, *a.shape[2:]), 0, 1)
@@ -135,7 +137,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
         corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
         goal_interval_s=goal_interval.reshape(b, n),
         corridor_labels=np.array(fleet.scenario.corridor_labels()), route_arrows=fleet.scenario.route_arrows(),
-        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened), **world.end(t_max + 1),
+        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened) | extra.pop("intervened", False), **extra,
     )
 
 

@@ -19,7 +19,7 @@ Separation: BlueSky's state-based conflict detection, with its protected zone at
 (:attr:`~corridorsb3.analysis.trajectories.Trajectories.simulator_los`) so that the package's metric can be
 checked against them (:func:`~corridorsb3.analysis.crosscheck.los_agreement`). ``resolution="mvp"`` turns on
 BlueSky's own Modified Voltage Potential resolution (``RESO MVP``, horizontal only), with the look-ahead and
-margin of the package's ``mvp`` layer.
+margin of the package's ``mvp`` layer; ``intervened`` then marks the steps in which it steered an aircraft.
 
 BlueSky is a set of module-level singletons, so one process holds one BlueSky: :func:`start` initialises it once
 (in ``workdir``, or in a temporary folder removed at exit: nothing goes to ``~/bluesky``) and every
@@ -279,6 +279,7 @@ class BlueSkyWorld(World):
         bs.traf.ap.bankdef[:] = np.radians(cfg.bank_deg)
         self._flying = np.arange(rows)
         self._los = [self._loss_of_separation()]
+        self._resolved = [np.zeros(rows, dtype=bool)]
 
     def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
         bs, rows = self.bs, self._flying
@@ -304,6 +305,10 @@ class BlueSkyWorld(World):
         hdg[rows] = heading_rad(bs.traf.hdg)
         spd[rows] = bs.traf.tas
         fleet.move(pos, hdg, spd, envs)
+        resolved = np.zeros(self._n * self._episodes, dtype=bool)
+        if self.config.resolution != "off":
+            resolved[rows] = np.asarray(bs.traf.cr.active, dtype=bool)   # BlueSky's resolution steered it
+        self._resolved.append(resolved)
         self.aircraft_steps += rows.size
         gone = ~fleet.active[rows]
         if gone.any():
@@ -314,9 +319,12 @@ class BlueSkyWorld(World):
     def end(self, samples: int) -> dict[str, np.ndarray]:
         los = np.zeros((self._episodes, samples, self._n, self._n), dtype=bool)
         los[:, :len(self._los)] = np.moveaxis(np.array(self._los), 0, 1)
+        resolved = np.zeros((samples, self._episodes * self._n), dtype=bool)
+        resolved[:len(self._resolved)] = np.array(self._resolved)
         if self.bs.traf.ntraf:
             self.bs.traf.delete(np.arange(self.bs.traf.ntraf))
-        return {"simulator_los": los}
+        return {"simulator_los": los,
+                "intervened": np.moveaxis(resolved.reshape(samples, self._episodes, self._n), 0, 1)}
 
     def _loss_of_separation(self) -> np.ndarray:
         """``(B, N, N)``: the pairs BlueSky's own state-based detection finds in loss of separation now."""
