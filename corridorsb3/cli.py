@@ -393,6 +393,11 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, sce
             print(f"wrote {path}", file=sys.stderr)
 
 
+#: The metrics whose BlueSky-minus-engine gap ``bluesky --compare`` reports.
+GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct",
+            "metering_pct", "delta_d_count", "min_separation_m")
+
+
 def cmd_bluesky(args: argparse.Namespace) -> int:
     from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig
 
@@ -404,6 +409,9 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
                             ref_lon_deg=args.ref_lon, resolution=args.resolution, workdir=args.bluesky_dir,
                             substeps=args.substeps)
     bconfig.validate()
+    if args.resolution != "off" and args.deconfliction != "none":
+        raise UsageError(f"--resolution {args.resolution} and --deconfliction {args.deconfliction} would stack two "
+                         "resolvers; give one resolution (BlueSky's or the package's)")
     if args.bluesky_dir and os.path.exists(args.bluesky_dir) and not os.path.isdir(args.bluesky_dir):
         raise UsageError(f"--bluesky-dir {args.bluesky_dir} is not a folder")
     _check_outputs(args)
@@ -421,19 +429,22 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     th.set_num_threads(1)
     preset = aircraft_preset_of(env_kwargs)
     world = BlueSkyWorld(bconfig, preset=preset)
-    flown = (f"BlueSky {world.actype}, bank {bconfig.bank_deg:g} deg, resolution {bconfig.resolution}"
-             + (f", {bconfig.substeps} substeps" if bconfig.substeps > 1 else "")
-             + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""))
     bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"bluesky {scenario}",
                disable=args.no_progress)
     rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
                                        deconfliction=args.deconfliction, world=world)
     bar.close()
-    settings = {"simulator": "bluesky", "actype": world.actype, "bank_deg": bconfig.bank_deg,
-                "substeps": bconfig.substeps,
-                "resolution": bconfig.resolution, "ref_lat_deg": bconfig.ref_lat_deg,
-                "ref_lon_deg": bconfig.ref_lon_deg}
+    from .bridges.bluesky import bluesky_version
+
+    flown = (f"BlueSky {world.actype}, bank {world.bank_deg:.1f} deg, resolution {bconfig.resolution}"
+             + (f", {bconfig.substeps} substeps" if bconfig.substeps > 1 else "")
+             + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""))
+    settings = {"simulator": "bluesky", "bluesky_version": bluesky_version(), "actype": world.actype,
+                "bank_deg": world.bank_deg, "type_vmax_mps": world.type_vmax_mps, "substeps": bconfig.substeps,
+                "resolution": bconfig.resolution, "altitude_m": bconfig.altitude_m,
+                "ref_lat_deg": bconfig.ref_lat_deg, "ref_lon_deg": bconfig.ref_lon_deg,
+                "episode_spacing_m": world.spacing_m}
     for row, tr in zip(rows, trajectories):
         row.update(settings, **los_agreement(tr))
     print(format_table(rows, f"{label}, flown in {flown}", wide=args.wide))
@@ -441,14 +452,17 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
         agree = row["los_only_ours"] == 0 and row["los_only_simulator"] == 0
         print(f"{row['agents']} aircraft: loss-of-separation pair-steps, ours {row['los_pair_steps']}, BlueSky's "
               f"{row['simulator_los_pair_steps']}: " + ("the same pairs at the same samples" if agree else
-              f"{row['los_only_ours']} only ours, {row['los_only_simulator']} only BlueSky's, within "
-              f"{row['los_disagreement_margin_m']:.3g} m of the separation"))
+              f"{row['los_only_ours']} only ours, {row['los_only_simulator']} only BlueSky's"
+              + ("" if row["los_disagreement_margin_m"] is None else
+                 f", within {row['los_disagreement_margin_m']:.3g} m of the separation")))
     extra = {"bluesky": settings}
     if args.compare:
         engine_rows, _ = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, deconfliction=args.deconfliction)
         print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
         keys = GAP_KEYS
+        engine_rows = [{"policy": args.policy, "model": args.model if args.policy == "model" else None,
+                        "setting": preset, "simulator": "corridorsb3", **r} for r in engine_rows]
         gaps = gap_rows(rows, engine_rows, keys)
         print("BlueSky minus engine, per row: " + "; ".join(
             f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in keys) for g in gaps))
@@ -457,12 +471,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The metrics whose BlueSky-minus-engine gap ``bluesky --compare`` reports.
-GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct",
-            "metering_pct", "delta_d_count", "min_separation_m")
-
-
-def _signed(value) -> str:
+def _signed(value: float | None) -> str:
     return "n/a" if value is None else f"{value:+.3g}"
 
 
@@ -505,6 +514,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
         check_writable_dir(Path(args.gif), "animation")
     if args.trajectories:
         return _plot_recorded(args)
+    if args.episode != 0:
+        raise UsageError("--episode picks an episode of --trajectories FILE; a flown plot draws its one episode")
     if len(args.agents) != 1:
         raise UsageError(f"plot draws one episode: give one --agents, not {len(args.agents)}")
     n_agents = args.agents[0]
@@ -548,15 +559,17 @@ def _plot_recorded(args: argparse.Namespace) -> int:
     from .analysis.plotting import animate_episode, plot_episode
     from .analysis.trajectories import Trajectories
 
-    if args.model or args.policy != "model" or args.scenario:
-        raise UsageError("--trajectories draws a recorded file; --model, --policy and --scenario fly a new episode")
+    if args.model or args.policy != "model" or args.scenario or args.aircraft or args.deconfliction != "none":
+        raise UsageError("--trajectories draws a recorded file; --model, --policy, --scenario, --aircraft and "
+                         "--deconfliction fly a new episode")
     path = Path(args.trajectories)
     if not path.is_file():
         raise UsageError(f"--trajectories {path}: no such file")
     try:
         tr = Trajectories.load_npz(path)
-    except (KeyError, TypeError, ValueError, OSError) as exc:
-        raise UsageError(f"--trajectories {path} is not a recorded trajectories file ({exc})") from None
+    except Exception as exc:   # an empty, truncated or foreign file: numpy, zipfile and the dataclass disagree
+        raise UsageError(f"--trajectories {path} is not a recorded trajectories file "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})") from None
     if not 0 <= args.episode < tr.n_episodes:
         raise UsageError(f"--episode {args.episode}: {path} holds episodes 0-{tr.n_episodes - 1}")
     arrived = int((tr.arrival_step[args.episode] >= 0).sum())
@@ -706,17 +719,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", default=None, help="also write an animation to this .gif")
     p.add_argument("--trajectories", default=None,
                    help="draw this recorded file (eval or bluesky --trajectories) instead of flying an episode")
-    p.add_argument("--episode", type=int, default=0, help="with --trajectories: which of its episodes")
+    p.add_argument("--episode", type=int, default=0,
+                   help="with --trajectories: which of its episodes (--agents and --seed are the file's)")
     p.set_defaults(func=cmd_plot)
 
     p = add("bluesky", "fly a model (or a baseline controller) in BlueSky, TU Delft's air-traffic simulator "
-                       "(the [bluesky] extra, GPL-3.0), on the paper's metrics and BlueSky's own LoS count")
+                       "(the [bluesky] extra), on the paper's metrics and BlueSky's own LoS count")
     _flyer(p, "the package's tactical layer under the policy (BlueSky's own: --resolution mvp)")
     _common(p, [3, 5, 10], seed_help="seed of the episodes (the same spawns as eval's)")
     p.add_argument("--episodes", type=_positive_int, default=20, help="episodes per fleet size")
     p.add_argument("--actype", default=None,
                    help="BlueSky aircraft type (default: EC35, the closest envelope to both presets; docs/bluesky.md)")
-    p.add_argument("--bank-deg", type=_positive_float, default=25.0, help="autopilot bank limit, deg")
+    p.add_argument("--bank-deg", type=_positive_float, default=None,
+                   help="autopilot bank limit, deg (default: the bank that turns at the preset's rate at the type's "
+                        "top speed, at most 45; paper on the EC35: 28.8; BlueSky's own default is 25)")
     p.add_argument("--resolution", choices=["off", "mvp"], default="off",
                    help="BlueSky's own conflict resolution (RESO MVP, horizontal, the mvp layer's look-ahead)")
     p.add_argument("--substeps", type=_positive_int, default=1,

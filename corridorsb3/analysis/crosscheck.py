@@ -17,7 +17,7 @@ def los_pairs(tr: Trajectories) -> np.ndarray:
     return pairwise_distances(tr) < tr.sep_min_m
 
 
-def los_agreement(tr: Trajectories) -> dict:
+def los_agreement(tr: Trajectories) -> dict[str, int | float | None]:
     """The package's loss-of-separation pair-steps against those of the simulator that flew ``tr``
     (:attr:`Trajectories.simulator_los`), pair by pair and sample by sample.
 
@@ -32,7 +32,7 @@ def los_agreement(tr: Trajectories) -> dict:
     n = tr.n_agents
     iu = np.triu_indices(n, k=1)
     dist = pairwise_distances(tr)[:, :, iu[0], iu[1]]
-    ours = dist < tr.sep_min_m
+    ours = los_pairs(tr)[:, :, iu[0], iu[1]]
     theirs = np.asarray(tr.simulator_los, dtype=bool)[:, :, iu[0], iu[1]]
     differ = ours != theirs
     margin = np.abs(dist[differ] - tr.sep_min_m)

@@ -32,7 +32,7 @@ def episode_seed(seed: int, episode: int, stream: int = EVAL_STREAM) -> int:
 def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episodes: int, seed: int = 0,
                  batch_envs: int = 20, env_kwargs: Mapping[str, Any] | None = None,
                  stream: int = EVAL_STREAM, on_batch: Callable[[int], None] | None = None,
-                 deconfliction: str = "none", world: "World | None" = None) -> Trajectories:
+                 deconfliction: str = "none", world: World | None = None) -> Trajectories:
     """Fly ``episodes`` episodes with ``policy`` and record them.
 
     :param policy: maps observations ``(B, size)`` to actions ``(B, 2)``; called once per step for all active
@@ -55,7 +55,7 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     while done < episodes:
         b = min(fleet.n_envs, episodes - done)
         seeds = [episode_seed(seed, done + k, stream) for k in range(b)]
-        parts.append(_run_batch(policy, fleet, seeds, layer, world or World()))
+        parts.append(_run_batch(policy, fleet, seeds, layer, world))
         done += b
         if on_batch is not None:
             on_batch(done)
@@ -158,7 +158,8 @@ def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], ep
                   deconfliction: str = "none", world: World | None = None, batch_envs: int = 20
                   ) -> tuple[list[dict], list[Trajectories]]:
     """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of :func:`~corridorsb3.analysis.metrics.compute_metrics`)
-    and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes."""
+    and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes; ``world`` and
+    ``batch_envs`` are :func:`run_episodes`'s."""
     from .metrics import compute_metrics
 
     name = scenario if isinstance(scenario, str) else scenario.name

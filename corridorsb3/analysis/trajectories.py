@@ -31,7 +31,9 @@ class Trajectories:
     :param route: ``(E, N, R)`` corridor indices in order, padded with -1.
     :param goal: ``(E, N, 2)`` m; NaN where no goal was ever assigned.
     :param intervened: ``(E, T+1, N)`` bool: the deconfliction layer changed the action of the step that ended
-        at this sample (always False at sample 0, and without a layer).
+        at this sample, or a simulator's own resolution steered the aircraft in it (BlueSky's ``RESO MVP``: from
+        a predicted conflict until its closest approach, not only where the command changed); always False at
+        sample 0, and without a layer.
     :param goal_interval_s: ``(E, N)`` the metering interval of each aircraft's goal, s (a network's goals have
         their own); NaN where no goal was assigned; ``None``: ``metering_interval_s`` for every goal.
     :param corridor_labels: ``(C,)`` the corridors' names, for plots (``None``: C1, C2, ...).

@@ -1,5 +1,5 @@
-"""Flying the package's policies in BlueSky, TU Delft's open air-traffic simulator (``bluesky-simulator``,
-GPL-3.0, the optional ``[bluesky]`` extra): an independent check of the dynamics and of the metrics.
+"""Flying the package's policies in BlueSky, TU Delft's open air-traffic simulator (``bluesky-simulator``, the
+optional ``[bluesky]`` extra): an independent check of the dynamics and of the metrics.
 
 The package keeps everything but the motion. Each episode is spawned by the package's engine, seed for seed as
 ``eval`` spawns it, and each aircraft becomes a BlueSky aircraft at that position, heading and speed. At every
@@ -23,8 +23,8 @@ margin of the package's ``mvp`` layer; ``intervened`` then marks the steps in wh
 
 BlueSky is a set of module-level singletons, so one process holds one BlueSky: :func:`start` initialises it once
 (in ``workdir``, or in a temporary folder removed at exit: nothing goes to ``~/bluesky``) and every
-:class:`BlueSkyWorld` flies in it: the episodes of a batch side by side, 100 km apart, so that one BlueSky step and
-one policy call serve them all.
+:class:`BlueSkyWorld` flies in it: the episodes of a batch side by side, at least 100 km apart, so that one BlueSky
+step and one policy call serve them all.
 """
 
 from __future__ import annotations
@@ -51,10 +51,16 @@ EARTH_RADIUS_M = 6_371_000.0
 NM_M = 1852.0
 FT_M = 0.3048
 
-#: Episodes of one batch fly this far apart (east-west) in one BlueSky simulation.
-EPISODE_SPACING_M = 100_000.0
+G_MPS2 = 9.80665   # BlueSky's g0
 
-INSTALL_HINT = "BlueSky is not installed: pip install 'corridorsb3[bluesky]' (bluesky-simulator, GPL-3.0)"
+#: Episodes of one batch fly at least this far apart (east-west) in one BlueSky simulation.
+EPISODE_SPACING_M = 100_000.0
+#: How fast any BlueSky type may fly, for the spacing (OpenAP's fastest airliners at low altitude stay below).
+_REACH_SPEED_MPS = 250.0
+#: The steepest bank the derived default takes (load factor 1.41).
+MAX_DERIVED_BANK_DEG = 45.0
+
+INSTALL_HINT = "BlueSky is not installed: pip install 'corridorsb3[bluesky]' (bluesky-simulator)"
 
 #: The BlueSky type flown for each aircraft preset, and why (docs/bluesky.md has the measured envelopes).
 #: Both presets fly 31-90 m/s (60-175 kt). BlueSky's fixed-wing types (OpenAP's airliners and C550, its own
@@ -73,7 +79,10 @@ class BlueSkyConfig:
     """How the package's episodes are flown in BlueSky.
 
     :param actype: BlueSky aircraft type; ``None``: :data:`ACTYPE_BY_PRESET` for the flown preset.
-    :param bank_deg: the autopilot's bank limit (BlueSky's default 25 deg): turn rate ``g tan(bank) / v``.
+    :param bank_deg: the autopilot's bank limit: turn rate ``g tan(bank) / v``. ``None``: the bank at which the
+        type turns at the preset's ``omega_max_radps`` at the fastest speed it flies (the preset's ``v_max`` or the
+        type's ceiling, whichever is lower), at most :data:`MAX_DERIVED_BANK_DEG`; so the flown turn rate is the
+        preset's at every speed (``paper`` on the EC35: 28.8 deg). BlueSky's own default is 25 deg.
     :param altitude_m: every aircraft flies level at this altitude (1,000 ft).
     :param ref_lat_deg: latitude of the layout's origin.
     :param ref_lon_deg: longitude of the layout's origin.
@@ -85,7 +94,7 @@ class BlueSkyConfig:
     """
 
     actype: str | None = None
-    bank_deg: float = 25.0
+    bank_deg: float | None = None
     altitude_m: float = 1000.0 * FT_M
     ref_lat_deg: float = 0.0
     ref_lon_deg: float = 0.0
@@ -96,7 +105,7 @@ class BlueSkyConfig:
     def validate(self) -> None:
         if not isinstance(self.substeps, int) or not 1 <= self.substeps <= 100:
             raise ValueError(f"substeps must be an integer in [1, 100], got {self.substeps!r}")
-        if not 0.0 < self.bank_deg < 90.0:
+        if self.bank_deg is not None and not 0.0 < self.bank_deg < 90.0:
             raise ValueError(f"bank_deg must be in (0, 90), got {self.bank_deg!r}")
         if not -80.0 <= self.ref_lat_deg <= 80.0:
             raise ValueError(f"ref_lat_deg must be in [-80, 80] (the flat-Earth formulas fail near the poles), "
@@ -123,8 +132,9 @@ class TangentPlane:
         return lat, lon
 
     def to_xy(self, lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
-        """Latitudes, longitudes ``(N,)`` in degrees -> ``(N, 2)`` m."""
-        x = np.radians(np.asarray(lon) - self.lon0_deg) * EARTH_RADIUS_M * np.cos(np.radians(self.lat0_deg))
+        """Latitudes, longitudes ``(N,)`` in degrees (longitudes folded into [-180, 180) or not) -> ``(N, 2)`` m."""
+        dlon = np.mod(np.asarray(lon) - self.lon0_deg + 180.0, 360.0) - 180.0
+        x = np.radians(dlon) * EARTH_RADIUS_M * np.cos(np.radians(self.lat0_deg))
         y = np.radians(np.asarray(lat) - self.lat0_deg) * EARTH_RADIUS_M
         return np.stack([x, y], axis=1)
 
@@ -161,12 +171,17 @@ class _QuietScreen:
 _started: dict[str, Any] = {}
 
 
-def start(workdir: str | None = None):
-    """The process's BlueSky, initialised on first use in ``workdir`` (created if needed) or a temporary folder.
+def start(workdir: str | None = None) -> Any:
+    """The process's BlueSky (the ``bluesky`` module), initialised on first use in ``workdir`` (created if needed)
+    or a temporary folder.
 
     :raises BlueSkyMissing: without the ``[bluesky]`` extra.
+    :raises ValueError: BlueSky already runs in this process in another folder than ``workdir``.
     """
     if _started:
+        if workdir is not None and str(Path(workdir).resolve()) != _started["workdir"]:
+            raise ValueError(f"BlueSky already runs in {_started['workdir']} in this process; it cannot move to "
+                             f"{workdir}")
         return _started["bs"]
     try:
         import bluesky as bs
@@ -192,7 +207,17 @@ def started_workdir() -> str | None:
     return _started.get("workdir")
 
 
-def known_types(bs) -> set[str] | None:
+def bluesky_version() -> str | None:
+    """The installed ``bluesky-simulator``'s version, or ``None``."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("bluesky-simulator")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def known_types(bs: Any) -> set[str] | None:
     """The types BlueSky's OpenAP performance model flies as themselves (``None`` for another model)."""
     coeff = getattr(bs.traf.perf, "coeff", None)
     if coeff is None or not hasattr(coeff, "actypes_rotor"):
@@ -200,7 +225,7 @@ def known_types(bs) -> set[str] | None:
     return {t.upper() for t in coeff.actypes_rotor} | {t.upper() for t in coeff.actypes_fixwing}
 
 
-def _state_based_detect(bs, traf):
+def _state_based_detect(bs: Any, traf: Any) -> tuple:
     """BlueSky's state-based conflict detection (``StateBased``, what ``ASAS ON`` selects) on ``traf`` now: its
     confpairs, lospairs, ... The method uses none of its object's state. (BlueSky 1.1.1's compiled
     ``cstatebased.detect`` finds no pairs when called so: not used.)"""
@@ -210,7 +235,7 @@ def _state_based_detect(bs, traf):
     return StateBased.detect(None, traf, traf, cd.rpz, cd.hpz, cd.dtlookahead)
 
 
-def _command(bs, line: str) -> None:
+def _command(bs: Any, line: str) -> None:
     """Run one stack command now; a refused one raises with BlueSky's own words."""
     screen = bs.scr
     before = len(screen.messages)
@@ -234,20 +259,34 @@ class BlueSkyWorld(World):
         self.actype = (config.actype or ACTYPE_BY_PRESET.get(preset, "EC35")).upper()
         self.plane = TangentPlane(config.ref_lat_deg, config.ref_lon_deg)
         self.bs = start(config.workdir)
+        from bluesky.tools.aero import vtas2cas
+
+        self._vtas2cas = vtas2cas
         known = known_types(self.bs)
         if known is not None and self.actype not in known:
             # OpenAP would silently fly a B744 in its place.
             raise ValueError(f"unknown BlueSky type {self.actype!r} for its performance model; known: "
                              f"{', '.join(sorted(known))}")
-        self._ids: list[str] = []
-        self._flying = np.zeros(0, dtype=int)
-        self._los: list[np.ndarray] = []
-        self._episodes = self._n = 0
+        #: The bank limit flown in the last batch, deg (``config.bank_deg`` or the derived one).
+        self.bank_deg: float | None = config.bank_deg
+        #: The type's speed ceiling in the last batch, m/s (BlueSky's performance model).
+        self.type_vmax_mps: float | None = None
+        self.spacing_m = EPISODE_SPACING_M
         self.aircraft_steps = 0
+        self._ids: list[str] = []
+        self._row_of: dict[str, int] = {}
+        self._flying = np.zeros(0, dtype=int)
+        self._offset = np.zeros((0, 2))
+        self._los: list[np.ndarray] = []
+        self._resolved: list[np.ndarray] = []
+        self._episodes = self._n = 0
 
     # --- the batch -----------------------------------------------------------------------------------------
     def begin(self, fleet: Fleet, rows: int) -> None:
-        bs, cfg = self.bs, self.config
+        bs, cfg, ac = self.bs, self.config, fleet.config.aircraft
+        if ac.v_min_mps < 2.0:
+            raise ValueError(f"BlueSky reads speeds under 2 m/s as Mach numbers; v_min_mps {ac.v_min_mps} cannot "
+                             "be commanded")
         bs.traf.reset()
         mvp = MVP()
         # Detection inside BlueSky's step is only needed to resolve; the LoS count runs the detector itself, once
@@ -265,29 +304,40 @@ class BlueSkyWorld(World):
         self._n, self._episodes = n, rows // n
         self._ids = [f"E{b:03d}A{i:03d}" for b in range(self._episodes) for i in range(n)]
         self._row_of = {acid: k for k, acid in enumerate(self._ids)}
-        # The episodes of a batch fly side by side in one simulation, EPISODE_SPACING_M apart along x: far beyond
-        # any look-ahead or sensing, so none sees another; along x the plane is the same at every offset.
-        self._offset = np.stack([np.repeat(np.arange(self._episodes) * EPISODE_SPACING_M, n), np.zeros(rows)], 1)
+        # The episodes fly side by side, spacing_m apart along x (the plane is the same at every offset along
+        # it): beyond the layout's width, what an aircraft can fly in an episode and the resolution's look-ahead,
+        # so that no episode's aircraft meets, senses or resolves against another's.
+        xs = np.concatenate([fleet.pos[:rows, 0], fleet.corridors[:, 0], fleet.goals[:, 0],
+                             [c.exit[0] for c in fleet.layout.corridors]])
+        reach = _REACH_SPEED_MPS * (fleet.config.episode_s + 2.0 * mvp.lookahead_s)
+        self.spacing_m = max(EPISODE_SPACING_M, float(xs.max() - xs.min()) + 2.0 * reach)
+        span_deg = np.degrees(self._episodes * self.spacing_m
+                              / (EARTH_RADIUS_M * np.cos(np.radians(cfg.ref_lat_deg))))
+        if span_deg > 180.0:
+            raise ValueError(f"{self._episodes} episodes {self.spacing_m / 1000:.0f} km apart span {span_deg:.0f} deg "
+                             f"of longitude at latitude {cfg.ref_lat_deg:g}; fly fewer at once (batch_envs)")
+        self._offset = np.stack([np.repeat(np.arange(self._episodes) * self.spacing_m, n), np.zeros(rows)], 1)
         lat, lon = self.plane.to_latlon(fleet.pos[:rows] + self._offset)
         alt = np.full(rows, cfg.altitude_m)
-        from bluesky.tools.aero import vtas2cas
-
         bs.traf.cre(list(self._ids), actype=self.actype, aclat=lat, aclon=lon,
-                    achdg=compass_deg(fleet.heading[:rows]), acalt=alt, acspd=vtas2cas(fleet.speed[:rows], alt))
+                    achdg=compass_deg(fleet.heading[:rows]), acalt=alt,
+                    acspd=self._vtas2cas(fleet.speed[:rows], alt))
         if list(bs.traf.id) != self._ids or bs.traf.type[0] != self.actype:
             raise ValueError(f"BlueSky did not create the {rows} {self.actype} aircraft asked for")
-        bs.traf.ap.bankdef[:] = np.radians(cfg.bank_deg)
+        self.type_vmax_mps = float(np.min(bs.traf.perf.vmax))
+        if cfg.bank_deg is None:
+            top = min(ac.v_max_mps, self.type_vmax_mps)
+            self.bank_deg = min(MAX_DERIVED_BANK_DEG, float(np.degrees(np.arctan(ac.omega_max_radps * top / G_MPS2))))
+        bs.traf.ap.bankdef[:] = np.radians(self.bank_deg)
         self._flying = np.arange(rows)
         self._los = [self._loss_of_separation()]
         self._resolved = [np.zeros(rows, dtype=bool)]
 
     def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
         bs, rows = self.bs, self._flying
-        from bluesky.tools.aero import vtas2cas
-
         # BlueSky keeps its aircraft in creation order and a deletion closes the gap, so its k-th aircraft is
         # the k-th of ours still flying.
-        if bs.traf.ntraf != rows.size or (rows.size and bs.traf.id[-1] != self._ids[rows[-1]]):
+        if list(bs.traf.id) != [self._ids[r] for r in rows]:
             raise RuntimeError("BlueSky's aircraft are not the ones this world created (another caller?)")
         ac, dt = fleet.config.aircraft, fleet.config.dt_s
         omega, accel = scale_action(u[rows], ac)
@@ -295,7 +345,7 @@ class BlueSkyWorld(World):
         # One step ahead: the autopilot turns at its bank-limited rate and accelerates at the type's limit.
         bs.traf.ap.selhdgcmd(idx, np.mod(bs.traf.hdg - np.degrees(omega * dt), 360.0))
         tas = np.clip(fleet.speed[rows] + accel * dt, ac.v_min_mps, ac.v_max_mps)
-        bs.traf.ap.selspdcmd(idx, vtas2cas(tas, bs.traf.alt))
+        bs.traf.ap.selspdcmd(idx, self._vtas2cas(tas, bs.traf.alt))
         for _ in range(self.config.substeps):
             bs.sim.step()
         if abs(bs.sim.simdt * self.config.substeps - dt) > 1e-9:
@@ -338,9 +388,4 @@ class BlueSkyWorld(World):
             if ea != eb:
                 raise RuntimeError(f"BlueSky found {a} and {b} of two episodes in loss of separation")
             out[ea, ia, ib] = True
-        return out
-        found = _state_based_detect(bs, bs.traf)
-        row_of = {acid: int(acid[2:]) for acid in self._ids}
-        for a, b in found[1]:   # lospairs, each pair from both sides
-            out[row_of[a], row_of[b]] = out[row_of[b], row_of[a]] = True
         return out

@@ -139,7 +139,8 @@ class Fleet:
                                               cfg.aircraft)
         return self.move(new_pos, new_hdg, new_spd, envs)
 
-    def move(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None):
+    def move(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None
+             ) -> tuple[np.ndarray, dict, np.ndarray]:
         """Advance episodes ``envs`` (default: all) by one step to states flown by some other model of the
         aircraft (another simulator: :mod:`corridorsb3.bridges.bluesky`), then apply the rules as :meth:`step`
         does: gates, routes, metering and arrivals, the snapshot and the reward.

@@ -31,15 +31,22 @@ def workdir(tmp_path_factory):
     return str(tmp_path_factory.getbasetemp() / "bluesky")
 
 
-def test_tangent_plane_round_trip_and_scale():
-    for lat0 in (0.0, 52.0):
-        plane = TangentPlane(lat0, 4.37)
+def test_tangent_plane_round_trip_and_scale(workdir):
+    from bluesky.tools.geo import kwikdist
+
+    for lat0, lon0 in ((0.0, 4.37), (52.0, 4.37), (10.0, 179.99)):
+        plane = TangentPlane(lat0, lon0)
         pos = np.array([[0.0, 0.0], [2000.0, -1500.0], [-3000.0, 2500.0]])
         lat, lon = plane.to_latlon(pos)
+        # BlueSky folds longitudes into [-180, 180): the plane unfolds them.
+        lon = (lon + 180.0) % 360.0 - 180.0
         np.testing.assert_allclose(plane.to_xy(lat, lon), pos, atol=1e-6)
         # 1 km north is 1/111.19 of a degree of latitude on BlueSky's 6371 km sphere.
         north = plane.to_latlon(np.array([[0.0, 1000.0]]))[0][0] - lat0
         assert north == pytest.approx(np.degrees(1000.0 / 6_371_000.0), rel=1e-12)
+        # East-west at the reference latitude: BlueSky's own distance formula gives the plane's metres.
+        la, lo = plane.to_latlon(np.array([[0.0, 0.0], [1500.0, 0.0]]))
+        assert kwikdist(la[0], lo[0], la[1], lo[1]) * 1852.0 == pytest.approx(1500.0, rel=1e-9)
 
 
 def test_headings_convert_both_ways():
@@ -122,10 +129,10 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
     assert compute_metrics(flown).metering_pct == 100.0
     agreement = los_agreement(flown)
     assert agreement["los_only_ours"] == agreement["los_only_simulator"] == 0
-    assert agreement["los_pair_steps"] == compute_metrics(flown).delta_d_count
+    assert agreement["simulator_los_pair_steps"] > 0          # the check is on real losses, not on none
     np.testing.assert_array_equal(flown.simulator_los, los_pairs(flown))
-    # Episodes flown side by side in one simulation (the default) or one at a time: the same flights.
-    alone = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT, world=world, batch_envs=1)
+    # Episodes flown side by side in one simulation (the default), or two then one: the same flights.
+    alone = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT, world=world, batch_envs=2)
     np.testing.assert_array_equal(alone.arrival_step, flown.arrival_step)
     np.testing.assert_array_equal(alone.simulator_los, flown.simulator_los)
     np.testing.assert_allclose(alone.pos, flown.pos, atol=1e-6)
@@ -133,6 +140,20 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
     flown.save_npz(tmp_path / "t.npz")
     back = Trajectories.load_npz(tmp_path / "t.npz")
     np.testing.assert_array_equal(back.simulator_los, flown.simulator_los)
+
+
+def test_bluesky_resolution_steers_and_is_marked(workdir):
+    env = make_env("single", **SHORT)
+    policy = make_controller("scripted", env.config, env.obs_layout)
+    plain = run_episodes(policy, "single", 5, 2, seed=1, env_kwargs=SHORT,
+                         world=BlueSkyWorld(BlueSkyConfig(workdir=workdir)))
+    world = BlueSkyWorld(BlueSkyConfig(workdir=workdir, resolution="mvp"))
+    resolved = run_episodes(policy, "single", 5, 2, seed=1, env_kwargs=SHORT, world=world)
+    assert not plain.intervened.any()
+    assert resolved.intervened.any()                       # MVP steered someone, and the steps say so
+    assert not np.allclose(resolved.pos[:, -1], plain.pos[:, -1])
+    agreement = los_agreement(resolved)
+    assert agreement["los_only_ours"] == agreement["los_only_simulator"] == 0
 
 
 def test_los_agreement_reports_disagreement_with_its_margin():
@@ -156,6 +177,21 @@ def test_unknown_type_is_refused_not_replaced(workdir):
         BlueSkyWorld(BlueSkyConfig(workdir=workdir, actype="C172"))
 
 
+def test_two_resolvers_at_once_are_refused(tmp_path):
+    r = run_cli_here("bluesky", "--policy", "sequencer", "--scenario", "single", "--resolution", "mvp",
+                     "--deconfliction", "mvp", cwd=tmp_path)
+    assert r.returncode == 2 and "one resolution" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_plot_of_a_broken_trajectories_file_is_one_line(tmp_path):
+    (tmp_path / "empty.npz").write_bytes(b"")
+    (tmp_path / "bad.npz").write_bytes(b"PK\x03\x04 not a zip")
+    for name in ("empty.npz", "bad.npz", "missing.npz"):
+        r = run_cli_here("plot", "--trajectories", name, "--out", "p.png", cwd=tmp_path)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert not (tmp_path / "p.png").exists()
+
+
 def test_without_the_extra_the_command_says_how_to_install(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "bluesky", None)   # import bluesky now raises ImportError
     r = run_cli_here("bluesky", "--policy", "sequencer", "--scenario", "single", cwd=tmp_path)
@@ -169,18 +205,18 @@ def test_cli_flies_in_bluesky_writes_and_plots_without_touching_home(tmp_path):
     home = tmp_path / "home"
     home.mkdir()
     env = {**os.environ, "HOME": str(home)}
-    r = run_cli("bluesky", "--policy", "sequencer", "--scenario", "single", "--agents", "3", "--episodes", "2",
-                "--seed", "4", "--json", "out/b.json", "--trajectories", "out/tr", "--no-progress", "--compare",
+    r = run_cli("bluesky", "--policy", "scripted", "--scenario", "consecutive", "--agents", "3", "--episodes", "2",
+                "--seed", "0", "--json", "out/b.json", "--trajectories", "out/tr", "--no-progress", "--compare",
                 cwd=tmp_path, env=env, timeout=240)
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "out" / "b.json").read_text())
     row = doc["rows"][0]
     assert doc["bluesky"]["actype"] == "EC35" and row["simulator"] == "bluesky"
-    assert row["simulator_los_pair_steps"] == row["los_pair_steps"] == row["delta_d_count"]
+    assert row["simulator_los_pair_steps"] == row["los_pair_steps"] > 0
     assert len(doc["engine_rows"]) == len(doc["gap_rows"]) == 1
     assert "BlueSky's" in r.stdout and "the same pairs at the same samples" in r.stdout
     assert not (home / "bluesky").exists()   # BlueSky's settings and cache went to a temporary folder
-    p = run_cli_here("plot", "--trajectories", "out/tr/single_3.npz", "--episode", "1", "--out", "out/b.png",
+    p = run_cli_here("plot", "--trajectories", "out/tr/consecutive_3.npz", "--episode", "1", "--out", "out/b.png",
                      cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "out" / "b.png").stat().st_size > 10_000
