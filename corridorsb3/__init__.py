@@ -7,7 +7,8 @@ The package reads bottom-up, and imports run downward only:
   the batched engine ``Fleet``, observation, reward, global state);
 - :mod:`corridorsb3.control`: non-learned control (the scripted controller, tactical deconfliction);
 - :mod:`corridorsb3.envs`: the PettingZoo env, the two SB3 vectors, rendering;
-- :mod:`corridorsb3.analysis`: trajectories, metrics, evaluation, plots, the paper's bar;
+- :mod:`corridorsb3.analysis`: trajectories, metrics, evaluation, plots, the paper's bar, cross-checks;
+- :mod:`corridorsb3.bridges`: other simulators flying the package's policies (BlueSky);
 - :mod:`corridorsb3.learn`: features extractors, training configuration, training, callbacks, model zips,
   sweeps;
 - :mod:`corridorsb3.cli`: the command line.

@@ -1,7 +1,7 @@
 """Step by step, how BlueSky's flight differs from the package's dynamics under the same commands.
 
     python scripts/bluesky_dynamics.py [--model models/consecutive.zip] [--agents 10] [--episodes 20]
-                                       [--bank-deg 25] [--bluesky-dir runs/bluesky]
+                                       [--bank-deg DEG] [--bluesky-dir runs/bluesky]
 
 Flies the model in BlueSky (as ``corridorsb3 bluesky`` does) and, at every step, also integrates the package's
 dynamics (:func:`corridorsb3.sim.dynamics.integrate`) from the same state under the same action; prints the
@@ -21,7 +21,7 @@ def main() -> int:
     parser.add_argument("--model", default="models/consecutive.zip")
     parser.add_argument("--agents", type=int, default=10)
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--bank-deg", type=float, default=25.0)
+    parser.add_argument("--bank-deg", type=float, default=None, help="default: the bridge's derived bank")
     parser.add_argument("--bluesky-dir", default=None)
     args = parser.parse_args()
     import torch as th
@@ -55,7 +55,7 @@ def main() -> int:
                  env_kwargs=model_env_kwargs(meta, meta["scenario"]), world=world)
     dp, dh, dv, short = (np.concatenate([x[k] for x in log]) for k in range(4))
     print(f"{args.model}, {args.agents} aircraft, {args.episodes} episodes, BlueSky {world.actype}, bank "
-          f"{args.bank_deg:g} deg: {dp.size} aircraft-steps")
+          f"{world.bank_deg:.1f} deg: {dp.size} aircraft-steps")
     for name, x in (("position m", dp), ("heading rad", dh), ("speed m/s (ours - BlueSky)", dv)):
         q = np.percentile(x, [50, 95, 100])
         print(f"  one-step difference in {name}: median {q[0]:.3g}, 95th percentile {q[1]:.3g}, max {q[2]:.3g}")
