@@ -9,7 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .sim.config import AIRCRAFT_PRESETS
+from .sim.config import AIRCRAFT_PRESETS, SETTINGS
 from .control import CONTROLLERS
 from .learn.train_config import TEACHERS
 
@@ -162,7 +162,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         if meta.get("network") and is_network_path(args.scenario) and not os.path.exists(args.scenario):
             args.scenario = _recorded_network(meta)
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
-    _warn_network(args.scenario, {"aircraft": args.aircraft} if args.aircraft else {})
+    _warn_network(args.scenario, _env_flags(args))
     from .learn.train_config import STAGED_KEYS, load_config, read_config
     from .learn.training import train
 
@@ -170,7 +170,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
         ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
         ("deconfliction_penalty", args.deconfliction_penalty),
-        ("env", {"aircraft": args.aircraft} if args.aircraft else None),
+        ("env", _env_flags(args) or None),
         ("warm_start", {"teacher": args.warm_start} if args.warm_start else None),
         ("compile", True if args.compile else None)) if value is not None}
     if args.resume and args.warm_start:
@@ -242,7 +242,7 @@ def _policy_and_scenario(args: argparse.Namespace):
     from .sim.network import is_network_path
     from .sim.registry import load_class
 
-    aircraft = {"aircraft": args.aircraft} if args.aircraft else {}
+    aircraft = _env_flags(args)
     if args.policy in CONTROLLERS:
         if args.model:
             raise UsageError(f"--model {args.model} and --policy {args.policy} name two policies; give --model "
@@ -256,7 +256,7 @@ def _policy_and_scenario(args: argparse.Namespace):
         probe = make_env(scenario, **aircraft)
         _warn_network(scenario, aircraft)
         return (make_controller(args.policy, probe.config, probe.obs_layout), scenario, aircraft,
-                f"{args.policy}, aircraft {probe.config.aircraft.preset}")
+                f"{args.policy}, {setting_label(aircraft)}")
     if not args.model:
         raise UsageError(f"--model is required unless --policy is one of {', '.join(CONTROLLERS)}")
     from .analysis.evaluation import SB3Policy
@@ -273,16 +273,46 @@ def _policy_and_scenario(args: argparse.Namespace):
     if differs:
         print(f"note: {differs}", file=sys.stderr)
     env_kwargs = model_env_kwargs(meta, scenario, note=lambda m: print(f"note: {m}", file=sys.stderr))
-    trained = aircraft_preset_of(env_kwargs)
+    trained = setting_label(env_kwargs)
     if aircraft:
-        env_kwargs.update(aircraft)
-        flown = aircraft_preset_of(env_kwargs)
+        env_kwargs = _apply_flags(env_kwargs, aircraft)
+        flown = setting_label(env_kwargs)
         if flown != trained:
-            print(f"note: the model was trained with aircraft {trained}, flown here with {flown}", file=sys.stderr)
+            print(f"note: the model was trained in {trained}, flown here in {flown}", file=sys.stderr)
     make_env(scenario, **env_kwargs)  # a model's env or scenario parameters this package refuses: one line
     _warn_network(scenario, env_kwargs)
     policy, meta = load_policy(args.model)
-    return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, aircraft {aircraft_preset_of(env_kwargs)}"
+    return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, {setting_label(env_kwargs)}"
+
+
+def _env_flags(args: argparse.Namespace) -> dict:
+    """The env options of ``--setting`` and ``--aircraft`` (the preset on top of the setting)."""
+    out: dict = {}
+    if getattr(args, "setting", None):
+        out["setting"] = args.setting
+    if getattr(args, "aircraft", None):
+        out["aircraft"] = args.aircraft
+    return out
+
+
+def _apply_flags(env_kwargs: dict, flags: dict) -> dict:
+    """A model's env settings with ``--setting``/``--aircraft`` on top: a setting replaces the model's aircraft,
+    metering and spawn; its other recorded options (reward, observation, ...) stay."""
+    from .sim.config import expand_setting
+
+    return {**env_kwargs, **expand_setting(flags)}
+
+
+def setting_label(env_kwargs: dict) -> str:
+    """``setting NAME``, or for a mix, what it is made of (``setting custom: aircraft ..., metering ..., spawn ...``)."""
+    from .learn.modelio import env_config_of, setting_of_kwargs
+
+    name = setting_of_kwargs(env_kwargs)
+    if name != "custom":
+        return f"setting {name}"
+    c = env_config_of(env_kwargs)
+    return (f"setting custom: aircraft {c.aircraft.preset}, metering {c.metering_per_min:g}/min, "
+            f"spawn {c.spawn}")
 
 
 def _recorded_network(meta: dict) -> str:
@@ -367,16 +397,16 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, sce
     from . import __version__
     from .analysis.tables import scenario_label
     from .fileio import atomic_paths
-    from .learn.modelio import aircraft_preset_of
+    from .learn.modelio import aircraft_preset_of, setting_of_kwargs
 
     outputs = []
     # Each row says what flew where, so that rows of several runs can be told apart once combined.
     who = {"policy": args.policy, "model": args.model if args.policy == "model" else None,
-           "setting": aircraft_preset_of(env_kwargs)}
+           "setting": setting_of_kwargs(env_kwargs), "aircraft": aircraft_preset_of(env_kwargs)}
     tagged = [{**who, **row} for row in rows]
     if args.json:
         doc = {"rows": tagged, **who, "scenario": scenario, "label": label,
-               "aircraft": who["setting"], "package_version": __version__, **(extra or {})}
+               "package_version": __version__, **(extra or {})}
         outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(doc, indent=2) + "\n")))
     if args.csv:
         outputs.append((Path(args.csv), lambda p: _write_csv(p, tagged)))
@@ -424,7 +454,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     from .analysis.crosscheck import gap_rows, los_agreement
     from .analysis.evaluation import evaluate_rows
     from .bridges.bluesky import BlueSkyWorld
-    from .learn.modelio import aircraft_preset_of
+    from .learn.modelio import aircraft_preset_of, setting_of_kwargs
 
     th.set_num_threads(1)
     preset = aircraft_preset_of(env_kwargs)
@@ -462,7 +492,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
         print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
         keys = GAP_KEYS
         engine_rows = [{"policy": args.policy, "model": args.model if args.policy == "model" else None,
-                        "setting": preset, "simulator": "corridorsb3", **r} for r in engine_rows]
+                        "setting": setting_of_kwargs(env_kwargs), "aircraft": preset, "simulator": "corridorsb3", **r} for r in engine_rows]
         gaps = gap_rows(rows, engine_rows, keys)
         print("BlueSky minus engine, per row: " + "; ".join(
             f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in keys) for g in gaps))
@@ -531,7 +561,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     arrived = int((tr.arrival_step[0] >= 0).sum())
     flown = Path(args.model).name if args.policy == "model" else args.policy   # the file, not its whole path
     title = (f"{scenario_label(scenario, 200)}, {n_agents} aircraft, seed {args.seed}, {flown}, "
-             f"aircraft {aircraft_preset_of(env_kwargs)}"
+             f"{setting_label(env_kwargs)}"
              + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")
              + f": {arrived}/{n_agents} arrived")
     plot_episode(tr, args.out, title=title)
@@ -559,9 +589,10 @@ def _plot_recorded(args: argparse.Namespace) -> int:
     from .analysis.plotting import animate_episode, plot_episode
     from .analysis.trajectories import Trajectories
 
-    if args.model or args.policy != "model" or args.scenario or args.aircraft or args.deconfliction != "none":
-        raise UsageError("--trajectories draws a recorded file; --model, --policy, --scenario, --aircraft and "
-                         "--deconfliction fly a new episode")
+    if (args.model or args.policy != "model" or args.scenario or args.aircraft or args.setting
+            or args.deconfliction != "none"):
+        raise UsageError("--trajectories draws a recorded file; --model, --policy, --scenario, --aircraft, --setting "
+                         "and --deconfliction fly a new episode")
     path = Path(args.trajectories)
     if not path.is_file():
         raise UsageError(f"--trajectories {path}: no such file")
@@ -642,8 +673,11 @@ def _flyer(p: argparse.ArgumentParser, layer_help: str) -> None:
                    help=f"scenario name, installed network name or network file (default: the model's own; "
                         f"{DEFAULT_BASELINE_SCENARIO} for a baseline controller)")
     p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none", help=layer_help)
+    p.add_argument("--setting", choices=list(SETTINGS), default=None,
+                   help="fly in this setting: paper, or authors-code (their aircraft, no metering, their spawn; the "
+                        "like-for-like Table 1) (default: the model's own; paper for a baseline controller)")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
-                   help="aircraft preset to fly (default: the model's own limits; paper for a baseline controller)")
+                   help="aircraft preset to fly, on top of --setting (default: the model's own limits)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -682,8 +716,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="train with this tactical layer in the loop (batched vector; default: YAML, none)")
     p.add_argument("--deconfliction-penalty", type=float, default=None,
                    help="reward cost of the layer's squared correction per step (default: YAML, 0)")
+    p.add_argument("--setting", choices=list(SETTINGS), default=None,
+                   help="train in this setting: paper, or authors-code (their aircraft, no metering, their spawn) "
+                        "(default: YAML env, else paper)")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
-                   help="aircraft preset (default: YAML env.aircraft, else paper)")
+                   help="aircraft preset, on top of --setting (default: YAML env.aircraft, else paper)")
     p.add_argument("--out", default=None,
                    help="model zip (default: runs/SCENARIO.zip, or runs/SCENARIO-K.zip if that exists)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out (and its .best/.ckpt zips)")

@@ -409,11 +409,26 @@ def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
     return kwargs
 
 
-def aircraft_preset_of(env_kwargs: dict[str, Any]) -> str:
-    """The preset name (``paper``, ``authors-code`` or ``custom``) of the limits that ``env_kwargs`` fly."""
+def env_config_of(env_kwargs: dict[str, Any]):
+    """The :class:`~corridorsb3.sim.config.EnvConfig` of ``env_kwargs`` (:func:`model_env_kwargs`), without its
+    scenario: its aircraft, metering, spawn, ..."""
     from ..sim.config import EnvConfig, merge_config
 
-    return merge_config(EnvConfig(), {"aircraft": env_kwargs.get("aircraft") or {}}).aircraft.preset
+    return merge_config(EnvConfig(), {k: v for k, v in env_kwargs.items() if k != "scenario_params"})
+
+
+def setting_of_kwargs(env_kwargs: dict[str, Any]) -> str:
+    """The setting (``paper``, ``authors-code`` or ``custom``) that ``env_kwargs`` fly
+    (:func:`corridorsb3.sim.config.setting_of`)."""
+    from ..sim.config import setting_of
+
+    return setting_of(env_config_of(env_kwargs))
+
+
+def aircraft_preset_of(env_kwargs: dict[str, Any]) -> str:
+    """The preset name (``paper``, ``authors-code`` or ``custom``) of the limits that ``env_kwargs`` fly (a
+    ``setting`` among them included)."""
+    return env_config_of(env_kwargs).aircraft.preset
 
 
 def network_record(scenario: str) -> dict[str, str] | None:

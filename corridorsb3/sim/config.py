@@ -187,6 +187,43 @@ class RewardConfig:
             raise ValueError(f"RewardConfig.gate_segments must be true or false, got {self.gate_segments!r}")
 
 
+#: The spawn rules :attr:`EnvConfig.spawn` names.
+SPAWNS = ("corridor", "authors")
+
+#: Named settings, each a set of :class:`EnvConfig` fields, given as ``setting=NAME`` wherever env options go
+#: (``make_env``, YAML ``env:``, ``--setting``). ``paper`` follows the paper's text (the defaults).
+#: ``authors-code`` is what the authors' code flew, and so what Table 1 came from: its aircraft (five times the
+#: text's turn rate and accelerations), no metering (its ``done()`` ends an aircraft within the goal threshold)
+#: and its spawn. Each difference is its own field, so that each can be flown alone.
+SETTINGS: dict[str, dict[str, Any]] = {
+    "paper": {"aircraft": "paper", "metering_per_min": 10.0, "spawn": "corridor"},
+    "authors-code": {"aircraft": "authors-code", "metering_per_min": 0.0, "spawn": "authors"},
+}
+
+
+def expand_setting(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``overrides`` with a ``setting`` key replaced by that setting's fields (the other keys win over them).
+
+    :raises ValueError: an unknown setting, naming the known ones.
+    """
+    out = dict(overrides or {})
+    if "setting" not in out:
+        return out
+    name = out.pop("setting")
+    if not isinstance(name, str) or name not in SETTINGS:
+        raise ValueError(f"unknown setting {name!r}; known: {', '.join(SETTINGS)}")
+    return {**SETTINGS[name], **out}
+
+
+def setting_of(config: "EnvConfig") -> str:
+    """The name of the setting ``config`` flies exactly (its aircraft limits, metering and spawn), or ``custom``."""
+    for name, fields in SETTINGS.items():
+        if (config.aircraft == AircraftConfig.from_preset(fields["aircraft"])
+                and config.metering_per_min == fields["metering_per_min"] and config.spawn == fields["spawn"]):
+            return name
+    return "custom"
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that parametrises :class:`corridorsb3.CorridorEnv` besides the scenario layout.
@@ -195,7 +232,13 @@ class EnvConfig:
     :param episode_s: episode length; aircraft still flying then are truncated.
     :param separation_m: separation minimum d_s.
     :param goal_radius_m: an aircraft this close to its final goal has arrived (if a metering slot is free).
-    :param metering_per_min: arrivals accepted per goal per minute (10/min: one every 6 s).
+    :param metering_per_min: arrivals accepted per goal per minute (10/min: one every 6 s; 0: no metering, an
+        aircraft arrives as soon as it is within ``goal_radius_m``, as in the authors' code). A network file's
+        goals keep their own intervals.
+    :param spawn: how aircraft start (:data:`SPAWNS`): ``"corridor"``, the package's (a separated random draw in
+        a box upstream of the first corridor, pointed at its entrance, at a random speed), or ``"authors"``, the
+        authors' code's (:func:`corridorsb3.sim.scenario.authors_spawn`: staggered along the axis with jitter, a
+        uniformly random heading, the minimum speed). A plugin with its own ``spawn()`` hook decides for itself.
     """
 
     dt_s: float = 1.0
@@ -203,6 +246,7 @@ class EnvConfig:
     separation_m: float = 300.0
     goal_radius_m: float = 200.0
     metering_per_min: float = 10.0
+    spawn: str = "corridor"
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
@@ -227,6 +271,8 @@ class EnvConfig:
             raise ValueError("separation_m and goal_radius_m must be positive")
         if not 0 <= self.metering_per_min <= 600:
             raise ValueError("metering_per_min must be in [0, 600] (0 disables metering)")
+        if self.spawn not in SPAWNS:
+            raise ValueError(f"spawn must be one of {', '.join(SPAWNS)}, got {self.spawn!r}")
         self.aircraft.validate()
         self.observation.validate()
         self.reward.validate()
@@ -236,7 +282,8 @@ def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = ""
     """Return a copy of dataclass ``base`` with ``overrides`` applied; nested dataclasses take dicts.
 
     A field typed as a ``dict`` is merged key by key (:func:`deep_merge`); a field typed as a union
-    (``int | list[int]``) takes any of its member types.
+    (``int | list[int]``) takes any of its member types. On an :class:`EnvConfig`, ``setting: NAME`` stands for
+    that setting's fields (:data:`SETTINGS`).
 
     :raises ValueError: on a key that is not a field, naming the valid ones.
     """
@@ -244,6 +291,8 @@ def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = ""
         return base
     if not isinstance(overrides, Mapping):
         raise ValueError(f"{_path.rstrip('.') or type(base).__name__} takes a mapping of options, got {overrides!r}")
+    if isinstance(base, EnvConfig) and "setting" in overrides:   # a named setting: its fields, then the rest
+        overrides = expand_setting(overrides)
     fields = {f.name: f for f in dataclasses.fields(base)}
     changes: dict[str, Any] = {}
     for key, value in overrides.items():
@@ -297,9 +346,10 @@ def _preset(current: Any, value: Any, name: str) -> Any:
 
 
 def resolved_env(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
-    """``overrides`` of :class:`EnvConfig` with a named aircraft preset replaced by its limits, so that a model
-    zip replays the exact limits it was trained with, whatever later versions call the preset."""
-    out = copy.deepcopy(dict(overrides or {}))
+    """``overrides`` of :class:`EnvConfig` with a named setting replaced by its fields and a named aircraft preset
+    by its limits, so that a model zip replays the exact environment it was trained in, whatever later versions
+    call the setting or the preset."""
+    out = copy.deepcopy(expand_setting(overrides))
     if "aircraft" in out:
         out["aircraft"] = dataclasses.asdict(merge_config(EnvConfig(), {"aircraft": out["aircraft"]}).aircraft)
     return out

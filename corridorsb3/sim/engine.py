@@ -260,7 +260,8 @@ class Fleet:
     def _accept_arrivals(self, counted: np.ndarray, dist: np.ndarray) -> np.ndarray:
         """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
         and only if its metering interval (:attr:`goal_interval_s`) has passed since its last accepted arrival in
-        that episode."""
+        that episode. A goal without metering (interval 0) accepts every one of them, as the authors' ``done()``
+        does."""
         arrived = np.zeros(counted.shape[0], dtype=bool)
         ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
         if not ready.any():
@@ -273,7 +274,7 @@ class Fleet:
             if now - self.last_arrival_s[b, g] < intervals[g] - 1e-9:
                 continue
             cands = np.flatnonzero(ready & (key == k))
-            first = cands[np.argmin(dist[cands])]
+            first = cands if intervals[g] <= 0.0 else cands[np.argmin(dist[cands])]
             arrived[first] = True
             self.last_arrival_s[b, g] = now
             self.arrival_step[first] = self.step_count[b]

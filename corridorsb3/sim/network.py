@@ -20,7 +20,8 @@ import numpy as np
 
 from .config import EnvConfig
 from .geometry import Corridor, rotate, wrap_angle
-from .scenario import Goal, Layout, Route, Scenario, Spawn, draw_separated, lattice_points
+from .scenario import (Goal, Layout, Route, Scenario, Spawn, authors_spawn, check_authors_spawn, draw_separated,
+                       lattice_points)
 
 NETWORK_FORMAT = 1
 MAX_FILE_BYTES = 256 * 1024
@@ -461,6 +462,9 @@ class NetworkScenario(Scenario):
 
     def spawn(self, rng: np.random.Generator, n_agents: int, config: EnvConfig) -> Spawn:
         inflow = self.inflow_of(n_agents)
+        if config.spawn == "authors":
+            firsts = [self.network.corridors[f.corridor] for f in self.network.inflows]
+            return authors_spawn(rng, np.asarray(inflow, dtype=int), config, firsts)
         pos = np.empty((n_agents, 2))
         noise = np.array([self.network.inflows[k].spawn.heading_noise_rad for k in inflow])
         for i, k in enumerate(inflow):
@@ -499,7 +503,11 @@ class NetworkScenario(Scenario):
 
         :raises NetworkError: one line, with the limit.
         """
-        self.lattice_placement(n_agents, config)
+        if config.spawn == "authors":
+            counts = np.bincount(np.asarray(self.inflow_of(n_agents), dtype=int), minlength=len(self.network.inflows))
+            check_authors_spawn(int(counts.max()), config, self.name)
+        else:
+            self.lattice_placement(n_agents, config)
         check_observable(self.network, config, self.name)
 
 

@@ -140,8 +140,11 @@ class Scenario(ABC):
         return route
 
     def spawn(self, rng: np.random.Generator, n_agents: int, config: EnvConfig) -> Spawn:
-        """Random states upstream of the first corridor, at least ``separation_m`` apart, pointed at it."""
+        """Random states upstream of the first corridor, at least ``separation_m`` apart, pointed at it; under
+        ``config.spawn == "authors"``, :func:`authors_spawn` instead."""
         first = self.layout().corridors[0]
+        if config.spawn == "authors":
+            return authors_spawn(rng, np.zeros(n_agents, dtype=int), config, [first])
         s_range, lat_range = self._spawn_box()
         pos_local = _separated_points(rng, n_agents, config.separation_m, s_range=s_range, lat_range=lat_range)
         pos = first.entrance + rotate(pos_local, first.heading_rad)
@@ -166,6 +169,9 @@ class Scenario(ABC):
         """
         if type(self).spawn is not Scenario.spawn:
             return  # a plugin's own spawn: its own business
+        if config.spawn == "authors":
+            check_authors_spawn(n_agents, config, self.name)
+            return
         held = len(lattice_points(*self._spawn_box(), config.separation_m))
         if n_agents > held:
             raise ValueError(f"scenario {self.name!r}: its spawn area holds at most {held} aircraft "
@@ -200,6 +206,61 @@ class Scenario(ABC):
         if self._layout is None:
             self._layout = self.make_layout()
         return self._layout
+
+
+#: The authors' spawn (``random_scenario`` of their scenario files, ``world_size`` 4 km): aircraft k of an inflow
+#: starts ``(4 + k) / 3`` km upstream of the entrance, plus jitter of up to 0.3 world sizes on each axis.
+AUTHORS_SPAWN_FIRST_M = 4000.0 / 3.0
+AUTHORS_SPAWN_STEP_M = 1000.0 / 3.0
+AUTHORS_SPAWN_JITTER_M = 1200.0
+_AUTHORS_SPAWN_TRIES = 10_000
+
+
+def authors_spawn(rng: np.random.Generator, inflow: np.ndarray, config: EnvConfig, corridors: Sequence) -> Spawn:
+    """The authors' code's spawn, for each aircraft at the first corridor ``corridors[inflow[i]]`` of its inflow.
+
+    Aircraft ``k`` of an inflow lies ``AUTHORS_SPAWN_FIRST_M + k * AUTHORS_SPAWN_STEP_M`` upstream of the entrance
+    along the axis, plus a jitter uniform in ``+-AUTHORS_SPAWN_JITTER_M`` on each axis of the corridor's frame
+    (theirs is the world's: the same for their axis-aligned corridors, and rotation-invariant here), redrawn
+    until it is ``separation_m`` from every aircraft placed before it (their ``check_agent_collision``). Headings
+    are uniform in ``[0, 2 pi)`` and speeds are the minimum (their ``reset_velocity``).
+
+    :param inflow: ``(N,)`` index into ``corridors`` of each aircraft's first corridor.
+    :raises ValueError: no separated draw in many tries (a fleet :func:`check_authors_spawn` would refuse).
+    """
+    n = len(inflow)
+    pos = np.empty((n, 2))
+    rank = np.zeros(n, dtype=int)
+    for i in range(n):
+        rank[i] = int((inflow[:i] == inflow[i]).sum())
+        c = corridors[inflow[i]]
+        along = AUTHORS_SPAWN_FIRST_M + rank[i] * AUTHORS_SPAWN_STEP_M
+        for _ in range(_AUTHORS_SPAWN_TRIES):
+            local = np.array([-along, 0.0]) + rng.uniform(-AUTHORS_SPAWN_JITTER_M, AUTHORS_SPAWN_JITTER_M, 2)
+            p = c.entrance + rotate(local[None], c.heading_rad)[0]
+            if i == 0 or np.hypot(*(pos[:i] - p).T).min() >= config.separation_m:
+                pos[i] = p
+                break
+        else:
+            raise ValueError(f"the authors' spawn found no place for aircraft {i} {config.separation_m:.0f} m from "
+                             f"the others in {_AUTHORS_SPAWN_TRIES} draws")
+    heading = wrap_angle(rng.uniform(0.0, 2.0 * np.pi, n))
+    return Spawn(pos, heading, np.full(n, config.aircraft.v_min_mps))
+
+
+def check_authors_spawn(n_per_inflow: int, config: EnvConfig, name: str) -> None:
+    """The authors' spawn of ``n_per_inflow`` aircraft at one entrance stays within what the observation encodes
+    (the farthest starts ``(4 + n - 1) / 3`` km upstream, plus the jitter).
+
+    :raises ValueError: one line, with the largest size that fits.
+    """
+    reach = config.observation.clip * config.observation.position_scale_m
+    far = AUTHORS_SPAWN_FIRST_M + (n_per_inflow - 1) * AUTHORS_SPAWN_STEP_M + np.sqrt(2.0) * AUTHORS_SPAWN_JITTER_M
+    if far > reach:
+        most = int((reach - AUTHORS_SPAWN_FIRST_M - np.sqrt(2.0) * AUTHORS_SPAWN_JITTER_M) // AUTHORS_SPAWN_STEP_M) + 1
+        raise ValueError(f"scenario {name!r}: the authors' spawn puts aircraft {n_per_inflow} of an inflow "
+                         f"{far / 1000:.1f} km from the entrance, beyond the observation's {reach / 1000:.0f} km "
+                         f"(observation.clip * position_scale_m); at most {most} aircraft per inflow")
 
 
 def lattice_points(s_range: tuple[float, float], lat_range: tuple[float, float], min_dist_m: float) -> np.ndarray:

@@ -50,7 +50,7 @@ def test_eval_cli_table_json_csv_trajectories(model_zip, tmp_path):
     assert {(row["policy"], row["model"], row["setting"]) for row in doc["rows"]} == {("model", str(model_zip),
                                                                                       "paper")}
     header = (tmp_path / "r.csv").read_text().splitlines()[0]
-    assert header.startswith("policy,model,setting,scenario,agents") and "delta_d_episode_median_m" in header
+    assert header.startswith("policy,model,setting,aircraft,scenario,agents") and "delta_d_episode_median_m" in header
     assert "clean_episodes_pct" in header
     tr = Trajectories.load_npz(tmp_path / "trj" / "single_3.npz")
     # The trajectory file alone gives every printed figure again.

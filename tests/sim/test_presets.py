@@ -86,10 +86,13 @@ def test_a_model_records_and_replays_its_preset(tmp_path, capsys):
     import json
 
     written = json.loads((tmp_path / "r.json").read_text())["rows"]
-    assert [{k: v for k, v in row.items() if k not in ("policy", "model", "setting")} for row in written] == own
-    assert {row["setting"] for row in written} == {"authors-code"}
+    assert [{k: v for k, v in row.items() if k not in ("policy", "model", "setting", "aircraft")}
+            for row in written] == own
+    # The authors' aircraft alone, with the paper's metering and spawn: not the authors-code setting.
+    assert {(row["setting"], row["aircraft"]) for row in written} == {("custom", "authors-code")}
     assert main(["eval", "--model", str(out), "--agents", "3", "--episodes", "2", "--aircraft", "paper",
                  "--no-progress"]) == 0
     printed = capsys.readouterr()
-    assert "aircraft paper" in printed.out.splitlines()[0]
-    assert "trained with aircraft authors-code, flown here with paper" in printed.err
+    assert "setting paper" in printed.out.splitlines()[0]
+    assert ("trained in setting custom: aircraft authors-code, metering 10/min, spawn corridor, flown here in "
+            "setting paper") in printed.err
