@@ -6,7 +6,7 @@ from pathlib import Path
 import corridorsb3
 
 PKG = Path(corridorsb3.__file__).resolve().parent
-FLOORS = {"fileio": 0, "sim": 1, "control": 2, "envs": 3, "analysis": 4, "learn": 5, "cli": 6}
+FLOORS = {"fileio": 0, "sim": 1, "control": 2, "envs": 3, "analysis": 4, "bridges": 5, "learn": 6, "cli": 7}
 
 
 def _floor(dotted: str) -> int | None:
@@ -70,4 +70,4 @@ def test_the_checker_sees_upward_and_absolute_imports():
           "    from . import engine\n    from .. import __version__\n"
     found = sorted(_imports_of(src, "corridorsb3.sim"))
     assert found == [(1, "corridorsb3.learn.training"), (3, "corridorsb3.learn.modelio"), (4, "corridorsb3.sim.engine")]
-    assert [_floor(t) for _, t in found] == [5, 5, 1]
+    assert [_floor(t) for _, t in found] == [FLOORS["learn"], FLOORS["learn"], 1]
