@@ -104,16 +104,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for k, n in enumerate(sizes):
         if k:
             print()
-        _demo_one(args.scenario, int(n), args.seed, args.aircraft)
+        _demo_one(args.scenario, int(n), args.seed, args.aircraft, args.setting)
     return 0
 
 
-def _demo_one(scenario: str, n_agents: int, seed: int, aircraft: str) -> None:
+def _demo_one(scenario: str, n_agents: int, seed: int, aircraft: str | None, setting: str | None = None) -> None:
     from .control.scripted import ScriptedController
     from .envs.env import make_env
     from .sim.geometry import pairwise
 
-    env = make_env(scenario, n_agents=n_agents, seed=seed, aircraft=aircraft)
+    flags = {**({"setting": setting} if setting else {}), **({"aircraft": aircraft} if aircraft else {})}
+    env = make_env(scenario, n_agents=n_agents, seed=seed, **flags)
     ctrl = ScriptedController(env.config, env.obs_layout)
     obs, _ = env.reset(seed=seed)
     n = env.n_agents
@@ -129,8 +130,8 @@ def _demo_one(scenario: str, n_agents: int, seed: int, aircraft: str) -> None:
         legs = np.maximum(legs, env.leg)
     from .analysis.tables import scenario_label
 
-    print(f"scenario {scenario_label(scenario, 200)}, {n} aircraft ({aircraft} preset), seed {seed}, scripted "
-          f"controller, {env.time_s:.0f} s flown")
+    print(f"scenario {scenario_label(scenario, 200)}, {n} aircraft ({setting_label(flags, scenario)}), seed {seed}, "
+          f"scripted controller, {env.time_s:.0f} s flown")
     print(f"{'aircraft':<12} {'arrived':>7} {'time_s':>7} {'corridors':>9} {'min_sep_m':>9}")
     for i, agent in enumerate(env.possible_agents):
         arrived = env.arrival_step[i] >= 0
@@ -164,13 +165,15 @@ def cmd_train(args: argparse.Namespace) -> int:
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
     _warn_network(args.scenario, _env_flags(args))
     from .learn.train_config import STAGED_KEYS, load_config, read_config
+    from .sim.config import expand_setting
     from .learn.training import train
 
     flags = {key: value for key, value in (
         ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
         ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
         ("deconfliction_penalty", args.deconfliction_penalty),
-        ("env", _env_flags(args) or None),
+        # A --setting replaces the YAML's (or the resumed run's) aircraft, metering and spawn, as on eval.
+        ("env", expand_setting(_env_flags(args)) or None),
         ("warm_start", {"teacher": args.warm_start} if args.warm_start else None),
         ("compile", True if args.compile else None)) if value is not None}
     if args.resume and args.warm_start:
@@ -256,7 +259,7 @@ def _policy_and_scenario(args: argparse.Namespace):
         probe = make_env(scenario, **aircraft)
         _warn_network(scenario, aircraft)
         return (make_controller(args.policy, probe.config, probe.obs_layout), scenario, aircraft,
-                f"{args.policy}, {setting_label(aircraft)}")
+                f"{args.policy}, {setting_label(aircraft, scenario)}")
     if not args.model:
         raise UsageError(f"--model is required unless --policy is one of {', '.join(CONTROLLERS)}")
     from .analysis.evaluation import SB3Policy
@@ -273,16 +276,16 @@ def _policy_and_scenario(args: argparse.Namespace):
     if differs:
         print(f"note: {differs}", file=sys.stderr)
     env_kwargs = model_env_kwargs(meta, scenario, note=lambda m: print(f"note: {m}", file=sys.stderr))
-    trained = setting_label(env_kwargs)
+    trained = setting_label(env_kwargs, scenario)
     if aircraft:
         env_kwargs = _apply_flags(env_kwargs, aircraft)
-        flown = setting_label(env_kwargs)
+        flown = setting_label(env_kwargs, scenario)
         if flown != trained:
             print(f"note: the model was trained in {trained}, flown here in {flown}", file=sys.stderr)
     make_env(scenario, **env_kwargs)  # a model's env or scenario parameters this package refuses: one line
     _warn_network(scenario, env_kwargs)
     policy, meta = load_policy(args.model)
-    return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, {setting_label(env_kwargs)}"
+    return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, {setting_label(env_kwargs, scenario)}"
 
 
 def _env_flags(args: argparse.Namespace) -> dict:
@@ -303,11 +306,16 @@ def _apply_flags(env_kwargs: dict, flags: dict) -> dict:
     return {**env_kwargs, **expand_setting(flags)}
 
 
-def setting_label(env_kwargs: dict) -> str:
-    """``setting NAME``, or for a mix, what it is made of (``setting custom: aircraft ..., metering ..., spawn ...``)."""
-    from .learn.modelio import env_config_of, setting_of_kwargs
+def setting_label(env_kwargs: dict, scenario: str | None = None) -> str:
+    """``setting NAME``, or for a mix, what it is made of (``setting custom: aircraft ..., metering ..., spawn ...``);
+    on ``scenario``, why it does not fly the setting as named (a network's own metering, a plugin's own spawn)."""
+    from .learn.modelio import env_config_of, setting_exception
+    from .sim.config import setting_of
 
-    name = setting_of_kwargs(env_kwargs)
+    name = setting_of(env_config_of(env_kwargs))
+    why = setting_exception(scenario, env_kwargs) if scenario and name != "custom" else None
+    if why:
+        return f"setting custom: {name}, but {why}"
     if name != "custom":
         return f"setting {name}"
     c = env_config_of(env_kwargs)
@@ -402,7 +410,7 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, sce
     outputs = []
     # Each row says what flew where, so that rows of several runs can be told apart once combined.
     who = {"policy": args.policy, "model": args.model if args.policy == "model" else None,
-           "setting": setting_of_kwargs(env_kwargs), "aircraft": aircraft_preset_of(env_kwargs)}
+           "setting": setting_of_kwargs(env_kwargs, scenario), "aircraft": aircraft_preset_of(env_kwargs)}
     tagged = [{**who, **row} for row in rows]
     if args.json:
         doc = {"rows": tagged, **who, "scenario": scenario, "label": label,
@@ -492,7 +500,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
         print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
         keys = GAP_KEYS
         engine_rows = [{"policy": args.policy, "model": args.model if args.policy == "model" else None,
-                        "setting": setting_of_kwargs(env_kwargs), "aircraft": preset, "simulator": "corridorsb3", **r} for r in engine_rows]
+                        "setting": setting_of_kwargs(env_kwargs, scenario), "aircraft": preset, "simulator": "corridorsb3", **r} for r in engine_rows]
         gaps = gap_rows(rows, engine_rows, keys)
         print("BlueSky minus engine, per row: " + "; ".join(
             f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in keys) for g in gaps))
@@ -561,7 +569,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     arrived = int((tr.arrival_step[0] >= 0).sum())
     flown = Path(args.model).name if args.policy == "model" else args.policy   # the file, not its whole path
     title = (f"{scenario_label(scenario, 200)}, {n_agents} aircraft, seed {args.seed}, {flown}, "
-             f"{setting_label(env_kwargs)}"
+             f"{setting_label(env_kwargs, scenario)}"
              + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")
              + f": {arrived}/{n_agents} arrived")
     plot_episode(tr, args.out, title=title)
@@ -698,7 +706,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("demo", "fly one episode per fleet size with the scripted controller and summarise each aircraft")
     p.add_argument("--scenario", default="consecutive", help="scenario name, installed network name or file")
     _common(p, None, AGENTS_HELP + " (default: the scenario's own, else 3)")
-    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default="paper", help="aircraft preset")
+    p.add_argument("--setting", choices=list(SETTINGS), default=None, help="setting (default: paper)")
+    p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
+                   help="aircraft preset, on top of --setting (default: the setting's)")
     p.set_defaults(func=cmd_demo)
 
     p = add("train", "train a shared PPO policy on a scenario")

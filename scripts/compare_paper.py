@@ -18,11 +18,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _setting(doc: dict) -> str:
+    """The setting a results file flew. Files written before the settings (2026-12-17) tag their rows'
+    ``setting`` with the aircraft preset and have no ``aircraft`` column; they all flew 6 s metering and the
+    package's spawn."""
+    if doc["rows"] and "aircraft" in doc["rows"][0]:
+        return doc.get("setting", "paper")
+    return "paper" if doc.get("aircraft", "paper") == "paper" else "custom"
+
+
 def _rows(paths, presets: set):
     out = {}
     for p in paths:
         doc = json.loads(Path(p).read_text())
-        presets.add(doc.get("aircraft", "paper"))
+        presets.add((doc.get("aircraft", "paper"), _setting(doc)))
         for r in doc["rows"]:
             out[(r["scenario"], r["agents"])] = r
     return out
@@ -76,10 +85,11 @@ def main() -> int:
     from corridorsb3.analysis.paper import cells_met
 
     if len(presets) > 1:
-        print(f"compare_paper.py: error: the results fly different aircraft presets ({', '.join(sorted(presets))})",
-              file=sys.stderr)
+        print(f"compare_paper.py: error: the results fly different aircraft presets or settings "
+              f"({', '.join(f'{a}/{b}' for a, b in sorted(presets))})", file=sys.stderr)
         return 2
-    print(f"Aircraft preset: {presets.pop()}.\n")
+    aircraft, setting = presets.pop()
+    print(f"Aircraft preset: {aircraft}; setting: {setting}.\n")
     from corridorsb3.analysis.tables import PAPER_TABLE, columns, markdown_table
 
     if args.compact:

@@ -4,7 +4,8 @@
 
 Under the authors' aircraft (five times the text's turn rate and accelerations), four variants:
 ``aircraft`` (the paper's 6 s metering and the package's spawn), ``+ no metering`` (``metering_per_min: 0``),
-``+ their spawn`` (``spawn: authors``) and ``setting authors-code`` (both). Each of the scripted controller and the
+``+ their spawn`` (``spawn: authors``), ``setting authors-code`` (both), and that setting with their goal
+threshold (``goal_radius_m: 350``, which the setting leaves at the package's 200 m). Each of the scripted controller and the
 sequencer flies each variant on single, consecutive and split at 3, 5 and 10 aircraft; the table gives the
 paper's Table 1 cells met (``corridorsb3.analysis.paper.cells_met``, out of 45) and T per row. The rows are
 written to OUT/{controller}_{variant}.json (as ``eval --json`` rows).
@@ -21,6 +22,8 @@ VARIANTS = {
     "no-metering": {"aircraft": "authors-code", "metering_per_min": 0.0},
     "their-spawn": {"aircraft": "authors-code", "spawn": "authors"},
     "setting": {"setting": "authors-code"},
+    # Not in the setting: their done() threshold, DISTANCE_TO_GOAL_THRESHOLD 0.35 km, against our 200 m.
+    "setting+goal-350": {"setting": "authors-code", "goal_radius_m": 350.0},
 }
 SCENARIOS = ("single", "consecutive", "split")
 
@@ -30,6 +33,7 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="models/results/settings")
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     args = parser.parse_args()
     from corridorsb3 import make_env
     from corridorsb3.analysis.evaluation import evaluate_rows
@@ -44,7 +48,7 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     table = []
     for ctrl in ("scripted", "sequencer"):
-        for variant, env in VARIANTS.items():
+        for variant, env in ((v, VARIANTS[v]) for v in args.variants):
             rows = []
             for scenario in SCENARIOS:
                 probe = make_env(scenario, **env)

@@ -122,7 +122,8 @@ def test_plot_creates_its_folder_and_titles_the_file_not_its_path(tmp_path, monk
     r = run_cli_here("plot", "--model", str(NETWORK_MODEL), "--agents", "4", "--out", "runs/s.png", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "runs" / "s.png").read_bytes()[:4] == b"\x89PNG"
-    assert titles[0].startswith("two-inflows, 4 aircraft, seed 0, two-inflows.zip, aircraft paper: ")
+    assert titles[0].startswith("two-inflows, 4 aircraft, seed 0, two-inflows.zip, setting custom: paper, but its "
+                                "goals keep their own metering (6 s, 4 s): ")
     assert str(ROOT) not in titles[0]
     one_line_exit_2(run_cli_here("plot", "--policy", "scripted", "--agents", "3", "4", "--out", "p.png",
                                  cwd=tmp_path), "plot draws one episode")

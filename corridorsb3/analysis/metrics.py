@@ -20,7 +20,8 @@ Definitions (README, *Metrics*):
   share of episodes with V_e empty (clean episodes);
 - I%: per aircraft, traversal samples in which another active aircraft is closer than d_s, over traversal
   samples; mean over aircraft and episodes;
-- M%: share of consecutive arrivals at one goal spaced at least the metering interval apart;
+- M%: share of consecutive arrivals at one goal spaced at least the metering interval apart (metered goals only;
+  none without metering);
 - losses of separation: the pooled count above (pair-steps under d_s) and the share of episodes with any;
 - filter-active %: share of active aircraft-steps in which a deconfliction layer changed the action.
 """
@@ -194,9 +195,10 @@ def free_flight_time(tr: Trajectories) -> float:
 
 
 def metering_conformance(tr: Trajectories) -> float:
-    """Share (%) of consecutive arrivals at one goal spaced at least that goal's metering interval apart."""
+    """Share (%) of consecutive arrivals at one goal spaced at least that goal's metering interval apart, over the
+    metered goals; NaN where no goal is metered (nothing to conform to)."""
     if tr.goal_interval_s is None and tr.metering_interval_s <= 0:
-        return 100.0
+        return float("nan")
     ok = total = 0
     for ei in range(tr.n_episodes):
         arrived = np.flatnonzero(tr.arrival_step[ei] >= 0)
@@ -208,6 +210,8 @@ def metering_conformance(tr: Trajectories) -> float:
             times = np.sort(tr.arrival_step[ei, at_g]) * tr.dt
             gaps = np.diff(times)
             interval = tr.metering_interval_s if tr.goal_interval_s is None else tr.goal_interval_s[ei, at_g[0]]
+            if not interval > 0:
+                continue   # an unmetered goal
             ok += int((gaps >= interval - 1e-9).sum())
             total += gaps.size
     return float(100.0 * ok / total) if total else float("nan")

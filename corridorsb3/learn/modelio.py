@@ -417,12 +417,31 @@ def env_config_of(env_kwargs: dict[str, Any]):
     return merge_config(EnvConfig(), {k: v for k, v in env_kwargs.items() if k != "scenario_params"})
 
 
-def setting_of_kwargs(env_kwargs: dict[str, Any]) -> str:
+def setting_of_kwargs(env_kwargs: dict[str, Any], scenario: str | None = None) -> str:
     """The setting (``paper``, ``authors-code`` or ``custom``) that ``env_kwargs`` fly
-    (:func:`corridorsb3.sim.config.setting_of`)."""
+    (:func:`corridorsb3.sim.config.setting_of`); on ``scenario``, ``custom`` as well where the scenario does not
+    follow it (:func:`setting_exception`)."""
     from ..sim.config import setting_of
 
-    return setting_of(env_config_of(env_kwargs))
+    name = setting_of(env_config_of(env_kwargs))
+    return "custom" if name != "custom" and scenario and setting_exception(scenario, env_kwargs) else name
+
+
+def setting_exception(scenario: str, env_kwargs: dict[str, Any]) -> str | None:
+    """Why ``scenario`` does not fly the setting of ``env_kwargs`` as named, or ``None``: a network file's goals
+    with their own metering intervals, a plugin with its own ``spawn()``."""
+    from ..envs.env import resolve
+    from ..sim.network import NetworkScenario
+    from ..sim.scenario import Scenario
+
+    scn, _ = resolve(scenario, env_kwargs.get("scenario_params"),
+                     **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
+    own = [g.metering_interval_s for g in scn.layout().goals if g.metering_interval_s is not None]
+    if own:
+        return f"its goals keep their own metering ({', '.join(f'{v:g} s' for v in own)})"
+    if type(scn).spawn not in (Scenario.spawn, NetworkScenario.spawn):
+        return "its own spawn"
+    return None
 
 
 def aircraft_preset_of(env_kwargs: dict[str, Any]) -> str:

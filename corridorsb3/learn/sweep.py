@@ -144,7 +144,7 @@ def run_trial(trial: dict[str, Any], trial_dir: str, eval_agents: list[int], eva
     import torch as th
 
     from ..analysis.evaluation import SB3Policy, evaluate_rows
-    from .modelio import aircraft_preset_of, load_policy, model_env_kwargs
+    from .modelio import aircraft_preset_of, load_policy, model_env_kwargs, setting_of_kwargs
     from .training import train
 
     folder = Path(trial_dir)
@@ -160,6 +160,7 @@ def run_trial(trial: dict[str, Any], trial_dir: str, eval_agents: list[int], eva
         policy, meta = load_policy(model)
         env_kwargs = model_env_kwargs(meta)   # the model flies with its own limits and geometry
         record["aircraft"] = aircraft_preset_of(env_kwargs)
+        record["setting"] = setting_of_kwargs(env_kwargs, trial["scenario"])
         record["rows"], _ = evaluate_rows(SB3Policy(policy), trial["scenario"], eval_agents, eval_episodes,
                                           seed=eval_seed, env_kwargs=env_kwargs)
     except Exception as exc:  # recorded, and the sweep goes on

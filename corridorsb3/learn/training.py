@@ -20,7 +20,7 @@ from stable_baselines3.common.callbacks import CallbackList
 from .. import __version__
 from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSignal, RunClock, StopFlag,
                         StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
-from ..sim.config import resolved_env
+from ..sim.config import resolved_env, setting_of
 from ..sim.observation import OBS_LAYOUT_VERSION
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
 from .imitation import ImitationPPO, ImitationTerm, warm_start
@@ -179,6 +179,7 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         "obs_clip": float(probe.config.observation.clip),
         "policy": cfg.policy, "policy_kwargs": cfg.policy_kwargs or {}, "critic_slots": slots,
         "env": resolved_env(cfg.env), "aircraft_preset": probe.config.aircraft.preset,
+        "setting": setting_of(probe.config),
         "scenario_params": cfg.scenario_params or {},
         "package_version": __version__, "seed": plan.seed, "hyperparams": cfg.to_dict(),
         "total_timesteps": plan.total,

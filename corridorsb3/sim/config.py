@@ -212,6 +212,10 @@ def expand_setting(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
     name = out.pop("setting")
     if not isinstance(name, str) or name not in SETTINGS:
         raise ValueError(f"unknown setting {name!r}; known: {', '.join(SETTINGS)}")
+    aircraft = out.get("aircraft")
+    if isinstance(aircraft, Mapping) and "preset" not in aircraft:
+        # Some limits changed on top of the setting's aircraft, not on top of the default ones.
+        out["aircraft"] = {"preset": SETTINGS[name]["aircraft"], **aircraft}
     return {**SETTINGS[name], **out}
 
 

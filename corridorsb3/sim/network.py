@@ -20,8 +20,8 @@ import numpy as np
 
 from .config import EnvConfig
 from .geometry import Corridor, rotate, wrap_angle
-from .scenario import (Goal, Layout, Route, Scenario, Spawn, authors_spawn, check_authors_spawn, draw_separated,
-                       lattice_points)
+from .scenario import (Goal, Layout, Route, Scenario, Spawn, authors_spawn, authors_spawn_box, check_authors_spawn,
+                       draw_separated, lattice_points)
 
 NETWORK_FORMAT = 1
 MAX_FILE_BYTES = 256 * 1024
@@ -505,10 +505,15 @@ class NetworkScenario(Scenario):
         """
         if config.spawn == "authors":
             counts = np.bincount(np.asarray(self.inflow_of(n_agents), dtype=int), minlength=len(self.network.inflows))
-            check_authors_spawn(int(counts.max()), config, self.name)
+            goals = np.array([g.position for g in self.network.goals]).reshape(-1, 2)
+            for f, k in zip(self.network.inflows, counts):
+                if k:
+                    check_authors_spawn(int(k), config, self.name, self.network.corridors[f.corridor], goals)
+            boxes = [authors_spawn_box(max(int(k), 1)) for k in counts]
         else:
             self.lattice_placement(n_agents, config)
-        check_observable(self.network, config, self.name)
+            boxes = None
+        check_observable(self.network, config, self.name, spawn_boxes=boxes)
 
 
 #: A gap from a corridor's exit to the next one's entrance longer than this many turn radii at full speed, plus the
@@ -549,7 +554,8 @@ def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = 
     return out
 
 
-def check_observable(net: Network, config: EnvConfig, name: str) -> None:
+def check_observable(net: Network, config: EnvConfig, name: str,
+                     spawn_boxes: list[tuple[tuple[float, float], tuple[float, float]]] | None = None) -> None:
     """Every state the network's layout implies is encoded without clipping: the observation clips each feature to
     ``+-observation.clip``, and the controllers decode the features linearly, so a clipped one would be a wrong
     state. Checked: each corridor's size (``L, w / position_scale_m``); the spawn areas in their corridor's frame
@@ -558,6 +564,8 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
     and exit to the goals (``/ position_scale_m``). An aircraft that flies far past its goal can still leave that
     range: no layout bounds a flight.
 
+    :param spawn_boxes: per inflow, where aircraft start (``(s range, lat range)`` in its corridor's frame)
+        instead of its spawn area (the authors' spawn: :func:`~corridorsb3.sim.scenario.authors_spawn_box`).
     :raises NetworkError: one line naming the corridor, the feature and the limit.
     """
     clip, scale = config.observation.clip, config.observation.position_scale_m
@@ -620,9 +628,10 @@ def check_observable(net: Network, config: EnvConfig, name: str) -> None:
             if value / scale > clip:
                 raise fail(f"corridor {cid!r}'s {what} {value:g} m", value / scale,
                            f"keep it within {clip * scale:.0f} m, or raise observation.position_scale_m")
-    for f in net.inflows:
+    for j, f in enumerate(net.inflows):
         c, a = net.corridors[f.corridor], f.spawn
-        corners = np.array([[s_, l_] for s_ in a.s_range for l_ in a.lat_range])
+        s_range, lat_range = (a.s_range, a.lat_range) if spawn_boxes is None else spawn_boxes[j]
+        corners = np.array([[s_, l_] for s_ in s_range for l_ in lat_range])
         world = c.entrance + rotate(corners, c.heading_rad)
         in_frame(c, world, 0.0, net.corridor_ids[f.corridor], f"the spawn area of inflow {f.id!r}")
         to_goals(world, f.corridor, f"the spawn area of inflow {f.id!r}")

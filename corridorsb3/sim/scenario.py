@@ -170,7 +170,8 @@ class Scenario(ABC):
         if type(self).spawn is not Scenario.spawn:
             return  # a plugin's own spawn: its own business
         if config.spawn == "authors":
-            check_authors_spawn(n_agents, config, self.name)
+            lay = self.layout()
+            check_authors_spawn(n_agents, config, self.name, lay.corridors[0], lay.goal_array())
             return
         held = len(lattice_points(*self._spawn_box(), config.separation_m))
         if n_agents > held:
@@ -216,23 +217,31 @@ AUTHORS_SPAWN_JITTER_M = 1200.0
 _AUTHORS_SPAWN_TRIES = 10_000
 
 
+def authors_spawn_box(n_in_inflow: int) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Where :func:`authors_spawn` may put ``n_in_inflow`` aircraft of one inflow, in its first corridor's frame:
+    ``(s range, lat range)``, m."""
+    far = AUTHORS_SPAWN_FIRST_M + (n_in_inflow - 1) * AUTHORS_SPAWN_STEP_M
+    return ((-far - AUTHORS_SPAWN_JITTER_M, -AUTHORS_SPAWN_FIRST_M + AUTHORS_SPAWN_JITTER_M),
+            (-AUTHORS_SPAWN_JITTER_M, AUTHORS_SPAWN_JITTER_M))
+
+
 def authors_spawn(rng: np.random.Generator, inflow: np.ndarray, config: EnvConfig, corridors: Sequence) -> Spawn:
     """The authors' code's spawn, for each aircraft at the first corridor ``corridors[inflow[i]]`` of its inflow.
 
     Aircraft ``k`` of an inflow lies ``AUTHORS_SPAWN_FIRST_M + k * AUTHORS_SPAWN_STEP_M`` upstream of the entrance
     along the axis, plus a jitter uniform in ``+-AUTHORS_SPAWN_JITTER_M`` on each axis of the corridor's frame
     (theirs is the world's: the same for their axis-aligned corridors, and rotation-invariant here), redrawn
-    until it is ``separation_m`` from every aircraft placed before it (their ``check_agent_collision``). Headings
-    are uniform in ``[0, 2 pi)`` and speeds are the minimum (their ``reset_velocity``).
+    until it is ``separation_m`` from every aircraft placed before it (their ``check_agent_collision``, at their
+    ``COLLISION_DISTANCE``). Headings are uniform in ``[0, 2 pi)`` and speeds are the minimum (their
+    ``reset_velocity``). Should the draws fail, every aircraft sits at its nominal distance without jitter (a
+    line ``AUTHORS_SPAWN_STEP_M`` apart, which :func:`check_authors_spawn` makes sure is separated).
 
     :param inflow: ``(N,)`` index into ``corridors`` of each aircraft's first corridor.
-    :raises ValueError: no separated draw in many tries (a fleet :func:`check_authors_spawn` would refuse).
     """
     n = len(inflow)
     pos = np.empty((n, 2))
-    rank = np.zeros(n, dtype=int)
+    rank = np.array([int((inflow[:i] == inflow[i]).sum()) for i in range(n)], dtype=int)
     for i in range(n):
-        rank[i] = int((inflow[:i] == inflow[i]).sum())
         c = corridors[inflow[i]]
         along = AUTHORS_SPAWN_FIRST_M + rank[i] * AUTHORS_SPAWN_STEP_M
         for _ in range(_AUTHORS_SPAWN_TRIES):
@@ -242,25 +251,43 @@ def authors_spawn(rng: np.random.Generator, inflow: np.ndarray, config: EnvConfi
                 pos[i] = p
                 break
         else:
-            raise ValueError(f"the authors' spawn found no place for aircraft {i} {config.separation_m:.0f} m from "
-                             f"the others in {_AUTHORS_SPAWN_TRIES} draws")
+            for j in range(n):
+                cj = corridors[inflow[j]]
+                nominal = np.array([[-(AUTHORS_SPAWN_FIRST_M + rank[j] * AUTHORS_SPAWN_STEP_M), 0.0]])
+                pos[j] = cj.entrance + rotate(nominal, cj.heading_rad)[0]
+            break
     heading = wrap_angle(rng.uniform(0.0, 2.0 * np.pi, n))
     return Spawn(pos, heading, np.full(n, config.aircraft.v_min_mps))
 
 
-def check_authors_spawn(n_per_inflow: int, config: EnvConfig, name: str) -> None:
-    """The authors' spawn of ``n_per_inflow`` aircraft at one entrance stays within what the observation encodes
-    (the farthest starts ``(4 + n - 1) / 3`` km upstream, plus the jitter).
+def check_authors_spawn(n_in_inflow: int, config: EnvConfig, name: str, corridor: Corridor,
+                        goals: np.ndarray) -> None:
+    """Whether :func:`authors_spawn` can start ``n_in_inflow`` aircraft of one inflow at ``corridor`` on every seed,
+    with what they observe there encoded without clipping: its fallback line is separated, and at every corner
+    of :func:`authors_spawn_box` the distance to the exit ``(L - s) / L``, the lateral offset ``lat / w`` and the
+    distance to each goal in ``goals`` ``(G, 2)`` (``/ position_scale_m``) stay within ``observation.clip``.
 
-    :raises ValueError: one line, with the largest size that fits.
+    :raises ValueError: one line, with the largest size that passes.
     """
-    reach = config.observation.clip * config.observation.position_scale_m
-    far = AUTHORS_SPAWN_FIRST_M + (n_per_inflow - 1) * AUTHORS_SPAWN_STEP_M + np.sqrt(2.0) * AUTHORS_SPAWN_JITTER_M
-    if far > reach:
-        most = int((reach - AUTHORS_SPAWN_FIRST_M - np.sqrt(2.0) * AUTHORS_SPAWN_JITTER_M) // AUTHORS_SPAWN_STEP_M) + 1
-        raise ValueError(f"scenario {name!r}: the authors' spawn puts aircraft {n_per_inflow} of an inflow "
-                         f"{far / 1000:.1f} km from the entrance, beyond the observation's {reach / 1000:.0f} km "
-                         f"(observation.clip * position_scale_m); at most {most} aircraft per inflow")
+    if config.separation_m > AUTHORS_SPAWN_STEP_M:
+        raise ValueError(f"scenario {name!r}: the authors' spawn queues aircraft {AUTHORS_SPAWN_STEP_M:.0f} m apart, "
+                         f"closer than separation_m {config.separation_m:g}")
+
+    def worst(n: int) -> float:
+        (s_lo, s_hi), (l_lo, l_hi) = authors_spawn_box(n)
+        corners = np.array([[a, b] for a in (s_lo, s_hi) for b in (l_lo, l_hi)])
+        world = corridor.entrance + rotate(corners, corridor.heading_rad)
+        to_goal = np.hypot(*(world[:, None, :] - np.asarray(goals).reshape(1, -1, 2)).reshape(-1, 2).T).max()
+        return max((corridor.length_m - s_lo) / corridor.length_m, l_hi / corridor.width_m,
+                   to_goal / config.observation.position_scale_m)
+
+    clip = config.observation.clip
+    if worst(n_in_inflow) > clip:
+        most = max([k for k in range(1, n_in_inflow) if worst(k) <= clip], default=0)
+        raise ValueError(f"scenario {name!r}: the authors' spawn puts aircraft {n_in_inflow} of an inflow "
+                         f"{-authors_spawn_box(n_in_inflow)[0][0] / 1000:.1f} km upstream of the entrance, where "
+                         f"its observation would be clipped (observation.clip {clip:g}); at most {most} aircraft "
+                         "per inflow")
 
 
 def lattice_points(s_range: tuple[float, float], lat_range: tuple[float, float], min_dist_m: float) -> np.ndarray:

@@ -43,7 +43,7 @@ def test_the_cli_prints_the_spec(rows, capsys, tmp_path, wide):
     assert main(["eval", "--policy", "scripted", "--scenario", "split", "--agents", "3", "10", "--episodes", "3",
                  "--seed", "1", "--deconfliction", "cbf", "--no-progress"] + (["--wide"] if wide else [])) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("policy: scripted, aircraft paper")
+    assert lines[0].startswith("policy: scripted, setting paper")
     table = text_table(rows, names).splitlines()
     assert lines[1:1 + len(table)] == table
     for line in lines[2:1 + len(table)]:

@@ -76,9 +76,65 @@ def test_the_authors_spawn_counts_each_inflow_apart():
         assert np.all(np.abs(-local[:, 0] - upstream) <= AUTHORS_SPAWN_JITTER_M + 1e-6)
 
 
-def test_a_fleet_the_observation_cannot_see_is_refused():
-    with pytest.raises(ValueError, match=r"the authors' spawn puts aircraft 60 .* at most 51 aircraft"):
-        make_env("single", n_agents=60, setting="authors-code")
+@pytest.mark.parametrize("scenario", ["single", "two-inflows"])
+def test_the_largest_accepted_fleet_is_observed_unclipped_and_one_more_is_refused(scenario):
+    from corridorsb3.sim.config import MAX_AGENTS
+
+    accepted = 0
+    for n in range(1, MAX_AGENTS + 1):
+        try:
+            make_fleet(scenario, n_agents=n, n_envs=1, setting="authors-code")
+        except ValueError as exc:
+            assert "authors' spawn" in str(exc) and "at most" in str(exc)
+            break
+        accepted = n
+    assert 10 <= accepted < MAX_AGENTS
+    fleet = make_fleet(scenario, n_agents=accepted, n_envs=1, setting="authors-code")
+    clip = fleet.config.observation.clip
+    for seed in range(10):
+        fleet.reset([0], [seed])
+        assert np.abs(fleet.observations()).max() < clip - 1e-6     # no feature sits on the clip
+
+
+def test_the_authors_spawn_needs_its_queue_separated_and_falls_back_to_it():
+    with pytest.raises(ValueError, match="queues aircraft 333 m apart, closer than separation_m 400"):
+        make_env("single", n_agents=3, setting="authors-code", separation_m=400.0)
+    # At 333 m (the queue's spacing) the jittered draws of 30 aircraft mostly fail: the queue itself is used.
+    fleet = make_fleet("single", n_agents=30, n_envs=1, setting="authors-code", separation_m=333.0)
+    fleet.reset([0], [0])
+    d = np.hypot(*(fleet.pos[:, None] - fleet.pos[None]).transpose(2, 0, 1))
+    assert d[np.triu_indices(30, 1)].min() >= 333.0 - 1e-6
+
+
+def test_changed_limits_stay_on_top_of_the_settings_aircraft():
+    c = merge_config(EnvConfig(), {"setting": "authors-code", "aircraft": {"v_max_mps": 80.0}})
+    assert c.aircraft.omega_max_radps == 0.375 and c.aircraft.v_max_mps == 80.0 and c.spawn == "authors"
+
+
+def test_labels_say_where_a_scenario_does_not_follow_the_setting(tmp_path):
+    from corridorsb3.learn.modelio import setting_of_kwargs
+
+    assert setting_of_kwargs({"setting": "authors-code"}, "single") == "authors-code"
+    assert setting_of_kwargs({"setting": "authors-code"}, "two-inflows") == "custom"   # its goals: 6 s and 4 s
+    r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "two-inflows", "--setting", "authors-code",
+                     "--agents", "4", "--episodes", "1", "--no-progress", "--json", "r.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "setting custom: authors-code, but its goals keep their own metering (6 s, 4 s)" in r.stdout
+    assert json.loads((tmp_path / "r.json").read_text())["rows"][0]["setting"] == "custom"
+    r = run_cli_here("plot", "--trajectories", "x.npz", "--setting", "paper", "--out", "p.png", cwd=tmp_path)
+    assert r.returncode == 2 and "--setting" in r.stderr
+
+
+def test_unmetered_goals_have_no_metering_share():
+    from corridorsb3.analysis.evaluation import run_episodes
+    from corridorsb3.analysis.metrics import compute_metrics
+    from corridorsb3.control import make_controller
+
+    env = make_env("single", setting="authors-code")
+    tr = run_episodes(make_controller("scripted", env.config, env.obs_layout), "single", 3, 2,
+                      env_kwargs={"setting": "authors-code"})
+    assert (tr.arrival_step >= 0).sum() >= 2
+    assert np.isnan(compute_metrics(tr).metering_pct)
 
 
 def test_without_metering_every_ready_aircraft_arrives_at_once():
@@ -93,7 +149,7 @@ def test_without_metering_every_ready_aircraft_arrives_at_once():
         while env.agents:
             env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
         steps[per_min] = env.fleet.arrival_step.copy()
-    assert steps[0.0][0] == steps[0.0][1]                       # both in the same step
+    assert steps[0.0][0] == steps[0.0][1] >= 0                  # both, in the same step
     assert abs(int(steps[10.0][0]) - int(steps[10.0][1])) == 6  # one per 6 s under the paper's metering
 
 
@@ -131,3 +187,18 @@ def test_a_model_records_its_setting_and_is_flown_in_it(tmp_path, capsys):
     printed = capsys.readouterr()
     assert "setting paper" in printed.out.splitlines()[0]
     assert "trained in setting authors-code, flown here in setting paper" in printed.err
+
+
+@pytest.mark.slow
+def test_train_setting_replaces_the_yamls_aircraft(tmp_path):
+    from corridorsb3.learn.modelio import read_meta
+
+    cfg = tmp_path / "ac.yaml"
+    cfg.write_text("n_envs: 2\nn_steps: 64\nbatch_size: 128\nn_epochs: 1\neval_freq: 1000000\nenv: {aircraft: "
+                   "authors-code}\npolicy_kwargs: {embed_dim: 16, n_heads: 2, net_arch: {pi: [32], vf: [32]}}\n")
+    r = run_cli_here("train", "--scenario", "single", "--config", str(cfg), "--setting", "paper", "--timesteps",
+                     "100", "--no-progress", "--out", "m.zip", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    meta = read_meta(tmp_path / "m.zip")
+    assert meta["setting"] == "paper" and meta["aircraft_preset"] == "paper"
+    assert (meta["env"]["metering_per_min"], meta["env"]["spawn"]) == (10.0, "corridor")
