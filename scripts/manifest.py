@@ -6,7 +6,7 @@ SPEC.json maps each model name to ``{"zip": RUN_ZIP, "stages": [{"commit": SHA, 
 "selected_by": "..."}``: the stages are the commands, in order, that made the zip (a curriculum resumes the
 previous stage), each with the commit it ran from. Each shipped zip gets those stages, the seed, the timesteps,
 the training wall time of all its stages read from its own corridorsb3.json, the commit of its last stage and
-its sha256, and the aircraft preset it flies. A name with a folder (``authors-code/single``) ships in that folder
+its sha256, and the aircraft preset and setting it flies. A name with a folder (``authors-code/single``) ships in that folder
 of models/. Models the spec does not name keep their entries.
 """
 
@@ -28,7 +28,7 @@ def main() -> int:
     args = parser.parse_args()
     sys.path.insert(0, str(ROOT))
     from corridorsb3.fileio import atomic_path
-    from corridorsb3.learn.modelio import read_meta
+    from corridorsb3.learn.modelio import model_env_kwargs, read_meta, setting_of_kwargs
 
     spec = json.loads(Path(args.spec).read_text())
     manifest_path = ROOT / "models" / "MANIFEST.json"
@@ -46,7 +46,8 @@ def main() -> int:
             "path": f"models/{name}.zip", "scenario": meta["scenario"], "stages": stages,
             "commands": [s["command"] for s in stages], "commit": stages[-1]["commit"],
             "seed": meta["seed"], "timesteps": meta["timesteps"], "wall_time_s": meta["wall_time_s"],
-            "n_agents": meta["n_agents"], "aircraft": meta.get("aircraft_preset", "paper"), "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
+            "n_agents": meta["n_agents"], "aircraft": meta.get("aircraft_preset", "paper"),
+            "setting": setting_of_kwargs(model_env_kwargs(meta)), "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
             "selected_by": entry["selected_by"],
         }
     with atomic_path(manifest_path, suffix=".json") as tmp:

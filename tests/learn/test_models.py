@@ -12,7 +12,7 @@ import torch as th
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
 from corridorsb3.analysis.metrics import compute_metrics
-from corridorsb3.learn.modelio import aircraft_preset_of, load_policy, model_env_kwargs
+from corridorsb3.learn.modelio import aircraft_preset_of, load_policy, model_env_kwargs, setting_of_kwargs
 
 ROOT = Path(__file__).resolve().parents[2]
 MANIFEST = json.loads((ROOT / "models" / "MANIFEST.json").read_text())
@@ -44,6 +44,9 @@ def test_shipped_model(key):
     assert meta["wall_time_s"] == entry["wall_time_s"] and meta["timesteps"] == entry["timesteps"]
     kwargs = model_env_kwargs(meta)
     assert aircraft_preset_of(kwargs) == entry.get("aircraft", "paper")
+    # Entries from before the settings name none: their models flew the package's metering and spawn.
+    assert setting_of_kwargs(kwargs) == entry.get("setting", "paper" if entry.get("aircraft", "paper") == "paper"
+                                                    else "custom")
     tr = run_episodes(SB3Policy(policy), _flown(entry), 3, episodes=4, seed=123, env_kwargs=kwargs)
     m = compute_metrics(tr)
     # A trained model flies the route: a random or broken one arrives almost never.
