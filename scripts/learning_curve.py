@@ -5,7 +5,7 @@ variance, value loss, the action std) against agent-steps, from its TensorBoard 
     python scripts/learning_curve.py RUN_TB_DIR --out docs/curves/NAME.png [--scenario NAME] [--agents 3]
         [--title TEXT]
 
-``RUN_TB_DIR`` is what ``corridorsb3 train --tensorboard DIR`` wrote (its newest ``PPO_*`` subfolder is read). The
+``RUN_TB_DIR`` is what ``corridorsb3 train --tensorboard DIR`` wrote (its newest run subfolder is read). The
 cells count C, S, T and I of the paper's Table 1 row at ``--agents`` (Δd is not in the periodic evaluation), so
 a late collapse shows as cells lost at the end.
 """
@@ -26,7 +26,8 @@ DIAG = ("train/approx_kl", "train/clip_fraction", "train/entropy_loss", "train/e
 def read_scalars(folder: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    runs = sorted(folder.glob("PPO_*"), key=lambda p: p.stat().st_mtime) or [folder]
+    runs = sorted({e.parent for e in folder.rglob("events.out.tfevents.*")}, key=lambda p: p.stat().st_mtime)
+    runs = runs or [folder]
     acc = EventAccumulator(str(runs[-1]), size_guidance={"scalars": 0})
     acc.Reload()
     out = {}
