@@ -104,16 +104,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for k, n in enumerate(sizes):
         if k:
             print()
-        _demo_one(args.scenario, int(n), args.seed, args.aircraft, args.setting)
+        _demo_one(args.scenario, int(n), args.seed, _env_flags(args))
     return 0
 
 
-def _demo_one(scenario: str, n_agents: int, seed: int, aircraft: str | None, setting: str | None = None) -> None:
+def _demo_one(scenario: str, n_agents: int, seed: int, flags: dict) -> None:
     from .control.scripted import ScriptedController
     from .envs.env import make_env
     from .sim.geometry import pairwise
 
-    flags = {**({"setting": setting} if setting else {}), **({"aircraft": aircraft} if aircraft else {})}
     env = make_env(scenario, n_agents=n_agents, seed=seed, **flags)
     ctrl = ScriptedController(env.config, env.obs_layout)
     obs, _ = env.reset(seed=seed)
@@ -239,9 +238,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 def _policy_and_scenario(args: argparse.Namespace):
     """The policy to fly (a shipped model, safely loaded, or the scripted baseline), its scenario, its env
     settings (:func:`~corridorsb3.learn.modelio.model_env_kwargs`, or ``--aircraft`` on top) and a label that names
-    the aircraft preset flown."""
+    the setting flown."""
     from .envs.env import make_env
-    from .learn.modelio import aircraft_preset_of
     from .sim.network import is_network_path
     from .sim.registry import load_class
 
@@ -312,13 +310,13 @@ def setting_label(env_kwargs: dict, scenario: str | None = None) -> str:
     from .learn.modelio import env_config_of, setting_exception
     from .sim.config import setting_of
 
-    name = setting_of(env_config_of(env_kwargs))
+    c = env_config_of(env_kwargs)
+    name = setting_of(c)
     why = setting_exception(scenario, env_kwargs) if scenario and name != "custom" else None
     if why:
         return f"setting custom: {name}, but {why}"
     if name != "custom":
         return f"setting {name}"
-    c = env_config_of(env_kwargs)
     return (f"setting custom: aircraft {c.aircraft.preset}, metering {c.metering_per_min:g}/min, "
             f"spawn {c.spawn}")
 
@@ -395,6 +393,14 @@ def _check_outputs(args: argparse.Namespace) -> None:
         check_writable_dir(tdir / "probe" if tdir.is_dir() else tdir, "trajectories")
 
 
+def _row_tags(args: argparse.Namespace, scenario: str, env_kwargs: dict) -> dict:
+    """What flew where, on every row, so that rows of several runs can be told apart once combined."""
+    from .learn.modelio import aircraft_preset_of, setting_of_kwargs
+
+    return {"policy": args.policy, "model": args.model if args.policy == "model" else None,
+            "setting": setting_of_kwargs(env_kwargs, scenario), "aircraft": aircraft_preset_of(env_kwargs)}
+
+
 def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, scenario: str, label: str,
                    env_kwargs: dict, extra: dict | None = None) -> None:
     """--json, --csv and --trajectories of eval and bluesky: every output of the run is written together, or none
@@ -405,12 +411,9 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, sce
     from . import __version__
     from .analysis.tables import scenario_label
     from .fileio import atomic_paths
-    from .learn.modelio import aircraft_preset_of, setting_of_kwargs
 
     outputs = []
-    # Each row says what flew where, so that rows of several runs can be told apart once combined.
-    who = {"policy": args.policy, "model": args.model if args.policy == "model" else None,
-           "setting": setting_of_kwargs(env_kwargs, scenario), "aircraft": aircraft_preset_of(env_kwargs)}
+    who = _row_tags(args, scenario, env_kwargs)
     tagged = [{**who, **row} for row in rows]
     if args.json:
         doc = {"rows": tagged, **who, "scenario": scenario, "label": label,
@@ -462,7 +465,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     from .analysis.crosscheck import gap_rows, los_agreement
     from .analysis.evaluation import evaluate_rows
     from .bridges.bluesky import BlueSkyWorld
-    from .learn.modelio import aircraft_preset_of, setting_of_kwargs
+    from .learn.modelio import aircraft_preset_of
 
     th.set_num_threads(1)
     preset = aircraft_preset_of(env_kwargs)
@@ -498,12 +501,11 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
         engine_rows, _ = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, deconfliction=args.deconfliction)
         print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
-        keys = GAP_KEYS
-        engine_rows = [{"policy": args.policy, "model": args.model if args.policy == "model" else None,
-                        "setting": setting_of_kwargs(env_kwargs, scenario), "aircraft": preset, "simulator": "corridorsb3", **r} for r in engine_rows]
-        gaps = gap_rows(rows, engine_rows, keys)
+        tags = {**_row_tags(args, scenario, env_kwargs), "simulator": "corridorsb3"}
+        engine_rows = [{**tags, **r} for r in engine_rows]
+        gaps = gap_rows(rows, engine_rows, GAP_KEYS)
         print("BlueSky minus engine, per row: " + "; ".join(
-            f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in keys) for g in gaps))
+            f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in GAP_KEYS) for g in gaps))
         extra.update(engine_rows=engine_rows, gap_rows=gaps)
     _write_outputs(args, rows, trajectories, scenario, f"{label}, flown in {flown}", env_kwargs, extra)
     return 0
@@ -540,7 +542,6 @@ def format_table(rows: list[dict], label: str, wide: bool = False) -> str:
 def cmd_plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .learn.modelio import aircraft_preset_of
     from .learn.training import check_writable_dir
 
     if not args.out.lower().endswith(".png"):

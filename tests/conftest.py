@@ -68,6 +68,17 @@ def rng():
     return np.random.default_rng(12345)
 
 
+def train_tiny(out, env: dict, total_timesteps: int = 400, scenario: str = "single"):
+    """A few hundred agent-steps of a small policy on ``scenario`` with env options ``env``, saved to ``out``."""
+    from corridorsb3.learn.train_config import load_hyperparams
+    from corridorsb3.learn.training import train
+
+    h = load_hyperparams(scenario)
+    h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, env=env,
+             policy_kwargs={"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}})
+    train(scenario, h, out=out, seed=0, total_timesteps=total_timesteps, progress=False, log=lambda m: None)
+
+
 def first_arrives(other_pos=(3000.0, 3000.0)):
     """An env where aircraft 0 arrives within a few steps at the goal that aircraft 1 (at ``other_pos``, flying
     away) shares; stepped until the arrival. Returns the env and the observations of that step."""

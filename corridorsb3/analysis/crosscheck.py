@@ -32,7 +32,7 @@ def los_agreement(tr: Trajectories) -> dict[str, int | float | None]:
     n = tr.n_agents
     iu = np.triu_indices(n, k=1)
     dist = pairwise_distances(tr)[:, :, iu[0], iu[1]]
-    ours = los_pairs(tr)[:, :, iu[0], iu[1]]
+    ours = dist < tr.sep_min_m                      # los_pairs' rule, on the distances already computed
     theirs = np.asarray(tr.simulator_los, dtype=bool)[:, :, iu[0], iu[1]]
     differ = ours != theirs
     margin = np.abs(dist[differ] - tr.sep_min_m)

@@ -202,11 +202,6 @@ def start(workdir: str | None = None) -> Any:
     return bs
 
 
-def started_workdir() -> str | None:
-    """BlueSky's folder in this process, once :func:`start` ran."""
-    return _started.get("workdir")
-
-
 def bluesky_version() -> str | None:
     """The installed ``bluesky-simulator``'s version, or ``None``."""
     from importlib import metadata

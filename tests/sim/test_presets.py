@@ -10,7 +10,7 @@ from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
 from corridorsb3.learn.modelio import load_policy, model_env_kwargs, read_meta
 from corridorsb3.learn.train_config import load_hyperparams
 from corridorsb3.learn.training import train
-from conftest import one_line_exit_2, run_cli_here as run_cli
+from conftest import one_line_exit_2, run_cli_here as run_cli, train_tiny
 
 
 def test_authors_code_is_five_times_the_text():
@@ -64,11 +64,8 @@ def test_unknown_preset_on_the_cli_exits_2(tmp_path):
 
 @pytest.mark.slow
 def test_a_model_records_and_replays_its_preset(tmp_path, capsys):
-    h = load_hyperparams("single")
-    h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, env={"aircraft": "authors-code"},
-             policy_kwargs={"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}})
     out = tmp_path / "m.zip"
-    train("single", h, out=out, seed=0, total_timesteps=400, progress=False, log=lambda m: None)
+    train_tiny(out, env={"aircraft": "authors-code"})
     meta = read_meta(out)
     assert meta["aircraft_preset"] == "authors-code"
     assert meta["env"]["aircraft"] == {"v_min_mps": AircraftConfig().v_min_mps, "v_max_mps": 90.0,

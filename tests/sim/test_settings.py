@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import Placed, run_cli_here, vertical_corridor
+from conftest import Placed, run_cli_here, train_tiny, vertical_corridor
 from corridorsb3 import Goal, make_env
 from corridorsb3.envs.env import make_fleet
 from corridorsb3.sim.config import AircraftConfig, EnvConfig, merge_config, resolved_env, setting_of
@@ -168,14 +168,8 @@ def test_eval_flies_a_controller_in_a_setting_and_labels_it(tmp_path):
 def test_a_model_records_its_setting_and_is_flown_in_it(tmp_path, capsys):
     from corridorsb3.cli import main
     from corridorsb3.learn.modelio import model_env_kwargs, read_meta, setting_of_kwargs
-    from corridorsb3.learn.train_config import load_hyperparams
-    from corridorsb3.learn.training import train
-
-    h = load_hyperparams("single")
-    h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, env={"setting": "authors-code"},
-             policy_kwargs={"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}})
     out = tmp_path / "m.zip"
-    train("single", h, out=out, seed=0, total_timesteps=200, progress=False, log=lambda m: None)
+    train_tiny(out, env={"setting": "authors-code"}, total_timesteps=200)
     meta = read_meta(out)
     assert (meta["env"]["metering_per_min"], meta["env"]["spawn"]) == (0.0, "authors")
     assert setting_of_kwargs(model_env_kwargs(meta)) == "authors-code"
