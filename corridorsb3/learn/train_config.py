@@ -54,6 +54,8 @@ class TrainConfig:
         controller, behaviour cloning and DAgger before PPO, then a decaying imitation term in PPO.
     :param compile: ``torch.compile`` the policy's networks for the run (the same function, fused kernels; a
         minute or so of compiling at the start; needs a C++ compiler). The saved weights are unaffected.
+    :param target_kl: SB3's early stop of an update's epochs once the approximate KL to the rollout's policy passes
+        1.5 x this (a trust region PPO's clip alone does not keep); ``None``: every epoch runs.
     """
 
     n_agents: int | list[int]
@@ -83,6 +85,7 @@ class TrainConfig:
     deconfliction_penalty: float = 0.0
     warm_start: dict[str, Any] = dataclasses.field(default_factory=dict)
     compile: bool = False
+    target_kl: float | None = None
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
@@ -237,12 +240,12 @@ def from_model_zip(hyper: Mapping[str, Any]) -> dict[str, Any]:
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
 HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
 #: Keys a complete configuration may lack (older model zips).
-OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile")
+OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile", "target_kl")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
 STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
-               "deconfliction", "deconfliction_penalty", "compile")
+               "deconfliction", "deconfliction_penalty", "compile", "target_kl")
 
 
 #: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
@@ -366,6 +369,7 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "scenario_params": lambda v: _mapping(v, "scenario_params"),
         "warm_start": lambda v: _warm_start(v),
         "compile": lambda v: _boolean(v, "compile"),
+        "target_kl": lambda v: None if v is None else _number(v, "target_kl", 0.0, 100.0, lo_open=True),
     }
     for key, check in checks.items():
         if key in hyper:

@@ -195,6 +195,7 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         n_epochs=int(cfg.n_epochs), gamma=float(cfg.gamma), gae_lambda=float(cfg.gae_lambda),
         clip_range=schedule(cfg.clip_range), ent_coef=float(cfg.ent_coef), vf_coef=float(cfg.vf_coef),
         max_grad_norm=float(cfg.max_grad_norm),
+        target_kl=None if cfg.target_kl is None else float(cfg.target_kl),
         tensorboard_log=str(plan.tensorboard) if plan.tensorboard is not None else None,
     )
     if plan.resume is not None:

@@ -37,6 +37,8 @@ def test_merging_takes_union_members_and_merges_mappings():
     ({"batch_sise": 64}, "unknown hyperparameter"),
     ({"policy_kwargs": {"critic": "global"}}, "policy_kwargs.critic"),
     ({"n_steps": 8, "n_envs": 1}, "batch_size"),   # each valid alone, not together
+    ({"target_kl": 0}, "target_kl"),
+    ({"target_kl": "small"}, "target_kl"),
 ])
 def test_a_bad_override_is_one_line_naming_the_key(override, words):
     with pytest.raises(ValueError, match=words) as info:

@@ -361,3 +361,19 @@ def test_compile_failure_and_bad_value_are_one_line_errors(tmp_path, monkeypatch
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--config", "bad.yaml", "--out", "c.zip",
                                  cwd=tmp_path))
     assert "compile must be true or false" in line and not (tmp_path / "c.zip").exists()
+
+
+def test_target_kl_stops_an_updates_epochs_early(tmp_path):
+    # 2 rollouts of 768 agent-steps, 5 epochs each: 10 epoch passes without a target; with a target no update can
+    # keep, an update breaks off once its policy has moved measurably (how soon depends on the step size), so
+    # fewer passes are counted.
+    passes = {}
+    for kl in (None, 1e-9):
+        out = tmp_path / f"kl-{kl}.zip"
+        train("single", _hyper("single", target_kl=kl, n_epochs=5), out=out, seed=0, total_timesteps=1500, progress=False,
+              log=lambda m: None)
+        with zipfile.ZipFile(out) as z:
+            data = json.loads(z.read("data"))
+        passes[kl] = data["_n_updates"]
+        assert data["target_kl"] == kl and read_meta(out)["hyperparams"]["target_kl"] == kl
+    assert passes[None] == 10 and 2 <= passes[1e-9] < 10
