@@ -118,11 +118,12 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     route = np.full((rows, r), -1, dtype=int)
     goal = np.full((rows, 2), np.nan)
     goal_interval = np.full(rows, np.nan)
+    intervals = fleet.goal_interval_s
     for i, rt in enumerate(fleet.routes[:rows]):
         route[i, :len(rt.corridors)] = rt.corridors
         if rt.goal is not None:
-            goal[i] = fleet.goals[rt.goal]
-            goal_interval[i] = fleet.goal_interval_s[rt.goal]
+            goal[i] = fleet.episode_goals[i // n, rt.goal]
+            goal_interval[i] = intervals[i // n, rt.goal]
     cfg = fleet.config
     extra = world.end(t_max + 1)
 
@@ -134,7 +135,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
         metering_interval_s=cfg.metering_interval_s, v_max_mps=cfg.aircraft.v_max_mps,
         pos=per_episode(pos), heading=per_episode(heading), speed=per_episode(speed), active=per_episode(active),
         arrival_step=fleet.arrival_step[:rows].reshape(b, n).copy(),
-        corridors=np.repeat(fleet.corridors[None], b, axis=0), route=route.reshape(b, n, r),
+        corridors=fleet.episode_corridors[:b].copy(), route=route.reshape(b, n, r),
         goal_interval_s=goal_interval.reshape(b, n),
         corridor_labels=np.array(fleet.scenario.corridor_labels()), route_arrows=fleet.scenario.route_arrows(),
         goal=goal.reshape(b, n, 2), intervened=per_episode(intervened) | extra.pop("intervened", False), **extra,

@@ -43,7 +43,7 @@ import numpy as np
 from ..analysis.evaluation import World
 from ..control.deconfliction import MVP
 from ..sim.dynamics import scale_action
-from ..sim.engine import Fleet
+from ..sim.engine import PADDED_GOAL_M, Fleet
 from ..sim.geometry import wrap_angle
 
 #: BlueSky's mean Earth radius (``bluesky.tools.aero.Rearth``), m.
@@ -302,8 +302,11 @@ class BlueSkyWorld(World):
         # The episodes fly side by side, spacing_m apart along x (the plane is the same at every offset along
         # it): beyond the layout's width, what an aircraft can fly in an episode and the resolution's look-ahead,
         # so that no episode's aircraft meets, senses or resolves against another's.
-        xs = np.concatenate([fleet.pos[:rows, 0], fleet.corridors[:, 0], fleet.goals[:, 0],
-                             [c.exit[0] for c in fleet.layout.corridors]])
+        cors = fleet.episode_corridors[:self._episodes].reshape(-1, 5)
+        cors = cors[np.isfinite(cors[:, 0])]
+        xs = np.concatenate([fleet.pos[:rows, 0], cors[:, 0], cors[:, 0] + cors[:, 3] * np.cos(cors[:, 2]),
+                             fleet.episode_goals[:self._episodes, :, 0].reshape(-1)])
+        xs = xs[np.abs(xs) < PADDED_GOAL_M]
         reach = _REACH_SPEED_MPS * (fleet.config.episode_s + 2.0 * mvp.lookahead_s)
         self.spacing_m = max(EPISODE_SPACING_M, float(xs.max() - xs.min()) + 2.0 * reach)
         span_deg = np.degrees(self._episodes * self.spacing_m

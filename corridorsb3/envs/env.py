@@ -51,9 +51,6 @@ class CorridorEnv(ParallelEnv):
             self._window = HumanWindow(fps=self.metadata["render_fps"])  # fails fast on a headless machine
         self.fleet = Fleet(scenario, self.n_agents, config, n_envs=1)
         self.fleet.rngs[0] = np.random.default_rng(seed)
-        self.layout = self.fleet.layout
-        self.corridors = self.fleet.corridors
-        self.goals = self.fleet.goals
         self.obs_layout = self.fleet.obs_layout
         self.possible_agents = [f"aircraft_{i}" for i in range(self.n_agents)]
         self.agents: list[str] = []
@@ -77,6 +74,9 @@ class CorridorEnv(ParallelEnv):
     def config(self, config: EnvConfig) -> None:
         config.validate()  # a replaced config is checked like a new one
         self.fleet.config = config
+    layout = property(lambda self: self.fleet.episode_scenarios[0].layout(), doc="the episode's layout")
+    corridors = property(lambda self: self.fleet.corridors, doc="(C, 5) the episode's corridors")
+    goals = property(lambda self: self.fleet.goals, doc="(G, 2) the episode's goals in m")
     pos = property(lambda self: self.fleet.pos, doc="(N, 2) positions in m")
     heading = property(lambda self: self.fleet.heading, doc="(N,) headings in rad")
     speed = property(lambda self: self.fleet.speed, doc="(N,) speeds in m/s")

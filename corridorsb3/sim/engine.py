@@ -1,7 +1,10 @@
 """The simulation engine: ``B`` independent episodes of one scenario, stepped together in numpy.
 
 All per-aircraft state is flat over the ``B * N`` aircraft (aircraft ``i`` of episode ``b`` is row
-``b * N + i``); interactions (neighbours, separation) are masked to aircraft of the same episode. The PettingZoo
+``b * N + i``); interactions (neighbours, separation) are masked to aircraft of the same episode. Each episode has
+its own copy of the layout's tables (:attr:`Fleet.episode_corridors`, :attr:`Fleet.episode_goals`), so that a
+scenario may give every episode a layout of its own (:meth:`~corridorsb3.sim.scenario.Scenario.episode_scenario`)
+and the episodes still step together. The PettingZoo
 env :class:`corridorsb3.CorridorEnv` is this engine with ``B = 1``; the evaluation runs it with many episodes at
 once, so one policy call serves every aircraft of a batch.
 
@@ -28,11 +31,14 @@ from .state import CriticLayout, StateLayout, build_critic_block, build_state
 # Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
 _APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, Phase.DEPARTED))
 
+#: Where the goal rows that an episode's layout lacks sit, m: beyond any sensing radius, so never a graph node.
+PADDED_GOAL_M = 1.0e9
+
 
 class Fleet:
     """``n_envs`` episodes of ``n_agents`` aircraft each.
 
-    :param scenario: the layout and its hooks (shared by all episodes).
+    :param scenario: the layout and its hooks (or, through its ``episode_scenario`` hook, each episode's).
     :param n_agents: aircraft per episode.
     :param config: environment configuration.
     :param n_envs: episodes stepped together.
@@ -45,15 +51,27 @@ class Fleet:
         self.n_agents = n_agents
         self.n_envs = n_envs
         self.layout = scenario.layout()
-        self.corridors = self.layout.corridor_array()
-        self.goals = self.layout.goal_array()
-        self._own_interval_s = np.array([np.nan if g.metering_interval_s is None else g.metering_interval_s
-                                         for g in self.layout.goals], dtype=float)
-        self._exits = np.array([c.exit for c in self.layout.corridors])
+        c_max, g_max = scenario.layout_capacity()
+        #: ``(B, C, 5)`` each episode's corridors (:meth:`Layout.corridor_array`); rows its layout lacks are NaN.
+        self.episode_corridors = np.full((n_envs, c_max, 5), np.nan)
+        #: ``(B, G, 2)`` each episode's goal positions, m; rows its layout lacks at :data:`PADDED_GOAL_M`.
+        self.episode_goals = np.full((n_envs, g_max, 2), PADDED_GOAL_M)
+        self._episode_exits = np.full((n_envs, c_max, 2), np.nan)
+        self._own_interval_s = np.full((n_envs, g_max), np.nan)
+        # Flat views: corridor row of aircraft i is _corridor_table[_corridor_row[i]], its episode's own.
+        self._corridor_table = self.episode_corridors.reshape(-1, 5)
+        self._exit_table = self._episode_exits.reshape(-1, 2)
+        self._goal_table = self.episode_goals.reshape(-1, 2)
+        self.episode_scenarios: list[Scenario] = [scenario] * n_envs
         self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
-        self.state_layout = StateLayout(n_agents, len(self.corridors), len(self.goals))
+        self.state_layout = StateLayout(n_agents, c_max, g_max)
         m = n_envs * n_agents
         self.env_of = np.repeat(np.arange(n_envs), n_agents)            # (M,) episode of each aircraft
+        self._corridor_base = self.env_of * c_max
+        self._goal_base = self.env_of * g_max
+        self._route_starts: list[dict[tuple[int, ...], np.ndarray]] = [{} for _ in range(n_envs)]
+        for b in range(n_envs):
+            self._fly(b, scenario)
         self.rngs = [np.random.default_rng() for _ in range(n_envs)]
         self.pos = np.zeros((m, 2))
         self.heading = np.zeros(m)
@@ -61,6 +79,7 @@ class Fleet:
         self.active = np.zeros(m, dtype=bool)
         self.leg = np.zeros(m, dtype=int)
         self.corridor = np.zeros(m, dtype=int)
+        self._corridor_row = self._corridor_base.copy()
         self.phase = np.ones(m, dtype=int)
         self.arrival_step = np.full(m, -1, dtype=int)
         self.routes: list[Route] = [Route((0,), 0)] * m
@@ -69,8 +88,42 @@ class Fleet:
         self._goal_idx = np.zeros(m, dtype=int)
         self._final_leg = np.zeros(m, dtype=bool)
         self._leg_start_m = np.zeros(m)
-        self._route_starts: dict[tuple[int, ...], np.ndarray] = {}
         self.snapshot: Snapshot = self._take_snapshot()
+
+    @property
+    def corridors(self) -> np.ndarray:
+        """``(C, 5)`` episode 0's corridors: every episode's where the scenario has one layout."""
+        return self.episode_corridors[0]
+
+    @property
+    def goals(self) -> np.ndarray:
+        """``(G, 2)`` episode 0's goals, m: every episode's where the scenario has one layout."""
+        return self.episode_goals[0]
+
+    def _fly(self, b: int, scenario: Scenario) -> None:
+        """Episode ``b`` flies ``scenario``'s layout from its next reset: its rows of the tables are rewritten."""
+        self.episode_scenarios[b] = scenario
+        lay = scenario.layout()
+        c, g = len(lay.corridors), len(lay.goals)
+        c_max, g_max = self.episode_corridors.shape[1], self.episode_goals.shape[1]
+        if c > c_max or g > g_max:
+            raise ValueError(f"scenario {scenario.name!r} has {c} corridors and {g} goals; the episode tables hold "
+                             f"{c_max} and {g_max} (layout_capacity)")
+        self.episode_corridors[b] = np.nan
+        self.episode_corridors[b, :c] = lay.corridor_array()
+        self._episode_exits[b] = np.nan
+        self._episode_exits[b, :c] = [k.exit for k in lay.corridors]
+        self.episode_goals[b] = PADDED_GOAL_M
+        self.episode_goals[b, :g] = lay.goal_array()
+        self._own_interval_s[b] = np.nan
+        self._own_interval_s[b, :g] = [np.nan if k.metering_interval_s is None else k.metering_interval_s
+                                       for k in lay.goals]
+        self._route_starts[b] = {}
+
+    @property
+    def per_episode_layouts(self) -> bool:
+        """Whether episodes may fly different layouts (the scenario draws one per episode)."""
+        return type(self.scenario).episode_scenario is not Scenario.episode_scenario
 
     # --- episodes ------------------------------------------------------------------------------------------
     def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
@@ -81,11 +134,14 @@ class Fleet:
             if seed is not None:
                 self.rngs[b] = np.random.default_rng(seed)
             rng = self.rngs[b]
-            routes = list(self.scenario.routes(rng, n))
+            scn = self.scenario.episode_scenario(rng, self.episode_scenarios[b], seed is not None)
+            if scn is not self.episode_scenarios[b]:
+                self._fly(b, scn)
+            routes = list(scn.routes(rng, n))
             if len(routes) != n:
-                raise ValueError(f"scenario {self.scenario.name!r} returned {len(routes)} routes for {n} aircraft")
-            check_routes(self.layout, routes)
-            spawn = self.scenario.spawn(rng, n, self.config)
+                raise ValueError(f"scenario {scn.name!r} returned {len(routes)} routes for {n} aircraft")
+            check_routes(scn.layout(), routes)
+            spawn = scn.spawn(rng, n, self.config)
             rows = slice(b * n, (b + 1) * n)
             self.pos[rows] = np.array(spawn.pos, dtype=float).reshape(n, 2)
             self.heading[rows] = wrap_angle(np.array(spawn.heading, dtype=float).reshape(n))
@@ -94,6 +150,7 @@ class Fleet:
             self.active[rows] = True
             self.leg[rows] = 0
             self.corridor[rows] = [r.corridors[0] for r in routes]
+            self._corridor_row[rows] = self._corridor_base[rows] + self.corridor[rows]
             self.phase[rows] = _APPROACH
             self.arrival_step[rows] = -1
             self.routes[rows] = routes
@@ -111,15 +168,16 @@ class Fleet:
                        goal_distance: np.ndarray | None = None) -> Snapshot:
         """:param frame: ``(s, lat)`` of the current positions in the current corridors, when the caller has them;
         :param goal_distance: :meth:`goal_distance` likewise."""
-        s, lat = corridor_frame(self.corridors, self.corridor, self.pos) if frame is None else frame
+        s, lat = corridor_frame(self._corridor_table, self._corridor_row, self.pos) if frame is None else frame
         dist = self.goal_distance() if goal_distance is None else goal_distance
         return Snapshot(s=s, lat=lat, reference=self.reference_points(), target=self.targets(),
                         progress=self._leg_start_m + s, wait=self.metering_wait(), goal_distance=dist,
-                        geometry=sense_entities(self.config, self.goals, self.pos, self.active, self.n_envs))
+                        geometry=sense_entities(self.config, self.episode_goals, self.pos, self.active, self.n_envs))
 
     @property
     def goal_interval_s(self) -> np.ndarray:
-        """``(G,)`` each goal's metering interval, s: its own, or the env's (read now: the config may change)."""
+        """``(B, G)`` each episode's goals' metering intervals, s: their own, or the env's (read now: the config
+        may change)."""
         return np.where(np.isnan(self._own_interval_s), self.config.metering_interval_s, self._own_interval_s)
 
     def time_s(self) -> np.ndarray:
@@ -164,7 +222,7 @@ class Fleet:
         self.active &= ~arrived
         snap = self.snapshot = self._take_snapshot(frame, dist)
 
-        cor = self.corridors[self.corridor]
+        cor = self._corridor_table[self._corridor_row]
         alongside = (snap.s >= 0) & (snap.s <= cor[:, CLENGTH])
         inside = alongside & (np.abs(snap.lat) <= 0.5 * cor[:, CWIDTH])
         to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
@@ -193,8 +251,8 @@ class Fleet:
                         ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
         """Apply gate crossings of the step just integrated; returns the gates crossed per aircraft and the
         corridor frame ``(s, lat)`` of the new positions, or ``None`` where an exit changed a corridor."""
-        s1, lat1 = corridor_frame(self.corridors, self.corridor, self.pos)
-        cor = self.corridors[self.corridor]
+        s1, lat1 = corridor_frame(self._corridor_table, self._corridor_row, self.pos)
+        cor = self._corridor_table[self._corridor_row]
         half = 0.5 * cor[:, CWIDTH]
         entered = counted & (self.phase == _APPROACH) & gate_crossed(s0, s1, lat0, lat1, np.zeros_like(s0),
                                                                           half)
@@ -203,17 +261,18 @@ class Fleet:
                                                                        half)
         for i in np.flatnonzero(exited):
             b = int(self.env_of[i])
-            route = self.scenario.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i],
-                                          int(self.corridor[i]))
-            check_routes(self.layout, [route])
+            scn = self.episode_scenarios[b]
+            route = scn.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i], int(self.corridor[i]))
+            check_routes(scn.layout(), [route])
             self.routes[i] = route
             self.leg[i] += 1
             if self.leg[i] < len(route.corridors):
                 self.corridor[i] = route.corridors[self.leg[i]]
+                self._corridor_row[i] = self._corridor_base[i] + self.corridor[i]
                 self.phase[i] = _APPROACH
             else:
                 if route.goal is None:
-                    raise ValueError(f"scenario {self.scenario.name!r} left aircraft {i - b * self.n_agents} "
+                    raise ValueError(f"scenario {scn.name!r} left aircraft {i - b * self.n_agents} "
                                      "without a goal after its last corridor")
                 self.phase[i] = _DEPARTED
         if exited.any():
@@ -231,19 +290,21 @@ class Fleet:
             self._goal_idx[i] = -1 if r.goal is None else r.goal
             # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
             self._final_leg[i] = r.goal is not None and leg >= len(r.corridors) - 1
-            self._leg_start_m[i] = self._starts_of(r.corridors)[min(leg, len(r.corridors) - 1)]
+            b = int(self.env_of[i])
+            self._leg_start_m[i] = self._starts_of(b, r.corridors)[min(leg, len(r.corridors) - 1)]
 
-    def _starts_of(self, corridors: tuple[int, ...]) -> np.ndarray:
-        """Route distance (m) from the first entrance to each corridor's entrance: the corridors' lengths plus
-        the straight gaps from one exit to the next entrance."""
-        starts = self._route_starts.get(corridors)
+    def _starts_of(self, b: int, corridors: tuple[int, ...]) -> np.ndarray:
+        """Route distance (m) from the first entrance to each corridor's entrance in episode ``b``'s layout: the
+        corridors' lengths plus the straight gaps from one exit to the next entrance."""
+        starts = self._route_starts[b].get(corridors)
         if starts is None:
+            cors, exits = self.episode_corridors[b], self._episode_exits[b]
             starts = np.zeros(len(corridors))
             for k in range(1, len(corridors)):
                 prev, here = corridors[k - 1], corridors[k]
-                gap = np.hypot(*(self.corridors[here, :2] - self._exits[prev]))
-                starts[k] = starts[k - 1] + self.corridors[prev, CLENGTH] + gap
-            self._route_starts[corridors] = starts
+                gap = np.hypot(*(cors[here, :2] - exits[prev]))
+                starts[k] = starts[k - 1] + cors[prev, CLENGTH] + gap
+            self._route_starts[b][corridors] = starts
         return starts
 
     def route_progress(self) -> np.ndarray:
@@ -254,7 +315,7 @@ class Fleet:
 
     def goal_distance(self) -> np.ndarray:
         g = self._goal_idx
-        d = np.hypot(*(self.goals[np.maximum(g, 0)] - self.pos).T)
+        d = np.hypot(*(self._goal_table[self._goal_base + np.maximum(g, 0)] - self.pos).T)
         return np.where(g >= 0, d, np.inf)
 
     def _accept_arrivals(self, counted: np.ndarray, dist: np.ndarray) -> np.ndarray:
@@ -266,15 +327,15 @@ class Fleet:
         ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
         if not ready.any():
             return arrived
-        key = self.env_of * len(self.goals) + self._goal_idx
+        key = self._goal_base + self._goal_idx
         intervals = self.goal_interval_s
         for k in np.unique(key[ready]):
-            b, g = divmod(int(k), len(self.goals))
+            b, g = divmod(int(k), self.episode_goals.shape[1])
             now = self.step_count[b] * self.config.dt_s
-            if now - self.last_arrival_s[b, g] < intervals[g] - 1e-9:
+            if now - self.last_arrival_s[b, g] < intervals[b, g] - 1e-9:
                 continue
             cands = np.flatnonzero(ready & (key == k))
-            first = cands if intervals[g] <= 0.0 else cands[np.argmin(dist[cands])]
+            first = cands if intervals[b, g] <= 0.0 else cands[np.argmin(dist[cands])]
             arrived[first] = True
             self.last_arrival_s[b, g] = now
             self.arrival_step[first] = self.step_count[b]
@@ -283,7 +344,7 @@ class Fleet:
     def metering_wait(self) -> np.ndarray:
         """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
         goal = self._goal_idx
-        interval = self.goal_interval_s[np.maximum(goal, 0)]
+        interval = self.goal_interval_s[self.env_of, np.maximum(goal, 0)]
         metered = (goal >= 0) & (interval > 0)
         if not metered.any():
             return np.zeros(goal.shape[0])
@@ -300,7 +361,13 @@ class Fleet:
         return np.where(interval > 0, clock, 0.0)
 
     def state(self) -> np.ndarray:
-        """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.sim.state`)."""
+        """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.sim.state`).
+
+        :raises ValueError: where episodes may fly different layouts (the state encodes one).
+        """
+        if self.per_episode_layouts:
+            raise ValueError(f"scenario {self.scenario.name!r} gives each episode its own layout; the global state "
+                             "(and so a central critic) encodes one layout")
         return build_state(self.config, self.state_layout, self.corridors, self.pos, self.heading, self.speed,
                            self.phase, self.corridor, self.active, self.goal_clocks())
 
@@ -325,16 +392,17 @@ class Fleet:
 
     def reference_points(self) -> np.ndarray:
         """``(M, 2)``: the entrance in phase 1, the exit in phase 2, the goal in phase 3."""
-        entrance = self.corridors[self.corridor, :2]
-        exit_ = self._exits[self.corridor]
-        goal = self.goals[np.maximum(self._goal_idx, 0)]
+        entrance = self._corridor_table[self._corridor_row, :2]
+        exit_ = self._exit_table[self._corridor_row]
+        goal = self._goal_table[self._goal_base + np.maximum(self._goal_idx, 0)]
         return np.where((self.phase == _APPROACH)[:, None], entrance,
                         np.where((self.phase == _INSIDE)[:, None], exit_, goal))
 
     def targets(self) -> np.ndarray:
         """``(M, 2)``: the goal, or the current corridor's exit while the goal is not yet assigned."""
         g = self._goal_idx
-        return np.where((g >= 0)[:, None], self.goals[np.maximum(g, 0)], self._exits[self.corridor])
+        return np.where((g >= 0)[:, None], self._goal_table[self._goal_base + np.maximum(g, 0)],
+                        self._exit_table[self._corridor_row])
 
     def observations(self, envs: np.ndarray | None = None) -> np.ndarray:
         """Observations ``(M, size)`` of every aircraft, active or not (a done one is flagged ``done``), from
@@ -345,14 +413,14 @@ class Fleet:
         """
         snap = self.snapshot
         if envs is None:
-            rows, episodes, geometry = slice(None), self.n_envs, snap.geometry
+            rows, episodes, geometry, goals = slice(None), self.n_envs, snap.geometry, self.episode_goals
         else:
             rows = self._rows_of(envs)
-            episodes, geometry = len(envs), snap.geometry.rows(rows)
+            episodes, geometry, goals = len(envs), snap.geometry.rows(rows), self.episode_goals[np.asarray(envs)]
         state = FleetState(
             pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
-            corridor=self.corridor[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
+            corridor=self._corridor_row[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
             target=snap.target[rows], reference=snap.reference[rows], metering_wait=snap.wait[rows],
             progress=snap.progress[rows], episodes=episodes, geometry=geometry, s=snap.s[rows], lat=snap.lat[rows],
         )
-        return build_observations(self.config, self.obs_layout, self.corridors, self.goals, state)
+        return build_observations(self.config, self.obs_layout, self._corridor_table, goals, state)

@@ -166,7 +166,7 @@ class FleetState:
     heading: np.ndarray        # (N,) rad
     speed: np.ndarray          # (N,) m/s
     active: np.ndarray         # (N,) bool
-    corridor: np.ndarray       # (N,) int, current corridor
+    corridor: np.ndarray       # (N,) int, current corridor's row of the corridor table
     phase: np.ndarray          # (N,) int in {1, 2, 3}
     final_leg: np.ndarray      # (N,) bool
     target: np.ndarray         # (N, 2) m, the goal, or the current corridor's exit while the goal is unassigned
@@ -216,11 +216,11 @@ class EntityGeometry:
 def sense_entities(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, active: np.ndarray,
                    episodes: int) -> EntityGeometry:
     """:class:`EntityGeometry` of ``B = episodes`` equal, contiguous episodes: ``pos`` ``(M, 2)`` m, ``active``
-    ``(M,)``, ``goals`` ``(G, 2)`` m."""
+    ``(M,)``, ``goals`` ``(G, 2)`` m, or ``(B, G, 2)``: each episode's own."""
     oc = config.observation
     b = episodes
     n = pos.shape[0] // b
-    g = goals.shape[0]
+    g = goals.shape[-2]
     m, e = b * n, n + g
     ent = np.empty((b, e, 2))
     ent[:, :n] = pos.reshape(b, n, 2)
@@ -249,8 +249,8 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
                        state: FleetState) -> np.ndarray:
     """Observations ``(N, layout.size)`` float32 of every aircraft; an inactive one is zeros but its done flag.
 
-    :param corridors: ``(C, 5)`` corridor array.
-    :param goals: ``(G, 2)`` goal positions in m.
+    :param corridors: ``(C, 5)`` corridor array, indexed by ``state.corridor``.
+    :param goals: ``(G, 2)`` goal positions in m, or ``(B, G, 2)``: each episode's own.
     """
     oc = config.observation
     ac = config.aircraft
@@ -339,7 +339,7 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, s
     oc, ac = config.observation, config.aircraft
     b = state.episodes
     n = state.pos.shape[0] // b
-    g = goals.shape[0]
+    g = goals.shape[-2]
     m, e = b * n, n + g
     inv_scale = 1.0 / oc.position_scale_m
     hdg = state.heading

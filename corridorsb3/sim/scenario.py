@@ -127,6 +127,19 @@ class Scenario(ABC):
         corridor or goal that may follow it. Default: none (the plugins' routes are code)."""
         return np.zeros((0, 4))
 
+    def episode_scenario(self, rng: np.random.Generator, previous: "Scenario | None", seeded: bool) -> "Scenario":
+        """The scenario that an episode about to start flies: its layout and its hooks. Default: ``self``, every
+        episode the same layout, and ``rng`` is not drawn from. A scenario that draws a layout per episode (random
+        networks) returns another one; it is told the one the episode slot flew before, and whether the reset was
+        seeded (a seeded episode must depend on its seed alone)."""
+        return self
+
+    def layout_capacity(self) -> tuple[int, int]:
+        """The most corridors and goals that any episode's layout has (:meth:`episode_scenario`): the size of the
+        engine's per-episode tables. Default: this layout's."""
+        lay = self.layout()
+        return len(lay.corridors), len(lay.goals)
+
     @abstractmethod
     def make_layout(self) -> Layout:
         """Corridors and goals. Called once; the result is cached by :meth:`layout`."""
