@@ -1,6 +1,7 @@
 """Throughput of the batched training vector (FleetVecEnv), this checkout against another revision, in one run.
 
     python benchmarks/vec_speed.py [--against REV] [--rounds 5] [--seconds 2] [--shapes 8x3 64x3 8x10 8x40]
+        [--scenario consecutive] [--compare-scenario random] [--episode-s S]
 
 Agent-steps/s = sub-env steps per second of the process's CPU time under random actions (auto-resets included),
 what PPO's rollout pays for the env (CPU time rather than wall time, so that other work on the machine does not
@@ -9,6 +10,10 @@ deconfliction; ``--critic-slots S`` appends the centralised critic's block). Wit
 measurement runs on a ``git worktree`` of REV too, the two alternating in fresh processes round by round, so
 that both see the same machine load; the median of the rounds is reported, with the ratio. 40 aircraft need a
 larger spawn area than the scenario's default, scaled as ``benchmarks/env_speed.py`` does.
+
+``--compare-scenario random`` measures a second scenario in the same rounds, with the ratio (#32: every copy
+flies its own random network, against one layout at the same shape); ``--episode-s`` sets both scenarios'
+episode length, so that they reset equally often under random actions (a reset draws a network).
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 
-def measure(shape: str, seconds: float, critic_slots: int) -> float:
+def measure(shape: str, seconds: float, critic_slots: int, scenario: str = "consecutive",
+            episode_s: float | None = None) -> float:
     """Agent-steps/s of one vector shape, in this process."""
     try:
         from corridorsb3.envs.vec import make_vec_env
@@ -37,8 +43,11 @@ def measure(shape: str, seconds: float, critic_slots: int) -> float:
 
     copies, n = (int(x) for x in shape.split("x"))
     params = {"spawn_depth_m": 40.0 * n + 1800.0, "spawn_width_m": 3000.0 + 40.0 * n} if n > 20 else {}
-    vec = make_vec_env("consecutive", n_agents=n, n_envs=copies, seed=0, monitor=False,
-                       critic_slots=critic_slots and max(critic_slots, n), scenario_params=params)
+    if scenario == "random":
+        params["aircraft"] = max(n, 10)
+    extra = {} if episode_s is None else {"episode_s": episode_s}
+    vec = make_vec_env(scenario, n_agents=n, n_envs=copies, seed=0, monitor=False,
+                       critic_slots=critic_slots and max(critic_slots, n), scenario_params=params, **extra)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (64, vec.num_envs, 2)).astype(np.float32)
     vec.reset()
@@ -52,12 +61,14 @@ def measure(shape: str, seconds: float, critic_slots: int) -> float:
     return steps * vec.num_envs / (time.process_time() - cpu)
 
 
-def _child(root: Path, shapes: list[str], seconds: float, critic_slots: int) -> dict[str, float]:
+def _child(root: Path, shapes: list[str], seconds: float, critic_slots: int, scenario: str = "consecutive",
+           episode_s: float | None = None) -> dict[str, float]:
     """One round in a fresh process whose ``corridorsb3`` is the package under ``root``."""
     code = (f"import sys; sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in repr(f).lower()]; "
             f"sys.path[:0] = [{str(root)!r}, {str(HERE)!r}]; import corridorsb3, json, vec_speed; "
             f"assert corridorsb3.__file__.startswith({str(root)!r}), corridorsb3.__file__; "
-            f"print(json.dumps({{s: vec_speed.measure(s, {seconds}, {critic_slots}) for s in {shapes!r}}}))")
+            f"print(json.dumps({{s: vec_speed.measure(s, {seconds}, {critic_slots}, {scenario!r}, {episode_s!r}) "
+            f"for s in {shapes!r}}}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
     if out.returncode:
         raise SystemExit(f"vec_speed.py: the round under {root} failed: {out.stderr.strip().splitlines()[-1]}")
@@ -82,9 +93,14 @@ def main() -> int:
     parser.add_argument("--critic-slots", type=int, default=0)
     parser.add_argument("--shapes", nargs="+", default=["8x3", "64x3", "8x10", "8x40"])
     parser.add_argument("--name", default="vec_speed", help="results/NAME.json")
+    parser.add_argument("--scenario", default="consecutive")
+    parser.add_argument("--compare-scenario", default=None, help="a second scenario, measured in this checkout")
+    parser.add_argument("--episode-s", type=float, default=None, help="episode length of both scenarios, s")
     args = parser.parse_args()
     from _common import write
 
+    if args.against and args.compare_scenario:
+        parser.error("--against compares revisions, --compare-scenario scenarios: one at a time")
     trees = {"this": ROOT}
     tmp = None
     if args.against:
@@ -98,11 +114,17 @@ def main() -> int:
         runs: dict[str, dict[str, list[float]]] = {k: {s: [] for s in args.shapes} for k in trees}
         for r in range(args.rounds):
             for label, tree in trees.items():
-                got = _child(_scenarios_link(tree), args.shapes, args.seconds, args.critic_slots)
+                got = _child(_scenarios_link(tree), args.shapes, args.seconds, args.critic_slots, args.scenario,
+                             args.episode_s)
                 for s, v in got.items():
                     runs[label][s].append(v)
+            if args.compare_scenario:
+                got = _child(_scenarios_link(ROOT), args.shapes, args.seconds, args.critic_slots,
+                             args.compare_scenario, args.episode_s)
+                for s, v in got.items():
+                    runs.setdefault(args.compare_scenario, {k: [] for k in args.shapes})[s].append(v)
             print(f"round {r + 1}/{args.rounds}: " + "; ".join(
-                f"{label} " + ", ".join(f"{s} {runs[label][s][-1]:,.0f}" for s in args.shapes) for label in trees),
+                f"{label} " + ", ".join(f"{s} {runs[label][s][-1]:,.0f}" for s in args.shapes) for label in runs),
                 flush=True)
     finally:
         if tmp is not None:
@@ -114,8 +136,14 @@ def main() -> int:
                 p.unlink()
             link.rmdir()
     median = {label: {s: round(statistics.median(v)) for s, v in shapes.items()} for label, shapes in runs.items()}
-    doc = {"scenario": "consecutive", "critic_slots": args.critic_slots, "rounds": args.rounds,
-           "seconds": args.seconds, "agent_steps_per_s_median": median, "runs": runs}
+    doc = {"scenario": args.scenario, "critic_slots": args.critic_slots, "rounds": args.rounds,
+           "seconds": args.seconds, "episode_s": args.episode_s, "agent_steps_per_s_median": median, "runs": runs}
+    if args.compare_scenario:
+        other = args.compare_scenario
+        doc["compare_scenario"] = other
+        doc[f"ratio_{other}_over_{args.scenario}"] = {s: round(median[other][s] / median["this"][s], 2)
+                                                      for s in args.shapes}
+        print(f"ratio {other} / {args.scenario}: " + json.dumps(doc[f"ratio_{other}_over_{args.scenario}"]))
     if args.against:
         other = next(k for k in trees if k != "this")
         doc["ratio_this_over_" + other] = {s: round(median["this"][s] / median[other][s], 2) for s in args.shapes}

@@ -134,7 +134,7 @@ class Fleet:
             if seed is not None:
                 self.rngs[b] = np.random.default_rng(seed)
             rng = self.rngs[b]
-            scn = self.scenario.episode_scenario(rng, self.episode_scenarios[b], seed is not None)
+            scn = self.scenario.episode_scenario(rng, self.episode_scenarios[b], seed is not None, self.config)
             if scn is not self.episode_scenarios[b]:
                 self._fly(b, scn)
             routes = list(scn.routes(rng, n))

@@ -209,6 +209,16 @@ def parse_network(text: str, source: str = "<string>") -> Network:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
         raise r.fail("", f"not valid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+    return network_from_mapping(doc, source, text)
+
+
+def network_from_mapping(doc: Any, source: str = "<mapping>", text: str = "") -> Network:
+    """:func:`parse_network` of a file's parsed content ``doc`` (what ``yaml.safe_load`` gives): the same checks,
+    without the text (the generator's draws: ``text`` is the file they would be written as, or empty).
+
+    :raises NetworkError: one line naming ``source`` and the key path.
+    """
+    r = _Reader(source)
     doc = r.mapping(doc, "", _TOP_KEYS, required=("corridors", "goals", "inflows"))
     if doc.get("format", NETWORK_FORMAT) != NETWORK_FORMAT:
         raise r.fail("format", f"this corridorsb3 reads format {NETWORK_FORMAT}, got {doc['format']!r}")
@@ -287,7 +297,7 @@ def parse_network(text: str, source: str = "<string>") -> Network:
                  if "episode_s" in ep else None)
 
     net = Network(name, tuple(c_ids), tuple(corridors), tuple(successors), tuple(g_ids), tuple(goals),
-                  tuple(inflows), aircraft, episode_s, text, hashlib.sha256(text.encode()).hexdigest())
+                  tuple(inflows), aircraft, episode_s, text, hashlib.sha256(text.encode()).hexdigest() if text else "")
     _check_graph(r, net)
     return net
 

@@ -127,11 +127,12 @@ class Scenario(ABC):
         corridor or goal that may follow it. Default: none (the plugins' routes are code)."""
         return np.zeros((0, 4))
 
-    def episode_scenario(self, rng: np.random.Generator, previous: "Scenario | None", seeded: bool) -> "Scenario":
+    def episode_scenario(self, rng: np.random.Generator, previous: "Scenario | None", seeded: bool,
+                         config: EnvConfig) -> "Scenario":
         """The scenario that an episode about to start flies: its layout and its hooks. Default: ``self``, every
         episode the same layout, and ``rng`` is not drawn from. A scenario that draws a layout per episode (random
-        networks) returns another one; it is told the one the episode slot flew before, and whether the reset was
-        seeded (a seeded episode must depend on its seed alone)."""
+        networks) returns another one; it is told the one the episode slot flew before, whether the reset was
+        seeded (a seeded episode must depend on its seed alone) and the env's configuration (its aircraft)."""
         return self
 
     def layout_capacity(self) -> tuple[int, int]:

@@ -1,0 +1,354 @@
+"""Random corridor networks from the paper's building blocks: chains of corridors joined by turns, merges of
+feeders and splits into branches, with one or more inflows and metered goals.
+
+:func:`sample_network` draws one from a seed: the same seed, parameters and aircraft give the same file text. A
+draw is written as a network file's text and parsed back (:func:`~corridorsb3.sim.network.parse_network`), so a
+sampled network passes every check a file does, and flies identically when written to a file and read back.
+:class:`RandomNetworks` is the scenario that gives every episode a network of its own.
+
+The shape, in the frame of the trunk's first corridor (its heading is drawn, so networks point anywhere)::
+
+    feeders (1 per inflow, when 2-3)  ->  trunk: a chain of 1-3 corridors  ->  split into 2-3 branches, or a goal
+        merge at the trunk's entrance            each joint a turn or straight on       each branch its own goal
+
+Joints follow the arc an aircraft flies: a corridor's next entrance lies where a turn of the drawn angle on the
+drawn radius ends, and the radius is a multiple of the tightest turn of the active aircraft preset
+(``v_min / omega_max``: 411 m for ``paper``). Draws whose corridors or spawn areas overlap, that cannot hold
+``aircraft`` aircraft at separation, or whose geometry the observation would clip are drawn again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .config import EnvConfig
+from .network import (Network, NetworkError, NetworkScenario, network_from_mapping, network_scenario_class,
+                      parse_network)
+from .scenario import Layout, Scenario
+
+#: Bumped whenever the same parameters and seed would draw another network; models record it.
+GENERATOR_VERSION = 1
+#: Draws tried per sample before the parameters are declared unsatisfiable.
+MAX_TRIES = 200
+_RANGES = ("length_m", "turn_deg", "radius_factor", "goal_gap_m", "straight_gap_m", "metering_interval_s")
+_COUNTS = ("chain", "inflows", "branches")
+
+
+def _unit(h: float) -> np.ndarray:
+    return np.array([math.cos(h), math.sin(h)])
+
+
+def turn_end(point: np.ndarray, heading_rad: float, turn_rad: float, radius_m: float) -> np.ndarray:
+    """Where an arc from ``point`` at ``heading_rad``, turning by ``turn_rad`` (positive: left) on ``radius_m``,
+    ends, m."""
+    sign = 1.0 if turn_rad > 0 else -1.0
+    left = np.array([-math.sin(heading_rad), math.cos(heading_rad)])
+    h1 = heading_rad + turn_rad
+    centre = point + sign * radius_m * left
+    return centre - sign * radius_m * np.array([-math.sin(h1), math.cos(h1)])
+
+
+def _rectangle(entrance: np.ndarray, heading_rad: float, s_range: tuple[float, float], half_width_m: float
+               ) -> np.ndarray:
+    """``(4, 2)`` corners of the box ``s_range`` x ``+-half_width_m`` in the frame of ``entrance, heading``."""
+    ax, left = _unit(heading_rad), _unit(heading_rad + math.pi / 2)
+    return np.array([entrance + s * ax + lat * left for s in s_range for lat in (-half_width_m, half_width_m)])
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two convex quadrilaterals (corners in any order of a box) overlap: no separating axis among their
+    edge normals."""
+    for box in (a, b):
+        for k in range(2):
+            edge = box[2 * k + 1 if k == 0 else 2] - box[0]
+            normal = np.array([-edge[1], edge[0]])
+            pa, pb = a @ normal, b @ normal
+            if pa.max() <= pb.min() or pb.max() <= pa.min():
+                return False
+    return True
+
+
+@dataclass
+class RandomNetworks(Scenario):
+    """Every episode flies a network drawn by :func:`sample_network` (``--scenario random``). Ranges are
+    ``[low, high]``, drawn uniformly (counts inclusive).
+
+    :param length_m: each corridor's length (the paper's corridors: 1.2-2.0 km).
+    :param width_m: each corridor's width.
+    :param turn_deg: a turn's angle, left or right, at a joint, a merge or a split (at most 90).
+    :param radius_factor: a turn's radius over the preset's tightest, ``v_min / omega_max``.
+    :param straight_probability: chance that a joint of the trunk goes straight on, after a gap.
+    :param straight_gap_m: the gap of a joint, a merge or a split that goes straight on.
+    :param chain: corridors of the trunk.
+    :param inflows: inflows; two or three each come through a feeder corridor that merges into the trunk.
+    :param branches: 1: the trunk ends at a goal; 2-3: it splits into that many branches, each to its own goal.
+    :param goal_gap_m: from the last exit to its goal.
+    :param metering_interval_s: each goal's own metering interval, or ``None``: the env's
+        (``metering_per_min``, and so the setting's).
+    :param aircraft: every network holds this many aircraft at separation (the largest fleet it will fly).
+    :param redraw_every: episodes an episode slot flies its network before drawing another (a seeded reset
+        always draws: an evaluation episode depends on its seed alone).
+    """
+
+    description: ClassVar[str] = ("a network drawn per episode: 1-3 inflows merging, a chain of 1-3 corridors, "
+                                  "a split into 2-3 branches or a goal")
+    #: The plugin package's spawn defaults, narrower: feeders' areas stay clear of each other's corridors.
+    spawn_width_m: float = 1500.0
+    length_m: tuple[float, float] = (1200.0, 2400.0)
+    width_m: float = 600.0
+    turn_deg: tuple[float, float] = (20.0, 90.0)
+    radius_factor: tuple[float, float] = (1.5, 2.5)
+    straight_probability: float = 0.25
+    straight_gap_m: tuple[float, float] = (300.0, 600.0)
+    chain: tuple[int, int] = (1, 3)
+    inflows: tuple[int, int] = (1, 3)
+    branches: tuple[int, int] = (1, 3)
+    goal_gap_m: tuple[float, float] = (800.0, 1000.0)
+    metering_interval_s: tuple[float, float] | None = None
+    aircraft: int = 10
+    redraw_every: int = 1
+
+    def validate(self) -> None:
+        """Normalise lists (from YAML) to tuples and check every range.
+
+        :raises ValueError: one line naming the parameter.
+        """
+        for name in _RANGES + _COUNTS:
+            v = getattr(self, name)
+            if v is None and name == "metering_interval_s":
+                continue
+            if not isinstance(v, (list, tuple)) or len(v) != 2 or any(
+                    isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in v):
+                raise ValueError(f"scenario random: {name} must be [low, high], got {v!r}")
+            if v[0] > v[1] or v[0] < 0:
+                raise ValueError(f"scenario random: {name} must have 0 <= low <= high, got {list(v)}")
+            if name in _COUNTS and any(float(x) != int(x) for x in v):
+                raise ValueError(f"scenario random: {name} counts whole corridors, got {list(v)}")
+            setattr(self, name, tuple(int(x) for x in v) if name in _COUNTS else tuple(float(x) for x in v))
+        limits = {"chain": (1, 3), "inflows": (1, 3), "branches": (1, 3)}
+        for name, (lo, hi) in limits.items():
+            v = getattr(self, name)
+            if v[0] < lo or v[1] > hi:
+                raise ValueError(f"scenario random: {name} must lie within [{lo}, {hi}], got {list(v)}")
+        if self.turn_deg[1] > 90.0 or self.turn_deg[0] <= 0.0:
+            raise ValueError(f"scenario random: turn_deg must lie within (0, 90], got {list(self.turn_deg)}")
+        if self.radius_factor[0] < 1.0:
+            raise ValueError("scenario random: radius_factor below 1 asks for turns tighter than the aircraft fly, "
+                             f"got {list(self.radius_factor)}")
+        if self.length_m[0] <= 0 or self.width_m <= 0 or self.straight_gap_m[0] <= 0:
+            raise ValueError("scenario random: length_m, width_m and straight_gap_m must be positive")
+        if not 0.0 <= self.straight_probability <= 1.0:
+            raise ValueError(f"scenario random: straight_probability must be in [0, 1], got {self.straight_probability}")
+        for name in ("aircraft", "redraw_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"scenario random: {name} must be a positive integer, got {v!r}")
+        super().validate()
+
+    def params(self) -> dict[str, Any]:
+        """The generator's parameters (this dataclass's fields, lists for ranges), as a model records them."""
+        out = {}
+        for f in fields(self):
+            if f.init:
+                v = getattr(self, f.name)
+                out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    # --- scenario hooks ----------------------------------------------------------------------------------
+    def env_defaults(self) -> dict:
+        """Episodes of 400 s: a network of the defaults' largest (5 corridors on a route, ~15 km from the spawn
+        to the goal) is flown at the sequencer's pace within it; the paper's 150 s truncates most of them."""
+        return {"episode_s": 400.0}
+
+    def make_layout(self) -> Layout:
+        """The network of seed 0 under the default aircraft: what the env shows before its first reset."""
+        return self.network_scenario(0, EnvConfig()).layout()
+
+    def layout_capacity(self) -> tuple[int, int]:
+        feeders = self.inflows[1] if self.inflows[1] > 1 else 0
+        branches = self.branches[1] if self.branches[1] > 1 else 0
+        return feeders + self.chain[1] + branches, self.branches[1]
+
+    def corridor_labels(self) -> tuple[str, ...]:
+        return tuple(f"C{k + 1}" for k in range(self.layout_capacity()[0]))
+
+    def episode_scenario(self, rng: np.random.Generator, previous: Scenario | None, seeded: bool,
+                         config: EnvConfig) -> Scenario:
+        if not seeded and isinstance(previous, NetworkScenario) and getattr(previous, "_flown", 0) < \
+                self.redraw_every and getattr(previous, "_drawn_by", None) is self:
+            previous._flown += 1
+            return previous
+        scn = self.network_scenario(int(rng.integers(2**31 - 1)), config)
+        scn._flown, scn._drawn_by = 1, self
+        return scn
+
+    def network_scenario(self, seed: int, config: EnvConfig) -> NetworkScenario:
+        """The scenario that flies the network of ``seed`` (:func:`sample_network`)."""
+        net = sample_network(self, seed, config)
+        return network_scenario_class(net, net.name)()
+
+    def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
+        if n_agents > self.aircraft:
+            raise ValueError(f"scenario random: its networks hold {self.aircraft} aircraft (aircraft), not "
+                             f"{n_agents}; raise aircraft")
+        sample_network(self, 0, config)   # parameters that no draw satisfies: refused here, not hours in
+
+
+def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = None, with_text: bool = False
+                   ) -> Network:
+    """The network of ``seed`` drawn from ``space`` for ``config``'s aircraft (default: the ``paper`` setting):
+    the first of up to :data:`MAX_TRIES` draws that passes the checks (see the module).
+
+    :param with_text: also write it as a network file's text and parse that, as a file is parsed (its ``text``
+        and ``sha256`` are then set; without, they are empty: training draws skip the YAML).
+    :raises NetworkError: when no draw passes (parameters that ask for too much), one line.
+    """
+    import yaml
+
+    config = config or EnvConfig()
+    rng = np.random.default_rng(seed)
+    name = f"random-{seed}"
+    last = ""
+    for _ in range(MAX_TRIES):
+        doc = network_mapping(space, rng, config, seed)
+        head = doc.pop("_comment")
+        try:
+            net = network_from_mapping(doc, name)
+            _check_clear(net, space)
+            network_scenario_class(net, name)().check_fleet(space.aircraft, config)
+        except NetworkError as exc:
+            last = str(exc)
+            continue
+        if with_text:
+            # Coordinates were rounded before the checks, and YAML writes floats exactly, so this is the same
+            # network, now with the text a model records.
+            net = parse_network(head + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120),
+                                name)
+        return net
+    raise NetworkError(f"scenario random: no network of seed {seed} passed the checks in {MAX_TRIES} draws; the "
+                       f"last: {last}")
+
+
+def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: EnvConfig, seed: int
+                    ) -> dict[str, Any]:
+    """One draw, as the content of a network file (unchecked), with a ``_comment`` line for the file's head."""
+    ac = config.aircraft
+    tightest_m = ac.v_min_mps / ac.omega_max_radps
+    u = lambda r: float(rng.uniform(r[0], r[1]))                                 # noqa: E731
+    count = lambda r: int(rng.integers(r[0], r[1] + 1))                          # noqa: E731
+    radius = lambda: u(space.radius_factor) * tightest_m                         # noqa: E731
+    n_in, n_chain, n_br = count(space.inflows), count(space.chain), count(space.branches)
+    corridors: list[dict[str, Any]] = []
+    goals: list[dict[str, Any]] = []
+
+    def corridor(cid: str, entrance: np.ndarray, heading: float, length: float) -> dict[str, Any]:
+        c = {"id": cid, "entrance_m": [round(float(entrance[0]), 1), round(float(entrance[1]), 1)],
+             "heading_deg": round(math.degrees(math.remainder(heading, 2 * math.pi)), 3),
+             "length_m": round(length, 1), "width_m": space.width_m}
+        corridors.append(c)
+        return c
+
+    def goal_after(c: dict[str, Any], exit_: np.ndarray, heading: float) -> None:
+        gid = f"G{len(goals) + 1}"
+        p = exit_ + u(space.goal_gap_m) * _unit(heading)
+        g = {"id": gid, "position_m": [round(float(p[0]), 1), round(float(p[1]), 1)]}
+        if space.metering_interval_s is not None:
+            g["metering_interval_s"] = round(u(space.metering_interval_s), 1)
+        goals.append(g)
+        c["goal"] = gid
+
+    def fan(n: int) -> list[float]:
+        """Turns of ``n`` routes that fan out (a split) or in (a merge): one each way, and straight on for a
+        third; the side turns of three at least 60 deg, so the outer routes clear the middle one."""
+        lo = space.turn_deg[0] if n == 2 else max(space.turn_deg[0], min(60.0, space.turn_deg[1]))
+        side = lambda: math.radians(float(rng.uniform(lo, space.turn_deg[1])))  # noqa: E731
+        return [side(), -side()] if n == 2 else [side(), 0.0, -side()]
+
+    def shares(n: int) -> list[float]:
+        out = [round(1.0 / n, 6)] * (n - 1)
+        return out + [round(1.0 - sum(out), 6)]
+
+    heading0 = float(rng.uniform(-math.pi, math.pi))
+    start = np.zeros(2)
+    # The trunk, a chain.
+    entrance, heading = start, heading0
+    trunk = []
+    for k in range(n_chain):
+        length = u(space.length_m)
+        trunk.append(corridor(f"T{k + 1}", entrance, heading, length))
+        exit_ = entrance + length * _unit(heading)
+        if k < n_chain - 1:
+            if rng.random() < space.straight_probability:
+                entrance = exit_ + u(space.straight_gap_m) * _unit(heading)
+            else:
+                turn = math.radians(u(space.turn_deg)) * (1.0 if rng.random() < 0.5 else -1.0)
+                entrance, heading = turn_end(exit_, heading, turn, radius()), heading + turn
+            trunk[-1]["next"] = f"T{k + 2}"
+    # The split, or a goal.
+    if n_br == 1:
+        goal_after(trunk[-1], exit_, heading)
+    else:
+        ids = []
+        for j, turn in enumerate(fan(n_br)):
+            at = (exit_ + u(space.straight_gap_m) * _unit(heading) if turn == 0.0
+                  else turn_end(exit_, heading, turn, radius()))
+            length = u(space.length_m)
+            b = corridor(f"B{j + 1}", at, heading + turn, length)
+            goal_after(b, at + length * _unit(heading + turn), heading + turn)
+            ids.append(b["id"])
+        trunk[-1]["next"] = dict(zip(ids, shares(n_br)))
+    # The merge: each feeder's exit is where an arc ends at the trunk's entrance (the arc run backwards).
+    spawn = {"gap_m": space.spawn_gap_m, "depth_m": space.spawn_depth_m, "width_m": space.spawn_width_m,
+             "heading_noise_rad": space.spawn_heading_noise_rad}
+    if n_in == 1:
+        inflows = [{"id": "in1", "corridor": "T1", "share": 1.0, "spawn": spawn}]
+    else:
+        inflows = []
+        for j, (turn, share) in enumerate(zip(fan(n_in), shares(n_in))):
+            h = heading0 - turn
+            if turn == 0.0:
+                exit_ = start - u(space.straight_gap_m) * _unit(h)
+            else:
+                exit_ = start - (turn_end(np.zeros(2), h, turn, radius()))
+            length = u(space.length_m)
+            f = corridor(f"F{j + 1}", exit_ - length * _unit(h), h, length)
+            f["next"] = "T1"
+            inflows.append({"id": f"in{j + 1}", "corridor": f["id"], "share": share, "spawn": dict(spawn)})
+    head = (f"# Drawn by corridorsb3's network generator (version {GENERATOR_VERSION}), seed {seed}: {n_in} "
+            f"inflow(s), a chain of {n_chain}, {'a goal' if n_br == 1 else f'a split into {n_br}'}.\n")
+    return {"format": 1, "name": f"random-{seed}", "corridors": corridors, "goals": goals, "inflows": inflows,
+            "_comment": head}
+
+
+def _check_clear(net: Network, space: RandomNetworks) -> None:
+    """No corridor overlaps another that it is not joined to (its successors, or a sibling at the same merge or
+    split), and no inflow's spawn area overlaps a corridor.
+
+    :raises NetworkError: one line naming the two.
+    """
+    boxes = [_rectangle(c.entrance, c.heading_rad, (0.0, c.length_m), 0.5 * c.width_m) for c in net.corridors]
+    joined = set()
+    parents: dict[int, list[int]] = {}
+    for a, s in enumerate(net.successors):
+        for b in s.corridors:
+            joined |= {(a, b), (b, a)}
+            parents.setdefault(b, []).append(a)
+        joined |= {(x, y) for x in s.corridors for y in s.corridors}
+    for kids in parents.values():
+        joined |= {(x, y) for x in kids for y in kids}
+    ids = net.corridor_ids
+    for a in range(len(boxes)):
+        for b in range(a + 1, len(boxes)):
+            if (a, b) not in joined and _overlap(boxes[a], boxes[b]):
+                raise NetworkError(f"network {net.name}: corridors {ids[a]!r} and {ids[b]!r} overlap")
+    for f in net.inflows:
+        c = net.corridors[f.corridor]
+        area = _rectangle(c.entrance, c.heading_rad, f.spawn.s_range, 0.5 * f.spawn.width_m)
+        for k, box in enumerate(boxes):
+            if _overlap(area, box):
+                raise NetworkError(f"network {net.name}: the spawn area of inflow {f.id!r} overlaps corridor "
+                                   f"{ids[k]!r}")
