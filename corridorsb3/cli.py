@@ -624,6 +624,64 @@ def _plot_recorded(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_networks_sample(args: argparse.Namespace) -> int:
+    """``networks sample``: draw one random network (the ``random`` scenario's generator), write it as a network
+    file, and optionally a PNG of it flown by the sequencer."""
+    from pathlib import Path
+
+    import yaml
+
+    from .envs.env import resolve
+    from .fileio import atomic_path
+    from .learn.training import check_writable_dir
+    from .sim.generator import RandomNetworks, sample_network
+    from .sim.network import network_scenario_class
+
+    out = Path(args.out)
+    if not out.name.lower().endswith((".yaml", ".yml")):
+        raise UsageError(f"--out must be a .yaml file, got {args.out}")
+    if args.png and not args.png.lower().endswith(".png"):
+        raise UsageError(f"--png must be a .png file, got {args.png}")
+    for path, what in ((out, "network"), (Path(args.png) if args.png else None, "figure")):
+        if path is None:
+            continue
+        if path.exists() and not args.force:
+            raise UsageError(f"{path} exists; use --force to overwrite it")
+        check_writable_dir(path, what)
+    params = {}
+    known = sorted(f for f in RandomNetworks().params() if not f.startswith("_"))
+    for item in args.param or []:
+        key, sep, value = item.partition("=")
+        if not sep or key not in known:
+            raise UsageError(f"--param {item}: give KEY=VALUE with KEY one of {', '.join(known)}")
+        try:
+            params[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise UsageError(f"--param {item}: the value is not a number, a list or null") from None
+    space, config = resolve("random", scenario_params=params, **_env_flags(args))
+    net = sample_network(space, args.seed, config, with_text=True)
+    with atomic_path(out) as tmp:
+        tmp.write_text(net.text)
+    print(f"wrote {out}: {net.name}, {net.counts()}, merges {', '.join(net.merges()) or 'none'}, splits "
+          f"{', '.join(net.splits()) or 'none'} ({setting_label(_env_flags(args))})")
+    if args.png:
+        from .analysis.evaluation import run_episodes
+        from .analysis.plotting import plot_episode
+        from .control import make_controller
+        from .envs.env import make_env
+
+        scenario = network_scenario_class(net, str(out))()
+        probe = make_env(scenario, n_agents=args.agents, **_env_flags(args))
+        ctl = make_controller("sequencer", probe.config, probe.obs_layout)
+        tr = run_episodes(ctl, scenario, args.agents, 1, seed=args.seed, env_kwargs=_env_flags(args))
+        arrived = int((tr.arrival_step[0] >= 0).sum())
+        plot_episode(tr, args.png, title=f"{out.name} ({net.name}), {args.agents} aircraft, seed {args.seed}, "
+                                          f"sequencer, {setting_label(_env_flags(args))}: {arrived}/{args.agents} "
+                                          "arrived")
+        print(f"wrote {args.png}")
+    return 0
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -703,6 +761,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", nargs="+", metavar="FILE", default=None,
                    help="validate network files (docs/networks.md) without flying them; every file is reported")
     p.set_defaults(func=cmd_scenarios)
+
+    p = add("networks", "random corridor networks: draw one from the generator of --scenario random")
+    nsub = p.add_subparsers(dest="networks_command", required=True, parser_class=_Parser)
+    q = nsub.add_parser("sample", help="write one sampled network as a network file (and a PNG of it flown)",
+                        description="draw one network from the random scenario's generator (docs/networks.md) "
+                                    "and write it as a network file that flies as the draw does",
+                        formatter_class=_Help)
+    q.add_argument("--seed", type=int, default=0, help="the network's seed (the same seed, the same network)")
+    q.add_argument("--out", required=True, help="the network file to write (.yaml)")
+    q.add_argument("--png", default=None, help="also draw it, flown by the sequencer, to this PNG")
+    q.add_argument("--agents", type=_positive_int, default=5, help="aircraft flown in the --png episode")
+    q.add_argument("--param", action="append", metavar="KEY=VALUE",
+                   help="a generator parameter, e.g. --param inflows=[2,3] (repeatable; docs/networks.md)")
+    q.add_argument("--setting", choices=list(SETTINGS), default=None,
+                   help="the setting whose aircraft the turn radii are drawn for (default: paper)")
+    q.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
+                   help="aircraft preset, on top of --setting")
+    q.add_argument("--force", action="store_true", help="overwrite --out and --png")
+    q.set_defaults(func=cmd_networks_sample)
 
     p = add("demo", "fly one episode per fleet size with the scripted controller and summarise each aircraft")
     p.add_argument("--scenario", default="consecutive", help="scenario name, installed network name or file")

@@ -1,29 +1,34 @@
 #!/usr/bin/env bash
-# Transfer to layouts no model trained on (#22's bar): the shipped paper-preset models and the v1 models they
-# replaced, where they differ (their zips from commit 7bad997, extracted to runs/v1/ by `git show`) fly the held-out network files
-# zero-shot at 3, 5 and 10 aircraft, EPISODES (default 100) episodes per row, seed 0. Writes
-# models/results/transfer/LAYOUT/LABEL.json (atomically, by `corridorsb3 eval --json`) and prints one table per
-# layout.
-#   bash scripts/transfer_results.sh [FILE.yaml ...]    (default scenarios/networks/held-out/*.yaml)
+# Transfer to layouts a model did not train on (#22, #32): the generalist (models/general.zip), each specialist
+# (models/single.zip, consecutive.zip, split.zip, networks/two-inflows.zip), the sequencer and the scripted
+# controller fly every network of the held-out suite (scenarios/networks/held-out/, its drawn/ members included)
+# and the three paper scenarios, at AGENTS (default 5 and 10) aircraft, EPISODES (default 100) episodes per row,
+# seed 0, each model in its own setting. Writes models/results/transfer/LAYOUT/LABEL.json (atomically, by
+# `corridorsb3 eval --json`), then the summary table (scripts/transfer_table.py).
+#   bash scripts/transfer_results.sh [LAYOUT ...]    (a network file or a scenario name; default: the suite and
+#                                                     single, consecutive, split)
+# Environment: EPISODES, AGENTS, MODELS (default "general single consecutive split networks/two-inflows": zips
+# under MODEL_DIR, default models/; a missing zip is skipped with a note), CONTROLLERS (default "sequencer
+# scripted"), CORRIDORSB3 (default .venv/bin/corridorsb3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-files=("${@:-scenarios/networks/held-out/dogleg.yaml scenarios/networks/held-out/long-single.yaml}"); files=(${files[@]})
-eps="${EPISODES:-100}"
-mkdir -p runs/v1
-for m in single consecutive split; do
-  [[ -f "runs/v1/$m.zip" ]] || { git show "7bad997:models/$m.zip" > "runs/v1/$m.zip.tmp" && mv "runs/v1/$m.zip.tmp" "runs/v1/$m.zip"; }
-done
-for file in "${files[@]}"; do
-  out="models/results/transfer/$(basename "$file" .yaml)"; mkdir -p "$out"
-  for m in single consecutive split; do
-    labels=("$m"); cmp -s "models/$m.zip" "runs/v1/$m.zip" || labels+=("v1-$m")   # split ships v1 itself
-    for label in "${labels[@]}"; do
-      zip="models/$m.zip"; [[ "$label" == v1-* ]] && zip="runs/v1/$m.zip"
-      .venv/bin/corridorsb3 eval --model "$zip" --scenario "$file" --agents 3 5 10 --episodes "$eps" --seed 0 \
-        --no-progress --json "$out/$label.json" > /dev/null
-    done
+eps="${EPISODES:-100}"; agents=(${AGENTS:-5 10}); dir="${MODEL_DIR:-models}"
+cli=${CORRIDORSB3:-.venv/bin/corridorsb3}
+if [ "$#" -gt 0 ]; then layouts=("$@"); else
+  layouts=(scenarios/networks/held-out/*.yaml scenarios/networks/held-out/drawn/*.yaml single consecutive split); fi
+for layout in "${layouts[@]}"; do
+  out="models/results/transfer/$(basename "$layout" .yaml)"; mkdir -p "$out"
+  for m in ${MODELS:-general single consecutive split networks/two-inflows}; do
+    zip="$dir/$m.zip"
+    if [ ! -f "$zip" ]; then echo "note: no $zip; skipped" >&2; continue; fi
+    $cli eval --model "$zip" --scenario "$layout" --agents "${agents[@]}" --episodes "$eps" --seed 0 \
+      --no-progress --json "$out/$(basename "$m").json" > /dev/null
   done
-  echo "## $(basename "$file" .yaml)"
-  .venv/bin/python scripts/network_table.py "$out"/*.json
+  for c in ${CONTROLLERS:-sequencer scripted}; do
+    $cli eval --policy "$c" --scenario "$layout" --agents "${agents[@]}" --episodes "$eps" --seed 0 \
+      --no-progress --json "$out/$c.json" > /dev/null
+  done
+  echo "done: $layout" >&2
 done
+.venv/bin/python scripts/transfer_table.py models/results/transfer

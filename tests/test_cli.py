@@ -21,7 +21,7 @@ def test_demo_is_reproducible(capsys):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["demo", "--scenario", "nowhere"], "available: consecutive, single, split"),
+    (["demo", "--scenario", "nowhere"], "available: consecutive, random, single, split"),
     (["demo", "--agents", "0"], "must be > 0"),
     (["demo", "--agents", "x"], "expected an integer"),
 ])
@@ -37,3 +37,28 @@ def test_scenarios_lists_builtins(capsys):
     out = capsys.readouterr().out
     for name in ("single", "consecutive", "split"):
         assert any(l.startswith(name) for l in out.splitlines())
+
+
+def test_networks_sample_writes_a_file_that_checks_and_flies_as_drawn(tmp_path):
+    from conftest import one_line_exit_2, run_cli_here
+
+    from corridorsb3.sim.generator import RandomNetworks, sample_network
+    from corridorsb3.sim.network import load_network
+
+    out, png = tmp_path / "n.yaml", tmp_path / "n.png"
+    r = run_cli_here("networks", "sample", "--seed", "4", "--out", str(out), "--png", str(png), "--agents", "3",
+                     "--param", "inflows=[2,2]", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "wrote" in r.stdout and png.stat().st_size > 10_000
+    net = load_network(out)
+    space = RandomNetworks(inflows=[2, 2])
+    space.validate()
+    assert net.corridors == sample_network(space, 4).corridors and len(net.inflows) == 2
+    assert run_cli_here("scenarios", "--check", str(out), cwd=tmp_path).returncode == 0
+    before = out.read_text()
+    one_line_exit_2(run_cli_here("networks", "sample", "--out", str(out), cwd=tmp_path), "exists", "--force")
+    one_line_exit_2(run_cli_here("networks", "sample", "--out", str(out), "--force", "--param", "chain=[1,9]",
+                                 cwd=tmp_path), "chain")
+    one_line_exit_2(run_cli_here("networks", "sample", "--out", str(tmp_path / "x.yaml"), "--param", "bogus=1",
+                                 cwd=tmp_path), "bogus", "inflows")
+    assert out.read_text() == before and not (tmp_path / "x.yaml").exists()

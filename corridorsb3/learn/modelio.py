@@ -402,8 +402,11 @@ def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
     """
     kwargs = dict(meta.get("env") or {})
     params = meta.get("scenario_params") or {}
-    if params and scenario in (None, meta["scenario"]):
-        kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
+    if scenario in (None, meta["scenario"]):
+        if meta.get("generator"):
+            params = {**meta["generator"]["params"], **params}  # a random-network model: the distribution it drew
+        if params:
+            kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
     elif params and note is not None:
         note(f"the model's scenario_params {params} belong to {meta['scenario']!r}, not applied to {scenario!r}")
     return kwargs

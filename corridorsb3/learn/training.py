@@ -186,6 +186,11 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     }
     from .modelio import network_record
 
+    from ..sim.generator import GENERATOR_VERSION, RandomNetworks
+
+    if isinstance(probe.scenario, RandomNetworks):
+        # Every parameter, defaults included: a later version's other defaults must not change what it flies.
+        meta["generator"] = {"version": GENERATOR_VERSION, "params": probe.scenario.params()}
     net = network_record(plan.scenario)
     if net is not None:
         meta["network"] = net  # the file's content and sha256: what the model was trained on, byte for byte

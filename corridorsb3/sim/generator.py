@@ -32,6 +32,9 @@ from .scenario import Layout, Scenario
 
 #: Bumped whenever the same parameters and seed would draw another network; models record it.
 GENERATOR_VERSION = 1
+#: Episode length of random networks, s: a network of the defaults' largest (5 corridors on a route, ~15 km from
+#: the spawn to the goal) is flown at the sequencer's pace within it; the paper's 150 s truncates most of them.
+EPISODE_S = 400.0
 #: Draws tried per sample before the parameters are declared unsatisfiable.
 MAX_TRIES = 200
 _RANGES = ("length_m", "turn_deg", "radius_factor", "goal_gap_m", "straight_gap_m", "metering_interval_s")
@@ -160,9 +163,8 @@ class RandomNetworks(Scenario):
 
     # --- scenario hooks ----------------------------------------------------------------------------------
     def env_defaults(self) -> dict:
-        """Episodes of 400 s: a network of the defaults' largest (5 corridors on a route, ~15 km from the spawn
-        to the goal) is flown at the sequencer's pace within it; the paper's 150 s truncates most of them."""
-        return {"episode_s": 400.0}
+        """Episodes of :data:`EPISODE_S`, as a sampled network's file says."""
+        return {"episode_s": EPISODE_S}
 
     def make_layout(self) -> Layout:
         """The network of seed 0 under the default aircraft: what the env shows before its first reset."""
@@ -321,7 +323,7 @@ def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: Env
     head = (f"# Drawn by corridorsb3's network generator (version {GENERATOR_VERSION}), seed {seed}: {n_in} "
             f"inflow(s), a chain of {n_chain}, {'a goal' if n_br == 1 else f'a split into {n_br}'}.\n")
     return {"format": 1, "name": f"random-{seed}", "corridors": corridors, "goals": goals, "inflows": inflows,
-            "_comment": head}
+            "episode": {"episode_s": EPISODE_S}, "_comment": head}
 
 
 def _check_clear(net: Network, space: RandomNetworks) -> None:

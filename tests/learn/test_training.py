@@ -100,7 +100,7 @@ def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, 
 
 def test_bad_input(tmp_path):
     cfg = _write_small_config(tmp_path)
-    assert "available: consecutive, single, split" in _one_line_exit_2(
+    assert "available: consecutive, random, single, split" in _one_line_exit_2(
         _cli("train", "--scenario", "nope", cwd=tmp_path))
     assert "must be > 0" in _one_line_exit_2(_cli("train", "--scenario", "single", "--timesteps", "0",
                                                   cwd=tmp_path))
@@ -377,3 +377,18 @@ def test_target_kl_stops_an_updates_epochs_early(tmp_path):
         passes[kl] = data["_n_updates"]
         assert data["target_kl"] == kl and read_meta(out)["hyperparams"]["target_kl"] == kl
     assert passes[None] == 10 and 2 <= passes[1e-9] < 10
+
+
+def test_a_random_network_model_records_its_generator_and_flies_it(tmp_path):
+    from corridorsb3.learn.modelio import model_env_kwargs
+    from corridorsb3.sim.generator import GENERATOR_VERSION
+
+    out = tmp_path / "general.zip"
+    hyper = _hyper("random", n_agents=[3, 5], scenario_params={"chain": [1, 2], "branches": [1, 1]})
+    train("random", hyper, out=out, seed=0, total_timesteps=1000, progress=False, log=lambda m: None)
+    meta = read_meta(out)
+    assert meta["generator"]["version"] == GENERATOR_VERSION
+    params = meta["generator"]["params"]
+    assert params["chain"] == [1, 2] and params["branches"] == [1, 1] and params["inflows"] == [1, 3]
+    assert model_env_kwargs(meta)["scenario_params"]["chain"] == [1, 2]
+    assert "scenario_params" not in model_env_kwargs(meta, "single")

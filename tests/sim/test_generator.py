@@ -1,0 +1,187 @@
+"""The random network generator (#32): reproducible, within its parameters, flyable geometry, the same checks as a
+file, and a sampled network that flies identically when written to a file and read back."""
+
+import math
+
+import numpy as np
+import pytest
+
+from corridorsb3.analysis.evaluation import run_episodes
+from corridorsb3.control import make_controller
+from corridorsb3.envs.env import make_env, resolve
+from corridorsb3.sim.config import EnvConfig, merge_config
+from corridorsb3.sim.engine import Fleet
+from corridorsb3.sim.generator import RandomNetworks, _check_clear, sample_network
+from corridorsb3.sim.network import NetworkError, load_network, network_scenario_class, parse_network
+
+SEEDS = range(40)
+
+
+def _space(**params) -> RandomNetworks:
+    space = RandomNetworks(**params)
+    space.validate()
+    return space
+
+
+def _joints(net):
+    """``(turn rad, chord m, straight)`` for every corridor -> next corridor of the route graph."""
+    out = []
+    for a, s in enumerate(net.successors):
+        for b in s.corridors:
+            ca, cb = net.corridors[a], net.corridors[b]
+            turn = math.remainder(cb.heading_rad - ca.heading_rad, 2 * math.pi)
+            out.append((turn, float(np.hypot(*(cb.entrance - ca.exit))), abs(turn) < 1e-6))
+    return out
+
+
+def test_the_same_seed_draws_the_same_network_and_another_seed_another():
+    space = _space()
+    a, b = sample_network(space, 5), sample_network(space, 5)
+    assert a.corridor_ids == b.corridor_ids and a.successors == b.successors
+    np.testing.assert_allclose([c.as_array() for c in a.corridors], [c.as_array() for c in b.corridors], atol=1e-9)
+    others = {tuple(np.round(sample_network(space, s).corridors[0].as_array(), 3)) for s in range(10)}
+    assert len(others) == 10
+
+
+def test_draws_stay_within_the_parameters_and_cover_the_building_blocks():
+    space = _space()
+    tightest = EnvConfig().aircraft.v_min_mps / EnvConfig().aircraft.omega_max_radps   # 411 m
+    kinds = set()
+    left = right = 0
+    for s in SEEDS:
+        net = sample_network(space, s)
+        assert all(1200.0 - 0.1 <= c.length_m <= 2400.0 + 0.1 and c.width_m == 600.0 for c in net.corridors)
+        trunk = [k for k, cid in enumerate(net.corridor_ids) if cid.startswith("T")]
+        feeders = [cid for cid in net.corridor_ids if cid.startswith("F")]
+        branches = [cid for cid in net.corridor_ids if cid.startswith("B")]
+        assert 1 <= len(trunk) <= 3 and len(net.inflows) in (1, 2, 3)
+        assert len(feeders) == (len(net.inflows) if len(net.inflows) > 1 else 0)
+        assert len(branches) in (0, 2, 3) and len(net.goals) == max(1, len(branches))
+        kinds.add((len(net.inflows), len(trunk), max(1, len(branches))))
+        for turn, chord, straight in _joints(net):
+            if straight:
+                assert 300.0 - 0.2 <= chord <= 600.0 + 0.2
+                continue
+            assert math.radians(20.0) - 1e-3 <= abs(turn) <= math.radians(90.0) + 1e-3
+            # The next entrance is where the arc ends: chord = 2 r sin(|turn| / 2), r within the drawn factors.
+            radius = chord / (2.0 * math.sin(abs(turn) / 2.0))
+            assert 1.5 * tightest - 1.0 <= radius <= 2.5 * tightest + 1.0, (s, radius)
+            left, right = left + (turn > 0), right + (turn < 0)
+        assert abs(sum(f.share for f in net.inflows) - 1.0) < 1e-6
+    assert left and right
+    # Every inflow count, chain length and split appears in 40 draws.
+    assert {k[0] for k in kinds} == {1, 2, 3} and {k[1] for k in kinds} == {1, 2, 3} and {k[2] for k in kinds} == {1, 2, 3}
+
+
+def test_the_radii_follow_the_active_preset():
+    space = _space(straight_probability=0.0, chain=[2, 2], inflows=[1, 1], branches=[1, 1])
+    paper = sample_network(space, 3)
+    authors = sample_network(space, 3, merge_config(EnvConfig(), {"setting": "authors-code"}))
+    (t_p, c_p, _), = _joints(paper)
+    (t_a, c_a, _), = _joints(authors)
+    r_p, r_a = c_p / (2 * math.sin(abs(t_p) / 2)), c_a / (2 * math.sin(abs(t_a) / 2))
+    assert r_a < 0.3 * r_p   # five times the turn rate: a fifth of the tightest radius
+
+
+def test_every_draw_passes_the_checks_a_file_passes():
+    space = _space()
+    config = EnvConfig()
+    for s in range(12):
+        net = sample_network(space, s, with_text=True)
+        again = parse_network(net.text, "again.yaml")                  # the file's own validation
+        scn, cfg = resolve(network_scenario_class(again, "again.yaml")())
+        scn.check_fleet(10, cfg)                                       # 10 aircraft fit, nothing clips
+        _check_clear(again, space)
+        assert again.sha256 == net.sha256 and len(net.sha256) == 64
+    assert config == EnvConfig()
+
+
+def test_overlapping_corridors_are_refused():
+    text = """
+corridors:
+  - {id: A, entrance_m: [0, 0], heading_deg: 0, length_m: 2000, width_m: 600, next: B}
+  - {id: B, entrance_m: [2600, 0], heading_deg: 90, length_m: 1500, width_m: 600, next: C}
+  - {id: C, entrance_m: [2600, 1900], heading_deg: -135, length_m: 2400, width_m: 600, goal: G}
+goals: [{id: G, position_m: [500, 100]}]
+inflows: [{id: in, corridor: A, share: 1}]
+"""
+    with pytest.raises(NetworkError, match="'A' and 'C' overlap"):
+        _check_clear(parse_network(text, "x.yaml"), _space())
+
+
+def test_a_sampled_network_flies_identically_from_its_file(tmp_path):
+    space = _space()
+    net = sample_network(space, 11, with_text=True)
+    path = tmp_path / "n.yaml"
+    path.write_text(net.text)
+    ctl_env = make_env(str(path), n_agents=5)
+    ctl = make_controller("sequencer", ctl_env.config, ctl_env.obs_layout)
+    from_file = run_episodes(ctl, str(path), 5, 3, seed=4)
+    drawn = run_episodes(ctl, network_scenario_class(sample_network(space, 11), "drawn")(), 5, 3, seed=4)
+    assert load_network(path).corridors == net.corridors
+    np.testing.assert_allclose(from_file.pos, drawn.pos, atol=1e-6)
+    np.testing.assert_array_equal(from_file.arrival_step, drawn.arrival_step)
+
+
+@pytest.mark.parametrize("params, words", [
+    ({"chain": [0, 2]}, "chain"),
+    ({"inflows": [1, 4]}, "inflows"),
+    ({"turn_deg": [10, 120]}, "turn_deg"),
+    ({"radius_factor": [0.5, 1.0]}, "tighter"),
+    ({"length_m": [2000, 1000]}, "low <= high"),
+    ({"length_m": "long"}, "length_m"),
+    ({"aircraft": 0}, "aircraft"),
+])
+def test_bad_parameters_are_one_line_errors(params, words):
+    with pytest.raises(ValueError, match=words) as info:
+        _space(**params)
+    assert "\n" not in str(info.value)
+
+
+def test_parameters_no_draw_satisfies_are_refused_before_flying():
+    with pytest.raises(ValueError, match="no network of seed 0 passed"):
+        make_env("random", n_agents=5, scenario_params={"aircraft": 400})   # no spawn area holds 400
+
+
+def test_each_episode_flies_its_own_network_and_a_seed_decides_it():
+    space = _space()
+    config = resolve(space)[1]
+    fleet = Fleet(space, 3, config, n_envs=4)
+    fleet.reset(range(4), [10, 11, 12, 10])
+    names = [s.name for s in fleet.episode_scenarios]
+    assert names[0] == names[3] and len(set(names)) == 3
+    for b, scn in enumerate(fleet.episode_scenarios):
+        lay = scn.layout()
+        np.testing.assert_array_equal(fleet.episode_corridors[b, :len(lay.corridors)], lay.corridor_array())
+        assert np.isnan(fleet.episode_corridors[b, len(lay.corridors):]).all()
+    # The same seed in another slot, after other episodes there, draws the same network and the same spawn.
+    fleet.reset([1], [10])
+    assert fleet.episode_scenarios[1].name == names[0]
+    np.testing.assert_allclose(fleet.pos[3:6], fleet.pos[0:3], atol=1e-9)   # nothing stepped yet
+    other = Fleet(space, 3, config, n_envs=2)
+    other.reset([0, 1], [12, 10])
+    np.testing.assert_allclose(other.pos[0:3], fleet.pos[6:9], atol=1e-9)
+    np.testing.assert_allclose(other.pos[3:6], fleet.pos[0:3], atol=1e-9)
+    with pytest.raises(ValueError, match="encodes one layout"):
+        fleet.state()
+
+
+def test_unseeded_resets_redraw_every_k_episodes():
+    space = _space(redraw_every=3)
+    fleet = Fleet(space, 3, resolve(space)[1], n_envs=1)
+    fleet.reset([0], [1])
+    names = [fleet.episode_scenarios[0].name]
+    for _ in range(6):
+        fleet.reset([0], [None])
+        names.append(fleet.episode_scenarios[0].name)
+    assert names[0] == names[1] == names[2] and names[3] == names[4] == names[5] and names[6] != names[5]
+    assert names[3] != names[0]
+
+
+def test_one_layout_scenarios_keep_one_table_for_every_episode():
+    fleet = Fleet(resolve("split")[0], 3, EnvConfig(), n_envs=3)
+    fleet.reset(range(3), [0, 1, 2])
+    assert not fleet.per_episode_layouts
+    assert all(s is fleet.scenario for s in fleet.episode_scenarios)
+    np.testing.assert_array_equal(fleet.episode_corridors[2], fleet.corridors)
+    assert fleet.state().shape[0] == 3
