@@ -19,6 +19,28 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def validation_score(policy, meta: dict, scenario: str, episodes: int) -> tuple[int, float, list[str]]:
+    """Table 1 cells met on ``scenario``'s validation episodes at 3, 5 and 10 aircraft, the tie-break (S + C - I
+    summed) and a line per size."""
+    from corridorsb3.analysis.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
+    from corridorsb3.analysis.metrics import compute_metrics
+    from corridorsb3.analysis.paper import cells_met
+    from corridorsb3.learn.modelio import model_env_kwargs
+
+    paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
+             if r["scenario"] == scenario}
+    met, tie, cells = 0, 0.0, []
+    for n in (3, 5, 10):
+        m = compute_metrics(run_episodes(SB3Policy(policy), scenario, n, episodes, seed=0,
+                                         env_kwargs=model_env_kwargs(meta, scenario), stream=VALIDATION_STREAM))
+        met += sum(cells_met(m.to_dict(), paper[n]).values())
+        tie += m.success_pct + m.conformance_pct - m.intervention_pct
+        cells.append(f"N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
+                     f"dd {m.delta_d_episode_median_m:.0f} (pooled {m.delta_d_mean_m:.0f}) "
+                     f"I {m.intervention_pct:.1f}")
+    return met, tie, cells
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario")
@@ -27,14 +49,9 @@ def main() -> int:
     args = parser.parse_args()
     import torch as th
 
-    from corridorsb3.analysis.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
-    from corridorsb3.analysis.metrics import compute_metrics
     from corridorsb3.learn.modelio import ModelFileError, aircraft_preset_of, load_policy, model_env_kwargs
-    from corridorsb3.analysis.paper import cells_met
 
     th.set_num_threads(1)
-    paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
-             if r["scenario"] == args.scenario}
     best = None
     for path in args.candidates:
         try:
@@ -42,16 +59,7 @@ def main() -> int:
         except ModelFileError as exc:
             print(f"select_model.py: error: {exc}", file=sys.stderr)
             return 2
-        met, tie, cells = 0, 0.0, []
-        for n in (3, 5, 10):
-            m = compute_metrics(run_episodes(SB3Policy(policy), args.scenario, n, args.episodes, seed=0,
-                                             env_kwargs=model_env_kwargs(meta, args.scenario),
-                                             stream=VALIDATION_STREAM))
-            met += sum(cells_met(m.to_dict(), paper[n]).values())
-            tie += m.success_pct + m.conformance_pct - m.intervention_pct
-            cells.append(f"N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
-                         f"dd {m.delta_d_episode_median_m:.0f} (pooled {m.delta_d_mean_m:.0f}) "
-                         f"I {m.intervention_pct:.1f}")
+        met, tie, cells = validation_score(policy, meta, args.scenario, args.episodes)
         print(f"{path} (aircraft {aircraft_preset_of(model_env_kwargs(meta))}): {met}/15 cells, tie-break {tie:.1f}; " + "; ".join(cells))
         if best is None or (met, tie) > best[0]:
             best = ((met, tie), path)

@@ -11,6 +11,10 @@ from corridorsb3.sim.geometry import corridor_frame
 from conftest import Placed, Transformed, fly_scripted, random_rollout, vertical_corridor
 
 SCENARIOS = available()          # every installed scenario, from the registry
+# Those with one layout for every episode: a scenario that draws one per episode (random) spawns at its draw's
+# inflows and flies its draw's layout, not a wrapper's (tests/sim/test_generator.py covers it).
+ONE_LAYOUT = [s for s in SCENARIOS
+              if corridorsb3.sim.registry.load_class(s).episode_scenario is corridorsb3.Scenario.episode_scenario]
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
@@ -44,7 +48,7 @@ def test_reset_without_seed_continues_the_stream():
     assert np.array_equal(first, env2.pos)
 
 
-@pytest.mark.parametrize("name", SCENARIOS)
+@pytest.mark.parametrize("name", ONE_LAYOUT)
 def test_spawn_is_upstream_separated_and_in_range(name):
     env = make_env(name, n_agents=20, seed=5)
     env.reset()
@@ -106,7 +110,7 @@ def test_observation_size_is_independent_of_fleet_size():
     assert sizes == {(env.obs_layout.size,)}
 
 
-@pytest.mark.parametrize("name", SCENARIOS)
+@pytest.mark.parametrize("name", ONE_LAYOUT)
 def test_rotating_and_translating_the_scene_leaves_observations_unchanged(name):
     base = corridorsb3.make_scenario(name)
     moved = Transformed(base=corridorsb3.make_scenario(name), angle_rad=1.234, offset_m=(5300.0, -2100.0))

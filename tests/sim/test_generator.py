@@ -185,3 +185,22 @@ def test_one_layout_scenarios_keep_one_table_for_every_episode():
     assert all(s is fleet.scenario for s in fleet.episode_scenarios)
     np.testing.assert_array_equal(fleet.episode_corridors[2], fleet.corridors)
     assert fleet.state().shape[0] == 3
+
+
+def test_a_drawn_network_rotated_and_moved_gives_the_same_observations():
+    from corridorsb3.envs.env import CorridorEnv
+
+    from conftest import Transformed
+
+    scn = network_scenario_class(sample_network(_space(), 21), "drawn")()
+    e1 = CorridorEnv(scn, n_agents=6)
+    e2 = CorridorEnv(Transformed(base=scn, angle_rad=2.1, offset_m=(-4000.0, 7000.0)), n_agents=6)
+    o1, _ = e1.reset(seed=3)
+    o2, _ = e2.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(80):
+        for a in o1:
+            np.testing.assert_allclose(o1[a], o2[a], atol=1e-4)
+        acts = {a: rng.uniform(-1, 1, 2) for a in e1.agents}
+        o1, *_ = e1.step(acts)
+        o2, *_ = e2.step(acts)

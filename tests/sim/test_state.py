@@ -53,7 +53,7 @@ def test_state_after_an_arrival_and_metering_clock():
     assert env.state()[lay.metering][0] == pytest.approx(5.0 / 6.0, abs=1e-6)   # 1 s later
 
 
-@pytest.mark.parametrize("scenario", available())
+@pytest.mark.parametrize("scenario", [s for s in available() if s != "random"])   # random: no global state
 def test_state_is_invariant_under_rotation_and_translation(scenario):
     from corridorsb3 import make_scenario
 
