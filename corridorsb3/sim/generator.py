@@ -19,6 +19,7 @@ drawn radius ends, and the radius is a multiple of the tightest turn of the acti
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
@@ -26,9 +27,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .config import EnvConfig
-from .network import (Network, NetworkError, NetworkScenario, network_from_mapping, network_scenario_class,
-                      parse_network)
-from .scenario import Layout, Scenario
+from .network import (Network, NetworkError, NetworkScenario, check_observable, network_from_mapping,
+                      network_scenario_class, parse_network)
+from .scenario import Layout, Scenario, lattice_points
 
 #: Bumped whenever the same parameters and seed would draw another network; models record it.
 GENERATOR_VERSION = 1
@@ -56,21 +57,27 @@ def turn_end(point: np.ndarray, heading_rad: float, turn_rad: float, radius_m: f
 
 
 def _rectangle(entrance: np.ndarray, heading_rad: float, s_range: tuple[float, float], half_width_m: float
-               ) -> np.ndarray:
-    """``(4, 2)`` corners of the box ``s_range`` x ``+-half_width_m`` in the frame of ``entrance, heading``."""
-    ax, left = _unit(heading_rad), _unit(heading_rad + math.pi / 2)
-    return np.array([entrance + s * ax + lat * left for s in s_range for lat in (-half_width_m, half_width_m)])
+               ) -> tuple[tuple[float, float], ...]:
+    """The four corners of the box ``s_range`` x ``+-half_width_m`` in the frame of ``entrance, heading``, in order
+    around it. Plain floats: the checks run at every draw, and numpy's per-call cost dominates arrays of four."""
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    x0, y0 = float(entrance[0]), float(entrance[1])
+    out = []
+    for along, lat in ((s_range[0], -half_width_m), (s_range[1], -half_width_m), (s_range[1], half_width_m),
+                       (s_range[0], half_width_m)):
+        out.append((x0 + along * c - lat * s, y0 + along * s + lat * c))
+    return tuple(out)
 
 
-def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two convex quadrilaterals (corners in any order of a box) overlap: no separating axis among their
-    edge normals."""
+def _overlap(a: tuple[tuple[float, float], ...], b: tuple[tuple[float, float], ...]) -> bool:
+    """Whether two boxes (corners in order around each) overlap: no separating axis among their edge normals.
+    Touching is not overlapping."""
     for box in (a, b):
         for k in range(2):
-            edge = box[2 * k + 1 if k == 0 else 2] - box[0]
-            normal = np.array([-edge[1], edge[0]])
-            pa, pb = a @ normal, b @ normal
-            if pa.max() <= pb.min() or pb.max() <= pa.min():
+            ex, ey = box[k + 1][0] - box[k][0], box[k + 1][1] - box[k][1]
+            pa = [-ey * x + ex * y for x, y in a]
+            pb = [-ey * x + ex * y for x, y in b]
+            if max(pa) <= min(pb) or max(pb) <= min(pa):
                 return False
     return True
 
@@ -221,7 +228,7 @@ def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = 
         try:
             net = network_from_mapping(doc, name)
             _check_clear(net, space)
-            network_scenario_class(net, name)().check_fleet(space.aircraft, config)
+            _check_holds(net, space, config)
         except NetworkError as exc:
             last = str(exc)
             continue
@@ -324,6 +331,34 @@ def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: Env
             f"inflow(s), a chain of {n_chain}, {'a goal' if n_br == 1 else f'a split into {n_br}'}.\n")
     return {"format": 1, "name": f"random-{seed}", "corridors": corridors, "goals": goals, "inflows": inflows,
             "episode": {"episode_s": EPISODE_S}, "_comment": head}
+
+
+def _check_holds(net: Network, space: RandomNetworks, config: EnvConfig) -> None:
+    """:meth:`NetworkScenario.check_fleet` for ``space.aircraft``, decided without its placement loop where the
+    spawn areas lie more than the separation apart: each then holds its own lattice, whatever the others take.
+
+    :raises NetworkError: as ``check_fleet`` does.
+    """
+    scn = network_scenario_class(net, net.name)()
+    sep = config.separation_m
+    areas = [_rectangle(net.corridors[f.corridor].entrance, net.corridors[f.corridor].heading_rad,
+                        (f.spawn.s_range[0] - sep / 2, f.spawn.s_range[1] + sep / 2), f.spawn.width_m / 2 + sep / 2)
+             for f in net.inflows]
+    near = any(_overlap(areas[i], areas[j]) for i in range(len(areas)) for j in range(i + 1, len(areas)))
+    if config.spawn == "authors" or near:
+        scn.check_fleet(space.aircraft, config)
+        return
+    counts = np.bincount(scn.inflow_of(space.aircraft), minlength=len(net.inflows))
+    for f, k in zip(net.inflows, counts):
+        held = _lattice_size(f.spawn.s_range, f.spawn.lat_range, sep)
+        if k > held:
+            raise NetworkError(f"network {net.name}: the spawn area of inflow {f.id!r} holds at most {held} aircraft")
+    check_observable(net, config, net.name)
+
+
+@functools.lru_cache(maxsize=64)
+def _lattice_size(s_range: tuple[float, float], lat_range: tuple[float, float], sep: float) -> int:
+    return len(lattice_points(s_range, lat_range, sep))
 
 
 def _check_clear(net: Network, space: RandomNetworks) -> None:
