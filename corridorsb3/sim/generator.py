@@ -13,7 +13,8 @@ The shape, in the frame of the trunk's first corridor (its heading is drawn, so 
 
 Joints follow the arc an aircraft flies: a corridor's next entrance lies where a turn of the drawn angle on the
 drawn radius ends, and the radius is a multiple of the tightest turn of the active aircraft preset
-(``v_min / omega_max``: 411 m for ``paper``). Draws whose corridors or spawn areas overlap, that cannot hold
+(``v_min / omega_max``: 411 m for ``paper``), and at least the corridor's width. Draws whose corridors or spawn
+areas overlap, that cannot hold
 ``aircraft`` aircraft at separation, or whose geometry the observation would clip are drawn again.
 """
 
@@ -90,7 +91,8 @@ class RandomNetworks(Scenario):
     :param length_m: each corridor's length (the paper's corridors: 1.2-2.0 km).
     :param width_m: each corridor's width.
     :param turn_deg: a turn's angle, left or right, at a joint, a merge or a split (at most 90).
-    :param radius_factor: a turn's radius over the preset's tightest, ``v_min / omega_max``.
+    :param radius_factor: a turn's radius over the preset's tightest, ``v_min / omega_max``; at least the corridor
+        width (which binds under ``authors-code``: 82 m tightest).
     :param straight_probability: chance that a joint of the trunk goes straight on, after a gap.
     :param straight_gap_m: the gap of a joint, a merge or a split that goes straight on.
     :param chain: corridors of the trunk.
@@ -249,7 +251,10 @@ def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: Env
     tightest_m = ac.v_min_mps / ac.omega_max_radps
     u = lambda r: float(rng.uniform(r[0], r[1]))                                 # noqa: E731
     count = lambda r: int(rng.integers(r[0], r[1] + 1))                          # noqa: E731
-    radius = lambda: u(space.radius_factor) * tightest_m                         # noqa: E731
+    # At least the corridor's width: on a tighter arc the next entrance gate reaches back past the exit gate, and
+    # an aircraft crosses it before it has left the corridor (no controller then flies it; the authors' preset
+    # turns on 82 m).
+    radius = lambda: max(u(space.radius_factor) * tightest_m, space.width_m)     # noqa: E731
     n_in, n_chain, n_br = count(space.inflows), count(space.chain), count(space.branches)
     corridors: list[dict[str, Any]] = []
     goals: list[dict[str, Any]] = []

@@ -80,7 +80,13 @@ def test_the_radii_follow_the_active_preset():
     (t_p, c_p, _), = _joints(paper)
     (t_a, c_a, _), = _joints(authors)
     r_p, r_a = c_p / (2 * math.sin(abs(t_p) / 2)), c_a / (2 * math.sin(abs(t_a) / 2))
-    assert r_a < 0.3 * r_p   # five times the turn rate: a fifth of the tightest radius
+    assert 1.5 * 411.1 - 1 <= r_p <= 2.5 * 411.1 + 1
+    # Five times the turn rate: 82 m tightest, 123-206 m drawn, floored at the corridor's width.
+    assert r_a == pytest.approx(600.0, abs=1.0)
+    wide = sample_network(_space(straight_probability=0.0, chain=[2, 2], inflows=[1, 1], branches=[1, 1],
+                                 radius_factor=[10.0, 10.0]), 3, merge_config(EnvConfig(), {"setting": "authors-code"}))
+    (t_w, c_w, _), = _joints(wide)
+    assert c_w / (2 * math.sin(abs(t_w) / 2)) == pytest.approx(10.0 * 82.2, rel=1e-2)
 
 
 def test_every_draw_passes_the_checks_a_file_passes():
