@@ -159,8 +159,10 @@ class WarmStartConfig:
     :param value_rounds: rounds of the value fit; each recomputes the return targets, which bootstrap from the
         critic at time-outs, with the critic the previous round fitted.
     :param imitation_weight: weight of the imitation term in PPO at the start of the run.
-    :param imitation_decay_steps: agent-steps over which that weight decays linearly to 0 (counted from the run's
-        start, resumed stages included).
+    :param imitation_decay_steps: agent-steps over which that weight decays linearly to
+        ``imitation_final_weight`` (counted from the run's start, resumed stages included).
+    :param imitation_final_weight: the weight the decay ends at, and then keeps: an anchor to the teacher for the
+        rest of the run (0: pure PPO after the decay).
     :param imitation_batches: gradient steps of the imitation term per rollout, on the rollout's own states.
     """
 
@@ -177,6 +179,7 @@ class WarmStartConfig:
     imitation_weight: float = 1.0
     imitation_decay_steps: int = 2_000_000
     imitation_batches: int = 4
+    imitation_final_weight: float = 0.0
 
     @classmethod
     def from_dict(cls, value: Mapping[str, Any] | None) -> "WarmStartConfig":
@@ -213,6 +216,9 @@ class WarmStartConfig:
             raise ValueError("hyperparameter warm_start.bc_batch_size must be >= 1")
         if cfg.value_rounds < 1:
             raise ValueError("hyperparameter warm_start.value_rounds must be >= 1")
+        if cfg.imitation_final_weight > cfg.imitation_weight:
+            raise ValueError(f"hyperparameter warm_start.imitation_final_weight ({cfg.imitation_final_weight:g}) "
+                             f"exceeds warm_start.imitation_weight ({cfg.imitation_weight:g}): the weight decays")
         return cfg
 
     @property
@@ -221,10 +227,13 @@ class WarmStartConfig:
 
     def weight_at(self, timesteps: int) -> float:
         """The imitation term's weight after ``timesteps`` agent-steps of the run: linear from
-        ``imitation_weight`` to 0 at ``imitation_decay_steps``, then 0."""
-        if not self.enabled or self.imitation_decay_steps <= 0:
+        ``imitation_weight`` to ``imitation_final_weight`` at ``imitation_decay_steps``, then that."""
+        if not self.enabled:
             return 0.0
-        return self.imitation_weight * max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
+        if self.imitation_decay_steps <= 0:
+            return self.imitation_final_weight
+        left = max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
+        return self.imitation_final_weight + (self.imitation_weight - self.imitation_final_weight) * left
 
 
 

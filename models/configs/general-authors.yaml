@@ -1,8 +1,7 @@
-# #32: one policy for any corridor network, in the authors' whole setting (env.setting: authors-code). The recipe of models/configs/ws-local-gap.yaml (the sequencer cloned,
-# DAgger, value fit, PPO with a decaying imitation term, the gap reward terms, the local critic) on the random
-# networks of `--scenario random` (every copy flies its own, drawn anew at each reset), with mixed fleets of 3, 5
-# and 10 aircraft and a trust region (target_kl 0.02). Evaluations (which keep .best.zip) fly random networks
-# of their own seeds, disjoint from the held-out suite.
+# #32: one policy for any corridor network, in the authors' whole setting (env.setting: authors-code): the
+# recipe of models/configs/general.yaml (the sequencer cloned, DAgger, value fit, PPO with a decaying imitation
+# term, the gap reward terms, the local critic, target_kl 0.02) on the random networks of `--scenario random`,
+# drawn for the authors' aircraft, with mixed fleets of 3, 5 and 10 aircraft.
 n_agents: [3, 5, 10]
 n_envs: 6
 eval_freq: 1000000

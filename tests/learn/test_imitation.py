@@ -21,6 +21,16 @@ def test_the_imitation_weight_decays_to_zero_at_its_step():
     assert WarmStartConfig().weight_at(0) == 0.0             # no teacher: no imitation term
 
 
+def test_the_imitation_weight_may_decay_to_a_floor_it_then_keeps():
+    cfg = WarmStartConfig.from_dict({"teacher": "sequencer", "imitation_weight": 1.0, "imitation_decay_steps": 1000,
+                                     "imitation_final_weight": 0.2})
+    assert cfg.weight_at(0) == 1.0 and cfg.weight_at(500) == pytest.approx(0.6)
+    assert cfg.weight_at(1000) == pytest.approx(0.2) and cfg.weight_at(10**7) == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="imitation_final_weight .* exceeds") as info:
+        WarmStartConfig.from_dict({"teacher": "sequencer", "imitation_weight": 0.5, "imitation_final_weight": 0.6})
+    assert "\n" not in str(info.value)
+
+
 def test_the_initial_std_has_one_home():
     with pytest.raises(ValueError, match=r"^warm_start.log_std is gone: .*policy_kwargs.log_std_init"):
         check_hyperparams({"warm_start": {"teacher": "sequencer", "log_std": -1.0}}, partial=True)
