@@ -32,6 +32,16 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -642,12 +652,9 @@ def cmd_networks_sample(args: argparse.Namespace) -> int:
         raise UsageError(f"--out must be a .yaml file, got {args.out}")
     if args.png and not args.png.lower().endswith(".png"):
         raise UsageError(f"--png must be a .png file, got {args.png}")
-    for path, what in ((out, "network"), (Path(args.png) if args.png else None, "figure")):
-        if path is None:
-            continue
-        if path.exists() and not args.force:
+    for path in (out, Path(args.png) if args.png else None):
+        if path is not None and path.exists() and not args.force:
             raise UsageError(f"{path} exists; use --force to overwrite it")
-        check_writable_dir(path, what)
     params = {}
     known = sorted(f for f in RandomNetworks().params() if not f.startswith("_"))
     for item in args.param or []:
@@ -660,6 +667,12 @@ def cmd_networks_sample(args: argparse.Namespace) -> int:
             raise UsageError(f"--param {item}: the value is not a number, a list or null") from None
     space, config = resolve("random", scenario_params=params, **_env_flags(args))
     net = sample_network(space, args.seed, config, with_text=True)
+    scenario = network_scenario_class(net, str(out))()
+    if args.png:
+        scenario.check_fleet(args.agents, config)   # before anything is written
+    for path, what in ((out, "network"), (Path(args.png) if args.png else None, "figure")):
+        if path is not None:
+            check_writable_dir(path, what)
     with atomic_path(out) as tmp:
         tmp.write_text(net.text)
     print(f"wrote {out}: {net.name}, {net.counts()}, merges {', '.join(net.merges()) or 'none'}, splits "
@@ -670,7 +683,6 @@ def cmd_networks_sample(args: argparse.Namespace) -> int:
         from .control import make_controller
         from .envs.env import make_env
 
-        scenario = network_scenario_class(net, str(out))()
         probe = make_env(scenario, n_agents=args.agents, **_env_flags(args))
         ctl = make_controller("sequencer", probe.config, probe.obs_layout)
         tr = run_episodes(ctl, scenario, args.agents, 1, seed=args.seed, env_kwargs=_env_flags(args))
@@ -768,7 +780,8 @@ def build_parser() -> argparse.ArgumentParser:
                         description="draw one network from the random scenario's generator (docs/networks.md) "
                                     "and write it as a network file that flies as the draw does",
                         formatter_class=_Help)
-    q.add_argument("--seed", type=int, default=0, help="the network's seed (the same seed, the same network)")
+    q.add_argument("--seed", type=_nonnegative_int, default=0,
+                   help="the network's seed (the same seed, the same network)")
     q.add_argument("--out", required=True, help="the network file to write (.yaml)")
     q.add_argument("--png", default=None, help="also draw it, flown by the sequencer, to this PNG")
     q.add_argument("--agents", type=_positive_int, default=5, help="aircraft flown in the --png episode")

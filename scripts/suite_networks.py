@@ -182,7 +182,7 @@ def main() -> int:
     bad = 0
     for path, text in files.items():
         net = parse_network(text, str(path))
-        _check_clear(net, RandomNetworks())
+        _check_clear(net)
         scn, config = resolve(network_scenario_class(net, str(path))())
         scn.check_fleet(10, config)
         if args.check:

@@ -404,7 +404,13 @@ def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
     params = meta.get("scenario_params") or {}
     if scenario in (None, meta["scenario"]):
         if meta.get("generator"):
+            from ..sim.generator import GENERATOR_VERSION
+
             params = {**meta["generator"]["params"], **params}  # a random-network model: the distribution it drew
+            if meta["generator"].get("version") != GENERATOR_VERSION and note is not None:
+                note(f"the model drew its networks with generator version {meta['generator'].get('version')}; this "
+                     f"corridorsb3 draws version {GENERATOR_VERSION}: the same parameters and seeds give other "
+                     "networks")
         if params:
             kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
     elif params and note is not None:

@@ -24,7 +24,7 @@ from .dynamics import integrate, scale_action
 from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, corridor_frame, gate_crossed, wrap_angle
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
-from .scenario import Phase, Route, Scenario, check_routes
+from .scenario import Layout, Phase, Route, Scenario, check_routes
 from .snapshot import Snapshot
 from .state import CriticLayout, StateLayout, build_critic_block, build_state
 
@@ -50,8 +50,11 @@ class Fleet:
         self.config = config
         self.n_agents = n_agents
         self.n_envs = n_envs
-        self.layout = scenario.layout()
         c_max, g_max = scenario.layout_capacity()
+        if config.observation.sensing_radius_m >= 0.1 * PADDED_GOAL_M:
+            raise ValueError(f"observation.sensing_radius_m {config.observation.sensing_radius_m:g} would sense the "
+                             f"engine's padded goal rows ({PADDED_GOAL_M:g} m away); keep it below "
+                             f"{0.1 * PADDED_GOAL_M:g} m")
         #: ``(B, C, 5)`` each episode's corridors (:meth:`Layout.corridor_array`); rows its layout lacks are NaN.
         self.episode_corridors = np.full((n_envs, c_max, 5), np.nan)
         #: ``(B, G, 2)`` each episode's goal positions, m; rows its layout lacks at :data:`PADDED_GOAL_M`.
@@ -83,7 +86,7 @@ class Fleet:
         self.phase = np.ones(m, dtype=int)
         self.arrival_step = np.full(m, -1, dtype=int)
         self.routes: list[Route] = [Route((0,), 0)] * m
-        self.last_arrival_s = np.full((n_envs, len(self.goals)), -np.inf)
+        self.last_arrival_s = np.full((n_envs, g_max), -np.inf)
         self.step_count = np.zeros(n_envs, dtype=int)
         self._goal_idx = np.zeros(m, dtype=int)
         self._final_leg = np.zeros(m, dtype=bool)
@@ -91,14 +94,21 @@ class Fleet:
         self.snapshot: Snapshot = self._take_snapshot()
 
     @property
+    def layout(self) -> Layout:
+        """Episode 0's layout: every episode's where the scenario has one."""
+        return self.episode_scenarios[0].layout()
+
+    @property
     def corridors(self) -> np.ndarray:
-        """``(C, 5)`` episode 0's corridors: every episode's where the scenario has one layout."""
-        return self.episode_corridors[0]
+        """``(C, 5)`` episode 0's corridors (its own rows, no padding): every episode's where the scenario has one
+        layout."""
+        return self.episode_corridors[0, :len(self.layout.corridors)]
 
     @property
     def goals(self) -> np.ndarray:
-        """``(G, 2)`` episode 0's goals, m: every episode's where the scenario has one layout."""
-        return self.episode_goals[0]
+        """``(G, 2)`` episode 0's goals, m (its own rows, no padding): every episode's where the scenario has one
+        layout."""
+        return self.episode_goals[0, :len(self.layout.goals)]
 
     def _fly(self, b: int, scenario: Scenario) -> None:
         """Episode ``b`` flies ``scenario``'s layout from its next reset: its rows of the tables are rewritten."""
@@ -162,6 +172,7 @@ class Fleet:
     def refresh(self) -> None:
         """Recompute :attr:`snapshot` from the state arrays. :meth:`reset` and :meth:`step` do it; call it after
         changing ``pos``, ``phase``, ``active`` or the other state arrays by hand."""
+        self._corridor_row = self._corridor_base + self.corridor
         self.snapshot = self._take_snapshot()
 
     def _take_snapshot(self, frame: tuple[np.ndarray, np.ndarray] | None = None,

@@ -206,7 +206,9 @@ class RandomNetworks(Scenario):
         if n_agents > self.aircraft:
             raise ValueError(f"scenario random: its networks hold {self.aircraft} aircraft (aircraft), not "
                              f"{n_agents}; raise aircraft")
-        sample_network(self, 0, config)   # parameters that no draw satisfies: refused here, not hours in
+        # Parameters that few draws satisfy: refused here, not at a reset hours in (each seed tries 200 draws).
+        for seed in range(5):
+            sample_network(self, seed, config)
 
 
 def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = None, with_text: bool = False
@@ -229,7 +231,7 @@ def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = 
         head = doc.pop("_comment")
         try:
             net = network_from_mapping(doc, name)
-            _check_clear(net, space)
+            _check_clear(net)
             _check_holds(net, space, config)
         except NetworkError as exc:
             last = str(exc)
@@ -366,7 +368,7 @@ def _lattice_size(s_range: tuple[float, float], lat_range: tuple[float, float], 
     return len(lattice_points(s_range, lat_range, sep))
 
 
-def _check_clear(net: Network, space: RandomNetworks) -> None:
+def _check_clear(net: Network) -> None:
     """No corridor overlaps another that it is not joined to (its successors, or a sibling at the same merge or
     split), and no inflow's spawn area overlaps a corridor.
 

@@ -390,5 +390,6 @@ def test_a_random_network_model_records_its_generator_and_flies_it(tmp_path):
     assert meta["generator"]["version"] == GENERATOR_VERSION
     params = meta["generator"]["params"]
     assert params["chain"] == [1, 2] and params["branches"] == [1, 1] and params["inflows"] == [1, 3]
-    assert model_env_kwargs(meta)["scenario_params"]["chain"] == [1, 2]
+    flown = model_env_kwargs(meta)["scenario_params"]
+    assert flown["chain"] == [1, 2] and flown["inflows"] == [1, 3] and flown["spawn_width_m"] == 1500.0
     assert "scenario_params" not in model_env_kwargs(meta, "single")

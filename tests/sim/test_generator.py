@@ -30,7 +30,11 @@ def _joints(net):
         for b in s.corridors:
             ca, cb = net.corridors[a], net.corridors[b]
             turn = math.remainder(cb.heading_rad - ca.heading_rad, 2 * math.pi)
-            out.append((turn, float(np.hypot(*(cb.entrance - ca.exit))), abs(turn) < 1e-6))
+            d = cb.entrance - ca.exit
+            # An arc's chord points half-way through the turn; a straight joint's along the heading.
+            bearing = math.atan2(d[1], d[0])
+            assert abs(math.remainder(bearing - ca.heading_rad - turn / 2, 2 * math.pi)) < 2e-3, (net.name, a, b)
+            out.append((turn, float(np.hypot(*d)), abs(turn) < 1e-6))
     return out
 
 
@@ -97,9 +101,47 @@ def test_every_draw_passes_the_checks_a_file_passes():
         again = parse_network(net.text, "again.yaml")                  # the file's own validation
         scn, cfg = resolve(network_scenario_class(again, "again.yaml")())
         scn.check_fleet(10, cfg)                                       # 10 aircraft fit, nothing clips
-        _check_clear(again, space)
+        _check_clear(again)
         assert again.sha256 == net.sha256 and len(net.sha256) == 64
     assert config == EnvConfig()
+
+
+def test_a_spawn_area_over_a_corridor_is_refused():
+    text = """
+corridors:
+  - {id: A, entrance_m: [0, 0], heading_deg: 0, length_m: 2000, width_m: 600, goal: G}
+  - {id: B, entrance_m: [-1500, 2000], heading_deg: -90, length_m: 2000, width_m: 600, next: A}
+goals: [{id: G, position_m: [2800, 0]}]
+inflows: [{id: in, corridor: A, share: 0.5}, {id: in2, corridor: B, share: 0.5}]
+"""
+    # A's spawn area runs 400-2200 m upstream of its entrance, across B (at x = -1500).
+    with pytest.raises(NetworkError, match="spawn area of inflow 'in' overlaps corridor 'B'"):
+        _check_clear(parse_network(text, "x.yaml"))
+
+
+def test_episodes_of_different_networks_step_together_as_they_would_alone():
+    space = _space()
+    config = resolve(space)[1]
+    seeds = [31, 32, 33]
+    together = Fleet(space, 3, config, n_envs=3)
+    alone = [Fleet(space, 3, config, n_envs=1) for _ in seeds]
+    together.reset(range(3), seeds)
+    for f, seed in zip(alone, seeds):
+        f.reset([0], [seed])
+    assert len({len(s.layout().corridors) for s in together.episode_scenarios}) > 1   # different sizes, padded
+    probe = make_env("random", n_agents=3)
+    ctl = make_controller("sequencer", probe.config, probe.obs_layout)
+    for _ in range(400):
+        obs = together.observations()
+        np.testing.assert_allclose(obs, np.concatenate([f.observations() for f in alone]), atol=1e-6)
+        u = np.asarray(ctl(obs), dtype=float)
+        r_all, _, arr_all = together.step(u)
+        for k, f in enumerate(alone):
+            r, _, arr = f.step(u[3 * k:3 * k + 3])
+            np.testing.assert_allclose(r_all[3 * k:3 * k + 3], r, atol=1e-9)
+            np.testing.assert_array_equal(arr_all[3 * k:3 * k + 3], arr)
+    np.testing.assert_allclose(together.pos, np.concatenate([f.pos for f in alone]), atol=1e-6)
+    assert (together.arrival_step >= 0).sum() > 0
 
 
 def test_overlapping_corridors_are_refused():
@@ -112,7 +154,7 @@ goals: [{id: G, position_m: [500, 100]}]
 inflows: [{id: in, corridor: A, share: 1}]
 """
     with pytest.raises(NetworkError, match="'A' and 'C' overlap"):
-        _check_clear(parse_network(text, "x.yaml"), _space())
+        _check_clear(parse_network(text, "x.yaml"))
 
 
 def test_a_sampled_network_flies_identically_from_its_file(tmp_path):
