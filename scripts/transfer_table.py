@@ -49,7 +49,7 @@ def main() -> int:
                 cells.append("-")
         scenario = next(iter(next(iter(got.values())).values()))["scenario"]
         bar = ""
-        if "held-out/" in str(scenario) and "general" in got and "sequencer" in got:
+        if ("held-out/" in str(scenario) and all(p in got and {5, 10} <= set(got[p]) for p in ("general", "sequencer"))):
             g, s = got["general"], got["sequencer"]
             misses = []
             if g[5]["success_pct"] < 95.0:
