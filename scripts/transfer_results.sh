@@ -9,16 +9,20 @@
 #                                                     single, consecutive, split)
 # Environment: EPISODES, AGENTS, MODELS (default "general single consecutive split networks/two-inflows": zips
 # under MODEL_DIR, default models/; a missing zip is skipped with a note), CONTROLLERS (default "sequencer
-# scripted"), CORRIDORSB3 (default .venv/bin/corridorsb3).
+# scripted"), SETTING (default paper: the controllers' setting; authors-code writes to
+# models/results/transfer-authors-code/ and reads MODEL_DIR models/authors-code/ by default), CORRIDORSB3
+# (default .venv/bin/corridorsb3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-eps="${EPISODES:-100}"; agents=(${AGENTS:-5 10}); dir="${MODEL_DIR:-models}"
+eps="${EPISODES:-100}"; agents=(${AGENTS:-5 10}); setting="${SETTING:-paper}"
+if [ "$setting" = paper ]; then root=models/results/transfer; dir="${MODEL_DIR:-models}"; else
+  root="models/results/transfer-$setting"; dir="${MODEL_DIR:-models/$setting}"; fi
 cli=${CORRIDORSB3:-.venv/bin/corridorsb3}
 if [ "$#" -gt 0 ]; then layouts=("$@"); else
   layouts=(scenarios/networks/held-out/*.yaml scenarios/networks/held-out/drawn/*.yaml single consecutive split); fi
 for layout in "${layouts[@]}"; do
-  out="models/results/transfer/$(basename "$layout" .yaml)"; mkdir -p "$out"
+  out="$root/$(basename "$layout" .yaml)"; mkdir -p "$out"
   for m in ${MODELS:-general single consecutive split networks/two-inflows}; do
     zip="$dir/$m.zip"
     if [ ! -f "$zip" ]; then echo "note: no $zip; skipped" >&2; continue; fi
@@ -26,9 +30,9 @@ for layout in "${layouts[@]}"; do
       --no-progress --json "$out/$(basename "$m").json" > /dev/null
   done
   for c in ${CONTROLLERS:-sequencer scripted}; do
-    $cli eval --policy "$c" --scenario "$layout" --agents "${agents[@]}" --episodes "$eps" --seed 0 \
+    $cli eval --policy "$c" --setting "$setting" --scenario "$layout" --agents "${agents[@]}" --episodes "$eps" --seed 0 \
       --no-progress --json "$out/$c.json" > /dev/null
   done
   echo "done: $layout" >&2
 done
-.venv/bin/python scripts/transfer_table.py models/results/transfer
+.venv/bin/python scripts/transfer_table.py "$root"
