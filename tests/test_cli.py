@@ -62,3 +62,8 @@ def test_networks_sample_writes_a_file_that_checks_and_flies_as_drawn(tmp_path):
     one_line_exit_2(run_cli_here("networks", "sample", "--out", str(tmp_path / "x.yaml"), "--param", "bogus=1",
                                  cwd=tmp_path), "bogus", "inflows")
     assert out.read_text() == before and not (tmp_path / "x.yaml").exists()
+    one_line_exit_2(run_cli_here("networks", "sample", "--out", str(tmp_path / "y.yaml"), "--png", str(tmp_path / "y.png"),
+                                 "--agents", "400", cwd=tmp_path), "400")
+    one_line_exit_2(run_cli_here("networks", "sample", "--out", str(tmp_path / "y.yaml"), "--seed", "-1", cwd=tmp_path),
+                    "--seed", ">= 0")
+    assert not (tmp_path / "y.yaml").exists() and not (tmp_path / "y.png").exists()

@@ -252,3 +252,19 @@ def test_a_drawn_network_rotated_and_moved_gives_the_same_observations():
         acts = {a: rng.uniform(-1, 1, 2) for a in e1.agents}
         o1, *_ = e1.step(acts)
         o2, *_ = e2.step(acts)
+
+
+def test_a_sensing_radius_that_would_reach_the_padded_goals_is_refused():
+    config = merge_config(EnvConfig(), {"observation": {"sensing_radius_m": 5.0e8}})
+    with pytest.raises(ValueError, match="padded goal rows"):
+        Fleet(_space(), 3, config, n_envs=2)
+
+
+def test_a_model_of_another_generator_version_is_flown_with_a_note():
+    from corridorsb3.learn.modelio import model_env_kwargs
+
+    meta = {"scenario": "random", "env": {}, "generator": {"version": 0, "params": {"chain": [1, 1]}}}
+    notes = []
+    kwargs = model_env_kwargs(meta, note=notes.append)
+    assert kwargs["scenario_params"] == {"chain": [1, 1]}
+    assert len(notes) == 1 and "generator version 0" in notes[0]
