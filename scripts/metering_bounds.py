@@ -1,0 +1,92 @@
+"""Lower bounds on Table 1's T under the `paper` setting's 6 s metering (#31 item 4): which T cells no policy can
+meet, whatever it learns.
+
+    python scripts/metering_bounds.py [--grid-m 50] [--gate-points 121]
+
+An episode's T is its last arrival (or its length). Its first arrival needs at least L / v_max, where L is the
+shortest path from any point of the spawn area through every gate of the route, in order, to within the goal radius
+of the goal (a polyline through the gate segments: the dynamics' turn rate and acceleration only lengthen it, and
+an aircraft starts at v_max at best). A goal accepts one arrival per interval, so the k-th arrival at a goal comes
+at least (k - 1) intervals after the first: T >= L / v_max + (k_max - 1) * interval, where k_max is the number of
+aircraft bound for the busiest goal. For split, where each aircraft takes a branch with probability 1/2, the
+bound on the mean over episodes uses the mean of max(k, N - k) over k ~ Binomial(N, 1/2). L is found by dynamic
+programming over points of the spawn area (a grid of --grid-m) and of each gate (--gate-points each).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def gate_points(entrance: np.ndarray, heading: float, width: float, count: int) -> np.ndarray:
+    left = np.array([-math.sin(heading), math.cos(heading)])
+    return entrance + np.linspace(-0.5 * width, 0.5 * width, count)[:, None] * left
+
+
+def shortest_path_m(spawn: np.ndarray, gates: list[np.ndarray], goal: np.ndarray, radius_m: float) -> float:
+    """Shortest polyline from any spawn point through one point of each gate, in order, to the goal's circle."""
+    cost = np.zeros(len(spawn))
+    points = spawn
+    for g in gates:
+        d = np.hypot(*(g[:, None, :] - points[None, :, :]).transpose(2, 0, 1))   # (gate, previous)
+        cost = (d + cost[None, :]).min(axis=1)
+        points = g
+    return float((cost + np.maximum(0.0, np.hypot(*(points - goal).T) - radius_m)).min())
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid-m", type=float, default=50.0)
+    parser.add_argument("--gate-points", type=int, default=121)
+    args = parser.parse_args()
+    import corridorsb3
+    from corridorsb3.sim.config import EnvConfig
+    from corridorsb3.sim.geometry import rotate
+
+    config = EnvConfig()
+    v_max, interval = config.aircraft.v_max_mps, config.metering_interval_s
+    paper = {(r["scenario"], r["agents"]): r for r in
+             json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]}
+    routes = {"single": ([0], [0]), "consecutive": ([0, 1], [0]), "split": ([0, 1], [0])}  # split: one branch
+    print(f"v_max {v_max:.1f} m/s, metering interval {interval:g} s, goal radius {config.goal_radius_m:g} m\n")
+    print("| scenario | N | shortest path m | first arrival >= s | k_max (mean) | T bound s | paper T s | reachable |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for name, (route, goals) in routes.items():
+        scn = corridorsb3.make_scenario(name)
+        lay = scn.layout()
+        (s_lo, s_hi), (l_lo, l_hi) = scn._spawn_box()
+        s_ax = np.arange(s_lo, s_hi + 1e-9, args.grid_m)
+        l_ax = np.arange(l_lo, l_hi + 1e-9, args.grid_m)
+        local = np.array([[s, l] for s in s_ax for l in l_ax])
+        first = lay.corridors[route[0]]
+        spawn = first.entrance + rotate(local, first.heading_rad)
+        gates = []
+        for c in (lay.corridors[k] for k in route):
+            gates.append(gate_points(c.entrance, c.heading_rad, c.width_m, args.gate_points))
+            gates.append(gate_points(c.exit, c.heading_rad, c.width_m, args.gate_points))
+        length = shortest_path_m(spawn, gates, lay.goals[goals[0]].position, config.goal_radius_m)
+        t_first = length / v_max
+        for n in (3, 5, 10):
+            if name == "split":
+                ks = np.arange(n + 1)
+                p = np.array([math.comb(n, int(k)) for k in ks]) / 2.0 ** n
+                k_max = float((np.maximum(ks, n - ks) * p).sum())
+            else:
+                k_max = float(n)
+            bound = t_first + (k_max - 1.0) * interval
+            t_paper = paper[(name, n)]["T"]
+            print(f"| {name} | {n} | {length:,.0f} | {t_first:.1f} | {k_max:.2f} | {bound:.1f} | {t_paper:.1f} | "
+                  f"{'yes' if bound <= t_paper else '**no**'} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
