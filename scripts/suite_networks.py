@@ -76,6 +76,16 @@ class Builder:
         c["next"] = into["id"]
         return c
 
+    def split(self, trunk: dict, turns: tuple[float, ...], radius_m: float, length_m: float, goal_gap_m: float,
+              shares: tuple[float, ...]) -> None:
+        """Branches ``B1, B2, ...`` after ``trunk``, one per turn, each to its own goal, taken with ``shares``."""
+        ids = []
+        for k, turn in enumerate(turns):
+            br = self.after(trunk, f"B{k + 1}", turn, radius_m, length_m)
+            self.goal(br, goal_gap_m)
+            ids.append(br["id"])
+        trunk["next"] = dict(zip(ids, shares))
+
     def goal(self, c: dict, gap_m: float) -> None:
         gid = f"G{len(self.goals) + 1}"
         p = self.exit_of(c) + gap_m * _unit(c["heading_deg"])
@@ -126,12 +136,7 @@ def designed() -> list[Builder]:
                            "right on 750 m radii, and straight on after 400 m; 1.2 km branches, each to its own goal\n"
                            "800 m past its exit, a third of the traffic each.")
     t = b.corridor("T1", np.array([0.0, 1000.0]), -90.0, 2000.0)
-    ids = []
-    for k, turn in enumerate((70.0, 0.0, -70.0)):
-        br = b.after(t, f"B{k + 1}", turn, 750.0, 1200.0)
-        b.goal(br, 800.0)
-        ids.append(br["id"])
-    t["next"] = dict(zip(ids, (0.333333, 0.333333, 0.333334)))
+    b.split(t, (70.0, 0.0, -70.0), 750.0, 1200.0, 800.0, (0.333333, 0.333333, 0.333334))
     b.inflow(t, 1.0)
     out.append(b)
 
@@ -149,12 +154,7 @@ def designed() -> list[Builder]:
                                      "(750 m radius) into a 1.6 km northbound trunk, which splits into two 1.2 km branches\n"
                                      "on 60° turns (750 m), each to its own goal 800 m past its exit.")
     t = b.corridor("T1", np.array([0.0, 0.0]), 90.0, 1600.0)
-    ids = []
-    for k, turn in enumerate((60.0, -60.0)):
-        br = b.after(t, f"B{k + 1}", turn, 750.0, 1200.0)
-        b.goal(br, 800.0)
-        ids.append(br["id"])
-    t["next"] = dict(zip(ids, (0.5, 0.5)))
+    b.split(t, (60.0, -60.0), 750.0, 1200.0, 800.0, (0.5, 0.5))
     for k, turn in enumerate((60.0, -60.0)):
         b.inflow(b.feeder(t, f"F{k + 1}", turn, 750.0, 1600.0), 0.5)
     out.append(b)

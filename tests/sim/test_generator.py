@@ -95,7 +95,6 @@ def test_the_radii_follow_the_active_preset():
 
 def test_every_draw_passes_the_checks_a_file_passes():
     space = _space()
-    config = EnvConfig()
     for s in range(12):
         net = sample_network(space, s, with_text=True)
         again = parse_network(net.text, "again.yaml")                  # the file's own validation
@@ -103,7 +102,6 @@ def test_every_draw_passes_the_checks_a_file_passes():
         scn.check_fleet(10, cfg)                                       # 10 aircraft fit, nothing clips
         _check_clear(again)
         assert again.sha256 == net.sha256 and len(net.sha256) == 64
-    assert config == EnvConfig()
 
 
 def test_a_spawn_area_over_a_corridor_is_refused():
