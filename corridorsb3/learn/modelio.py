@@ -88,9 +88,12 @@ def check_policy_kwargs(policy: Any, pk: Any) -> dict[str, Any]:
     return pk
 
 
-#: ``policy_kwargs.critic`` of the graph policy: ``local`` (the value function sees what the actor sees) or
-#: ``central`` (:class:`~corridorsb3.learn.features.CentralCriticPolicy`: it also sees every aircraft of the episode).
-CRITICS = ("local", "central")
+#: ``policy_kwargs.critic`` of the graph policy: ``local`` (the value function sees what the actor sees, through the
+#: actor's own features extractor), ``separate`` (it sees the same, through an extractor of its own, so the value
+#: loss never moves the actor: PPO's clip bounds only the policy loss's changes to it) or ``central``
+#: (:class:`~corridorsb3.learn.features.CentralCriticPolicy`: its own extractor, which also sees every aircraft of
+#: the episode).
+CRITICS = ("local", "separate", "central")
 
 
 def critic_slots(meta: dict[str, Any]) -> int:
@@ -149,6 +152,8 @@ def policy_kwargs(meta: dict[str, Any]) -> dict[str, Any]:
         common.update(features_extractor_class=GraphAttentionExtractor, features_extractor_kwargs={
             "max_nodes": int(meta["obs_layout"]["max_nodes"]), "embed_dim": int(pk.get("embed_dim", 32)),
             "n_heads": int(pk.get("n_heads", 2)), "critic_slots": slots})
+        if pk.get("critic") == "separate":
+            common["share_features_extractor"] = False
     if older_layout(meta):
         layout = layout_of(meta)
         if policy == "graph":

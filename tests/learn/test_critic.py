@@ -169,3 +169,41 @@ def test_a_bad_critic_description_is_one_line(tmp_path, change, words):
     with pytest.raises(ModelFileError, match=words) as info:
         check_meta(meta, tmp_path / "m.zip")
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("critic, actor_moves", [("local", True), ("separate", False)])
+def test_only_a_shared_extractor_lets_the_value_loss_move_the_actor(critic, actor_moves):
+    """One Adam step on the value loss alone: through the actor's extractor (``local``) it changes the actor's
+    mean action; with the critic's own extractor (``separate``) the actor is untouched, bit for bit."""
+    from stable_baselines3 import PPO
+
+    from corridorsb3.learn.imitation import _value_parameters, actor_mean
+
+    probe = make_env("single", n_agents=3)
+    meta = {"policy": "graph", "obs_layout": probe.obs_layout.to_dict(), "critic_slots": 0,
+            "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}, "critic": critic}}
+    venv = make_vec_env("single", n_agents=3, n_envs=2, seed=3)
+    model = PPO(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=0, device="cpu")
+    policy = model.policy
+    assert policy.share_features_extractor is actor_moves
+    assert (policy.vf_features_extractor is policy.pi_features_extractor) is actor_moves
+    obs = th.as_tensor(np.stack([venv.reset() for _ in range(2)]).reshape(-1, venv.observation_space.shape[0]))
+    with th.no_grad():
+        before = actor_mean(policy, obs).clone()
+    policy.optimizer.zero_grad()
+    ((policy.predict_values(obs) - 50.0) ** 2).mean().backward()
+    policy.optimizer.step()
+    with th.no_grad():
+        after = actor_mean(policy, obs)
+    assert (not th.equal(before, after)) is actor_moves
+    # What the warm start's value fit trains is the critic's own: the separate extractor is in it.
+    own = {id(p) for p in _value_parameters(policy)}
+    assert all(id(p) in own for p in policy.vf_features_extractor.parameters()) is not actor_moves
+
+
+def test_a_separate_critic_is_checked_like_the_others():
+    meta = {"policy": "graph", "obs_layout": ObservationLayout(max_nodes=8).to_dict(), "critic_slots": 0,
+            "policy_kwargs": {"critic": "separate"}}
+    assert policy_kwargs(meta)["share_features_extractor"] is False
+    with pytest.raises(ModelFileError, match="local, separate, central"):
+        policy_kwargs({**meta, "policy_kwargs": {"critic": "own"}})
