@@ -7,7 +7,8 @@ variance, value loss, the action std) against agent-steps, from its TensorBoard 
 
 ``RUN_TB_DIR`` is what ``corridorsb3 train --tensorboard DIR`` wrote (its newest run subfolder is read). The
 cells count C, S, T and I of the paper's Table 1 row at ``--agents`` (Δd is not in the periodic evaluation), so
-a late collapse shows as cells lost at the end.
+a late collapse shows as cells lost at the end; a run that evaluated several fleet sizes (``eval_agents``, mixed
+fleets) is drawn at each, and its cells are counted over all of them.
 """
 
 from __future__ import annotations
@@ -53,23 +54,34 @@ def main() -> int:
     from corridorsb3.fileio import atomic_path
 
     root = Path(__file__).resolve().parent.parent
-    paper = {(r["scenario"], r["agents"]): r for r in
-             json.loads((root / "models" / "paper_table1.json").read_text())["rows"]}[(args.scenario, args.agents)]
+    table = {(r["scenario"], r["agents"]): r for r in
+             json.loads((root / "models" / "paper_table1.json").read_text())["rows"]}
     s = read_scalars(Path(args.folder))
     if not all(t in s for t in EVAL):
         raise SystemExit(f"learning_curve.py: error: {args.folder} has no periodic evaluation (eval/*)")
-    steps = s[EVAL[0]][0]
-    S, C, I, T = (s[t][1] for t in EVAL)
-    cells = (C >= paper["C"]).astype(int) + (S >= paper["S"]) + (T <= paper["T"]) + (I <= paper["I"])
+    # A run with eval_agents (or mixed fleets) logs each size under eval_nN/; then every size is drawn and the
+    # cells are counted over all of them, the sizes a model is judged on.
+    sizes = sorted(int(t.split("/")[0][len("eval_n"):]) for t in s if t.startswith("eval_n") and
+                   t.endswith("/success_pct"))
+    series = {n: [s[t.replace("eval/", f"eval_n{n}/")] for t in EVAL] for n in sizes} or \
+        {args.agents: [s[t] for t in EVAL]}
+    steps = next(iter(series.values()))[0][0]
+    cells = np.zeros(len(steps), dtype=int)
     fig, axes = plt.subplots(3, 4, figsize=(16, 9), sharex=True)
-    panels = [("S %", S, paper["S"]), ("C %", C, paper["C"]), ("I %", I, paper["I"]), ("T s", T, paper["T"]),
-              ("cells met of C, S, T, I", cells, None)]
-    for ax, (name, y, bar) in zip(axes.flat, panels):
-        ax.plot(steps / 1e6, y, marker=".")
-        if bar is not None:
-            ax.axhline(bar, color="grey", ls="--", lw=1, label="paper")
-            ax.legend(loc="best", fontsize=8)
-        ax.set_title(f"eval {name} ({args.scenario}/{args.agents})", fontsize=10)
+    names = ("S %", "C %", "I %", "T s")
+    for n, tags in series.items():
+        paper = table[(args.scenario, n)]
+        S, C, I, T = (v for _, v in tags)
+        cells += (C >= paper["C"]).astype(int) + (S >= paper["S"]) + (T <= paper["T"]) + (I <= paper["I"])
+        for ax, name, y, key in zip(axes.flat, names, (S, C, I, T), "SCIT"):
+            line, = ax.plot(tags[0][0] / 1e6, y, marker=".", label=f"N={n}")
+            ax.axhline(paper[key], color=line.get_color(), ls="--", lw=1)
+    for ax, name in zip(axes.flat, names):
+        ax.legend(loc="best", fontsize=8, title="dashed: paper", title_fontsize=7)
+        ax.set_title(f"eval {name} ({args.scenario})", fontsize=10)
+    ax = axes.flat[4]
+    ax.plot(steps / 1e6, cells, marker=".")
+    ax.set_title(f"cells met of C, S, T, I at N = {', '.join(map(str, series))} (of {4 * len(series)})", fontsize=10)
     for ax, tag in zip(list(axes.flat)[5:], DIAG):
         if tag in s:
             ax.plot(s[tag][0] / 1e6, s[tag][1], lw=1)

@@ -213,7 +213,8 @@ class PeriodicEvaluation(BaseCallback):
     at each fleet size of the run, log S, C, I and T, and save ``out.best.zip`` when the mean :func:`score`
     improves.
 
-    :param sizes: fleet sizes to evaluate (a mixed fleet is scored by the mean over its sizes).
+    :param sizes: fleet sizes to evaluate (the training sizes, or the run's ``eval_agents``); the score is the mean
+        over them.
     :param env_kwargs: the run's scenario parameters and env overrides.
     :param say: where the evaluation line goes.
     """
@@ -254,6 +255,9 @@ class PeriodicEvaluation(BaseCallback):
         self.last_metrics = m
         for key in ("success_pct", "conformance_pct", "intervention_pct", "completion_s"):
             self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
+            if len(self.sizes) > 1:  # eval/* stays the first size's, as the curves of older runs read it
+                for n, r in zip(self.sizes, results):
+                    self.logger.record(f"eval_n{n}/{key}", float(np.nan_to_num(getattr(r, key))))
         s = float(np.mean([score(r) for r in results]))
         self.say(f"eval at {self.num_timesteps} steps ({self.saver.clock.wall_time_s():.0f} s): " + "; ".join(parts))
         saver = self.saver

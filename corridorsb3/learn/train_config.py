@@ -56,6 +56,9 @@ class TrainConfig:
         minute or so of compiling at the start; needs a C++ compiler). The saved weights are unaffected.
     :param target_kl: SB3's early stop of an update's epochs once the approximate KL to the rollout's policy passes
         1.5 x this (a trust region PPO's clip alone does not keep); ``None``: every epoch runs.
+    :param eval_agents: fleet sizes the periodic evaluation flies (and so the sizes ``.best.zip`` is kept on, by
+        the mean score over them), e.g. ``[3, 5, 10]``, the sizes a model is judged on; ``None``: the training
+        sizes.
     """
 
     n_agents: int | list[int]
@@ -86,6 +89,7 @@ class TrainConfig:
     warm_start: dict[str, Any] = dataclasses.field(default_factory=dict)
     compile: bool = False
     target_kl: float | None = None
+    eval_agents: list[int] | None = None
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
@@ -249,12 +253,13 @@ def from_model_zip(hyper: Mapping[str, Any]) -> dict[str, Any]:
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
 HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
 #: Keys a complete configuration may lack (older model zips).
-OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile", "target_kl")
+OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile", "target_kl",
+                 "eval_agents")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
 STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
-               "deconfliction", "deconfliction_penalty", "compile", "target_kl")
+               "deconfliction", "deconfliction_penalty", "compile", "target_kl", "eval_agents")
 
 
 #: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
@@ -310,6 +315,15 @@ def _schedule_value(value: Any, key: str, hi: float) -> None:
 def _one_of(value: Any, key: str, choices: tuple[str, ...]) -> None:
     if not isinstance(value, str) or value not in choices:
         raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _sizes(value: Any, key: str) -> None:
+    from ..sim.config import MAX_AGENTS
+
+    if not isinstance(value, list) or not value or len(set(map(repr, value))) != len(value):
+        raise ValueError(f"hyperparameter {key} must be a list of distinct fleet sizes, got {value!r}")
+    for n in value:
+        _integer(n, key, 1, MAX_AGENTS)
 
 
 def _boolean(value: Any, key: str) -> None:
@@ -379,6 +393,7 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "warm_start": lambda v: _warm_start(v),
         "compile": lambda v: _boolean(v, "compile"),
         "target_kl": lambda v: None if v is None else _number(v, "target_kl", 0.0, 100.0, lo_open=True),
+        "eval_agents": lambda v: None if v is None else _sizes(v, "eval_agents"),
     }
     for key, check in checks.items():
         if key in hyper:

@@ -294,7 +294,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
                       max_wall_s) if progress else None
     say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
     saver = ModelSaver(meta, plan.out, clock, say)
-    sizes = meta["n_agents"] if isinstance(meta["n_agents"], list) else [meta["n_agents"]]
+    sizes = cfg.eval_agents or (meta["n_agents"] if isinstance(meta["n_agents"], list) else [meta["n_agents"]])
     evaluation = PeriodicEvaluation(scenario, sizes, int(cfg.eval_freq), int(cfg.eval_episodes), seed,
                                     plan.env_kwargs, cfg.deconfliction, saver, say)
     limit = WallTimeLimit(clock, max_wall_s) if max_wall_s is not None else None

@@ -39,6 +39,10 @@ def test_merging_takes_union_members_and_merges_mappings():
     ({"n_steps": 8, "n_envs": 1}, "batch_size"),   # each valid alone, not together
     ({"target_kl": 0}, "target_kl"),
     ({"target_kl": "small"}, "target_kl"),
+    ({"eval_agents": []}, "eval_agents"),
+    ({"eval_agents": [3, 3]}, "eval_agents"),
+    ({"eval_agents": [0]}, "eval_agents"),
+    ({"eval_agents": 5}, "eval_agents"),
 ])
 def test_a_bad_override_is_one_line_naming_the_key(override, words):
     with pytest.raises(ValueError, match=words) as info:

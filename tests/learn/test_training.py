@@ -211,6 +211,19 @@ def test_mixed_fleet_training_evaluates_each_size(tmp_path):
     assert best["eval_by_size"]["2"] != best["eval_by_size"]["3"]
 
 
+def test_eval_agents_sets_the_sizes_the_evaluation_and_best_fly(tmp_path):
+    """Trained on 2 aircraft, evaluated (and ``.best`` kept) on 2 and 4: each size is its own evaluation."""
+    lines = []
+    out = tmp_path / "m.zip"
+    train("single", _hyper("single", n_agents=2, eval_agents=[2, 4]), out=out, seed=0, total_timesteps=1200,
+          progress=False, log=lines.append)
+    evals = [line for line in lines if line.startswith("eval at ")]
+    assert evals and "N=2 S" in evals[0] and "N=4 S" in evals[0]
+    best = read_meta(tmp_path / "m.best.zip")
+    assert read_meta(out)["n_agents"] == 2 and sorted(best["eval_by_size"]) == ["2", "4"]
+    assert best["eval_by_size"]["2"] != best["eval_by_size"]["4"]
+
+
 def test_wall_time_limit_stops_and_saves(tmp_path):
     out = tmp_path / "a.zip"
     r = train("single", _hyper("single"), out=out, seed=0, total_timesteps=10_000_000, progress=False,
