@@ -2,7 +2,7 @@
 
     python benchmarks/train_speed.py [--timesteps 49152] [--threads 1] [--policies graph] \
         [--vectors 8x256 64x32] [--backends supersuit batched null] [--n-epochs 8] [--batch-sizes 1536] \
-        [--critics local central] [--compile off on]
+        [--critics local separate central] [--compile off on]
 
 Agent-steps/s = PPO timesteps (one aircraft, one step) per second of ``model.learn`` wall time, rollouts and
 updates included, with the packaged ``consecutive`` hyperparameters (3 aircraft per copy, batch 1536, 8 epochs)
@@ -121,7 +121,7 @@ def main() -> int:
     parser.add_argument("--vectors", nargs="+", default=["8x256", "64x32"], help="COPIESxN_STEPS")
     parser.add_argument("--n-epochs", type=int, nargs="+", default=[None], help="default: the YAML's")
     parser.add_argument("--batch-sizes", type=int, nargs="+", default=[None], help="default: the YAML's")
-    parser.add_argument("--critics", nargs="+", choices=["local", "central"], default=["local"],
+    parser.add_argument("--critics", nargs="+", choices=["local", "separate", "central"], default=["local"],
                         help="the graph policy's value function (central: CentralCriticPolicy; batched only)")
     parser.add_argument("--compile", nargs="+", choices=["off", "on"], default=["off"],
                         help="torch.compile the policy (the compile: true hyperparameter)")

@@ -1,14 +1,15 @@
-"""A training run's learning curve as one PNG: the periodic evaluation (S, C, I, T at the run's first fleet size
+"""A training run's learning curve as one PNG: the periodic evaluation (S, C, I, T at each fleet size it flew,
 and the paper's cells among them) and PPO's diagnostics (approximate KL, clip fraction, entropy, explained
 variance, value loss, the action std) against agent-steps, from its TensorBoard folder.
 
     python scripts/learning_curve.py RUN_TB_DIR --out docs/curves/NAME.png [--scenario NAME] [--agents 3]
         [--title TEXT]
 
-``RUN_TB_DIR`` is what ``corridorsb3 train --tensorboard DIR`` wrote (its newest run subfolder is read). The
-cells count C, S, T and I of the paper's Table 1 row at ``--agents`` (Δd is not in the periodic evaluation), so
-a late collapse shows as cells lost at the end; a run that evaluated several fleet sizes (``eval_agents``, mixed
-fleets) is drawn at each, and its cells are counted over all of them.
+``RUN_TB_DIR`` is what ``corridorsb3 train --tensorboard DIR`` wrote (its newest run subfolder is read). Each
+fleet size the periodic evaluation flew (``eval_nN/`` tags: the training sizes, or ``eval_agents``) is drawn,
+and the cells count C, S, T and I of the paper's Table 1 rows at those sizes (Δd is not in the periodic
+evaluation), so a late collapse shows as cells lost at the end. Runs from before those tags are drawn at
+``--agents``.
 """
 
 from __future__ import annotations
@@ -69,19 +70,26 @@ def main() -> int:
     cells = np.zeros(len(steps), dtype=int)
     fig, axes = plt.subplots(3, 4, figsize=(16, 9), sharex=True)
     names = ("S %", "C %", "I %", "T s")
+    missing = [n for n in series if (args.scenario, n) not in table]
+    if missing:
+        print(f"note: the paper has no {args.scenario} row at N = {', '.join(map(str, missing))}: drawn, not counted")
     for n, tags in series.items():
-        paper = table[(args.scenario, n)]
+        paper = table.get((args.scenario, n))
         S, C, I, T = (v for _, v in tags)
-        cells += (C >= paper["C"]).astype(int) + (S >= paper["S"]) + (T <= paper["T"]) + (I <= paper["I"])
+        if paper is not None:
+            cells += (C >= paper["C"]).astype(int) + (S >= paper["S"]) + (T <= paper["T"]) + (I <= paper["I"])
         for ax, name, y, key in zip(axes.flat, names, (S, C, I, T), "SCIT"):
             line, = ax.plot(tags[0][0] / 1e6, y, marker=".", label=f"N={n}")
-            ax.axhline(paper[key], color=line.get_color(), ls="--", lw=1)
+            if paper is not None:
+                ax.axhline(paper[key], color=line.get_color(), ls="--", lw=1)
     for ax, name in zip(axes.flat, names):
         ax.legend(loc="best", fontsize=8, title="dashed: paper", title_fontsize=7)
         ax.set_title(f"eval {name} ({args.scenario})", fontsize=10)
     ax = axes.flat[4]
     ax.plot(steps / 1e6, cells, marker=".")
-    ax.set_title(f"cells met of C, S, T, I at N = {', '.join(map(str, series))} (of {4 * len(series)})", fontsize=10)
+    counted = [n for n in series if n not in missing]
+    ax.set_title(f"cells met of C, S, T, I at N = {', '.join(map(str, counted)) or '-'} (of {4 * len(counted)})",
+                 fontsize=10)
     for ax, tag in zip(list(axes.flat)[5:], DIAG):
         if tag in s:
             ax.plot(s[tag][0] / 1e6, s[tag][1], lw=1)

@@ -6,7 +6,10 @@ For each model zip: fly one rollout of the model on its own scenario and setting
 training), then take PPO's loss terms on the whole batch at the rollout's policy (every ratio 1) and report the
 gradient norms on the actor's parameters (its extractor, its MLP, the action head): of the policy loss, of
 ``vf_coef`` x the value loss, and the share of the value term in their sum, plus the mean action change of one
-step of each alone at the run's learning rate (plain SGD, the clipping of ``max_grad_norm`` applied).
+step of each alone at the run's learning rate where the zip was saved (plain SGD, not Adam; SB3's clipping of the
+gradient norm over all parameters at ``max_grad_norm`` applied, which a large value gradient tightens for the actor
+even when the extractors are separate). The zip's ``vf_coef``, ``max_grad_norm``, ``gamma`` and ``gae_lambda``.
+Models on today's observation layout.
 
     .venv/bin/python scripts/value_gradient_share.py models/authors-code/consecutive.zip [MORE.zip ...]
         [--n-envs 8] [--n-agents 3] [--n-steps 256] [--seed 0]
@@ -41,14 +44,24 @@ def _norm(grads: list[th.Tensor]) -> float:
     return float(th.sqrt(sum((g ** 2).sum() for g in grads)))
 
 
-def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int, lr: float = 3e-4,
-            vf_coef: float = 0.5, max_grad_norm: float = 0.5) -> dict[str, float]:
+def _learning_rate(meta: dict) -> float:
+    """The run's learning rate where the zip was saved (a ``lin_X`` schedule evaluated at its timesteps)."""
+    lr = meta["hyperparams"]["learning_rate"]
+    if isinstance(lr, str):
+        left = 1.0 - float(meta.get("timesteps", 0)) / float(meta.get("total_timesteps") or 1)
+        return float(lr[len("lin_"):]) * max(left, 0.0)
+    return float(lr)
+
+
+def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int) -> dict[str, float]:
     meta = read_meta(path)
+    hp = meta["hyperparams"]
+    lr, vf_coef, max_grad_norm = _learning_rate(meta), float(hp["vf_coef"]), float(hp["max_grad_norm"])
     trained, _ = load_policy(path)
     venv = make_vec_env(meta["scenario"], n_agents=n_agents, n_envs=n_envs, seed=seed,
                         critic_slots=critic_slots(meta), **model_env_kwargs(meta))
     model = PPO(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), n_steps=n_steps, seed=seed,
-                device="cpu", verbose=0)
+                gamma=float(hp["gamma"]), gae_lambda=float(hp["gae_lambda"]), device="cpu", verbose=0)
     model.policy.load_state_dict(trained.state_dict())
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import obs_as_tensor  # noqa: F401  (SB3's rollout needs it imported)
@@ -78,18 +91,18 @@ def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int, lr: 
     obs = data.observations
     with th.no_grad():
         base = actor_mean(policy, obs).clone()
-    moves = {}
+    moves, saved = {}, [p.detach().clone() for p in params]
     for name, grads in (("policy", g_pi), ("value", g_v)):
         with th.no_grad():
             for p, g in zip(params, grads):
                 p.sub_(lr * clip * g)
             moves[name] = float((actor_mean(policy, obs) - base).abs().mean())
-            for p, g in zip(params, grads):
-                p.add_(lr * clip * g)
+            for p, keep in zip(params, saved):
+                p.copy_(keep)
     return {"value_loss": value_loss.item() / vf_coef, "policy_grad": _norm(g_pi), "value_grad": _norm(g_v),
             "value_share": _norm(g_v) / (_norm(g_pi) + _norm(g_v) + 1e-12), "sum_grad": _norm(g_all),
-            "clip_scale": clip, "move_policy": moves["policy"], "move_value": moves["value"],
-            "ratio_max_dev": float((ratio - 1).abs().max())}
+            "clip_scale": clip, "lr": lr, "move_policy": moves["policy"], "move_value": moves["value"],
+            "ratio_max_dev": (ratio - 1).abs().max().item()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -101,13 +114,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     th.set_num_threads(1)
-    print("model | critic | value loss | |g| policy | |g| value | value share | mean action move: policy, value "
-          "(one SGD step, lr 3e-4, clipped)")
+    print("model | critic | value loss | actor |g|: policy, value | value share | clip scale | mean action move: "
+          "policy, value (one SGD step at the run's learning rate, clipped)")
     for path in args.models:
         critic = (read_meta(path).get("policy_kwargs") or {}).get("critic", "local")
         r = measure(path, args.n_envs, args.n_agents, args.n_steps, args.seed)
-        print(f"{path} | {critic} | {r['value_loss']:.2f} | {r['policy_grad']:.3g} | {r['value_grad']:.3g} | "
-              f"{100 * r['value_share']:.0f} % | {r['move_policy']:.2e}, {r['move_value']:.2e}")
+        print(f"{path} | {critic} | {r['value_loss']:.2f} | {r['policy_grad']:.3g}, {r['value_grad']:.3g} | "
+              f"{100 * r['value_share']:.0f} % | {r['clip_scale']:.3f} | {r['move_policy']:.2e}, "
+              f"{r['move_value']:.2e} (lr {r['lr']:.2e})")
     return 0
 
 

@@ -254,10 +254,9 @@ class PeriodicEvaluation(BaseCallback):
         m = results[0]
         self.last_metrics = m
         for key in ("success_pct", "conformance_pct", "intervention_pct", "completion_s"):
-            self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))
-            if len(self.sizes) > 1:  # eval/* stays the first size's, as the curves of older runs read it
-                for n, r in zip(self.sizes, results):
-                    self.logger.record(f"eval_n{n}/{key}", float(np.nan_to_num(getattr(r, key))))
+            self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))  # the first size's
+            for n, r in zip(self.sizes, results):  # each size by name: what the learning curves read
+                self.logger.record(f"eval_n{n}/{key}", float(np.nan_to_num(getattr(r, key))))
         s = float(np.mean([score(r) for r in results]))
         self.say(f"eval at {self.num_timesteps} steps ({self.saver.clock.wall_time_s():.0f} s): " + "; ".join(parts))
         saver = self.saver

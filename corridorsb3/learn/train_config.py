@@ -110,6 +110,8 @@ class TrainConfig:
                 v = float(v)
             elif f.type == "dict[str, Any]":
                 v = dict(v or {})
+            elif f.name == "eval_agents" and v is not None:
+                v = [int(n) for n in v]  # YAML's 5.0
             values[f.name] = v
         return cls(**values)
 
@@ -320,10 +322,11 @@ def _one_of(value: Any, key: str, choices: tuple[str, ...]) -> None:
 def _sizes(value: Any, key: str) -> None:
     from ..sim.config import MAX_AGENTS
 
-    if not isinstance(value, list) or not value or len(set(map(repr, value))) != len(value):
+    if not isinstance(value, list) or not value:
         raise ValueError(f"hyperparameter {key} must be a list of distinct fleet sizes, got {value!r}")
-    for n in value:
-        _integer(n, key, 1, MAX_AGENTS)
+    sizes = [_integer(n, key, 1, MAX_AGENTS) for n in value]
+    if len(set(sizes)) != len(sizes):
+        raise ValueError(f"hyperparameter {key} must be a list of distinct fleet sizes, got {value!r}")
 
 
 def _boolean(value: Any, key: str) -> None:

@@ -170,6 +170,11 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     sizes = cfg.fleet_sizes
     n_agents = sizes[0] if len(set(sizes)) == 1 else sorted(set(sizes))
     probe = make_env(plan.scenario, n_agents=sizes[0], **plan.env_kwargs)  # validates, gives the layout
+    for n in sorted(set(cfg.eval_agents or []) - set(sizes)):
+        try:  # now, not at the first evaluation an hour in
+            make_env(plan.scenario, n_agents=n, **plan.env_kwargs)
+        except ValueError as exc:
+            raise ValueError(f"eval_agents: {exc}") from None
     slots = max(sizes) if cfg.central_critic else 0  # the critic block holds the stage's largest fleet
     venv = make_vec_env(plan.scenario, n_agents=n_agents, n_envs=cfg.n_envs, seed=plan.run_seed, backend=cfg.vec,
                         deconfliction=cfg.deconfliction, deconfliction_penalty=float(cfg.deconfliction_penalty),

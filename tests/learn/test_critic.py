@@ -207,3 +207,21 @@ def test_a_separate_critic_is_checked_like_the_others():
     assert policy_kwargs(meta)["share_features_extractor"] is False
     with pytest.raises(ModelFileError, match="local, separate, central"):
         policy_kwargs({**meta, "policy_kwargs": {"critic": "own"}})
+
+
+def test_a_separate_critic_saves_and_reloads_with_its_own_extractor(tmp_path):
+    """After a little PPO the two extractors differ, and a reloaded zip has both, each with its own weights."""
+    from corridorsb3.learn.modelio import load_policy
+    from corridorsb3.learn.train_config import load_hyperparams
+    from corridorsb3.learn.training import train
+
+    h = {"n_envs": 2, "n_steps": 64, "batch_size": 128, "n_epochs": 2, "eval_freq": 10**6, "eval_episodes": 1,
+         "policy_kwargs": {"embed_dim": 16, "n_heads": 2, "net_arch": {"pi": [32], "vf": [32]}, "critic": "separate"}}
+    hyper = {**load_hyperparams("single"), **h}
+    out = tmp_path / "m.zip"
+    train("single", hyper, out=out, seed=0, total_timesteps=800, progress=False, log=lambda m: None)
+    policy, meta = load_policy(out)
+    assert meta["policy_kwargs"]["critic"] == "separate" and not policy.share_features_extractor
+    pi = dict(policy.pi_features_extractor.named_parameters())
+    vf = dict(policy.vf_features_extractor.named_parameters())
+    assert pi.keys() == vf.keys() and any(not th.equal(pi[k], vf[k]) for k in pi)

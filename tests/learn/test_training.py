@@ -221,7 +221,19 @@ def test_eval_agents_sets_the_sizes_the_evaluation_and_best_fly(tmp_path):
     assert evals and "N=2 S" in evals[0] and "N=4 S" in evals[0]
     best = read_meta(tmp_path / "m.best.zip")
     assert read_meta(out)["n_agents"] == 2 and sorted(best["eval_by_size"]) == ["2", "4"]
-    assert best["eval_by_size"]["2"] != best["eval_by_size"]["4"]
+    by_size = best["eval_by_size"]
+    assert by_size["2"] != by_size["4"]
+    # .best is scored on both sizes: the mean of S + C over them, not the first size's alone.
+    scores = [by_size[n]["success_pct"] + (by_size[n]["conformance_pct"] or 0.0) for n in ("2", "4")]
+    assert best["eval_score"] == pytest.approx(np.mean(scores), abs=1e-9)
+    assert scores[0] != pytest.approx(scores[1], abs=1e-9), "equal scores would not tell the mean from either"
+
+
+def test_eval_agents_that_cannot_be_spawned_are_refused_before_training(tmp_path):
+    with pytest.raises(ValueError, match="eval_agents: .*spawn area holds at most"):
+        train("single", _hyper("single", eval_agents=[3, 100]), out=tmp_path / "m.zip", seed=0,
+              total_timesteps=600, progress=False, log=lambda m: None)
+    assert not any(tmp_path.iterdir())
 
 
 def test_wall_time_limit_stops_and_saves(tmp_path):
