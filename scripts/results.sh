@@ -9,7 +9,8 @@
 # Each file is written atomically by `corridorsb3 eval --json`.
 #   bash scripts/results.sh [paper|authors-code|setting-authors-code ...]
 # Environment: SCENARIOS (default "single consecutive split") evaluates only those; MODELS=0 re-runs only the
-# controllers' rows (keeping the models' files); the comparison is printed once all three of a seed are there.
+# controllers' rows (keeping the models' files), CONTROLLERS=0 only the models'; the comparison is printed once all
+# three of a seed are there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -27,6 +28,7 @@ for preset in "${presets[@]}"; do
         .venv/bin/corridorsb3 eval --model "$models$name.zip" "${model_flags[@]}" --agents 3 5 10 --episodes 100 \
           --seed "$seed" --no-progress --json "models/results/$sub${name}_seed${seed}.json" > /dev/null
       fi
+      [[ "${CONTROLLERS:-1}" == 0 ]] && continue
       for ctrl in scripted sequencer; do
         .venv/bin/corridorsb3 eval --policy "$ctrl" "${flown[@]}" --scenario "$name" --agents 3 5 10 \
           --episodes 100 --seed "$seed" --no-progress --json "models/results/${sub}${ctrl}_${name}_seed${seed}.json" \
