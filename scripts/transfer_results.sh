@@ -9,7 +9,7 @@
 #                                                     single, consecutive, split)
 # Environment: EPISODES, AGENTS, MODELS (default "general single consecutive split networks/two-inflows": zips
 # under MODEL_DIR, default models/; a missing zip is skipped with a note), CONTROLLERS (default "sequencer
-# scripted"), SETTING (default paper: the controllers' setting; authors-code writes to
+# scripted"; set and empty: none), SETTING (default paper: the controllers' setting; authors-code writes to
 # models/results/transfer-authors-code/ and reads MODEL_DIR models/authors-code/ by default), CORRIDORSB3
 # (default .venv/bin/corridorsb3).
 set -euo pipefail
@@ -29,7 +29,7 @@ for layout in "${layouts[@]}"; do
     $cli eval --model "$zip" --scenario "$layout" --agents "${agents[@]}" --episodes "$eps" --seed 0 \
       --no-progress --json "$out/$(basename "$m").json" > /dev/null
   done
-  for c in ${CONTROLLERS:-sequencer scripted}; do
+  for c in ${CONTROLLERS-sequencer scripted}; do
     $cli eval --policy "$c" --setting "$setting" --scenario "$layout" --agents "${agents[@]}" --episodes "$eps" --seed 0 \
       --no-progress --json "$out/$c.json" > /dev/null
   done
