@@ -21,12 +21,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def flown_kwargs(meta: dict, scenario: str, setting: str | None = None) -> dict:
-    """The env settings a candidate flies: its own, or ``setting`` on top (its aircraft, metering and spawn)."""
+    """The env settings a candidate flies: its own, or ``setting`` on top, as ``corridorsb3 eval --setting`` does
+    (it replaces the aircraft, metering and spawn)."""
+    from corridorsb3.cli import _apply_flags
     from corridorsb3.learn.modelio import model_env_kwargs
-    from corridorsb3.sim.config import expand_setting
 
-    own = model_env_kwargs(meta, scenario)
-    return own if setting is None else {**own, **expand_setting({"setting": setting})}
+    return _apply_flags(model_env_kwargs(meta, scenario), {"setting": setting} if setting else {})
 
 
 def validation_score(policy, meta: dict, scenario: str, episodes: int,

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 
@@ -27,6 +26,7 @@ from corridorsb3.envs.vec import make_vec_env
 from corridorsb3.learn.imitation import actor_mean
 from corridorsb3.learn.modelio import (critic_slots, load_policy, model_env_kwargs, policy_class, policy_kwargs,
                                       read_meta)
+from corridorsb3.learn.train_config import schedule
 
 
 def actor_parameters(policy) -> list[th.nn.Parameter]:
@@ -45,12 +45,10 @@ def _norm(grads: list[th.Tensor]) -> float:
 
 
 def _learning_rate(meta: dict) -> float:
-    """The run's learning rate where the zip was saved (a ``lin_X`` schedule evaluated at its timesteps)."""
-    lr = meta["hyperparams"]["learning_rate"]
-    if isinstance(lr, str):
-        left = 1.0 - float(meta.get("timesteps", 0)) / float(meta.get("total_timesteps") or 1)
-        return float(lr[len("lin_"):]) * max(left, 0.0)
-    return float(lr)
+    """The run's learning rate where the zip was saved (its schedule at the progress remaining then)."""
+    lr = schedule(meta["hyperparams"]["learning_rate"])
+    left = 1.0 - float(meta.get("timesteps", 0)) / float(meta.get("total_timesteps") or 1)
+    return float(lr(max(left, 0.0))) if callable(lr) else float(lr)
 
 
 def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int) -> dict[str, float]:
@@ -63,17 +61,8 @@ def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int) -> d
     model = PPO(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), n_steps=n_steps, seed=seed,
                 gamma=float(hp["gamma"]), gae_lambda=float(hp["gae_lambda"]), device="cpu", verbose=0)
     model.policy.load_state_dict(trained.state_dict())
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.utils import obs_as_tensor  # noqa: F401  (SB3's rollout needs it imported)
-
-    class _Quiet(BaseCallback):
-        def _on_step(self) -> bool:
-            return True
-
-    model._setup_learn(n_steps * venv.num_envs, callback=None)
-    cb = _Quiet()
-    cb.init_callback(model)
-    model.collect_rollouts(venv, cb, model.rollout_buffer, n_rollout_steps=n_steps)
+    _, callback = model._setup_learn(n_steps * venv.num_envs, callback=None)  # SB3's empty callback, initialised
+    model.collect_rollouts(venv, callback, model.rollout_buffer, n_rollout_steps=n_steps)
     data = next(model.rollout_buffer.get(batch_size=None))
     policy = model.policy
     policy.set_training_mode(False)
@@ -84,7 +73,6 @@ def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int) -> d
     value_loss = vf_coef * ((data.returns - values.flatten()) ** 2).mean()
     params = actor_parameters(policy)
     g_pi, g_v = _grads(policy_loss, params), _grads(value_loss, params)
-    g_all = [a + b for a, b in zip(g_pi, g_v)]
     all_params = [p for p in policy.parameters() if p.requires_grad]
     total = _norm(_grads(policy_loss + value_loss, all_params))
     clip = min(1.0, max_grad_norm / (total + 1e-6))
@@ -100,9 +88,8 @@ def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int) -> d
             for p, keep in zip(params, saved):
                 p.copy_(keep)
     return {"value_loss": value_loss.item() / vf_coef, "policy_grad": _norm(g_pi), "value_grad": _norm(g_v),
-            "value_share": _norm(g_v) / (_norm(g_pi) + _norm(g_v) + 1e-12), "sum_grad": _norm(g_all),
-            "clip_scale": clip, "lr": lr, "move_policy": moves["policy"], "move_value": moves["value"],
-            "ratio_max_dev": (ratio - 1).abs().max().item()}
+            "value_share": _norm(g_v) / (_norm(g_pi) + _norm(g_v) + 1e-12), "clip_scale": clip, "lr": lr,
+            "move_policy": moves["policy"], "move_value": moves["value"]}
 
 
 def main(argv: list[str] | None = None) -> int:
