@@ -78,7 +78,9 @@ def main() -> int:
     parser.add_argument("--compact", action="store_true",
                         help="one row per scenario and size: 'ours (scripted) / paper' in each of Table 1's cells")
     args = parser.parse_args()
-    paper = json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
+    from corridorsb3.analysis.paper import table1
+
+    paper = [{"scenario": s, "agents": n, **row} for (s, n), row in table1().items()]
     presets: set = set()
     ours, base = _rows(args.results, presets), _rows(args.baseline, presets)
     seq = _rows(args.sequencer, presets)

@@ -15,7 +15,6 @@ evaluation), so a late collapse shows as cells lost at the end. Runs from before
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -54,9 +53,9 @@ def main() -> int:
 
     from corridorsb3.fileio import atomic_path
 
-    root = Path(__file__).resolve().parent.parent
-    table = {(r["scenario"], r["agents"]): r for r in
-             json.loads((root / "models" / "paper_table1.json").read_text())["rows"]}
+    from corridorsb3.analysis.paper import table1
+
+    table = table1()
     s = read_scalars(Path(args.folder))
     if not all(t in s for t in EVAL):
         raise SystemExit(f"learning_curve.py: error: {args.folder} has no periodic evaluation (eval/*)")

@@ -16,14 +16,10 @@ programming over points of the spawn area (a grid of --grid-m) and of each gate 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def gate_points(entrance: np.ndarray, heading: float, width: float, count: int) -> np.ndarray:
@@ -53,8 +49,9 @@ def main() -> int:
 
     config = EnvConfig()
     v_max, interval = config.aircraft.v_max_mps, config.metering_interval_s
-    paper = {(r["scenario"], r["agents"]): r for r in
-             json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]}
+    from corridorsb3.analysis.paper import table1
+
+    paper = table1()
     routes = {"single": ([0], [0]), "consecutive": ([0, 1], [0]), "split": ([0, 1], [0])}  # split: one branch
     print(f"v_max {v_max:.1f} m/s, metering interval {interval:g} s, goal radius {config.goal_radius_m:g} m\n")
     print("| scenario | N | shortest path m | first arrival >= s | k_max (mean) | T bound s | paper T s | reachable |")

@@ -13,11 +13,7 @@ ties go to the larger S + C - I summed over the rows.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def flown_kwargs(meta: dict, scenario: str, setting: str | None = None) -> dict:
@@ -35,19 +31,17 @@ def validation_score(policy, meta: dict, scenario: str, episodes: int,
     summed) and a line per size; the candidate flies its own settings, or ``setting``."""
     from corridorsb3.analysis.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
     from corridorsb3.analysis.metrics import compute_metrics
-    from corridorsb3.analysis.paper import cells_met
+    from corridorsb3.analysis.paper import selection_key
 
-    paper = {r["agents"]: r for r in json.loads((ROOT / "models" / "paper_table1.json").read_text())["rows"]
-             if r["scenario"] == scenario}
-    met, tie, cells = 0, 0.0, []
+    rows, cells = {}, []
     for n in (3, 5, 10):
         m = compute_metrics(run_episodes(SB3Policy(policy), scenario, n, episodes, seed=0,
                                          env_kwargs=flown_kwargs(meta, scenario, setting), stream=VALIDATION_STREAM))
-        met += sum(cells_met(m.to_dict(), paper[n]).values())
-        tie += m.success_pct + m.conformance_pct - m.intervention_pct
+        rows[n] = m.to_dict()
         cells.append(f"N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
                      f"dd {m.delta_d_episode_median_m:.0f} (pooled {m.delta_d_mean_m:.0f}) "
                      f"I {m.intervention_pct:.1f}")
+    met, tie = selection_key(scenario, rows)
     return met, tie, cells
 
 

@@ -41,9 +41,9 @@ def main() -> int:
     from corridorsb3.control import make_controller
     from corridorsb3.fileio import atomic_path
 
-    root = Path(__file__).resolve().parent.parent
-    paper = {(r["scenario"], r["agents"]): r for r in
-             json.loads((root / "models" / "paper_table1.json").read_text())["rows"]}
+    from corridorsb3.analysis.paper import table1
+
+    paper = table1()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table = []

@@ -8,6 +8,9 @@ per-episode median (``delta_d_episode_median_m``), the form of the authors' eval
 
 from __future__ import annotations
 
+import functools
+import json
+from pathlib import Path
 from typing import Mapping
 
 #: Table 1 column -> (evaluation-row key, True where higher is better).
@@ -18,6 +21,34 @@ BAR: dict[str, tuple[str, bool]] = {
     "dd_mean": ("delta_d_episode_median_m", False),
     "I": ("intervention_pct", False),
 }
+
+
+@functools.lru_cache(maxsize=1)
+def _rows() -> tuple[dict, ...]:
+    return tuple(json.loads((Path(__file__).with_name("paper_table1.json")).read_text())["rows"])
+
+
+def table1() -> dict[tuple[str, int], dict[str, float]]:
+    """Table 1 of the paper, ``(scenario, aircraft) -> {"C", "S", "T", "dd_mean", "dd_std", "I"}`` (a fresh copy;
+    the file ``paper_table1.json`` beside this module, 100 episodes per row)."""
+    return {(r["scenario"], int(r["agents"])): dict(r) for r in _rows()}
+
+
+def selection_key(scenario: str, rows: Mapping[int, Mapping[str, float | None]]) -> tuple[int, float]:
+    """The model-selection rule: ``(cells met, S + C - I)`` summed over ``rows`` (fleet size -> an evaluation
+    row), larger is better; ``scripts/select_model.py`` and the periodic evaluation's ``paper-cells`` score.
+
+    :raises ValueError: a size without a Table 1 row for ``scenario``.
+    """
+    table = table1()
+    met, tie = 0, 0.0
+    for n, row in rows.items():
+        if (scenario, int(n)) not in table:
+            raise ValueError(f"Table 1 has no row for {scenario!r} at {n} aircraft")
+        met += sum(cells_met(row, table[(scenario, int(n))]).values())
+        tie += sum(0.0 if row.get(k) is None else float(row[k]) * sign
+                   for k, sign in (("success_pct", 1.0), ("conformance_pct", 1.0), ("intervention_pct", -1.0)))
+    return met, tie
 
 
 def cells_met(row: Mapping[str, float | None], paper_row: Mapping[str, float]) -> dict[str, bool]:

@@ -30,6 +30,16 @@ def score(metrics) -> float:
     return float(metrics.success_pct) + float(np.nan_to_num(metrics.conformance_pct))
 
 
+def cells_score(scenario: str, rows: dict[int, dict]) -> tuple[float, int]:
+    """``(score, cells)``: :func:`corridorsb3.analysis.paper.selection_key` as one number that orders the same way,
+    the cells met plus the tie-break S + C - I (at most 300 per size) mapped into ``[0, 1)``."""
+    from ..analysis.paper import selection_key
+
+    met, tie = selection_key(scenario, rows)
+    span = 300.0 * len(rows)
+    return met + (tie + 100.0 * len(rows)) / (span + 1.0), met
+
+
 class RunClock:
     """Wall time of a run, all its resumed stages included: ``before_s`` plus the time since :meth:`start`."""
 
@@ -210,18 +220,20 @@ class ProgressBar(BaseCallback):
 
 class PeriodicEvaluation(BaseCallback):
     """Every ``eval_freq`` agent-steps: evaluate the deterministic policy on the training-evaluation seed stream
-    at each fleet size of the run, log S, C, I and T, and save ``out.best.zip`` when the mean :func:`score`
-    improves.
+    at each fleet size of the run, log S, C, I and T, and save ``out.best.zip`` when the score improves.
 
-    :param sizes: fleet sizes to evaluate (the training sizes, or the run's ``eval_agents``); the score is the mean
-        over them.
+    :param sizes: fleet sizes to evaluate (the training sizes, or the run's ``eval_agents``).
+    :param eval_score: ``success-conformance``, the mean :func:`score` over the sizes, or ``paper-cells``,
+        :func:`corridorsb3.analysis.paper.selection_key` (cells met, then S + C - I) folded into one number.
     :param env_kwargs: the run's scenario parameters and env overrides.
     :param say: where the evaluation line goes.
     """
 
     def __init__(self, scenario: str, sizes: list[int], eval_freq: int, eval_episodes: int, seed: int,
-                 env_kwargs: dict, deconfliction: str, saver: ModelSaver, say: Callable[[str], None]) -> None:
+                 env_kwargs: dict, deconfliction: str, saver: ModelSaver, say: Callable[[str], None],
+                 eval_score: str = "success-conformance") -> None:
         super().__init__(verbose=0)
+        self.eval_score = eval_score
         self.scenario, self.sizes, self.eval_freq, self.eval_episodes = scenario, sizes, eval_freq, eval_episodes
         self.seed, self.env_kwargs, self.deconfliction = seed, env_kwargs, deconfliction
         self.saver, self.say = saver, say
@@ -257,7 +269,12 @@ class PeriodicEvaluation(BaseCallback):
             self.logger.record(f"eval/{key}", float(np.nan_to_num(getattr(m, key))))  # the first size's
             for n, r in zip(self.sizes, results):  # each size by name: what the learning curves read
                 self.logger.record(f"eval_n{n}/{key}", float(np.nan_to_num(getattr(r, key))))
-        s = float(np.mean([score(r) for r in results]))
+        if self.eval_score == "paper-cells":
+            s, cells = cells_score(self.scenario, {n: r.to_dict() for n, r in zip(self.sizes, results)})
+            self.logger.record("eval/paper_cells", cells)
+            parts.append(f"{cells} Table 1 cells")
+        else:
+            s = float(np.mean([score(r) for r in results]))
         self.say(f"eval at {self.num_timesteps} steps ({self.saver.clock.wall_time_s():.0f} s): " + "; ".join(parts))
         saver = self.saver
         if saver.best_score is None or s > saver.best_score:

@@ -59,6 +59,10 @@ class TrainConfig:
     :param eval_agents: fleet sizes the periodic evaluation flies (and so the sizes ``.best.zip`` is kept on, by
         the mean score over them), e.g. ``[3, 5, 10]``, the sizes a model is judged on; ``None``: the training
         sizes.
+    :param eval_score: what ``.best.zip`` is kept on (:data:`EVAL_SCORES`): ``success-conformance``, the mean of
+        S + C over the sizes (each 0..100, so it saturates at 200 and cannot see T or I), or ``paper-cells``, the
+        Table 1 cells met over the sizes, ties broken by S + C - I (the rule of ``scripts/select_model.py``; every
+        size needs a Table 1 row of the scenario).
     """
 
     n_agents: int | list[int]
@@ -90,6 +94,7 @@ class TrainConfig:
     compile: bool = False
     target_kl: float | None = None
     eval_agents: list[int] | None = None
+    eval_score: str = "success-conformance"
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
@@ -256,12 +261,16 @@ def from_model_zip(hyper: Mapping[str, Any]) -> dict[str, Any]:
 HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
 #: Keys a complete configuration may lack (older model zips).
 OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile", "target_kl",
-                 "eval_agents")
+                 "eval_agents", "eval_score")
+
+#: What the periodic evaluation may keep ``.best.zip`` on (:class:`TrainConfig`'s ``eval_score``).
+EVAL_SCORES = ("success-conformance", "paper-cells")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
 STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
-               "deconfliction", "deconfliction_penalty", "compile", "target_kl", "eval_agents")
+               "deconfliction", "deconfliction_penalty", "compile", "target_kl", "eval_agents",
+               "eval_score")
 
 
 #: A YAML file may hold at most this many values once its aliases are expanded (a few "billion laughs" lines
@@ -397,6 +406,7 @@ def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
         "compile": lambda v: _boolean(v, "compile"),
         "target_kl": lambda v: None if v is None else _number(v, "target_kl", 0.0, 100.0, lo_open=True),
         "eval_agents": lambda v: None if v is None else _sizes(v, "eval_agents"),
+        "eval_score": lambda v: _one_of(v, "eval_score", EVAL_SCORES),
     }
     for key, check in checks.items():
         if key in hyper:

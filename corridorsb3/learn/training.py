@@ -175,6 +175,14 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
             make_env(plan.scenario, n_agents=n, **plan.env_kwargs)
         except ValueError as exc:
             raise ValueError(f"eval_agents: {exc}") from None
+    if cfg.eval_score == "paper-cells":
+        from ..analysis.paper import table1
+
+        lacking = [n for n in (cfg.eval_agents or sorted(set(sizes))) if (plan.scenario, n) not in table1()]
+        if lacking:
+            raise ValueError(f"eval_score paper-cells: Table 1 has no row for {plan.scenario!r} at "
+                             f"{', '.join(map(str, lacking))} aircraft (it has single, consecutive and split at "
+                             "3, 5 and 10); set eval_agents to those sizes or use success-conformance")
     slots = max(sizes) if cfg.central_critic else 0  # the critic block holds the stage's largest fleet
     venv = make_vec_env(plan.scenario, n_agents=n_agents, n_envs=cfg.n_envs, seed=plan.run_seed, backend=cfg.vec,
                         deconfliction=cfg.deconfliction, deconfliction_penalty=float(cfg.deconfliction_penalty),
@@ -301,7 +309,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     saver = ModelSaver(meta, plan.out, clock, say)
     sizes = cfg.eval_agents or (meta["n_agents"] if isinstance(meta["n_agents"], list) else [meta["n_agents"]])
     evaluation = PeriodicEvaluation(scenario, sizes, int(cfg.eval_freq), int(cfg.eval_episodes), seed,
-                                    plan.env_kwargs, cfg.deconfliction, saver, say)
+                                    plan.env_kwargs, cfg.deconfliction, saver, say, eval_score=cfg.eval_score)
     limit = WallTimeLimit(clock, max_wall_s) if max_wall_s is not None else None
     imitation = None
     if warm.enabled and warm.imitation_weight > 0:

@@ -43,6 +43,7 @@ def test_merging_takes_union_members_and_merges_mappings():
     ({"eval_agents": [3, 3]}, "eval_agents"),
     ({"eval_agents": [0]}, "eval_agents"),
     ({"eval_agents": 5}, "eval_agents"),
+    ({"eval_score": "cells"}, "eval_score must be one of success-conformance, paper-cells"),
 ])
 def test_a_bad_override_is_one_line_naming_the_key(override, words):
     with pytest.raises(ValueError, match=words) as info:

@@ -229,6 +229,44 @@ def test_eval_agents_sets_the_sizes_the_evaluation_and_best_fly(tmp_path):
     assert scores[0] != pytest.approx(scores[1], abs=1e-9), "equal scores would not tell the mean from either"
 
 
+def test_paper_cells_keeps_best_on_the_selection_rule(tmp_path):
+    """``eval_score: paper-cells``: ``.best`` carries the Table 1 cells of its evaluation, then the tie-break."""
+    from corridorsb3.analysis.paper import selection_key
+    from corridorsb3.learn.callbacks import cells_score
+
+    lines = []
+    train("single", _hyper("single", eval_agents=[3, 5], eval_score="paper-cells"), out=tmp_path / "m.zip", seed=0,
+          total_timesteps=1200, progress=False, log=lines.append)
+    evals = [line for line in lines if line.startswith("eval at ")]
+    best = read_meta(tmp_path / "m.best.zip")
+    rows = {int(n): r for n, r in best["eval_by_size"].items()}
+    met, _ = selection_key("single", rows)
+    assert f"{met} Table 1 cells" in evals[0]
+    assert best["eval_score"] == pytest.approx(cells_score("single", rows)[0], abs=1e-9)
+    assert met <= best["eval_score"] < met + 1
+
+
+def test_cells_score_orders_as_the_selection_rule():
+    from corridorsb3.learn.callbacks import cells_score
+
+    row = {"conformance_pct": 100.0, "success_pct": 100.0, "completion_s": 60.0, "delta_d_episode_median_m": 0.0,
+           "intervention_pct": 0.0}
+    worst_tie = dict(row, conformance_pct=0.0, success_pct=0.0, intervention_pct=100.0)   # T and dd met, tie -100
+    best_tie = dict(row, completion_s=999.0)                                              # 4 cells, tie 200
+    perfect = cells_score("single", {3: row, 5: row})
+    assert perfect[1] == 10 and 10 <= perfect[0] < 11
+    assert cells_score("single", {3: best_tie})[0] < cells_score("single", {3: row})[0]   # a cell beats any tie
+    assert cells_score("single", {3: worst_tie})[0] == pytest.approx(2.0, abs=1e-9)      # dd and T: 2 cells
+    assert cells_score("single", {3: dict(row, intervention_pct=0.5)})[0] < cells_score("single", {3: row})[0]
+
+
+def test_paper_cells_on_a_size_without_a_table_row_is_refused_before_training(tmp_path):
+    with pytest.raises(ValueError, match="eval_score paper-cells: Table 1 has no row for 'single' at 2 aircraft"):
+        train("single", _hyper("single", n_agents=2, eval_score="paper-cells"), out=tmp_path / "m.zip", seed=0,
+              total_timesteps=600, progress=False, log=lambda m: None)
+    assert not any(tmp_path.iterdir())
+
+
 def test_eval_agents_that_cannot_be_spawned_are_refused_before_training(tmp_path):
     with pytest.raises(ValueError, match="eval_agents: .*spawn area holds at most"):
         train("single", _hyper("single", eval_agents=[3, 100]), out=tmp_path / "m.zip", seed=0,

@@ -29,6 +29,7 @@ eval_episodes: 20
 checkpoint_minutes: 5.0
 torch_threads: 1           # fastest on this 2-core machine (benchmarks/train_speed.py)
 eval_agents: null          # fleet sizes of the periodic evaluation (and .best), e.g. [3, 5, 10]; null: training's
+eval_score: success-conformance  # what .best is kept on: mean S + C, or paper-cells (Table 1 cells, then S + C - I)
 target_kl: null            # SB3's early stop of an update at approx KL > 1.5 x this; null: every epoch
 compile: false             # torch.compile the policy for training (benchmarks/train_speed.py --compile)
 env: {}                    # EnvConfig overrides, e.g. {reward: {goal: 20.0}}
