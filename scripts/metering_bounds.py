@@ -1,7 +1,8 @@
-"""Lower bounds on Table 1's T under the `paper` setting's 6 s metering (#31 item 4): which T cells no policy can
-meet, whatever it learns.
+"""Lower bounds on Table 1's T under the `paper` setting's 6 s metering (#31 item 4), or in the authors' whole
+setting (--setting authors-code): which T cells no policy can meet, whatever it learns.
 
     python scripts/metering_bounds.py [--grid-m 50] [--gate-points 121]
+    python scripts/metering_bounds.py --setting authors-code [--episodes 4000] [--gate-points 121]
 
 An episode's T is its last arrival (or its length). Its first arrival needs at least L / v_max, where L is the
 shortest path from any point of the spawn area through every gate of the route, in order, to within the goal radius
@@ -11,6 +12,13 @@ at least (k - 1) intervals after the first: T >= L / v_max + (k_max - 1) * inter
 aircraft bound for the busiest goal. For split, where each aircraft takes a branch with probability 1/2, the
 bound on the mean over episodes uses the mean of max(k, N - k) over k ~ Binomial(N, 1/2). L is found by dynamic
 programming over points of the spawn area (a grid of --grid-m) and of each gate (--gate-points each).
+
+In the authors' setting nothing meters a goal, so T >= E[max_i t_i] over the aircraft i of an episode. Aircraft i
+starts at v_min at its own point of the authors' spawn (the package's `authors_spawn`, --episodes episodes
+drawn from --seed), so t_i >= (L_i + (v_max - v_min)^2 / (2 a_max)) / v_max, with L_i the shortest
+path from that point through the gates to the goal radius (the distance an aircraft loses to accelerating from
+v_min at a_max; its random heading, which it must first turn from, is left out, so the bound stays low). For split,
+L_i is the shorter branch's. The mean over episodes is printed with its standard error.
 """
 
 from __future__ import annotations
@@ -38,11 +46,66 @@ def shortest_path_m(spawn: np.ndarray, gates: list[np.ndarray], goal: np.ndarray
     return float((cost + np.maximum(0.0, np.hypot(*(points - goal).T) - radius_m)).min())
 
 
+def paths_to_goal_m(starts: np.ndarray, gates: list[np.ndarray], goal: np.ndarray, radius_m: float) -> np.ndarray:
+    """``(P,)`` shortest polyline from each of ``starts`` ``(P, 2)`` through one point of each gate, in order, to
+    the goal's circle (dynamic programming backwards from the goal)."""
+    to_go = np.maximum(0.0, np.hypot(*(gates[-1] - goal).T) - radius_m)
+    for here, nxt in zip(gates[-2::-1], gates[:0:-1]):
+        to_go = (np.hypot(*(here[:, None, :] - nxt[None, :, :]).transpose(2, 0, 1)) + to_go[None, :]).min(axis=1)
+    return (np.hypot(*(starts[:, None, :] - gates[0][None, :, :]).transpose(2, 0, 1)) + to_go[None, :]).min(axis=1)
+
+
+def authors_bounds(args) -> int:
+    """The authors' whole setting: no metering, their spawn (see the module's docstring)."""
+    import corridorsb3
+    from corridorsb3.analysis.paper import table1
+    from corridorsb3.sim.config import EnvConfig, merge_config
+
+    config = merge_config(EnvConfig(), {"setting": "authors-code"})
+    a = config.aircraft
+    lost_m = (a.v_max_mps - a.v_min_mps) ** 2 / (2.0 * a.a_max_mps2)
+    paper = table1()
+    routes = {"single": [([0], 0)], "consecutive": [([0, 1], 0)], "split": [([0, 1], 0), ([0, 2], 1)]}
+    print(f"setting authors-code: v_min {a.v_min_mps:.1f}, v_max {a.v_max_mps:.1f} m/s, a_max {a.a_max_mps2:g} "
+          f"m/s^2 (accelerating costs {lost_m:.0f} m), no metering, goal radius {config.goal_radius_m:g} m, "
+          f"{args.episodes} episodes\n")
+    print("| scenario | N | nearest aircraft's path m (mean) | farthest's path m (mean) | T bound s (+- s.e.) "
+          "| paper T s | margin s | reachable |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for name, options in routes.items():
+        scn = corridorsb3.make_scenario(name)
+        lay = scn.layout()
+        goal_sets = []
+        for route, goal in options:
+            gates = []
+            for c in (lay.corridors[k] for k in route):
+                gates.append(gate_points(c.entrance, c.heading_rad, c.width_m, args.gate_points))
+                gates.append(gate_points(c.exit, c.heading_rad, c.width_m, args.gate_points))
+            goal_sets.append((gates, lay.goals[goal].position))
+        for n in (3, 5, 10):
+            rng = np.random.default_rng(args.seed)
+            starts = np.concatenate([scn.spawn(rng, n, config).pos for _ in range(args.episodes)])
+            length = np.min([paths_to_goal_m(starts, g, goal, config.goal_radius_m) for g, goal in goal_sets],
+                            axis=0).reshape(args.episodes, n)
+            t = (length.max(axis=1) + lost_m) / a.v_max_mps
+            bound, se = float(t.mean()), float(t.std(ddof=1) / math.sqrt(len(t)))
+            t_paper = paper[(name, n)]["T"]
+            print(f"| {name} | {n} | {length.min(axis=1).mean():,.0f} | {length.max(axis=1).mean():,.0f} | "
+                  f"{bound:.1f} +- {se:.1f} | {t_paper:.1f} | {t_paper - bound:+.1f} | "
+                  f"{'yes' if bound <= t_paper else '**no**'} |")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid-m", type=float, default=50.0)
     parser.add_argument("--gate-points", type=int, default=121)
+    parser.add_argument("--setting", choices=("paper", "authors-code"), default="paper")
+    parser.add_argument("--episodes", type=int, default=4000, help="authors-code: spawns drawn")
+    parser.add_argument("--seed", type=int, default=0, help="authors-code: the spawns' seed")
     args = parser.parse_args()
+    if args.setting == "authors-code":
+        return authors_bounds(args)
     import corridorsb3
     from corridorsb3.sim.config import EnvConfig
     from corridorsb3.sim.geometry import rotate
