@@ -239,6 +239,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     if result.interrupted:
         return 128 + int(result.signum)  # 130 for Ctrl-C, 143 for SIGTERM
     best = f"; best evaluation {result.best_score:.1f} in {result.best_path}" if result.best_path else ""
+    if result.best_path and result.best_cells is not None:   # the score's fraction is only the tie-break
+        best = f"; best evaluation {result.best_cells} Table 1 cells in {result.best_path}"
     if result.limit_reached:
         best += f" (stopped at --max-minutes {args.max_minutes:g})"
     print(f"saved {result.path} after {result.timesteps} timesteps, {result.wall_time_s:.0f} s{best}")

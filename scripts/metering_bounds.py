@@ -13,12 +13,14 @@ aircraft bound for the busiest goal. For split, where each aircraft takes a bran
 bound on the mean over episodes uses the mean of max(k, N - k) over k ~ Binomial(N, 1/2). L is found by dynamic
 programming over points of the spawn area (a grid of --grid-m) and of each gate (--gate-points each).
 
-In the authors' setting nothing meters a goal, so T >= E[max_i t_i] over the aircraft i of an episode. Aircraft i
-starts at v_min at its own point of the authors' spawn (the package's `authors_spawn`, --episodes episodes
-drawn from --seed), so t_i >= (L_i + (v_max - v_min)^2 / (2 a_max)) / v_max, with L_i the shortest
-path from that point through the gates to the goal radius (the distance an aircraft loses to accelerating from
-v_min at a_max; its random heading, which it must first turn from, is left out, so the bound stays low). For split,
-L_i is the shorter branch's. The mean over episodes is printed with its standard error.
+In the authors' setting nothing meters a goal, so an episode's T >= min(episode length, max_i t_i) over its
+aircraft i. Aircraft i starts at v_min at its own point of the authors' spawn, so t_i >= (L_i + (v_max -
+v_min)^2 / (2 a_max)) / v_max, with L_i the shortest path from that point through the gates to the goal radius
+(the second term is the distance lost to accelerating from v_min at a_max, valid for L_i >= (v_max^2 - v_min^2) /
+(2 a_max), 357 m here, against L_i > 3 km; its random heading, which it must first turn from, is left out, so the
+bound stays low). For split, L_i is the shorter branch's. Printed: the expectation over --episodes spawns, and the
+bound on the very spawns that `corridorsb3 eval --setting authors-code --episodes 100 --seed S` flies (the env's
+own reset on the evaluation's episode seeds): that one is a hard bound on those evaluations.
 """
 
 from __future__ import annotations
@@ -58,23 +60,15 @@ def paths_to_goal_m(starts: np.ndarray, gates: list[np.ndarray], goal: np.ndarra
 def authors_bounds(args) -> int:
     """The authors' whole setting: no metering, their spawn (see the module's docstring)."""
     import corridorsb3
+    from corridorsb3.analysis.evaluation import EVAL_STREAM, episode_seed
     from corridorsb3.analysis.paper import table1
-    from corridorsb3.sim.config import EnvConfig, merge_config
+    from corridorsb3.envs.env import make_fleet
 
-    config = merge_config(EnvConfig(), {"setting": "authors-code"})
-    a = config.aircraft
-    lost_m = (a.v_max_mps - a.v_min_mps) ** 2 / (2.0 * a.a_max_mps2)
     paper = table1()
     routes = {"single": [([0], 0)], "consecutive": [([0, 1], 0)], "split": [([0, 1], 0), ([0, 2], 1)]}
-    print(f"setting authors-code: v_min {a.v_min_mps:.1f}, v_max {a.v_max_mps:.1f} m/s, a_max {a.a_max_mps2:g} "
-          f"m/s^2 (accelerating costs {lost_m:.0f} m), no metering, goal radius {config.goal_radius_m:g} m, "
-          f"{args.episodes} episodes\n")
-    print("| scenario | N | nearest aircraft's path m (mean) | farthest's path m (mean) | T bound s (+- s.e.) "
-          "| paper T s | margin s | reachable |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    head = None
     for name, options in routes.items():
-        scn = corridorsb3.make_scenario(name)
-        lay = scn.layout()
+        lay = corridorsb3.make_scenario(name).layout()
         goal_sets = []
         for route, goal in options:
             gates = []
@@ -83,16 +77,34 @@ def authors_bounds(args) -> int:
                 gates.append(gate_points(c.exit, c.heading_rad, c.width_m, args.gate_points))
             goal_sets.append((gates, lay.goals[goal].position))
         for n in (3, 5, 10):
-            rng = np.random.default_rng(args.seed)
-            starts = np.concatenate([scn.spawn(rng, n, config).pos for _ in range(args.episodes)])
-            length = np.min([paths_to_goal_m(starts, g, goal, config.goal_radius_m) for g, goal in goal_sets],
-                            axis=0).reshape(args.episodes, n)
-            t = (length.max(axis=1) + lost_m) / a.v_max_mps
-            bound, se = float(t.mean()), float(t.std(ddof=1) / math.sqrt(len(t)))
+            def bounds(seeds: list[int]) -> np.ndarray:
+                """Per episode: T's bound, s, on the spawns the env draws from ``seeds`` (as an evaluation)."""
+                fleet = make_fleet(name, n_agents=n, n_envs=len(seeds), setting="authors-code")
+                fleet.reset(range(len(seeds)), seeds)
+                cfg, a = fleet.config, fleet.config.aircraft
+                lost_m = (a.v_max_mps - a.v_min_mps) ** 2 / (2.0 * a.a_max_mps2)
+                length = np.min([paths_to_goal_m(fleet.pos[:len(seeds) * n], g, goal, cfg.goal_radius_m)
+                                 for g, goal in goal_sets], axis=0).reshape(len(seeds), n)
+                assert np.allclose(fleet.speed[:len(seeds) * n], a.v_min_mps)  # the authors' spawn: at v_min
+                return np.minimum((length.max(axis=1) + lost_m) / a.v_max_mps, cfg.episode_s), cfg, lost_m
+
+            drawn, cfg, lost_m = bounds([episode_seed(args.seed, k, stream=99) for k in range(args.episodes)])
+            if head is None:
+                a = cfg.aircraft
+                print(f"setting authors-code: v_min {a.v_min_mps:.1f}, v_max {a.v_max_mps:.1f} m/s, a_max "
+                      f"{a.a_max_mps2:g} m/s^2 (accelerating from v_min costs {lost_m:.0f} m), no metering, goal "
+                      f"radius {cfg.goal_radius_m:g} m; expectation over {args.episodes} spawns; the evaluation's "
+                      f"own spawns of seeds {', '.join(map(str, args.eval_seeds))} (100 episodes each)\n")
+                head = "| scenario | N | T bound s, expected (+- s.e.) | on the evaluation's seeds | paper T s | reachable |"
+                print(head + "\n| --- | --- | --- | --- | --- | --- |")
+            own = [bounds([episode_seed(s, k, EVAL_STREAM) for k in range(100)]).__getitem__(0).mean()
+                   for s in args.eval_seeds]
             t_paper = paper[(name, n)]["T"]
-            print(f"| {name} | {n} | {length.min(axis=1).mean():,.0f} | {length.max(axis=1).mean():,.0f} | "
-                  f"{bound:.1f} +- {se:.1f} | {t_paper:.1f} | {t_paper - bound:+.1f} | "
-                  f"{'yes' if bound <= t_paper else '**no**'} |")
+            out = [s for s, b in zip(args.eval_seeds, own) if b > t_paper]
+            verdict = ("yes" if not out else "**no**" if len(out) == len(own) else
+                       f"**no** on seed{'s' if len(out) > 1 else ''} {', '.join(map(str, out))}")
+            print(f"| {name} | {n} | {drawn.mean():.1f} +- {drawn.std(ddof=1) / math.sqrt(len(drawn)):.1f} | "
+                  f"{', '.join(f'{b:.1f}' for b in own)} | {t_paper:.1f} | {verdict} |")
     return 0
 
 
@@ -101,8 +113,10 @@ def main() -> int:
     parser.add_argument("--grid-m", type=float, default=50.0)
     parser.add_argument("--gate-points", type=int, default=121)
     parser.add_argument("--setting", choices=("paper", "authors-code"), default="paper")
-    parser.add_argument("--episodes", type=int, default=4000, help="authors-code: spawns drawn")
-    parser.add_argument("--seed", type=int, default=0, help="authors-code: the spawns' seed")
+    parser.add_argument("--episodes", type=int, default=4000, help="authors-code: spawns drawn for the expectation")
+    parser.add_argument("--seed", type=int, default=0, help="authors-code: those spawns' seed")
+    parser.add_argument("--eval-seeds", type=int, nargs="+", default=[0, 1, 2],
+                        help="authors-code: the bound on the spawns of `corridorsb3 eval --seed S --episodes 100`")
     args = parser.parse_args()
     if args.setting == "authors-code":
         return authors_bounds(args)

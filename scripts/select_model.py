@@ -6,7 +6,7 @@ Validation episodes come from their own seed stream (corridorsb3.analysis.evalua
 from the stream on which training keeps `.best.zip` (TRAINING_EVAL_STREAM) and from the `corridorsb3 eval --seed S`
 stream. Each candidate flies with its own environment settings (its aircraft preset among them), or all in the
 setting named by `--setting` (a slot's setting: `models/authors-code/` is flown in `authors-code`). A candidate scores the number of the paper's Table 1 cells
-(C, S, T, Δd, I at 3, 5 and 10 aircraft) it meets, by corridorsb3.analysis.paper.cells_met (Δd: the per-episode median);
+(C, S, T, Δd, I at 3, 5 and 10 aircraft) it meets, by corridorsb3.analysis.paper.selection_key (Δd: the per-episode median);
 ties go to the larger S + C - I summed over the rows.
 """
 

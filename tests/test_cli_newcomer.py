@@ -136,6 +136,23 @@ def _small_config(tmp_path: Path) -> str:
     return str(path)
 
 
+def test_train_with_paper_cells_names_the_best_evaluations_cells(tmp_path):
+    cfg = tmp_path / "cells.yaml"
+    cfg.write_text(Path(_small_config(tmp_path)).read_text().replace("eval_freq: 1000000", "eval_freq: 500") +
+                   "eval_episodes: 2\neval_score: paper-cells\n")
+    r = run_cli_here("train", "--scenario", "single", "--config", str(cfg), "--timesteps", "700", "--no-progress",
+                     cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    from corridorsb3.learn.modelio import read_meta
+
+    score = read_meta(tmp_path / "runs" / "single.best.zip")["eval_score"]
+    assert f"best evaluation {int(score)} Table 1 cells in runs/single.best.zip" in r.stdout
+    one_line_exit_2(run_cli_here("train", "--scenario", "single", "--config", str(cfg), "--agents", "4",
+                                 "--timesteps", "700", "--out", "runs/four.zip", cwd=tmp_path),
+                    "Table 1 has no row for 'single' at 4 aircraft")
+    assert not (tmp_path / "runs" / "four.zip").exists()
+
+
 def test_train_says_how_it_rounds_and_never_overwrites_unasked(tmp_path):
     cfg = _small_config(tmp_path)
     first = run_cli_here("train", "--scenario", "single", "--config", cfg, "--timesteps", "800", "--no-progress",

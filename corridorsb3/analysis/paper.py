@@ -36,7 +36,8 @@ def table1() -> dict[tuple[str, int], dict[str, float]]:
 
 def selection_key(scenario: str, rows: Mapping[int, Mapping[str, float | None]]) -> tuple[int, float]:
     """The model-selection rule: ``(cells met, S + C - I)`` summed over ``rows`` (fleet size -> an evaluation
-    row), larger is better; ``scripts/select_model.py`` and the periodic evaluation's ``paper-cells`` score.
+    row), larger is better; ``scripts/select_model.py`` and the periodic evaluation's ``paper-cells`` score. A
+    metric without samples (``None``: no aircraft entered a corridor, so C and I) adds 0 to the tie-break.
 
     :raises ValueError: a size without a Table 1 row for ``scenario``.
     """

@@ -32,7 +32,7 @@ def score(metrics) -> float:
 
 def cells_score(scenario: str, rows: dict[int, dict]) -> tuple[float, int]:
     """``(score, cells)``: :func:`corridorsb3.analysis.paper.selection_key` as one number that orders the same way,
-    the cells met plus the tie-break S + C - I (at most 300 per size) mapped into ``[0, 1)``."""
+    the cells met plus the tie-break S + C - I (-100 to 200 per size) mapped into ``[0, 1)``."""
     from ..analysis.paper import selection_key
 
     met, tie = selection_key(scenario, rows)

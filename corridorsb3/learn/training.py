@@ -37,6 +37,7 @@ class TrainResult:
     best_path: Path | None
     best_score: float | None
     limit_reached: bool = False
+    best_cells: int | None = None   # ``eval_score: paper-cells``: the Table 1 cells of ``best_path``
 
 
 @dataclass
@@ -178,11 +179,16 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     if cfg.eval_score == "paper-cells":
         from ..analysis.paper import table1
 
-        lacking = [n for n in (cfg.eval_agents or sorted(set(sizes))) if (plan.scenario, n) not in table1()]
+        rows = table1()
+        has = sorted(n for s, n in rows if s == plan.scenario)
+        lacking = [n for n in (cfg.eval_agents or sorted(set(sizes))) if (plan.scenario, n) not in rows]
+        if not has:
+            raise ValueError(f"eval_score paper-cells: Table 1 has no row for {plan.scenario!r} (only for "
+                             f"{', '.join(sorted({s for s, _ in rows}))}); use success-conformance")
         if lacking:
             raise ValueError(f"eval_score paper-cells: Table 1 has no row for {plan.scenario!r} at "
-                             f"{', '.join(map(str, lacking))} aircraft (it has single, consecutive and split at "
-                             "3, 5 and 10); set eval_agents to those sizes or use success-conformance")
+                             f"{', '.join(map(str, lacking))} aircraft; set eval_agents to sizes among "
+                             f"{', '.join(map(str, has))}")
     slots = max(sizes) if cfg.central_critic else 0  # the critic block holds the stage's largest fleet
     venv = make_vec_env(plan.scenario, n_agents=n_agents, n_envs=cfg.n_envs, seed=plan.run_seed, backend=cfg.vec,
                         deconfliction=cfg.deconfliction, deconfliction_penalty=float(cfg.deconfliction_penalty),
@@ -347,5 +353,8 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     reached = limit is not None and limit.reached
     if reached:
         log(f"stopped at the wall-time limit ({max_wall_s / 60:g} min) after {model.num_timesteps} timesteps")
+    cells = None
+    if cfg.eval_score == "paper-cells" and saver.best_score is not None:
+        cells = int(saver.best_score)   # :func:`~corridorsb3.learn.callbacks.cells_score`: cells + a tie in [0, 1)
     return TrainResult(target, int(model.num_timesteps), clock.wall_time_s(), interrupted, stop.signum,
-                       saver.best_path, saver.best_score, reached)
+                       saver.best_path, saver.best_score, reached, cells)

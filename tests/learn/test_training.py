@@ -241,7 +241,7 @@ def test_paper_cells_keeps_best_on_the_selection_rule(tmp_path):
     best = read_meta(tmp_path / "m.best.zip")
     rows = {int(n): r for n, r in best["eval_by_size"].items()}
     met, _ = selection_key("single", rows)
-    assert f"{met} Table 1 cells" in evals[0]
+    assert evals[0].endswith(f"; {met} Table 1 cells")
     assert best["eval_score"] == pytest.approx(cells_score("single", rows)[0], abs=1e-9)
     assert met <= best["eval_score"] < met + 1
 
@@ -255,14 +255,22 @@ def test_cells_score_orders_as_the_selection_rule():
     best_tie = dict(row, completion_s=999.0)                                              # 4 cells, tie 200
     perfect = cells_score("single", {3: row, 5: row})
     assert perfect[1] == 10 and 10 <= perfect[0] < 11
-    assert cells_score("single", {3: best_tie})[0] < cells_score("single", {3: row})[0]   # a cell beats any tie
+    assert cells_score("single", {3: best_tie})[0] < cells_score("single", {3: row})[0]
+    # A cell beats any tie-break: 4 cells at the best tie (200) against 5 at a poor one (S 99.5, C 99.5, I 1: 198).
+    poor_five = dict(row, success_pct=99.5, conformance_pct=99.5, intervention_pct=1.0)
+    assert cells_score("single", {3: poor_five})[1] == 5
+    assert cells_score("single", {3: best_tie})[0] < cells_score("single", {3: poor_five})[0]
     assert cells_score("single", {3: worst_tie})[0] == pytest.approx(2.0, abs=1e-9)      # dd and T: 2 cells
     assert cells_score("single", {3: dict(row, intervention_pct=0.5)})[0] < cells_score("single", {3: row})[0]
 
 
 def test_paper_cells_on_a_size_without_a_table_row_is_refused_before_training(tmp_path):
-    with pytest.raises(ValueError, match="eval_score paper-cells: Table 1 has no row for 'single' at 2 aircraft"):
+    with pytest.raises(ValueError, match="eval_score paper-cells: Table 1 has no row for 'single' at 2 aircraft; "
+                                         "set eval_agents to sizes among 3, 5, 10"):
         train("single", _hyper("single", n_agents=2, eval_score="paper-cells"), out=tmp_path / "m.zip", seed=0,
+              total_timesteps=600, progress=False, log=lambda m: None)
+    with pytest.raises(ValueError, match="no row for 'random' .*use success-conformance"):
+        train("random", _hyper("random", n_agents=3, eval_score="paper-cells"), out=tmp_path / "m.zip", seed=0,
               total_timesteps=600, progress=False, log=lambda m: None)
     assert not any(tmp_path.iterdir())
 
