@@ -57,16 +57,37 @@ def paths_to_goal_m(starts: np.ndarray, gates: list[np.ndarray], goal: np.ndarra
     return (np.hypot(*(starts[:, None, :] - gates[0][None, :, :]).transpose(2, 0, 1)) + to_go[None, :]).min(axis=1)
 
 
+def episode_bounds_s(name: str, n: int, seeds: list[int], goal_sets: list, lost_m: float) -> np.ndarray:
+    """Per episode: T's bound, s, on the spawns the env draws from ``seeds`` (as an evaluation does)."""
+    from corridorsb3.envs.env import make_fleet
+
+    fleet = make_fleet(name, n_agents=n, n_envs=len(seeds), setting="authors-code")
+    fleet.reset(range(len(seeds)), seeds)
+    cfg, rows = fleet.config, len(seeds) * n
+    assert np.allclose(fleet.speed[:rows], cfg.aircraft.v_min_mps)  # the authors' spawn: at v_min
+    length = np.min([paths_to_goal_m(fleet.pos[:rows], g, goal, cfg.goal_radius_m) for g, goal in goal_sets],
+                    axis=0).reshape(len(seeds), n)
+    return np.minimum((length.max(axis=1) + lost_m) / cfg.aircraft.v_max_mps, cfg.episode_s)
+
+
 def authors_bounds(args) -> int:
     """The authors' whole setting: no metering, their spawn (see the module's docstring)."""
     import corridorsb3
     from corridorsb3.analysis.evaluation import EVAL_STREAM, episode_seed
     from corridorsb3.analysis.paper import table1
-    from corridorsb3.envs.env import make_fleet
+    from corridorsb3.sim.config import EnvConfig, merge_config
 
+    cfg = merge_config(EnvConfig(), {"setting": "authors-code"})
+    a = cfg.aircraft
+    lost_m = (a.v_max_mps - a.v_min_mps) ** 2 / (2.0 * a.a_max_mps2)
     paper = table1()
     routes = {"single": [([0], 0)], "consecutive": [([0, 1], 0)], "split": [([0, 1], 0), ([0, 2], 1)]}
-    head = None
+    print(f"setting authors-code: v_min {a.v_min_mps:.1f}, v_max {a.v_max_mps:.1f} m/s, a_max "
+          f"{a.a_max_mps2:g} m/s^2 (accelerating from v_min costs {lost_m:.0f} m), no metering, goal "
+          f"radius {cfg.goal_radius_m:g} m; expectation over {args.episodes} spawns; the evaluation's "
+          f"own spawns of seeds {', '.join(map(str, args.eval_seeds))} (100 episodes each)\n")
+    print("| scenario | N | T bound s, expected (+- s.e.) | on the evaluation's seeds | paper T s | reachable |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for name, options in routes.items():
         lay = corridorsb3.make_scenario(name).layout()
         goal_sets = []
@@ -77,28 +98,10 @@ def authors_bounds(args) -> int:
                 gates.append(gate_points(c.exit, c.heading_rad, c.width_m, args.gate_points))
             goal_sets.append((gates, lay.goals[goal].position))
         for n in (3, 5, 10):
-            def bounds(seeds: list[int]) -> np.ndarray:
-                """Per episode: T's bound, s, on the spawns the env draws from ``seeds`` (as an evaluation)."""
-                fleet = make_fleet(name, n_agents=n, n_envs=len(seeds), setting="authors-code")
-                fleet.reset(range(len(seeds)), seeds)
-                cfg, a = fleet.config, fleet.config.aircraft
-                lost_m = (a.v_max_mps - a.v_min_mps) ** 2 / (2.0 * a.a_max_mps2)
-                length = np.min([paths_to_goal_m(fleet.pos[:len(seeds) * n], g, goal, cfg.goal_radius_m)
-                                 for g, goal in goal_sets], axis=0).reshape(len(seeds), n)
-                assert np.allclose(fleet.speed[:len(seeds) * n], a.v_min_mps)  # the authors' spawn: at v_min
-                return np.minimum((length.max(axis=1) + lost_m) / a.v_max_mps, cfg.episode_s), cfg, lost_m
-
-            drawn, cfg, lost_m = bounds([episode_seed(args.seed, k, stream=99) for k in range(args.episodes)])
-            if head is None:
-                a = cfg.aircraft
-                print(f"setting authors-code: v_min {a.v_min_mps:.1f}, v_max {a.v_max_mps:.1f} m/s, a_max "
-                      f"{a.a_max_mps2:g} m/s^2 (accelerating from v_min costs {lost_m:.0f} m), no metering, goal "
-                      f"radius {cfg.goal_radius_m:g} m; expectation over {args.episodes} spawns; the evaluation's "
-                      f"own spawns of seeds {', '.join(map(str, args.eval_seeds))} (100 episodes each)\n")
-                head = "| scenario | N | T bound s, expected (+- s.e.) | on the evaluation's seeds | paper T s | reachable |"
-                print(head + "\n| --- | --- | --- | --- | --- | --- |")
-            own = [bounds([episode_seed(s, k, EVAL_STREAM) for k in range(100)]).__getitem__(0).mean()
-                   for s in args.eval_seeds]
+            drawn = episode_bounds_s(name, n, [episode_seed(args.seed, k, stream=99) for k in range(args.episodes)],
+                                     goal_sets, lost_m)
+            own = [episode_bounds_s(name, n, [episode_seed(s, k, EVAL_STREAM) for k in range(100)], goal_sets,
+                                    lost_m).mean() for s in args.eval_seeds]
             t_paper = paper[(name, n)]["T"]
             out = [s for s, b in zip(args.eval_seeds, own) if b > t_paper]
             verdict = ("yes" if not out else "**no**" if len(out) == len(own) else
