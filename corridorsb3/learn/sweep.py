@@ -226,6 +226,10 @@ def run_sweep(spec: Spec, out: str | os.PathLike, address: str | None = None, cp
     if done:
         log(f"sweep: {len(done)} of {len(spec.trials)} trials already recorded in {out}; running {len(todo)}")
     if address is None:
+        # Ray starts its task workers at nice 15: beside any other busy process (a training, a test) a trial then
+        # gets a few per cent of a core, and a 5 s trial takes minutes. Our trials are the work; RAY_worker_niceness
+        # set by the user still wins.
+        os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False, configure_logging=False)
     else:
         ray.init(address=address, log_to_driver=False, configure_logging=False)

@@ -62,7 +62,8 @@ def _boom_plugin(tmp_path) -> dict:
                 return Layout((Corridor(0.0, 800.0, -np.pi / 2, 1600.0),), (Goal(0.0, -1800.0),))
 
             def spawn(self, rng, n_agents, config):
-                raise RuntimeError("boom: this test scenario cannot spawn")
+                import os
+                raise RuntimeError(f"boom: this test scenario cannot spawn (nice {os.nice(0)})")
         '''))
     return dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin), os.environ.get("PYTHONPATH", "")]))
 
@@ -88,6 +89,8 @@ def test_a_sweep_with_a_failing_trial_then_resume(tmp_path):
         assert {"conformance_pct", "success_pct", "delta_d_episode_median_m", "intervention_pct"} <= set(t["rows"][0])
         boom = trials[("boom", seed)]
         assert boom["status"] == "error" and "boom: this test scenario cannot spawn" in boom["error"]
+        # Trials run at the driver's priority: Ray's default nice 15 starves them beside any busy process.
+        assert f"(nice {os.nice(0)})" in boom["error"], boom["error"]
     assert trials[("single", 0)]["rows"] != trials[("single", 1)]["rows"]      # two seeds, two trainings
     agg = {a["config"]["scenario"]: a for a in res["aggregate"]}
     assert agg["single"]["n_seeds"] == 2 and agg["boom"]["n_seeds"] == 0 and "seed" not in agg["single"]["config"]
