@@ -65,7 +65,9 @@ def _boom_plugin(tmp_path) -> dict:
                 import os
                 raise RuntimeError(f"boom: this test scenario cannot spawn (nice {os.nice(0)})")
         '''))
-    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin), os.environ.get("PYTHONPATH", "")]))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin), os.environ.get("PYTHONPATH", "")]))
+    env.pop("RAY_worker_niceness", None)  # the sweep's own default is under test
+    return env
 
 
 @pytest.mark.slow
