@@ -36,7 +36,8 @@ def test_shipped_model(key):
     path = ROOT / entry["path"]
     assert hashlib.sha256(path.read_bytes()).hexdigest() == entry["sha256"]
     assert entry["commands"] and entry["commit"] and entry["timesteps"] > 0
-    assert 0 < entry["wall_time_s"] <= 3600  # the training budget: 60 minutes per model, all stages together
+    # The training budget, all stages together: 60 minutes per specialist; 3 hours for the generalist (#32).
+    assert 0 < entry["wall_time_s"] <= (3 * 3600 if entry["scenario"] == "random" else 3600)
     assert [s["command"] for s in entry["stages"]] == entry["commands"] and entry["stages"][-1]["commit"] == \
         entry["commit"]
     policy, meta = load_policy(path)
