@@ -85,10 +85,14 @@ def main() -> int:
         ax.legend(loc="best", fontsize=8, title="dashed: paper", title_fontsize=7)
         ax.set_title(f"eval {name} ({args.scenario})", fontsize=10)
     ax = axes.flat[4]
-    ax.plot(steps / 1e6, cells, marker=".")
     counted = [n for n in series if n not in missing]
-    ax.set_title(f"cells met of C, S, T, I at N = {', '.join(map(str, counted)) or '-'} (of {4 * len(counted)})",
-                 fontsize=10)
+    if counted:
+        ax.plot(steps / 1e6, cells, marker=".")
+        ax.set_title(f"cells met of C, S, T, I at N = {', '.join(map(str, counted))} (of {4 * len(counted)})",
+                     fontsize=10)
+    else:  # a scenario without Table 1 rows (random networks): no cells to count
+        ax.text(0.5, 0.5, f"no Table 1 row for {args.scenario}", ha="center", va="center", transform=ax.transAxes)
+        ax.set_title("cells met of C, S, T, I", fontsize=10)
     for ax, tag in zip(list(axes.flat)[5:], DIAG):
         if tag in s:
             ax.plot(s[tag][0] / 1e6, s[tag][1], lw=1)
@@ -100,7 +104,8 @@ def main() -> int:
     fig.tight_layout()
     with atomic_path(Path(args.out), suffix=".png") as tmp:
         fig.savefig(tmp, dpi=80)
-    print(f"wrote {args.out}: {len(steps)} evaluations, cells at the best {cells.max()} and at the end {cells[-1]}")
+    told = f", cells at the best {cells.max()} and at the end {cells[-1]}" if counted else ", no Table 1 cells to count"
+    print(f"wrote {args.out}: {len(steps)} evaluations{told}")
     return 0
 
 
