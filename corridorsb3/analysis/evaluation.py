@@ -86,14 +86,17 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
 
     b, n = len(seeds), fleet.n_agents
     rows = b * n  # the first b episode slots are used
-    t_max = fleet.config.n_steps
+    world = world or World()
+    fleet.reset(range(b), seeds)
+    # A batch records to its longest episode. One that ends sooner (a scenario that mixes layouts of other
+    # lengths) is not stepped past its end: its aircraft still flying leave the record there, as truncated.
+    t_max = int(fleet.episode_steps[:b].max())
+    mixed = bool((fleet.episode_steps[:b] != t_max).any())
     pos = np.zeros((t_max + 1, rows, 2))
     heading = np.zeros((t_max + 1, rows))
     speed = np.zeros((t_max + 1, rows))
     active = np.zeros((t_max + 1, rows), dtype=bool)
     intervened = np.zeros((t_max + 1, rows), dtype=bool)
-    world = world or World()
-    fleet.reset(range(b), seeds)
     world.begin(fleet, rows)
     envs = np.arange(b)
 
@@ -104,6 +107,10 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     record(0)
     u = np.zeros((fleet.n_envs * n, 2))
     for t in range(1, t_max + 1):
+        if mixed:
+            over = fleet.step_count[:b] >= fleet.episode_steps[:b]
+            fleet.active[:rows].reshape(b, n)[over] = False
+            envs = np.flatnonzero(~over)
         live = np.flatnonzero(fleet.active[:rows])
         if live.size:
             obs = fleet.observations()

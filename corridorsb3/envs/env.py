@@ -115,7 +115,7 @@ class CorridorEnv(ParallelEnv):
         u = np.zeros((self.n_agents, 2))
         u[self._active_index()] = self._check_actions(actions)
         reward, terms, arrived = fleet.step(u)
-        timeout = self.step_count >= cfg.n_steps
+        timeout = self.step_count >= int(fleet.episode_steps[0])
         snap = fleet.snapshot
         obs_all = fleet.observations()
         hold = (fleet.phase == int(Phase.DEPARTED)) & ~arrived & (snap.wait > 0.0) & \

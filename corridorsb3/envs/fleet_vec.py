@@ -128,7 +128,7 @@ class FleetVecEnv(VecEnv):
             if self.layer.name != "none" and self.penalty > 0:
                 reward = reward - cost
             ob = self._with_critic(fleet, fleet.observations())
-            over = (fleet.step_count >= self.config.n_steps) | ~fleet.active.reshape(-1, n).any(axis=1)
+            over = (fleet.step_count >= fleet.episode_steps) | ~fleet.active.reshape(-1, n).any(axis=1)
             if len(self.groups) == 1 and g.contiguous:
                 obs[:] = ob
                 rewards[:] = reward

@@ -268,8 +268,8 @@ EVAL_SCORES = ("success-conformance", "paper-cells")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
-STAGED_KEYS = ("n_agents", "n_envs", "eval_freq", "eval_episodes", "checkpoint_minutes", "env", "ent_coef", "vec",
-               "deconfliction", "deconfliction_penalty", "compile", "target_kl", "eval_agents",
+STAGED_KEYS = ("n_agents", "n_envs", "scenario_params", "eval_freq", "eval_episodes", "checkpoint_minutes", "env",
+               "ent_coef", "vec", "deconfliction", "deconfliction_penalty", "compile", "target_kl", "eval_agents",
                "eval_score")
 
 

@@ -88,6 +88,9 @@ class Fleet:
         self.routes: list[Route] = [Route((0,), 0)] * m
         self.last_arrival_s = np.full((n_envs, g_max), -np.inf)
         self.step_count = np.zeros(n_envs, dtype=int)
+        #: ``(B,)`` decision steps of each episode (:meth:`Scenario.episode_steps`): the env's ``n_steps`` unless
+        #: the scenario mixes layouts of other lengths.
+        self.episode_steps = np.full(n_envs, config.n_steps, dtype=int)
         self._goal_idx = np.zeros(m, dtype=int)
         self._final_leg = np.zeros(m, dtype=bool)
         self._leg_start_m = np.zeros(m)
@@ -147,6 +150,7 @@ class Fleet:
             scn = self.scenario.episode_scenario(rng, self.episode_scenarios[b], seed is not None, self.config)
             if scn is not self.episode_scenarios[b]:
                 self._fly(b, scn)
+            self.episode_steps[b] = self.scenario.episode_steps(scn, self.config)
             routes = list(scn.routes(rng, n))
             if len(routes) != n:
                 raise ValueError(f"scenario {scn.name!r} returned {len(routes)} routes for {n} aircraft")

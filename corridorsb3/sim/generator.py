@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -104,6 +104,11 @@ class RandomNetworks(Scenario):
     :param aircraft: every network holds this many aircraft at separation (the largest fleet it will fly).
     :param redraw_every: episodes an episode slot flies its network before drawing another (a seeded reset
         always draws: an evaluation episode depends on its seed alone).
+    :param layouts: installed scenarios mixed in, by name, each with its share of the episodes (for instance
+        ``{consecutive: 0.15, split: 0.15}``; shares sum to at most 1): such an episode flies that scenario, with its
+        own defaults, instead of a drawn network. Default none: every episode draws, as before.
+    :param layout_episode_s: episode length of an episode that flies one of ``layouts``, s (default the paper's
+        150); drawn networks keep the env's ``episode_s``.
     """
 
     description: ClassVar[str] = ("a network drawn per episode: 1-3 inflows merging, a chain of 1-3 corridors, "
@@ -123,6 +128,8 @@ class RandomNetworks(Scenario):
     metering_interval_s: tuple[float, float] | None = None
     aircraft: int = 10
     redraw_every: int = 1
+    layouts: dict[str, float] = field(default_factory=dict)
+    layout_episode_s: float = 150.0
 
     def validate(self) -> None:
         """Normalise lists (from YAML) to tuples and check every range.
@@ -159,7 +166,29 @@ class RandomNetworks(Scenario):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"scenario random: {name} must be a positive integer, got {v!r}")
+        self._validate_layouts()
         super().validate()
+
+    def _validate_layouts(self) -> None:
+        from .registry import make_scenario
+
+        if not isinstance(self.layouts, dict):
+            raise ValueError(f"scenario random: layouts must map scenario names to shares, got {self.layouts!r}")
+        t = self.layout_episode_s
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not 1.0 <= t <= 86400.0:
+            raise ValueError(f"scenario random: layout_episode_s must be in [1, 86400] s, got {t!r}")
+        self.layout_episode_s = float(t)
+        total = 0.0
+        for name, share in self.layouts.items():
+            if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 < share <= 1.0:
+                raise ValueError(f"scenario random: the share of layout {name!r} must be in (0, 1], got {share!r}")
+            total += float(share)
+            scn = make_scenario(str(name))  # an unknown name: the registry's one line
+            if type(scn).episode_scenario is not Scenario.episode_scenario:
+                raise ValueError(f"scenario random: layout {name!r} draws its own layouts; mix fixed layouts only")
+        if total > 1.0 + 1e-9:
+            raise ValueError(f"scenario random: the shares of layouts sum to {total:g}, more than 1")
+        self._mixed = tuple(make_scenario(str(k)) for k in self.layouts)
 
     def params(self) -> dict[str, Any]:
         """The generator's parameters (this dataclass's fields, lists for ranges), as a model records them."""
@@ -167,7 +196,7 @@ class RandomNetworks(Scenario):
         for f in fields(self):
             if f.init:
                 v = getattr(self, f.name)
-                out[f.name] = list(v) if isinstance(v, tuple) else v
+                out[f.name] = list(v) if isinstance(v, tuple) else dict(v) if isinstance(v, dict) else v
         return out
 
     # --- scenario hooks ----------------------------------------------------------------------------------
@@ -182,20 +211,45 @@ class RandomNetworks(Scenario):
     def layout_capacity(self) -> tuple[int, int]:
         feeders = self.inflows[1] if self.inflows[1] > 1 else 0
         branches = self.branches[1] if self.branches[1] > 1 else 0
-        return feeders + self.chain[1] + branches, self.branches[1]
+        c, g = feeders + self.chain[1] + branches, self.branches[1]
+        for scn in self._mixed_layouts():
+            c2, g2 = scn.layout_capacity()
+            c, g = max(c, c2), max(g, g2)
+        return c, g
+
+    def _mixed_layouts(self) -> tuple[Scenario, ...]:
+        if getattr(self, "_mixed", None) is None:
+            self._validate_layouts()
+        return self._mixed
 
     def corridor_labels(self) -> tuple[str, ...]:
         return tuple(f"C{k + 1}" for k in range(self.layout_capacity()[0]))
 
     def episode_scenario(self, rng: np.random.Generator, previous: Scenario | None, seeded: bool,
                          config: EnvConfig) -> Scenario:
-        if not seeded and isinstance(previous, NetworkScenario) and getattr(previous, "_flown", 0) < \
-                self.redraw_every and getattr(previous, "_drawn_by", None) is self:
+        if not seeded and getattr(previous, "_drawn_by", None) is self and getattr(previous, "_flown", 0) < \
+                self.redraw_every:
             previous._flown += 1
             return previous
+        if self.layouts:
+            # Drawn only when layouts are mixed in: without, an episode draws exactly what it drew before.
+            pick = float(rng.random())
+            for (name, share), fixed in zip(self.layouts.items(), self._mixed_layouts()):
+                if pick < share:
+                    # A fresh instance per draw: ``_flown`` counts this slot's episodes, not every slot's.
+                    scn = type(fixed)(**{f.name: getattr(fixed, f.name) for f in fields(fixed) if f.init})
+                    scn._flown, scn._drawn_by, scn._mixed_in = 1, self, True
+                    return scn
+                pick -= share
         scn = self.network_scenario(int(rng.integers(2**31 - 1)), config)
         scn._flown, scn._drawn_by = 1, self
         return scn
+
+    def episode_steps(self, episode: Scenario, config: EnvConfig) -> int:
+        """A layout of ``layouts`` flies :attr:`layout_episode_s`; a drawn network, the env's ``episode_s``."""
+        if getattr(episode, "_mixed_in", False) and getattr(episode, "_drawn_by", None) is self:
+            return int(round(self.layout_episode_s / config.dt_s))
+        return config.n_steps
 
     def network_scenario(self, seed: int, config: EnvConfig) -> NetworkScenario:
         """The scenario that flies the network of ``seed`` (:func:`sample_network`)."""
@@ -206,6 +260,8 @@ class RandomNetworks(Scenario):
         if n_agents > self.aircraft:
             raise ValueError(f"scenario random: its networks hold {self.aircraft} aircraft (aircraft), not "
                              f"{n_agents}; raise aircraft")
+        for scn in self._mixed_layouts():
+            scn.check_fleet(n_agents, config)
         # Parameters that few draws satisfy: refused here, not at a reset hours in (each seed tries 200 draws).
         for seed in range(5):
             sample_network(self, seed, config)

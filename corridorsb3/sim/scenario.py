@@ -135,6 +135,12 @@ class Scenario(ABC):
         seeded (a seeded episode must depend on its seed alone) and the env's configuration (its aircraft)."""
         return self
 
+    def episode_steps(self, episode: "Scenario", config: EnvConfig) -> int:
+        """Decision steps of an episode that flies ``episode`` (what :meth:`episode_scenario` returned for it).
+        Default: ``config.n_steps``, every episode as long as the env's ``episode_s``. A scenario that mixes
+        layouts of other lengths (random networks with the paper's layouts among them) says so here."""
+        return config.n_steps
+
     def layout_capacity(self) -> tuple[int, int]:
         """The most corridors and goals that any episode's layout has (:meth:`episode_scenario`): the size of the
         engine's per-episode tables. Default: this layout's."""
