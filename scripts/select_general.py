@@ -5,8 +5,9 @@ random networks, none of them the held-out suite.
 
 A candidate scores the Table 1 cells it meets on the validation episodes of single, consecutive and split (45 in
 all, scripts/select_model.py's rule for each), in its own setting; ties go to its S at 5 plus its S at 10 on the
-validation episodes of its random networks (`--scenario random` with its recorded generator: draws of the
-validation stream's seeds, disjoint from the held-out files), then to the scenarios' S + C - I.
+validation episodes of its random networks (`--scenario random` with its recorded generator, drawn networks only
+even where a stage mixed the paper's layouts in: draws of the validation stream's seeds, disjoint from the
+held-out files), then to the scenarios' S + C - I.
 """
 
 from __future__ import annotations
@@ -44,9 +45,13 @@ def main() -> int:
             met, tie = met + m, tie + t
             lines.append(f"{scenario} {m}/15 ({'; '.join(cells)})")
         s_random = 0.0
+        kwargs = model_env_kwargs(meta)
+        if "layouts" in kwargs.get("scenario_params", {}):
+            # Drawn networks only: a stage that mixed the paper's layouts in would otherwise fly them here too.
+            kwargs["scenario_params"] = {**kwargs["scenario_params"], "layouts": {}}
         for n in (5, 10):
             r = compute_metrics(run_episodes(SB3Policy(policy), meta["scenario"], n, args.episodes, seed=0,
-                                             env_kwargs=model_env_kwargs(meta), stream=VALIDATION_STREAM))
+                                             env_kwargs=kwargs, stream=VALIDATION_STREAM))
             s_random += r.success_pct
             lines.append(f"{meta['scenario']} N={n}: S {r.success_pct:.1f} C {r.conformance_pct:.1f} "
                          f"I {r.intervention_pct:.1f}")

@@ -89,7 +89,8 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     world = world or World()
     fleet.reset(range(b), seeds)
     # A batch records to its longest episode. One that ends sooner (a scenario that mixes layouts of other
-    # lengths) is not stepped past its end: its aircraft still flying leave the record there, as truncated.
+    # lengths) is not stepped past its end: its aircraft still flying leave the record there, truncated
+    # (Trajectories.episode_steps).
     t_max = int(fleet.episode_steps[:b].max())
     mixed = bool((fleet.episode_steps[:b] != t_max).any())
     pos = np.zeros((t_max + 1, rows, 2))
@@ -145,7 +146,8 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
         corridors=fleet.episode_corridors[:b].copy(), route=route.reshape(b, n, r),
         goal_interval_s=goal_interval.reshape(b, n),
         corridor_labels=np.array(fleet.scenario.corridor_labels()), route_arrows=fleet.scenario.route_arrows(),
-        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened) | extra.pop("intervened", False), **extra,
+        goal=goal.reshape(b, n, 2), intervened=per_episode(intervened) | extra.pop("intervened", False),
+        episode_steps=fleet.episode_steps[:b].copy() if mixed else None, **extra,
     )
 
 

@@ -126,7 +126,7 @@ def compute_metrics(tr: Trajectories) -> Metrics:
 
     arrived = tr.arrival_step >= 0
     success = float(100.0 * np.mean(arrived & completed))
-    last = np.where(arrived.all(axis=1), tr.arrival_step.max(axis=1), tr.n_steps) * tr.dt
+    last = np.where(arrived.all(axis=1), tr.arrival_step.max(axis=1), tr.episode_lengths) * tr.dt
     completion = float(np.mean(last))
 
     iu = np.triu_indices(n, k=1)

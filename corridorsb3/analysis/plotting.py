@@ -33,7 +33,7 @@ def _colors(n: int):
 def _last_sample(tr: Trajectories, e: int) -> int:
     """The sample at which episode ``e`` ended (all arrived) or the last one."""
     arr = tr.arrival_step[e]
-    return int(arr.max()) if (arr >= 0).all() else tr.n_steps
+    return int(arr.max()) if (arr >= 0).all() else int(tr.episode_lengths[e])
 
 
 def _violations(tr: Trajectories, e: int, end: int) -> tuple[np.ndarray, np.ndarray]:

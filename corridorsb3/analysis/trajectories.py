@@ -41,6 +41,9 @@ class Trajectories:
     :param simulator_los: ``(E, T+1, N, N)`` bool, symmetric: the pairs that the simulator which flew the
         episodes found in loss of separation at each sample by its own conflict detection (BlueSky's, through
         :mod:`corridorsb3.bridges.bluesky`); ``None`` for the package's engine.
+    :param episode_steps: ``(E,)`` int, each episode's own length in steps where they differ (a scenario that mixes
+        layouts of other lengths); past its end an episode's samples repeat its last, with ``active`` False.
+        ``None``: every episode lasts ``T``.
     """
 
     dt: float
@@ -61,10 +64,18 @@ class Trajectories:
     corridor_labels: np.ndarray | None = None
     route_arrows: np.ndarray | None = None
     simulator_los: np.ndarray | None = None
+    episode_steps: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.intervened is None:
             self.intervened = np.zeros(np.shape(self.active), dtype=bool)
+
+    @property
+    def episode_lengths(self) -> np.ndarray:
+        """``(E,)`` each episode's length in steps (:attr:`episode_steps`, or ``T`` for all)."""
+        if self.episode_steps is None:
+            return np.full(self.n_episodes, self.n_steps, dtype=int)
+        return np.asarray(self.episode_steps, dtype=int)
 
     @property
     def n_episodes(self) -> int:
@@ -107,25 +118,41 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
     first = parts[0]
     r = max(p.route.shape[2] for p in parts)
     c = max(p.corridors.shape[1] for p in parts)
+    t1 = max(p.pos.shape[1] for p in parts)
 
     def pad(a: np.ndarray, axis: int, size: int, value) -> np.ndarray:
         widths = [(0, 0)] * a.ndim
         widths[axis] = (0, size - a.shape[axis])
         return np.pad(a, widths, constant_values=value)
 
+    def pad_time(a: np.ndarray, value=None) -> np.ndarray:
+        """Samples past a shorter batch's end: its last repeated (``value``: that constant instead)."""
+        if a.shape[1] == t1:
+            return a
+        widths = [(0, 0)] * a.ndim
+        widths[1] = (0, t1 - a.shape[1])
+        return np.pad(a, widths, mode="edge") if value is None else np.pad(a, widths, constant_values=value)
+
+    lengths = None
+    if any(p.pos.shape[1] != t1 or p.episode_steps is not None for p in parts):
+        lengths = np.concatenate([p.episode_lengths for p in parts])
+
     return Trajectories(
         dt=first.dt, sep_min_m=first.sep_min_m, goal_radius_m=first.goal_radius_m,
         metering_interval_s=first.metering_interval_s, v_max_mps=first.v_max_mps,
-        pos=np.concatenate([p.pos for p in parts]), heading=np.concatenate([p.heading for p in parts]),
-        speed=np.concatenate([p.speed for p in parts]), active=np.concatenate([p.active for p in parts]),
+        pos=np.concatenate([pad_time(p.pos) for p in parts]),
+        heading=np.concatenate([pad_time(p.heading) for p in parts]),
+        speed=np.concatenate([pad_time(p.speed) for p in parts]),
+        active=np.concatenate([pad_time(p.active, False) for p in parts]),
         arrival_step=np.concatenate([p.arrival_step for p in parts]),
         corridors=np.concatenate([pad(p.corridors, 1, c, np.nan) for p in parts]),
         route=np.concatenate([pad(p.route, 2, r, -1) for p in parts]),
         goal=np.concatenate([p.goal for p in parts]),
-        intervened=np.concatenate([p.intervened for p in parts]),
+        intervened=np.concatenate([pad_time(p.intervened, False) for p in parts]),
         goal_interval_s=(None if any(p.goal_interval_s is None for p in parts)
                          else np.concatenate([p.goal_interval_s for p in parts])),
         corridor_labels=first.corridor_labels, route_arrows=first.route_arrows,
         simulator_los=(None if any(p.simulator_los is None for p in parts)
-                       else np.concatenate([p.simulator_los for p in parts])),
+                       else np.concatenate([pad_time(p.simulator_los, False) for p in parts])),
+        episode_steps=lengths,
     )

@@ -266,3 +266,102 @@ def test_a_model_of_another_generator_version_is_flown_with_a_note():
     kwargs = model_env_kwargs(meta, note=notes.append)
     assert kwargs["scenario_params"] == {"chain": [1, 1]}
     assert len(notes) == 1 and "generator version 0" in notes[0]
+
+
+# --- installed layouts mixed in (scenario_params.layouts) ----------------------------------------------------------
+@pytest.mark.parametrize("layouts, words", [
+    ({"nowhere": 0.2}, "nowhere"),
+    ({"single": 0.0}, "share of layout 'single'"),
+    ({"single": 1.5}, "share of layout 'single'"),
+    ({"single": 0.6, "split": 0.6}, "sum to 1.2"),
+    ({"random": 0.2}, "draws its own layouts"),
+    ([["single", 0.2]], "must map scenario names"),
+])
+def test_bad_layouts_are_one_line_errors(layouts, words):
+    with pytest.raises(ValueError, match=words) as info:
+        _space(layouts=layouts)
+    assert "\n" not in str(info.value)
+    with pytest.raises(ValueError, match="layout_episode_s"):
+        _space(layouts={"single": 0.2}, layout_episode_s=0.0)
+
+
+def test_without_layouts_an_episode_draws_only_its_network():
+    # Mixing is opt-in: an empty ``layouts`` takes nothing more from the episode's generator, so the networks
+    # (and every model's evaluation episodes) stay what they were.
+    space = _space()
+    config = resolve(space)[1]
+    scn = space.episode_scenario(np.random.default_rng(7), None, True, config)
+    assert scn.name == f"random-{int(np.random.default_rng(7).integers(2**31 - 1))}"
+
+
+def test_mixed_layouts_fly_their_own_layout_and_episode_length():
+    space = _space(layouts={"consecutive": 0.3, "split": 0.3}, layout_episode_s=90.0)
+    config = resolve(space)[1]
+    assert config.episode_s == 400.0
+    assert space.layout_capacity()[0] >= len(resolve("split")[0].layout().corridors)
+    fleet = Fleet(space, 5, config, n_envs=60)
+    fleet.reset(range(60), list(range(60)))
+    kinds = [s.name for s in fleet.episode_scenarios]
+    counts = {k: sum(n == k for n in kinds) for k in ("consecutive", "split")}
+    assert 8 <= counts["consecutive"] <= 30 and 8 <= counts["split"] <= 30, counts
+    for b, scn in enumerate(fleet.episode_scenarios):
+        mixed = scn.name in ("consecutive", "split")
+        assert fleet.episode_steps[b] == (90 if mixed else 400), (b, scn.name)
+        lay = scn.layout()
+        np.testing.assert_allclose(fleet.episode_corridors[b, :len(lay.corridors)], lay.corridor_array(), atol=1e-9)
+        if mixed:
+            assert scn is not space._mixed_layouts()[0] and scn.layout().corridors == \
+                resolve(scn.name)[0].layout().corridors
+    # A seed decides which kind, and its spawn, in any slot.
+    again = Fleet(space, 5, config, n_envs=2)
+    again.reset([0, 1], [17, 3])
+    assert [s.name for s in again.episode_scenarios] == [kinds[17], kinds[3]]
+    np.testing.assert_allclose(again.pos[:5], fleet.pos[85:90], atol=1e-9)
+
+
+def test_a_mixed_layout_episode_ends_at_its_own_length():
+    env = make_env("random", n_agents=3, scenario_params={"layouts": {"single": 1.0}, "layout_episode_s": 30.0})
+    env.reset(seed=4)
+    assert env.fleet.episode_scenarios[0].name == "single"
+    steps, truncs = 0, {}
+    while env.agents:
+        _, _, _, truncs, _ = env.step({a: np.zeros(2, dtype=np.float32) for a in env.agents})
+        steps += 1
+    assert steps == 30 and all(truncs.values()) and truncs
+
+
+def test_vector_episodes_of_mixed_lengths_end_each_at_its_own():
+    from corridorsb3.envs.fleet_vec import FleetVecEnv
+
+    space = _space(layouts={"single": 0.5}, layout_episode_s=25.0)
+    venv = FleetVecEnv(space, [3] * 8, resolve(space)[1], seed=2)
+    venv.reset()
+    fleet = venv.groups[0].fleet
+    short = np.array([s.name == "single" for s in fleet.episode_scenarios])
+    assert short.any() and (~short).any()
+    for t in range(25):
+        _, _, dones, infos = venv.step(np.zeros((venv.num_envs, 2), dtype=np.float32))
+    ended = dones.reshape(8, 3).all(axis=1)
+    np.testing.assert_array_equal(ended, short)       # zero actions arrive nowhere in 25 s: only the cut ends
+    assert all(infos[i]["TimeLimit.truncated"] for i in np.flatnonzero(dones))
+
+
+def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
+    from corridorsb3.analysis.metrics import compute_metrics
+
+    params = {"layouts": {"single": 0.5}, "layout_episode_s": 40.0}
+    probe = make_env("random", n_agents=3, scenario_params=params)
+    ctl = make_controller("sequencer", probe.config, probe.obs_layout)
+    # Batches of two: on seed 0, episodes 6-9 are single layouts, so two batches last 40 steps, the others 400.
+    tr = run_episodes(ctl, "random", 3, 12, seed=0, batch_envs=2, env_kwargs={"scenario_params": params})
+    single = np.isnan(tr.corridors[:, 1:, 0]).all(axis=1)      # one corridor: the single layout
+    assert single[6:10].all() and (~single).sum() >= 2 and tr.n_steps == 400
+    np.testing.assert_array_equal(tr.episode_steps, np.where(single, 40, 400))
+    # Cut at 40 s: none of its aircraft flies or arrives after (the sequencer needs about a minute for it).
+    assert not tr.active[single, 41:].any() and not (tr.arrival_step[single] > 40).any()
+    np.testing.assert_allclose(tr.pos[single, 41:], np.broadcast_to(tr.pos[single, 40:41], tr.pos[single, 41:].shape))
+    assert (tr.arrival_step[~single] > 40).any()                # the networks fly on
+    # T of an episode that not all finished is its own length.
+    last = np.where((tr.arrival_step >= 0).all(axis=1), tr.arrival_step.max(axis=1), np.where(single, 40, 400))
+    assert compute_metrics(tr).completion_s == pytest.approx(last.mean(), abs=1e-9)
+    assert (last[single] == 40).any()
