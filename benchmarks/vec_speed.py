@@ -14,7 +14,8 @@ larger spawn area than the scenario's default, scaled as ``benchmarks/env_speed.
 ``--compare-scenario random`` measures a second scenario in the same rounds, with the ratio (#32: every copy
 flies its own random network, against one layout at the same shape); ``--episode-s`` sets both scenarios'
 episode length, so that they reset equally often under random actions (a reset draws a network), and
-``--redraw-every K`` the random scenario's ``redraw_every``.
+``--redraw-every K`` the random scenario's ``redraw_every``, and ``--layouts single=0.15 split=0.15`` its
+``layouts`` (installed layouts mixed into the draws, each with its share of the episodes).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ ROOT = HERE.parent
 
 
 def measure(shape: str, seconds: float, critic_slots: int, scenario: str = "consecutive",
-            episode_s: float | None = None, redraw_every: int = 1) -> float:
+            episode_s: float | None = None, redraw_every: int = 1, layouts: dict | None = None) -> float:
     """Agent-steps/s of one vector shape, in this process."""
     try:
         from corridorsb3.envs.vec import make_vec_env
@@ -46,6 +47,8 @@ def measure(shape: str, seconds: float, critic_slots: int, scenario: str = "cons
     params = {"spawn_depth_m": 40.0 * n + 1800.0, "spawn_width_m": 3000.0 + 40.0 * n} if n > 20 else {}
     if scenario == "random":
         params.update(aircraft=max(n, 10), redraw_every=redraw_every)
+        if layouts:
+            params["layouts"] = dict(layouts)
     extra = {} if episode_s is None else {"episode_s": episode_s}
     vec = make_vec_env(scenario, n_agents=n, n_envs=copies, seed=0, monitor=False,
                        critic_slots=critic_slots and max(critic_slots, n), scenario_params=params, **extra)
@@ -63,12 +66,12 @@ def measure(shape: str, seconds: float, critic_slots: int, scenario: str = "cons
 
 
 def _child(root: Path, shapes: list[str], seconds: float, critic_slots: int, scenario: str = "consecutive",
-           episode_s: float | None = None, redraw_every: int = 1) -> dict[str, float]:
+           episode_s: float | None = None, redraw_every: int = 1, layouts: dict | None = None) -> dict[str, float]:
     """One round in a fresh process whose ``corridorsb3`` is the package under ``root``."""
     code = (f"import sys; sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in repr(f).lower()]; "
             f"sys.path[:0] = [{str(root)!r}, {str(HERE)!r}]; import corridorsb3, json, vec_speed; "
             f"assert corridorsb3.__file__.startswith({str(root)!r}), corridorsb3.__file__; "
-            f"print(json.dumps({{s: vec_speed.measure(s, {seconds}, {critic_slots}, {scenario!r}, {episode_s!r}, {redraw_every!r}) "
+            f"print(json.dumps({{s: vec_speed.measure(s, {seconds}, {critic_slots}, {scenario!r}, {episode_s!r}, {redraw_every!r}, {layouts!r}) "
             f"for s in {shapes!r}}}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
     if out.returncode:
@@ -98,7 +101,13 @@ def main() -> int:
     parser.add_argument("--compare-scenario", default=None, help="a second scenario, measured in this checkout")
     parser.add_argument("--episode-s", type=float, default=None, help="episode length of both scenarios, s")
     parser.add_argument("--redraw-every", type=int, default=1, help="the random scenario's redraw_every")
+    parser.add_argument("--layouts", nargs="*", default=[], metavar="NAME=SHARE",
+                        help="the random scenario's layouts, e.g. single=0.15 split=0.15")
     args = parser.parse_args()
+    try:
+        layouts = {k: float(v) for k, v in (item.split("=", 1) for item in args.layouts)}
+    except ValueError:
+        parser.error(f"--layouts takes NAME=SHARE items, got {args.layouts}")
     from _common import write
 
     if args.against and args.compare_scenario:
@@ -122,7 +131,7 @@ def main() -> int:
                     runs[label][s].append(v)
             if args.compare_scenario:
                 got = _child(_scenarios_link(ROOT), args.shapes, args.seconds, args.critic_slots,
-                             args.compare_scenario, args.episode_s, args.redraw_every)
+                             args.compare_scenario, args.episode_s, args.redraw_every, layouts)
                 for s, v in got.items():
                     runs.setdefault(args.compare_scenario, {k: [] for k in args.shapes})[s].append(v)
             print(f"round {r + 1}/{args.rounds}: " + "; ".join(
@@ -139,7 +148,8 @@ def main() -> int:
             link.rmdir()
     median = {label: {s: round(statistics.median(v)) for s, v in shapes.items()} for label, shapes in runs.items()}
     doc = {"scenario": args.scenario, "critic_slots": args.critic_slots, "rounds": args.rounds,
-           "seconds": args.seconds, "episode_s": args.episode_s, "redraw_every": args.redraw_every, "agent_steps_per_s_median": median, "runs": runs}
+           "seconds": args.seconds, "episode_s": args.episode_s, "redraw_every": args.redraw_every,
+           "layouts": layouts, "agent_steps_per_s_median": median, "runs": runs}
     if args.compare_scenario:
         other = args.compare_scenario
         doc["compare_scenario"] = other
