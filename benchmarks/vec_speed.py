@@ -15,7 +15,8 @@ larger spawn area than the scenario's default, scaled as ``benchmarks/env_speed.
 flies its own random network, against one layout at the same shape); ``--episode-s`` sets both scenarios'
 episode length, so that they reset equally often under random actions (a reset draws a network), and
 ``--redraw-every K`` the random scenario's ``redraw_every``, and ``--layouts single=0.15 split=0.15`` its
-``layouts`` (installed layouts mixed into the draws, each with its share of the episodes).
+``layouts`` (installed layouts mixed into the draws, each with its share of the episodes and its own 150 s
+episodes, whatever ``--episode-s`` says), wherever ``random`` is measured.
 """
 
 from __future__ import annotations
@@ -126,7 +127,7 @@ def main() -> int:
         for r in range(args.rounds):
             for label, tree in trees.items():
                 got = _child(_scenarios_link(tree), args.shapes, args.seconds, args.critic_slots, args.scenario,
-                             args.episode_s)
+                             args.episode_s, args.redraw_every, layouts)
                 for s, v in got.items():
                     runs[label][s].append(v)
             if args.compare_scenario:

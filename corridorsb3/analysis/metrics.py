@@ -160,6 +160,8 @@ def filter_active_share(tr: Trajectories) -> float:
     """Share (%) of active aircraft-steps (steps that began with the aircraft active) in which the
     deconfliction layer changed the action."""
     acted = tr.active[:, :-1]
+    if tr.episode_steps is not None:  # an episode's samples past its own end (padding) began no step
+        acted = acted & (np.arange(tr.n_steps)[None, :, None] < tr.episode_lengths[:, None, None])
     n = int(acted.sum())
     return float(100.0 * (tr.intervened[:, 1:] & acted).sum() / n) if n else 0.0
 

@@ -279,6 +279,10 @@ class BlueSkyWorld(World):
     # --- the batch -----------------------------------------------------------------------------------------
     def begin(self, fleet: Fleet, rows: int) -> None:
         bs, cfg, ac = self.bs, self.config, fleet.config.aircraft
+        n_eps = rows // fleet.n_agents
+        if (fleet.episode_steps[:n_eps] != fleet.episode_steps[0]).any():
+            raise ValueError("the BlueSky bridge flies episodes of one length; this scenario mixes layouts of other "
+                             "lengths (scenario_params layouts): fly it without them")
         if ac.v_min_mps < 2.0:
             raise ValueError(f"BlueSky reads speeds under 2 m/s as Mach numbers; v_min_mps {ac.v_min_mps} cannot "
                              "be commanded")

@@ -418,6 +418,9 @@ def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
                      "networks")
         if params:
             kwargs["scenario_params"] = dict(params)  # the geometry the model was trained on
+            if params.get("layouts") and note is not None:
+                note(f"the model's random networks mix in the layouts {params['layouts']} (as it trained), each "
+                     f"episode of them {params.get('layout_episode_s', 150.0):g} s long")
     elif params and note is not None:
         note(f"the model's scenario_params {params} belong to {meta['scenario']!r}, not applied to {scenario!r}")
     return kwargs

@@ -132,8 +132,14 @@ class TrainConfig:
 
     def staged(self, stage: Mapping[str, Any]) -> "TrainConfig":
         """This (resumed) run's configuration with the :data:`STAGED_KEYS` that the next ``stage`` sets (a
-        stage's partial config, or a whole one); its other keys are ignored."""
-        return self.merged({k: v for k, v in stage.items() if k in STAGED_KEYS})
+        stage's partial config, or a whole one); its other keys are ignored. Mappings merge key by key, but for
+        ``scenario_params``, which a stage gives whole: a stage's layout is the layout it names (merged, a stage
+        could never drop a key, such as ``layouts``, that an earlier one set)."""
+        keep = {k: v for k, v in stage.items() if k in STAGED_KEYS}
+        base = self
+        if "scenario_params" in keep:
+            base = dataclasses.replace(self, scenario_params={})
+        return base.merged(keep)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

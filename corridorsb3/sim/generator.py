@@ -20,6 +20,7 @@ areas overlap, that cannot hold
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 from dataclasses import dataclass, field, fields
@@ -27,7 +28,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .config import EnvConfig
+from .config import MAX_EPISODE_S, EnvConfig
 from .network import (Network, NetworkError, NetworkScenario, check_observable, network_from_mapping,
                       network_scenario_class, parse_network)
 from .scenario import Layout, Scenario, lattice_points
@@ -175,8 +176,8 @@ class RandomNetworks(Scenario):
         if not isinstance(self.layouts, dict):
             raise ValueError(f"scenario random: layouts must map scenario names to shares, got {self.layouts!r}")
         t = self.layout_episode_s
-        if isinstance(t, bool) or not isinstance(t, (int, float)) or not 1.0 <= t <= 86400.0:
-            raise ValueError(f"scenario random: layout_episode_s must be in [1, 86400] s, got {t!r}")
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 < t <= MAX_EPISODE_S:
+            raise ValueError(f"scenario random: layout_episode_s must be in (0, {MAX_EPISODE_S:g}] s, got {t!r}")
         self.layout_episode_s = float(t)
         total = 0.0
         for name, share in self.layouts.items():
@@ -188,7 +189,7 @@ class RandomNetworks(Scenario):
                 raise ValueError(f"scenario random: layout {name!r} draws its own layouts; mix fixed layouts only")
         if total > 1.0 + 1e-9:
             raise ValueError(f"scenario random: the shares of layouts sum to {total:g}, more than 1")
-        self._mixed = tuple(make_scenario(str(k)) for k in self.layouts)
+        self._mixed = (tuple(self.layouts.items()), tuple(make_scenario(str(k)) for k in self.layouts))
 
     def params(self) -> dict[str, Any]:
         """The generator's parameters (this dataclass's fields, lists for ranges), as a model records them."""
@@ -218,9 +219,11 @@ class RandomNetworks(Scenario):
         return c, g
 
     def _mixed_layouts(self) -> tuple[Scenario, ...]:
-        if getattr(self, "_mixed", None) is None:
+        """One instance per name of :attr:`layouts` (checked and built again whenever ``layouts`` changed)."""
+        cached = getattr(self, "_mixed", None)
+        if cached is None or cached[0] != tuple(self.layouts.items()):
             self._validate_layouts()
-        return self._mixed
+        return self._mixed[1]
 
     def corridor_labels(self) -> tuple[str, ...]:
         return tuple(f"C{k + 1}" for k in range(self.layout_capacity()[0]))
@@ -236,8 +239,9 @@ class RandomNetworks(Scenario):
             pick = float(rng.random())
             for (name, share), fixed in zip(self.layouts.items(), self._mixed_layouts()):
                 if pick < share:
-                    # A fresh instance per draw: ``_flown`` counts this slot's episodes, not every slot's.
-                    scn = type(fixed)(**{f.name: getattr(fixed, f.name) for f in fields(fixed) if f.init})
+                    # An instance per draw, ``_flown`` counting this slot's episodes, not every slot's; a shallow
+                    # copy shares the built layout.
+                    scn = copy.copy(fixed)
                     scn._flown, scn._drawn_by, scn._mixed_in = 1, self, True
                     return scn
                 pick -= share
@@ -260,6 +264,9 @@ class RandomNetworks(Scenario):
         if n_agents > self.aircraft:
             raise ValueError(f"scenario random: its networks hold {self.aircraft} aircraft (aircraft), not "
                              f"{n_agents}; raise aircraft")
+        if self.layouts and self.layout_episode_s < config.dt_s:
+            raise ValueError(f"scenario random: layout_episode_s {self.layout_episode_s:g} s is shorter than one step "
+                             f"({config.dt_s:g} s)")
         for scn in self._mixed_layouts():
             scn.check_fleet(n_agents, config)
         # Parameters that few draws satisfy: refused here, not at a reset hours in (each seed tries 200 draws).

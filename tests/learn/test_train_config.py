@@ -60,6 +60,14 @@ def test_a_stage_changes_only_the_staged_keys():
     assert set(STAGED_KEYS) < set(HYPERPARAM_KEYS)
 
 
+def test_a_stage_gives_scenario_params_whole():
+    run = load_config("random").merged({"scenario_params": {"chain": [1, 2], "layouts": {"single": 0.3}}})
+    assert run.staged({"scenario_params": {"layouts": {}}}).scenario_params == {"layouts": {}}
+    assert run.staged({"scenario_params": {"layouts": {"split": 0.5}}}).scenario_params == \
+        {"layouts": {"split": 0.5}}
+    assert run.staged({"ent_coef": 0.01}).scenario_params == run.scenario_params   # not named: kept
+
+
 def test_layers_defaults_then_the_scenario_hook_then_the_users_file(tmp_path):
     user = tmp_path / "mine.yaml"
     user.write_text("n_steps: 64\nenv: {aircraft: authors-code}\n")

@@ -352,10 +352,10 @@ def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
     params = {"layouts": {"single": 0.5}, "layout_episode_s": 40.0}
     probe = make_env("random", n_agents=3, scenario_params=params)
     ctl = make_controller("sequencer", probe.config, probe.obs_layout)
-    # Batches of two: on seed 0, episodes 6-9 are single layouts, so two batches last 40 steps, the others 400.
+    # Batches of two: where both are single layouts, the batch lasts 40 steps, the others 400, and the join pads it.
     tr = run_episodes(ctl, "random", 3, 12, seed=0, batch_envs=2, env_kwargs={"scenario_params": params})
     single = np.isnan(tr.corridors[:, 1:, 0]).all(axis=1)      # one corridor: the single layout
-    assert single[6:10].all() and (~single).sum() >= 2 and tr.n_steps == 400
+    assert single.reshape(6, 2).all(axis=1).any() and (~single).sum() >= 2 and tr.n_steps == 400
     np.testing.assert_array_equal(tr.episode_steps, np.where(single, 40, 400))
     # Cut at 40 s: none of its aircraft flies or arrives after (the sequencer needs about a minute for it).
     assert not tr.active[single, 41:].any() and not (tr.arrival_step[single] > 40).any()
@@ -365,3 +365,47 @@ def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
     last = np.where((tr.arrival_step >= 0).all(axis=1), tr.arrival_step.max(axis=1), np.where(single, 40, 400))
     assert compute_metrics(tr).completion_s == pytest.approx(last.mean(), abs=1e-9)
     assert (last[single] == 40).any()
+
+
+def test_mixed_lengths_give_the_same_metrics_whatever_the_batches():
+    from corridorsb3.analysis.metrics import compute_metrics
+
+    params = {"layouts": {"single": 0.5}, "layout_episode_s": 40.0}
+    probe = make_env("random", n_agents=3, scenario_params=params)
+    ctl = make_controller("sequencer", probe.config, probe.obs_layout)
+    trs = [run_episodes(ctl, "random", 3, 8, seed=1, batch_envs=k, deconfliction="mvp",
+                        env_kwargs={"scenario_params": params}) for k in (1, 8)]
+    got = [compute_metrics(tr).to_dict() for tr in trs]
+    # The share counts the steps each episode flew, its own length's, none of the padding after it.
+    tr = trs[1]
+    assert len(set(tr.episode_lengths)) == 2
+    num = sum((tr.intervened[e, 1:n + 1] & tr.active[e, :n]).sum() for e, n in enumerate(tr.episode_lengths))
+    den = sum(tr.active[e, :n].sum() for e, n in enumerate(tr.episode_lengths))
+    assert got[0]["filter_active_pct"] > 0 and got[0]["filter_active_pct"] == pytest.approx(100 * num / den, rel=1e-12)
+    for key, value in got[0].items():
+        assert got[1][key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+
+
+def test_mixed_trajectories_keep_their_lengths_in_a_file(tmp_path):
+    from corridorsb3.analysis.trajectories import Trajectories
+
+    params = {"layouts": {"single": 0.5}, "layout_episode_s": 40.0}
+    probe = make_env("random", n_agents=3, scenario_params=params)
+    ctl = make_controller("sequencer", probe.config, probe.obs_layout)
+    tr = run_episodes(ctl, "random", 3, 4, seed=0, env_kwargs={"scenario_params": params})
+    tr.save_npz(tmp_path / "t.npz")
+    back = Trajectories.load_npz(tmp_path / "t.npz")
+    np.testing.assert_array_equal(back.episode_lengths, tr.episode_lengths)
+    assert set(tr.episode_lengths) == {40, 400}
+
+
+def test_a_changed_layouts_builds_its_layouts_again():
+    import copy
+
+    space = _space(layouts={"single": 0.5})
+    other = copy.copy(space)
+    other.layouts = {"split": 0.5}
+    assert [type(s).name for s in other._mixed_layouts()] == ["split"]
+    assert [type(s).name for s in space._mixed_layouts()] == ["single"]
+    with pytest.raises(ValueError, match="shorter than one step"):
+        Fleet(_space(layouts={"single": 0.5}, layout_episode_s=0.4), 3, resolve(space)[1])
