@@ -189,7 +189,10 @@ class RandomNetworks(Scenario):
                 raise ValueError(f"scenario random: layout {name!r} draws its own layouts; mix fixed layouts only")
         if total > 1.0 + 1e-9:
             raise ValueError(f"scenario random: the shares of layouts sum to {total:g}, more than 1")
-        self._mixed = (tuple(self.layouts.items()), tuple(make_scenario(str(k)) for k in self.layouts))
+        # In name order: a mapping's order is not kept where a model records it (sorted JSON), and a seed must
+        # draw the same kind in training and after loading.
+        self._mixed = (tuple(self.layouts.items()),
+                       tuple((str(k), float(self.layouts[k]), make_scenario(str(k))) for k in sorted(self.layouts)))
 
     def params(self) -> dict[str, Any]:
         """The generator's parameters (this dataclass's fields, lists for ranges), as a model records them."""
@@ -213,13 +216,14 @@ class RandomNetworks(Scenario):
         feeders = self.inflows[1] if self.inflows[1] > 1 else 0
         branches = self.branches[1] if self.branches[1] > 1 else 0
         c, g = feeders + self.chain[1] + branches, self.branches[1]
-        for scn in self._mixed_layouts():
+        for _, _, scn in self._mixed_layouts():
             c2, g2 = scn.layout_capacity()
             c, g = max(c, c2), max(g, g2)
         return c, g
 
-    def _mixed_layouts(self) -> tuple[Scenario, ...]:
-        """One instance per name of :attr:`layouts` (checked and built again whenever ``layouts`` changed)."""
+    def _mixed_layouts(self) -> tuple[tuple[str, float, Scenario], ...]:
+        """``(name, share, instance)`` for each of :attr:`layouts`, in name order (checked and built again whenever
+        ``layouts`` changed)."""
         cached = getattr(self, "_mixed", None)
         if cached is None or cached[0] != tuple(self.layouts.items()):
             self._validate_layouts()
@@ -237,7 +241,7 @@ class RandomNetworks(Scenario):
         if self.layouts:
             # Drawn only when layouts are mixed in: without, an episode draws exactly what it drew before.
             pick = float(rng.random())
-            for (name, share), fixed in zip(self.layouts.items(), self._mixed_layouts()):
+            for _, share, fixed in self._mixed_layouts():
                 if pick < share:
                     # An instance per draw, ``_flown`` counting this slot's episodes, not every slot's; a shallow
                     # copy shares the built layout.
@@ -267,7 +271,7 @@ class RandomNetworks(Scenario):
         if self.layouts and self.layout_episode_s < config.dt_s:
             raise ValueError(f"scenario random: layout_episode_s {self.layout_episode_s:g} s is shorter than one step "
                              f"({config.dt_s:g} s)")
-        for scn in self._mixed_layouts():
+        for _, _, scn in self._mixed_layouts():
             scn.check_fleet(n_agents, config)
         # Parameters that few draws satisfy: refused here, not at a reset hours in (each seed tries 200 draws).
         for seed in range(5):

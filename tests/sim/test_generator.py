@@ -310,7 +310,7 @@ def test_mixed_layouts_fly_their_own_layout_and_episode_length():
         lay = scn.layout()
         np.testing.assert_allclose(fleet.episode_corridors[b, :len(lay.corridors)], lay.corridor_array(), atol=1e-9)
         if mixed:
-            assert scn is not space._mixed_layouts()[0] and scn.layout().corridors == \
+            assert scn is not space._mixed_layouts()[0][2] and scn.layout().corridors == \
                 resolve(scn.name)[0].layout().corridors
     # A seed decides which kind, and its spawn, in any slot.
     again = Fleet(space, 5, config, n_envs=2)
@@ -405,7 +405,16 @@ def test_a_changed_layouts_builds_its_layouts_again():
     space = _space(layouts={"single": 0.5})
     other = copy.copy(space)
     other.layouts = {"split": 0.5}
-    assert [type(s).name for s in other._mixed_layouts()] == ["split"]
-    assert [type(s).name for s in space._mixed_layouts()] == ["single"]
+    assert [type(s).name for _, _, s in other._mixed_layouts()] == ["split"]
+    assert [type(s).name for _, _, s in space._mixed_layouts()] == ["single"]
     with pytest.raises(ValueError, match="shorter than one step"):
         Fleet(_space(layouts={"single": 0.5}, layout_episode_s=0.4), 3, resolve(space)[1])
+
+
+def test_the_order_layouts_are_written_in_does_not_change_the_draws():
+    # A model records its parameters as sorted JSON: the episodes of a seed must not depend on the YAML's order.
+    a = _space(layouts={"split": 0.2, "consecutive": 0.3})
+    b = _space(layouts={"consecutive": 0.3, "split": 0.2})
+    config = resolve(a)[1]
+    names = [[s.episode_scenario(np.random.default_rng(k), None, True, config).name for k in range(30)] for s in (a, b)]
+    assert names[0] == names[1] and {"split", "consecutive"} <= set(names[0])
