@@ -17,7 +17,7 @@ from typing import Any, Callable, Mapping
 
 import yaml
 
-from ..sim.config import merge_config
+from ..sim.config import deep_merge, merge_config
 
 
 @dataclass(frozen=True)
@@ -445,10 +445,30 @@ def read_yaml_mapping(path: str | os.PathLike, what: str) -> tuple[dict[str, Any
     return doc, text
 
 
-def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
+#: How many ``base:`` files a config may stand on, one on another.
+MAX_CONFIG_BASES = 8
+
+
+def read_config(config_path: str | os.PathLike, _within: tuple[Path, ...] = ()) -> dict[str, Any]:
     """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked: unknown keys, types and
-    ranges of the keys it sets, and alias expansion (:data:`MAX_CONFIG_NODES`)."""
+    ranges of the keys it sets, and alias expansion (:data:`MAX_CONFIG_NODES`).
+
+    ``base: OTHER.yaml`` (a path relative to this file's folder) reads that file first and puts this one on top,
+    mappings merged key by key, as a user's config goes on the defaults: a recipe that changes one key of another
+    is that key and its base, not a copy.
+    """
     extra, _ = read_yaml_mapping(config_path, "config")
+    if "base" in extra:
+        base = extra.pop("base")
+        if not isinstance(base, str) or not base.strip():
+            raise ValueError(f"config {config_path}: base must be the path of another config, got {base!r}")
+        path = (Path(config_path).parent / base).resolve()
+        chain = _within + (Path(config_path).resolve(),)
+        if path in chain:
+            raise ValueError(f"config {config_path}: base {base} is a config that stands on this one (a cycle)")
+        if len(chain) > MAX_CONFIG_BASES:
+            raise ValueError(f"config {config_path}: more than {MAX_CONFIG_BASES} bases, one on another")
+        extra = deep_merge(read_config(path, chain), extra)
     try:
         check_hyperparams(extra, partial=True)
     except ValueError as exc:

@@ -2,26 +2,6 @@
 # recipe of models/configs/general.yaml (the sequencer cloned, DAgger, value fit, PPO with a decaying imitation
 # term, the gap reward terms, the local critic, target_kl 0.02) on the random networks of `--scenario random`,
 # drawn for the authors' aircraft, with mixed fleets of 3, 5 and 10 aircraft.
-n_agents: [3, 5, 10]
-n_envs: 6
-eval_freq: 1000000
-eval_episodes: 20
-policy_kwargs:
-  embed_dim: 32
-  n_heads: 2
-  net_arch: {pi: [64], vf: [64]}
-  log_std_init: -1.0        # the actor's std after cloning: PPO explores from there
-  critic: local
-warm_start:
-  teacher: sequencer
-  demo_steps: 400000
-  dagger_rounds: 2
-  dagger_steps: 200000
-  bc_epochs: 10
-  value_steps: 100000
-  imitation_weight: 1.0
-  imitation_decay_steps: 3000000
+base: general.yaml
 env:
   setting: authors-code
-  reward: {gate_segments: true, headway: 0.3, headway_s: 2.0, leader_speed: 0.1}
-target_kl: 0.02

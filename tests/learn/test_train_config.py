@@ -1,11 +1,13 @@
 """The typed training configuration: the defaults file, merging (unions, mappings), staging and validation."""
 
 from importlib import resources
+from pathlib import Path
 
 import pytest
 import yaml
 
-from corridorsb3.learn.train_config import HYPERPARAM_KEYS, STAGED_KEYS, TrainConfig, load_config, load_hyperparams
+from corridorsb3.learn.train_config import (HYPERPARAM_KEYS, STAGED_KEYS, TrainConfig, load_config, load_hyperparams,
+                                            read_config)
 
 
 def _defaults() -> dict:
@@ -75,3 +77,41 @@ def test_layers_defaults_then_the_scenario_hook_then_the_users_file(tmp_path):
     expected = {**_defaults(), "total_timesteps": 1_500_000, "n_steps": 64, "env": {"aircraft": "authors-code"}}
     assert cfg == expected                                 # the scenario's hook (1.5M), then the file, nothing else
     assert load_hyperparams("split")["total_timesteps"] == _defaults()["total_timesteps"]   # no hook there
+
+
+def test_a_config_stands_on_its_base(tmp_path):
+    (tmp_path / "a.yaml").write_text("n_steps: 128\nenv: {reward: {goal: 20.0, separation: 2.0}}\nent_coef: 0.01\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.yaml").write_text("base: ../a.yaml\nent_coef: 0.005\nenv: {reward: {goal: 5.0}}\n")
+    got = read_config(tmp_path / "sub" / "b.yaml")
+    assert got == {"n_steps": 128, "ent_coef": 0.005, "env": {"reward": {"goal": 5.0, "separation": 2.0}}}
+    assert load_config("single", tmp_path / "sub" / "b.yaml").n_steps == 128
+
+
+@pytest.mark.parametrize("files, words", [
+    ({"a.yaml": "base: b.yaml\n", "b.yaml": "base: a.yaml\n"}, "a cycle"),
+    ({"a.yaml": "base: a.yaml\n"}, "a cycle"),
+    ({"a.yaml": "base: nowhere.yaml\n"}, "cannot read config"),
+    ({"a.yaml": "base: 3\n"}, "base must be the path"),
+    ({"a.yaml": "base: b.yaml\n", "b.yaml": "learning_rate: fast\n"}, "learning_rate"),
+    ({f"c{k}.yaml": f"base: c{k + 1}.yaml\n" for k in range(12)} | {"a.yaml": "base: c0.yaml\n"}, "bases"),
+])
+def test_bad_bases_are_one_line_errors(tmp_path, files, words):
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    with pytest.raises(ValueError, match=words) as info:
+        read_config(tmp_path / "a.yaml")
+    assert "\n" not in str(info.value)
+
+
+def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
+    # models/consecutive.zip was trained with ent-paper-cells.yaml when that file was a full copy; on its base now,
+    # the recipe must still give the hyperparameters the zip recorded (but those of the run: budget, compile).
+    from corridorsb3.learn.modelio import read_meta
+
+    root = Path(__file__).resolve().parents[2]
+    recorded = read_meta(root / "models" / "consecutive.zip")["hyperparams"]
+    built = load_config("consecutive", root / "models" / "configs" / "ent-paper-cells.yaml").to_dict()
+    for key in ("total_timesteps", "compile"):
+        recorded.pop(key), built.pop(key)
+    assert built == recorded
