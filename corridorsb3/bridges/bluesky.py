@@ -279,8 +279,7 @@ class BlueSkyWorld(World):
     # --- the batch -----------------------------------------------------------------------------------------
     def begin(self, fleet: Fleet, rows: int) -> None:
         bs, cfg, ac = self.bs, self.config, fleet.config.aircraft
-        n_eps = rows // fleet.n_agents
-        if (fleet.episode_steps[:n_eps] != fleet.episode_steps[0]).any():
+        if getattr(fleet.scenario, "layouts", None):  # at the first batch, before anything is flown
             raise ValueError("the BlueSky bridge flies episodes of one length; this scenario mixes layouts of other "
                              "lengths (scenario_params layouts): fly it without them")
         if ac.v_min_mps < 2.0:

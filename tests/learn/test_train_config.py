@@ -115,3 +115,18 @@ def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     for key in ("total_timesteps", "compile"):
         recorded.pop(key), built.pop(key)
     assert built == recorded
+    # general-authors.yaml on general.yaml: models/authors-code/general.zip, one stage, saved before eval_score existed.
+    recorded = read_meta(root / "models" / "authors-code" / "general.zip")["hyperparams"]
+    built = load_config("random", root / "models" / "configs" / "general-authors.yaml").to_dict()
+    assert "eval_score" not in recorded and built.pop("eval_score") == "success-conformance"
+    assert "eval_agents" not in recorded and built.pop("eval_agents") is None
+    for key in ("total_timesteps", "compile"):
+        recorded.pop(key), built.pop(key)
+    assert built == recorded
+    # general-separate.yaml on general.yaml: models/general.zip's first stage (its later stages set ent_coef and
+    # scenario_params).
+    recorded = read_meta(root / "models" / "general.zip")["hyperparams"]
+    built = load_config("random", root / "models" / "configs" / "general-separate.yaml").to_dict()
+    for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
+        recorded.pop(key), built.pop(key)
+    assert built == recorded

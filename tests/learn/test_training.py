@@ -467,18 +467,24 @@ def test_a_random_network_model_records_its_generator_and_flies_it(tmp_path):
 
 
 def test_a_resumed_stage_may_mix_layouts_into_the_random_networks(tmp_path):
+    from corridorsb3.envs.env import make_env
     from corridorsb3.learn.modelio import model_env_kwargs
 
     first = tmp_path / "general.zip"
     hyper = _hyper("random", n_agents=3, scenario_params={"chain": [1, 2], "branches": [1, 1]})
     r1 = train("random", hyper, out=first, seed=0, total_timesteps=600, progress=False, log=lambda m: None)
     assert read_meta(first)["generator"]["params"]["layouts"] == {}
-    stage = {"scenario_params": {"chain": [1, 2], "branches": [1, 1], "layouts": {"consecutive": 0.5}},
-             "learning_rate": 1.0}
+    # The stage gives scenario_params whole: its chain is the generator's default again, not the first stage's.
+    stage = {"scenario_params": {"branches": [1, 1], "layouts": {"consecutive": 0.5}}, "learning_rate": 1.0}
     train("random", stage, out=tmp_path / "stage.zip", seed=0, resume=first, total_timesteps=r1.timesteps + 600,
           progress=False, log=lambda m: None)
     meta = read_meta(tmp_path / "stage.zip")
     assert meta["generator"]["params"]["layouts"] == {"consecutive": 0.5}
-    assert meta["generator"]["params"]["chain"] == [1, 2]
-    assert model_env_kwargs(meta)["scenario_params"]["layouts"] == {"consecutive": 0.5}
+    assert meta["generator"]["params"]["chain"] == [1, 3] and meta["generator"]["params"]["branches"] == [1, 1]
     assert meta["hyperparams"]["learning_rate"] == read_meta(first)["hyperparams"]["learning_rate"]
+    env = make_env("random", n_agents=3, **model_env_kwargs(meta))
+    flown = set()
+    for seed in range(12):
+        env.reset(seed=seed)
+        flown.add(env.fleet.episode_scenarios[0].name)
+    assert "consecutive" in flown and len(flown) > 1       # the model's own distribution: the mix

@@ -276,13 +276,20 @@ def test_a_model_of_another_generator_version_is_flown_with_a_note():
     ({"single": 0.6, "split": 0.6}, "sum to 1.2"),
     ({"random": 0.2}, "draws its own layouts"),
     ([["single", 0.2]], "must map scenario names"),
+    ({"single": True}, "share of layout 'single'"),
+    ({"single": -0.1}, "share of layout 'single'"),
 ])
 def test_bad_layouts_are_one_line_errors(layouts, words):
     with pytest.raises(ValueError, match=words) as info:
         _space(layouts=layouts)
     assert "\n" not in str(info.value)
-    with pytest.raises(ValueError, match="layout_episode_s"):
-        _space(layouts={"single": 0.2}, layout_episode_s=0.0)
+
+
+@pytest.mark.parametrize("seconds", [0.0, -5.0, 3601.0, True])
+def test_a_bad_layout_episode_length_is_a_one_line_error(seconds):
+    with pytest.raises(ValueError, match="layout_episode_s") as info:
+        _space(layouts={"single": 0.2}, layout_episode_s=seconds)
+    assert "\n" not in str(info.value)
 
 
 def test_without_layouts_an_episode_draws_only_its_network():
@@ -310,8 +317,8 @@ def test_mixed_layouts_fly_their_own_layout_and_episode_length():
         lay = scn.layout()
         np.testing.assert_allclose(fleet.episode_corridors[b, :len(lay.corridors)], lay.corridor_array(), atol=1e-9)
         if mixed:
-            assert scn is not space._mixed_layouts()[0][2] and scn.layout().corridors == \
-                resolve(scn.name)[0].layout().corridors
+            assert all(scn is not f for _, _, f in space._mixed_layouts())
+            assert scn.layout().corridors == resolve(scn.name)[0].layout().corridors
     # A seed decides which kind, and its spawn, in any slot.
     again = Fleet(space, 5, config, n_envs=2)
     again.reset([0, 1], [17, 3])
@@ -346,6 +353,12 @@ def test_vector_episodes_of_mixed_lengths_end_each_at_its_own():
     assert all(infos[i]["TimeLimit.truncated"] for i in np.flatnonzero(dones))
 
 
+def _flies_single(tr) -> np.ndarray:
+    """``(E,)`` the episodes that flew the single scenario's layout (its one corridor, and no other)."""
+    row = resolve("single")[0].layout().corridor_array()[0]
+    return np.isnan(tr.corridors[:, 1:, 0]).all(axis=1) & np.isclose(tr.corridors[:, 0], row, atol=1e-9).all(axis=1)
+
+
 def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
     from corridorsb3.analysis.metrics import compute_metrics
 
@@ -354,7 +367,7 @@ def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
     ctl = make_controller("sequencer", probe.config, probe.obs_layout)
     # Batches of two: where both are single layouts, the batch lasts 40 steps, the others 400, and the join pads it.
     tr = run_episodes(ctl, "random", 3, 12, seed=0, batch_envs=2, env_kwargs={"scenario_params": params})
-    single = np.isnan(tr.corridors[:, 1:, 0]).all(axis=1)      # one corridor: the single layout
+    single = _flies_single(tr)
     assert single.reshape(6, 2).all(axis=1).any() and (~single).sum() >= 2 and tr.n_steps == 400
     np.testing.assert_array_equal(tr.episode_steps, np.where(single, 40, 400))
     # Cut at 40 s: none of its aircraft flies or arrives after (the sequencer needs about a minute for it).
