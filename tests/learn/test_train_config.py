@@ -115,12 +115,13 @@ def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     for key in ("total_timesteps", "compile"):
         recorded.pop(key), built.pop(key)
     assert built == recorded
-    # general-authors.yaml on general.yaml: models/authors-code/general.zip, one stage, saved before eval_score existed.
+    # general-authors.yaml on general.yaml: models/authors-code/general.zip's first stage (saved before eval_score
+    # and eval_agents existed; its second stage set ent_coef and scenario_params).
     recorded = read_meta(root / "models" / "authors-code" / "general.zip")["hyperparams"]
     built = load_config("random", root / "models" / "configs" / "general-authors.yaml").to_dict()
-    assert "eval_score" not in recorded and built.pop("eval_score") == "success-conformance"
-    assert "eval_agents" not in recorded and built.pop("eval_agents") is None
-    for key in ("total_timesteps", "compile"):
+    assert recorded.pop("eval_score", "success-conformance") == built.pop("eval_score") == "success-conformance"
+    assert recorded.pop("eval_agents", None) is built.pop("eval_agents") is None
+    for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
         recorded.pop(key), built.pop(key)
     assert built == recorded
     # general-separate.yaml on general.yaml: models/general.zip's first stage (its later stages set ent_coef and
