@@ -115,19 +115,20 @@ def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     for key in ("total_timesteps", "compile"):
         recorded.pop(key), built.pop(key)
     assert built == recorded
-    # general-authors.yaml on general.yaml: models/authors-code/general.zip's first stage (saved before eval_score
-    # and eval_agents existed; its second stage set ent_coef and scenario_params).
+    # Both generalists' later stages set ent_coef and scenario_params: general-stage3-layouts.yaml's.
+    stage = read_config(root / "models" / "configs" / "general-stage3-layouts.yaml")
+    # general-authors.yaml on general.yaml: models/authors-code/general.zip's first stage.
     recorded = read_meta(root / "models" / "authors-code" / "general.zip")["hyperparams"]
     built = load_config("random", root / "models" / "configs" / "general-authors.yaml").to_dict()
-    assert recorded.pop("eval_score", "success-conformance") == built.pop("eval_score") == "success-conformance"
-    assert recorded.pop("eval_agents", None) is built.pop("eval_agents") is None
+    assert (recorded.pop("ent_coef"), recorded.pop("scenario_params")) == (stage["ent_coef"], stage["scenario_params"])
     for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
-        recorded.pop(key), built.pop(key)
+        built.pop(key), recorded.pop(key, None)
     assert built == recorded
     # general-separate.yaml on general.yaml: models/general.zip's first stage (its later stages set ent_coef and
     # scenario_params).
     recorded = read_meta(root / "models" / "general.zip")["hyperparams"]
     built = load_config("random", root / "models" / "configs" / "general-separate.yaml").to_dict()
+    assert (recorded.pop("ent_coef"), recorded.pop("scenario_params")) == (stage["ent_coef"], stage["scenario_params"])
     for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
-        recorded.pop(key), built.pop(key)
+        built.pop(key), recorded.pop(key, None)
     assert built == recorded
