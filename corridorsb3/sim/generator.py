@@ -179,20 +179,20 @@ class RandomNetworks(Scenario):
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 < t <= MAX_EPISODE_S:
             raise ValueError(f"scenario random: layout_episode_s must be in (0, {MAX_EPISODE_S:g}] s, got {t!r}")
         self.layout_episode_s = float(t)
-        total = 0.0
+        built = {}
         for name, share in self.layouts.items():
             if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 < share <= 1.0:
                 raise ValueError(f"scenario random: the share of layout {name!r} must be in (0, 1], got {share!r}")
-            total += float(share)
-            scn = make_scenario(str(name))  # an unknown name: the registry's one line
+            scn = built[str(name)] = make_scenario(str(name))  # an unknown name: the registry's one line
             if type(scn).episode_scenario is not Scenario.episode_scenario:
                 raise ValueError(f"scenario random: layout {name!r} draws its own layouts; mix fixed layouts only")
+        total = sum(float(v) for v in self.layouts.values())
         if total > 1.0 + 1e-9:
             raise ValueError(f"scenario random: the shares of layouts sum to {total:g}, more than 1")
         # In name order: a mapping's order is not kept where a model records it (sorted JSON), and a seed must
         # draw the same kind in training and after loading.
         self._mixed = (tuple(self.layouts.items()),
-                       tuple((str(k), float(self.layouts[k]), make_scenario(str(k))) for k in sorted(self.layouts)))
+                       tuple((k, float(self.layouts[k]), built[str(k)]) for k in sorted(self.layouts)))
 
     def params(self) -> dict[str, Any]:
         """The generator's parameters (this dataclass's fields, lists for ranges), as a model records them."""
