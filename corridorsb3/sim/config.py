@@ -156,6 +156,9 @@ class RewardConfig:
     :param headway_s: the time headway of that cost.
     :param leader_speed: weight of ``(v - v_min) / (v_max - v_min)`` for an aircraft that leads another within
         the headway range: the leader keeps its speed instead of braking the stream (#22).
+    :param time: per-step cost for every aircraft still flying (our addition, #32). The paper's terms press for
+        time only through the discount (progress is potential-based), so a policy may arrive late at no cost;
+        only an arrival ends this cost, since nothing else deactivates an aircraft.
     """
 
     separation: float = 1.0
@@ -174,6 +177,7 @@ class RewardConfig:
     headway: float = 0.0
     headway_s: float = 3.0
     leader_speed: float = 0.0
+    time: float = 0.0
 
     def validate(self) -> None:
         check_finite(self)
@@ -183,6 +187,8 @@ class RewardConfig:
             raise ValueError("RewardConfig.separation_margin_m and alignment_radius_m must be >= 0")
         if self.headway_s <= 0:
             raise ValueError("RewardConfig.headway_s must be > 0")
+        if self.time < 0:
+            raise ValueError(f"RewardConfig.time is a cost per step and must be >= 0, got {self.time!r}")
         if not isinstance(self.gate_segments, bool):
             raise ValueError(f"RewardConfig.gate_segments must be true or false, got {self.gate_segments!r}")
 

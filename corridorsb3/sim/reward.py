@@ -10,7 +10,7 @@ from .config import RewardConfig
 from .geometry import clamp, not_self, pairwise
 
 TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal",
-         "headway", "leader_speed")
+         "headway", "leader_speed", "time")
 
 
 @dataclass
@@ -120,8 +120,11 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
         lo, hi = ev.speed_range_mps
         leader = weights.leader_speed * leads * clamp((ev.speed - lo) / (hi - lo), 0.0, 1.0) * ev.counted
         total = total + headway + leader   # only when set, so that the default reward stays bit for bit
+    time = -weights.time * ev.counted.astype(float)
+    if weights.time:
+        total = total + time
     total = clamp(total, -weights.clip, weights.clip)
-    return total, dict(zip(TERMS, [*rows, headway, leader]))
+    return total, dict(zip(TERMS, [*rows, headway, leader, time]))
 
 
 def _to_gate(ev: StepEvents, pos: np.ndarray) -> np.ndarray:
