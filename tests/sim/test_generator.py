@@ -378,6 +378,9 @@ def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
     last = np.where((tr.arrival_step >= 0).all(axis=1), tr.arrival_step.max(axis=1), np.where(single, 40, 400))
     assert compute_metrics(tr).completion_s == pytest.approx(last.mean(), abs=1e-9)
     assert (last[single] == 40).any()
+    # A plot of such an episode ends at its own end, not at the batch's padding.
+    from corridorsb3.analysis.plotting import _last_sample
+    assert [_last_sample(tr, e) for e in range(len(last))] == last.tolist()
 
 
 def test_mixed_lengths_give_the_same_metrics_whatever_the_batches():
