@@ -157,8 +157,9 @@ class RewardConfig:
     :param leader_speed: weight of ``(v - v_min) / (v_max - v_min)`` for an aircraft that leads another within
         the headway range: the leader keeps its speed instead of braking the stream (#22).
     :param time: per-step cost for every aircraft still flying (our addition, #32). The paper's terms press for
-        time only through the discount (progress is potential-based), so a policy may arrive late at no cost;
-        only an arrival ends this cost, since nothing else deactivates an aircraft.
+        time only through the discount (progress is potential-based), so a policy may arrive late at no cost.
+        An aircraft pays it on every step it is active at the start of (its arriving step included); only its
+        arrival or the episode's time limit ends it: nothing else deactivates an aircraft.
     """
 
     separation: float = 1.0

@@ -120,8 +120,9 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
         lo, hi = ev.speed_range_mps
         leader = weights.leader_speed * leads * clamp((ev.speed - lo) / (hi - lo), 0.0, 1.0) * ev.counted
         total = total + headway + leader   # only when set, so that the default reward stays bit for bit
-    time = -weights.time * ev.counted.astype(float)
+    time = np.zeros_like(total)
     if weights.time:
+        time = -weights.time * ev.counted
         total = total + time
     total = clamp(total, -weights.clip, weights.clip)
     return total, dict(zip(TERMS, [*rows, headway, leader, time]))

@@ -120,26 +120,37 @@ def test_headway_grades_the_gap_to_the_leader_and_rewards_the_leader_for_speed()
     assert not _placed([(1000.0, 0.0, 60.0), (750.0, 0.0, 60.0)], {})["headway"].any()
 
 
-def test_the_time_cost_charges_every_aircraft_still_flying_and_only_when_set():
+def test_the_time_cost_charges_every_aircraft_still_flying():
     ev = _events([[0.0, 0.0], [5000.0, 0.0]], [0.0, 0.0], counted=[True, False], pos_before=[[-100.0, 0.0], [5000, 0]],
                  reference=[[1000.0, 0.0], [6000.0, 0.0]])
     total0, terms0 = step_reward(RewardConfig(), 300.0, ev)
     total, terms = step_reward(RewardConfig(time=0.05), 300.0, ev)
+    assert total0 == pytest.approx([0.5 - 0.1, 0.0])            # progress 100 m at 5 per km, phase 1 km at 0.1
     assert terms["time"].tolist() == [-0.05, 0.0]               # an arrived (uncounted) aircraft pays nothing
-    assert total == pytest.approx(total0 + [-0.05, 0.0], abs=1e-12)
-    assert terms0["time"].tolist() == [0.0, 0.0] and total0.tolist() == [total0[0], 0.0]
+    assert total == pytest.approx([0.5 - 0.1 - 0.05, 0.0], abs=1e-12)
+    assert terms0["time"].tolist() == [0.0, 0.0]
     with pytest.raises(ValueError, match="time"):
         RewardConfig(time=-0.1).validate()
 
 
-def test_the_time_cost_stops_at_the_arrival_in_the_env():
-    cor = vertical_corridor(100.0)
-    env = make_env(Placed(corridors=(cor,), goals=(Goal(0.0, -300.0),), pos=np.array([[0.0, 110.0]]),
-                          heading=np.array([-np.pi / 2]), speed=np.array([60.0])), n_agents=1, reward={"time": 0.05})
-    env.reset(seed=0)
-    charged = []
-    while env.agents:
-        _, _, _, _, infos = env.step({a: np.array([0.0, -1 / 3]) for a in env.agents})
-        charged.append((infos["aircraft_0"]["reward_terms"]["time"], infos["aircraft_0"]["reward_terms"]["goal"]))
-    # Charged on every step it flew, the arriving one included (it was counted at the step's start).
-    assert len(charged) > 3 and all(t == pytest.approx(-0.05) for t, _ in charged) and charged[-1][1] == 10.0
+def test_the_time_cost_stops_at_the_arrival():
+    from corridorsb3.envs.env import make_fleet
+    from corridorsb3.sim.scenario import Phase
+
+    fleet = make_fleet("single", n_agents=2, n_envs=1, reward={"time": 0.05})
+    fleet.reset([0], [0])
+    # Aircraft 0 sits just short of the goal, heading for it; aircraft 1 far away.
+    goal = fleet.episode_goals[0, 0]
+    fleet.phase[0] = int(Phase.DEPARTED)
+    fleet.pos[0] = goal - [0.0, 1.0]
+    fleet.heading[0], fleet.speed[0] = np.pi / 2, fleet.config.aircraft.v_min_mps
+    fleet.refresh()
+    hold = np.tile([0.0, -1.0 / 3.0], (2, 1))
+    paid = []
+    for _ in range(3):
+        reward, terms, arrived = fleet.step(hold)
+        paid.append((terms["time"].tolist(), reward.tolist(), arrived.tolist()))
+        total = sum(terms.values())
+        assert reward == pytest.approx(np.clip(total, -20.0, 20.0))
+    assert paid[0][2] == [True, False] and paid[0][0] == [-0.05, -0.05]   # charged on its arriving step
+    assert all(t == [0.0, -0.05] and r[0] == 0.0 for t, r, _ in paid[1:])   # then never; the other still pays
