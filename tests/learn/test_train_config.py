@@ -132,3 +132,14 @@ def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
         built.pop(key), recorded.pop(key, None)
     assert built == recorded
+
+
+def _recipes() -> list[Path]:
+    root = Path(__file__).resolve().parents[2] / "models" / "configs"
+    return [p for p in sorted(root.glob("*.yaml")) if "grid" not in yaml.safe_load(p.read_text())]   # not sweeps
+
+
+@pytest.mark.parametrize("path", _recipes(), ids=lambda p: p.name)
+def test_every_shipped_recipe_loads(path):
+    cfg = load_config("random", path)
+    assert cfg.total_timesteps > 0 and cfg.n_envs >= 1
