@@ -124,13 +124,11 @@ def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
         built.pop(key), recorded.pop(key, None)
     assert built == recorded
-    # general-separate.yaml on general.yaml: models/general.zip's first stage (its later stages set ent_coef and
-    # scenario_params).
+    # general-layouts.yaml, on general-separate.yaml on general.yaml: models/general.zip, one stage.
     recorded = read_meta(root / "models" / "general.zip")["hyperparams"]
-    built = load_config("random", root / "models" / "configs" / "general-separate.yaml").to_dict()
-    assert (recorded.pop("ent_coef"), recorded.pop("scenario_params")) == (stage["ent_coef"], stage["scenario_params"])
-    for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
-        built.pop(key), recorded.pop(key, None)
+    built = load_config("random", root / "models" / "configs" / "general-layouts.yaml").to_dict()
+    for key in ("total_timesteps", "compile"):
+        recorded.pop(key), built.pop(key)
     assert built == recorded
 
 
