@@ -115,7 +115,7 @@ def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     for key in ("total_timesteps", "compile"):
         recorded.pop(key), built.pop(key)
     assert built == recorded
-    # Both generalists' later stages set ent_coef and scenario_params: general-stage3-layouts.yaml's.
+    # models/authors-code/general.zip's later stage sets ent_coef and scenario_params: general-stage3-layouts.yaml's.
     stage = read_config(root / "models" / "configs" / "general-stage3-layouts.yaml")
     # general-authors.yaml on general.yaml: models/authors-code/general.zip's first stage.
     recorded = read_meta(root / "models" / "authors-code" / "general.zip")["hyperparams"]
@@ -141,3 +141,6 @@ def _recipes() -> list[Path]:
 def test_every_shipped_recipe_loads(path):
     cfg = load_config("random", path)
     assert cfg.total_timesteps > 0 and cfg.n_envs >= 1
+    if cfg.scenario_params:      # the generator checks its keys (a layout's name, the shares) when it is built
+        from corridorsb3 import make_env
+        make_env("random", n_agents=3, scenario_params=cfg.scenario_params)

@@ -128,7 +128,7 @@ def test_the_time_cost_charges_every_aircraft_still_flying():
     assert total0 == pytest.approx([0.5 - 0.1, 0.0])            # progress 100 m at 5 per km, phase 1 km at 0.1
     assert terms["time"].tolist() == [-0.05, 0.0]               # an arrived (uncounted) aircraft pays nothing
     assert total == pytest.approx([0.5 - 0.1 - 0.05, 0.0], abs=1e-12)
-    assert terms0["time"].tolist() == [0.0, 0.0]
+    assert terms0["time"].tolist() == [0.0, 0.0] and not np.signbit(terms0["time"]).any()
     with pytest.raises(ValueError, match="time"):
         RewardConfig(time=-0.1).validate()
 
