@@ -151,6 +151,7 @@ def test_the_time_cost_stops_at_the_arrival():
         reward, terms, arrived = fleet.step(hold)
         paid.append((terms["time"].tolist(), reward.tolist(), arrived.tolist()))
         total = sum(terms.values())
-        assert reward == pytest.approx(np.clip(total, -20.0, 20.0))
+        clip = fleet.config.reward.clip
+        assert reward == pytest.approx(np.clip(total, -clip, clip))
     assert paid[0][2] == [True, False] and paid[0][0] == [-0.05, -0.05]   # charged on its arriving step
     assert all(t == [0.0, -0.05] and r[0] == 0.0 for t, r, _ in paid[1:])   # then never; the other still pays
