@@ -107,17 +107,30 @@ def _mean_of_ratios(num: np.ndarray, den: np.ndarray) -> float:
     return float(100.0 * np.mean(num[has] / den[has])) if has.any() else float("nan")
 
 
-def compute_metrics(tr: Trajectories) -> Metrics:
-    """All metrics of one batch of episodes."""
+def _traversal(tr: Trajectories) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(E, T+1, N)`` traversal samples and in-bounds traversal samples, and ``(E, N)`` route completed."""
     e, t1, n = tr.active.shape
     current, completed = replay_route(tr)
     rows = tr.corridors[np.arange(e)[:, None, None], np.maximum(current, 0)]     # (E, T+1, N, 5)
-    flat_rows = rows.reshape(-1, 5)
-    s, lat = _frame(flat_rows, tr.pos.reshape(-1, 2))
+    s, lat = _frame(rows.reshape(-1, 5), tr.pos.reshape(-1, 2))
     s, lat = s.reshape(e, t1, n), lat.reshape(e, t1, n)
     traversal = tr.active & (current >= 0) & (s >= 0) & (s <= rows[..., CLENGTH])
-    in_bounds = traversal & (np.abs(lat) <= 0.5 * rows[..., CWIDTH])
+    return traversal, traversal & (np.abs(lat) <= 0.5 * rows[..., CWIDTH]), completed
 
+
+def intervention_samples(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
+    """``(E, N)`` counts behind I%: each aircraft's traversal samples with another active aircraft closer than
+    the separation, and its traversal samples. I% is the mean of their ratio over the aircraft that have any
+    traversal sample (:func:`compute_metrics`)."""
+    traversal, _, _ = _traversal(tr)
+    crowded = traversal & (pairwise_distances(tr).min(axis=3) < tr.sep_min_m)
+    return crowded.sum(axis=1), traversal.sum(axis=1)
+
+
+def compute_metrics(tr: Trajectories) -> Metrics:
+    """All metrics of one batch of episodes."""
+    n = tr.active.shape[2]
+    traversal, in_bounds, completed = _traversal(tr)
     dist = pairwise_distances(tr)
     nearest = dist.min(axis=3)                                                  # (E, T+1, N)
     crowded = traversal & (nearest < tr.sep_min_m)

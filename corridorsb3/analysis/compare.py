@@ -1,0 +1,102 @@
+"""Two controllers flown on the same episodes, compared with a paired bootstrap.
+
+A 100-episode table can show one controller's I% a few tenths of a point above another's when the two do not
+differ: the per-episode spread of I% is wide. Resampling the episodes (the same indices for both, since episode
+k of one seed starts the same for every controller) gives an interval for the difference that a single table
+row does not. The metric itself is :func:`~corridorsb3.analysis.metrics.compute_metrics`'s, unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .metrics import _mean_of_ratios as _mean_ratio, intervention_samples
+from .trajectories import Trajectories
+
+#: Start positions (m) and corridors of two recordings may differ by this much and still be the same episodes.
+SAME_EPISODE_TOL_M = 1e-6
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    """I% of ``a`` minus I% of ``b`` on the same episodes, in percentage points.
+
+    :param a_pct: I% of ``a`` over all the episodes.
+    :param b_pct: I% of ``b`` over all the episodes.
+    :param diff_pct: ``a_pct - b_pct``.
+    :param low_pct: lower end of the bootstrap interval of the difference (resamples of ``sample_episodes``).
+    :param high_pct: upper end.
+    :param a_higher_share: share of resamples in which ``a``'s I% is above ``b``'s.
+    :param episodes: episodes recorded.
+    :param sample_episodes: episodes in each resample (the size of the table whose spread is wanted).
+    :param confidence: the interval's coverage, e.g. 0.95.
+    """
+
+    a_pct: float
+    b_pct: float
+    diff_pct: float
+    low_pct: float
+    high_pct: float
+    a_higher_share: float
+    episodes: int
+    sample_episodes: int
+    confidence: float
+
+
+def _check_same_episodes(a: Trajectories, b: Trajectories) -> None:
+    if a.active.shape[0] != b.active.shape[0] or a.active.shape[2] != b.active.shape[2]:
+        raise ValueError(f"not the same episodes: {a.active.shape[0]} x {a.active.shape[2]} aircraft against "
+                         f"{b.active.shape[0]} x {b.active.shape[2]}")
+    if a.corridors.shape != b.corridors.shape or not np.allclose(a.corridors, b.corridors, rtol=0.0,
+                                                                 atol=SAME_EPISODE_TOL_M):
+        raise ValueError("not the same episodes: the corridors differ")
+    start_a, start_b = a.pos[:, 0], b.pos[:, 0]
+    if not np.allclose(start_a, start_b, rtol=0.0, atol=SAME_EPISODE_TOL_M, equal_nan=True):
+        raise ValueError("not the same episodes: the start positions differ (fly both with the same --seed)")
+
+
+def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: int | None = None,
+                        resamples: int = 4000, confidence: float = 0.95, seed: int = 0) -> PairedDifference:
+    """Bootstrap the difference of I% between ``a`` and ``b``, resampling episodes with the same indices for both.
+
+    :param a: trajectories ``(E, T+1, N)`` of one controller.
+    :param b: the same E episodes flown by another (the same seed and scenario).
+    :param sample_episodes: episodes per resample (default: E); e.g. 100 to see the spread of a 100-episode table.
+    :param resamples: bootstrap resamples.
+    :param confidence: coverage of the central interval, in (0, 1).
+    :param seed: seed of the resampling.
+    :raises ValueError: one line, where the recordings are not the same episodes or an argument is out of range.
+    """
+    _check_same_episodes(a, b)
+    e = a.active.shape[0]
+    k = e if sample_episodes is None else int(sample_episodes)
+    if k < 1 or resamples < 1 or not 0.0 < confidence < 1.0:
+        raise ValueError(f"need sample_episodes >= 1, resamples >= 1 and 0 < confidence < 1 "
+                         f"(got {k}, {resamples}, {confidence})")
+    (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
+    rng = np.random.default_rng(seed)
+    diffs = np.empty(resamples)
+    for r in range(resamples):
+        idx = rng.integers(0, e, k)
+        diffs[r] = _mean_ratio(na[idx], da[idx]) - _mean_ratio(nb[idx], db[idx])
+    tail = 100.0 * (1.0 - confidence) / 2.0
+    a_pct, b_pct = _mean_ratio(na, da), _mean_ratio(nb, db)
+    return PairedDifference(a_pct=a_pct, b_pct=b_pct, diff_pct=a_pct - b_pct,
+                            low_pct=float(np.nanpercentile(diffs, tail)),
+                            high_pct=float(np.nanpercentile(diffs, 100.0 - tail)),
+                            a_higher_share=float(np.mean(diffs > 0)), episodes=e, sample_episodes=k,
+                            confidence=confidence)
+
+
+def blockwise_intervention(a: Trajectories, b: Trajectories, block: int) -> list[float]:
+    """I% of ``a`` minus I% of ``b`` over consecutive blocks of ``block`` episodes (a last, shorter block dropped):
+    what tables of ``block`` episodes on successive episode ranges would read."""
+    _check_same_episodes(a, b)
+    if block < 1:
+        raise ValueError(f"block must be >= 1 (got {block})")
+    (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
+    e = a.active.shape[0]
+    return [_mean_ratio(na[j:j + block], da[j:j + block]) - _mean_ratio(nb[j:j + block], db[j:j + block])
+            for j in range(0, e - block + 1, block)]

@@ -1,0 +1,101 @@
+"""The paired bootstrap of I% on hand-built episodes whose answers are known."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from corridorsb3.analysis.compare import blockwise_intervention, paired_intervention
+from corridorsb3.analysis.metrics import compute_metrics, intervention_samples
+from corridorsb3.analysis.trajectories import concatenate
+
+from test_metrics import make, straight  # tests/analysis is on sys.path (pytest rootdir-relative imports)
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def crowded_episode():
+    """Two aircraft 250 m apart all along the corridor: every traversal sample is crowded (I 100 %)."""
+    return make(np.stack([straight(0.0), straight(250.0)], axis=1))
+
+
+def clear_episode():
+    """The same start, but the second aircraft moves 900 m off at once: no traversal sample is crowded."""
+    b = straight(250.0)
+    b[1:, 1] = 900.0
+    return make(np.stack([straight(0.0), b], axis=1))
+
+
+def test_intervention_samples_give_compute_metrics_value():
+    tr = concatenate([crowded_episode(), clear_episode(), crowded_episode()])
+    crowded, traversal = intervention_samples(tr)
+    assert crowded.shape == traversal.shape == (3, 2)
+    # x = 0, 100, ..., 900 (t = 1..10) are traversal samples; at x = 1000 the exit gate is crossed.
+    assert traversal[0].tolist() == [10, 10] and crowded[0].tolist() == [10, 10]
+    assert crowded[1].tolist() == [0, 0]
+    has = traversal > 0
+    assert compute_metrics(tr).intervention_pct == pytest.approx(100 * np.mean(crowded[has] / traversal[has]))
+
+
+def test_paired_difference_and_its_interval():
+    # a crowded in 5 of 10 episodes, b never: a's I% 50, b's 0, and every resample but the all-clear ones favours b.
+    a = concatenate([crowded_episode() if i % 2 == 0 else clear_episode() for i in range(10)])
+    b = concatenate([clear_episode() for _ in range(10)])
+    r = paired_intervention(a, b, resamples=2000, seed=3)
+    assert (r.a_pct, r.b_pct, r.diff_pct) == (pytest.approx(50.0), pytest.approx(0.0), pytest.approx(50.0))
+    assert 0.0 < r.low_pct < 50.0 < r.high_pct <= 100.0
+    assert r.a_higher_share > 0.99 and r.episodes == r.sample_episodes == 10
+    # Reversed, the difference changes sign; the same seed gives the same interval.
+    back = paired_intervention(b, a, resamples=2000, seed=3)
+    assert back.diff_pct == pytest.approx(-50.0)
+    assert (back.low_pct, back.high_pct) == (pytest.approx(-r.high_pct), pytest.approx(-r.low_pct))
+    assert paired_intervention(a, b, resamples=2000, seed=3) == r
+    # Smaller resamples spread wider.
+    small = paired_intervention(a, b, sample_episodes=2, resamples=2000, seed=3)
+    assert small.low_pct < r.low_pct and small.sample_episodes == 2
+
+
+def test_identical_recordings_differ_by_nothing():
+    a = concatenate([crowded_episode(), clear_episode()])
+    r = paired_intervention(a, a, resamples=200)
+    assert (r.diff_pct, r.low_pct, r.high_pct, r.a_higher_share) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_blocks_read_each_range_of_episodes():
+    a = concatenate([crowded_episode(), crowded_episode(), clear_episode(), clear_episode(), crowded_episode()])
+    b = concatenate([clear_episode() for _ in range(5)])
+    assert blockwise_intervention(a, b, 2) == [pytest.approx(100.0), pytest.approx(0.0)]   # the 5th is dropped
+
+
+def test_other_episodes_are_refused():
+    a = concatenate([crowded_episode(), clear_episode()])
+    moved = make(np.stack([straight(0.0, x0=-200.0), straight(250.0)], axis=1))
+    with pytest.raises(ValueError, match="start positions differ"):
+        paired_intervention(a, concatenate([moved, clear_episode()]))
+    with pytest.raises(ValueError, match="not the same episodes"):
+        paired_intervention(a, crowded_episode())
+    with pytest.raises(ValueError, match="sample_episodes"):
+        paired_intervention(a, a, sample_episodes=0)
+
+
+def test_script_prints_the_interval_and_refuses_in_one_line(tmp_path):
+    a = concatenate([crowded_episode() if i % 2 == 0 else clear_episode() for i in range(10)])
+    b = concatenate([clear_episode() for _ in range(10)])
+    a.save_npz(tmp_path / "a.npz")
+    b.save_npz(tmp_path / "b.npz")
+    script = [sys.executable, str(ROOT / "scripts" / "paired_intervention.py")]
+    out = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "b.npz"), "--sample-episodes", "10", "4",
+                                   "--block", "5", "--resamples", "500"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "difference +50.00 points" in out.stdout
+    assert "resamples of 10 episodes" in out.stdout and "resamples of 4 episodes" in out.stdout
+    assert "by blocks of 5 episodes: +60.0, +40.0" in out.stdout
+    bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "missing.npz")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cannot read" in bad.stderr
+    other = concatenate([clear_episode() for _ in range(3)])
+    other.save_npz(tmp_path / "c.npz")
+    bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "c.npz")], capture_output=True, text=True)
+    assert bad.returncode == 2 and "not the same episodes" in bad.stderr
