@@ -35,15 +35,16 @@ def main() -> int:
 
     try:
         a, b = Trajectories.load_npz(args.a), Trajectories.load_npz(args.b)
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"paired_intervention.py: error: cannot read trajectories: {exc}", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file (missing, empty, not an npz, missing arrays)
+        print(f"paired_intervention.py: error: cannot read trajectories: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
         return 2
     try:
         results = [paired_intervention(a, b, sample_episodes=k, resamples=args.resamples,
                                        confidence=args.confidence, seed=args.seed)
                    for k in (args.sample_episodes or [None])]
-        blocks = blockwise_intervention(a, b, args.block) if args.block else None
-    except ValueError as exc:
+        blocks = blockwise_intervention(a, b, args.block) if args.block is not None else None
+    except (ValueError, IndexError) as exc:  # IndexError: arrays of an npz that do not fit together
         print(f"paired_intervention.py: error: {exc}", file=sys.stderr)
         return 2
     first = results[0]

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import _mean_of_ratios as _mean_ratio, intervention_samples
+from .metrics import _mean_of_ratios, intervention_samples
 from .trajectories import Trajectories
 
 #: Start positions (m) and corridors of two recordings may differ by this much and still be the same episodes.
@@ -28,7 +28,8 @@ class PairedDifference:
     :param diff_pct: ``a_pct - b_pct``.
     :param low_pct: lower end of the bootstrap interval of the difference (resamples of ``sample_episodes``).
     :param high_pct: upper end.
-    :param a_higher_share: share of resamples in which ``a``'s I% is above ``b``'s.
+    :param a_higher_share: share of resamples in which ``a``'s I% is above ``b``'s (of those where both have
+        traversal samples, as the interval).
     :param episodes: episodes recorded.
     :param sample_episodes: episodes in each resample (the size of the table whose spread is wanted).
     :param confidence: the interval's coverage, e.g. 0.95.
@@ -49,8 +50,12 @@ def _check_same_episodes(a: Trajectories, b: Trajectories) -> None:
     if a.active.shape[0] != b.active.shape[0] or a.active.shape[2] != b.active.shape[2]:
         raise ValueError(f"not the same episodes: {a.active.shape[0]} x {a.active.shape[2]} aircraft against "
                          f"{b.active.shape[0]} x {b.active.shape[2]}")
+    if (a.sep_min_m, a.dt) != (b.sep_min_m, b.dt):
+        raise ValueError(f"not measured alike: separation {a.sep_min_m:g} m, step {a.dt:g} s against "
+                         f"{b.sep_min_m:g} m, {b.dt:g} s")
+    # Rows past an episode's own corridors are NaN (networks of different sizes in one batch).
     if a.corridors.shape != b.corridors.shape or not np.allclose(a.corridors, b.corridors, rtol=0.0,
-                                                                 atol=SAME_EPISODE_TOL_M):
+                                                                 atol=SAME_EPISODE_TOL_M, equal_nan=True):
         raise ValueError("not the same episodes: the corridors differ")
     start_a, start_b = a.pos[:, 0], b.pos[:, 0]
     if not np.allclose(start_a, start_b, rtol=0.0, atol=SAME_EPISODE_TOL_M, equal_nan=True):
@@ -71,8 +76,8 @@ def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: in
     """
     _check_same_episodes(a, b)
     e = a.active.shape[0]
-    k = e if sample_episodes is None else int(sample_episodes)
-    if k < 1 or resamples < 1 or not 0.0 < confidence < 1.0:
+    k = e if sample_episodes is None else sample_episodes
+    if not isinstance(k, int) or k < 1 or resamples < 1 or not 0.0 < confidence < 1.0:
         raise ValueError(f"need sample_episodes >= 1, resamples >= 1 and 0 < confidence < 1 "
                          f"(got {k}, {resamples}, {confidence})")
     (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
@@ -80,23 +85,29 @@ def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: in
     diffs = np.empty(resamples)
     for r in range(resamples):
         idx = rng.integers(0, e, k)
-        diffs[r] = _mean_ratio(na[idx], da[idx]) - _mean_ratio(nb[idx], db[idx])
+        diffs[r] = _mean_of_ratios(na[idx], da[idx]) - _mean_of_ratios(nb[idx], db[idx])
     tail = 100.0 * (1.0 - confidence) / 2.0
-    a_pct, b_pct = _mean_ratio(na, da), _mean_ratio(nb, db)
+    a_pct, b_pct = _mean_of_ratios(na, da), _mean_of_ratios(nb, db)
     return PairedDifference(a_pct=a_pct, b_pct=b_pct, diff_pct=a_pct - b_pct,
                             low_pct=float(np.nanpercentile(diffs, tail)),
                             high_pct=float(np.nanpercentile(diffs, 100.0 - tail)),
-                            a_higher_share=float(np.mean(diffs > 0)), episodes=e, sample_episodes=k,
-                            confidence=confidence)
+                            a_higher_share=float(np.mean(diffs[np.isfinite(diffs)] > 0)), episodes=e,
+                            sample_episodes=k, confidence=confidence)
 
 
 def blockwise_intervention(a: Trajectories, b: Trajectories, block: int) -> list[float]:
-    """I% of ``a`` minus I% of ``b`` over consecutive blocks of ``block`` episodes (a last, shorter block dropped):
-    what tables of ``block`` episodes on successive episode ranges would read."""
+    """What tables of ``block`` episodes on successive episode ranges would read.
+
+    :param a: trajectories ``(E, T+1, N)`` of one controller.
+    :param b: the same E episodes flown by another.
+    :param block: episodes per block, 1..E; a last, shorter block is dropped.
+    :return: ``E // block`` differences, I% of ``a`` minus I% of ``b`` in percentage points, in episode order.
+    :raises ValueError: one line, where the recordings are not the same episodes or ``block`` is out of range.
+    """
     _check_same_episodes(a, b)
-    if block < 1:
-        raise ValueError(f"block must be >= 1 (got {block})")
-    (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
     e = a.active.shape[0]
-    return [_mean_ratio(na[j:j + block], da[j:j + block]) - _mean_ratio(nb[j:j + block], db[j:j + block])
+    if not isinstance(block, int) or not 1 <= block <= e:
+        raise ValueError(f"block must be 1..{e} episodes (got {block})")
+    (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
+    return [_mean_of_ratios(na[j:j + block], da[j:j + block]) - _mean_of_ratios(nb[j:j + block], db[j:j + block])
             for j in range(0, e - block + 1, block)]

@@ -123,8 +123,13 @@ def intervention_samples(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     the separation, and its traversal samples. I% is the mean of their ratio over the aircraft that have any
     traversal sample (:func:`compute_metrics`)."""
     traversal, _, _ = _traversal(tr)
-    crowded = traversal & (pairwise_distances(tr).min(axis=3) < tr.sep_min_m)
+    crowded = _crowded(traversal, pairwise_distances(tr), tr.sep_min_m)
     return crowded.sum(axis=1), traversal.sum(axis=1)
+
+
+def _crowded(traversal: np.ndarray, dist: np.ndarray, sep_min_m: float) -> np.ndarray:
+    """``(E, T+1, N)`` traversal samples with another active aircraft closer than ``sep_min_m`` (I%'s numerator)."""
+    return traversal & (dist.min(axis=3) < sep_min_m)
 
 
 def compute_metrics(tr: Trajectories) -> Metrics:
@@ -132,8 +137,7 @@ def compute_metrics(tr: Trajectories) -> Metrics:
     n = tr.active.shape[2]
     traversal, in_bounds, completed = _traversal(tr)
     dist = pairwise_distances(tr)
-    nearest = dist.min(axis=3)                                                  # (E, T+1, N)
-    crowded = traversal & (nearest < tr.sep_min_m)
+    crowded = _crowded(traversal, dist, tr.sep_min_m)
     conformance = _mean_of_ratios(in_bounds.sum(axis=1).ravel(), traversal.sum(axis=1).ravel())
     intervention = _mean_of_ratios(crowded.sum(axis=1).ravel(), traversal.sum(axis=1).ravel())
 

@@ -1,5 +1,5 @@
-# #32: a last stage of models/general.zip (125 min on its clock), resumed for the 55 minutes its 3 hours leave: the
-# stage-3 layouts and entropy bonus (general-stage3-layouts.yaml) with the separation penalty starting 150 m
+# #32: a last stage of models/general.zip (125 min on its clock), resumed for at most the 55 minutes its 3 hours
+# leave: the stage-3 layouts and entropy bonus (general-stage3-layouts.yaml) with the separation penalty starting 150 m
 # outside the minimum (env.reward.separation_margin_m, as in general-layouts-margin.yaml), because the shipped
 # generalist's I at 10 on the held-out 3-feeder merge (18.6 %) is the one cell of #32's bar it misses. Run with
 # `--timesteps 29000000`: the resumed run's learning rate (lin_3e-4, not a staged key) then anneals from about

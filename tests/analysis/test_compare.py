@@ -11,7 +11,7 @@ from corridorsb3.analysis.compare import blockwise_intervention, paired_interven
 from corridorsb3.analysis.metrics import compute_metrics, intervention_samples
 from corridorsb3.analysis.trajectories import concatenate
 
-from test_metrics import make, straight  # tests/analysis is on sys.path (pytest rootdir-relative imports)
+from test_metrics import COR, make, straight  # pytest puts this test's own folder on sys.path
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -45,7 +45,11 @@ def test_paired_difference_and_its_interval():
     b = concatenate([clear_episode() for _ in range(10)])
     r = paired_intervention(a, b, resamples=2000, seed=3)
     assert (r.a_pct, r.b_pct, r.diff_pct) == (pytest.approx(50.0), pytest.approx(0.0), pytest.approx(50.0))
-    assert 0.0 < r.low_pct < 50.0 < r.high_pct <= 100.0
+    # A resample's difference is 10 points per crowded episode drawn, Binomial(10, 1/2): its 2.5 and 97.5
+    # percentiles are 2 and 8 crowded episodes, its quartiles 4 and 6.
+    assert (r.low_pct, r.high_pct) == (pytest.approx(20.0), pytest.approx(80.0))
+    half = paired_intervention(a, b, resamples=2000, confidence=0.5, seed=3)
+    assert (half.low_pct, half.high_pct) == (pytest.approx(40.0), pytest.approx(60.0))
     assert r.a_higher_share > 0.99 and r.episodes == r.sample_episodes == 10
     # Reversed, the difference changes sign; the same seed gives the same interval.
     back = paired_intervention(b, a, resamples=2000, seed=3)
@@ -55,6 +59,27 @@ def test_paired_difference_and_its_interval():
     # Smaller resamples spread wider.
     small = paired_intervention(a, b, sample_episodes=2, resamples=2000, seed=3)
     assert small.low_pct < r.low_pct and small.sample_episodes == 2
+
+
+def test_resamples_are_paired():
+    # a and b crowded on the same episodes 0-3, a also on episode 4: a resample can only favour b if its
+    # episodes were drawn apart for the two.
+    a = concatenate([crowded_episode() if i <= 4 else clear_episode() for i in range(10)])
+    b = concatenate([crowded_episode() if i <= 3 else clear_episode() for i in range(10)])
+    r = paired_intervention(a, b, resamples=2000, seed=1)
+    assert r.diff_pct == pytest.approx(10.0) and r.low_pct >= 0.0
+    assert r.a_higher_share == pytest.approx(1 - 0.9 ** 10, abs=0.05)   # episode 4 drawn at least once
+
+
+def test_networks_of_different_sizes_pair():
+    # A batch of networks of different sizes pads its corridor rows with NaN: the same episodes still pair.
+    two = np.vstack([COR, COR + [0.0, 0.0, 0.0, 0.0, 0.0]])
+    padded = np.vstack([COR, np.full((1, 5), np.nan)])
+    tr = concatenate([make(np.stack([straight(0.0), straight(250.0)], 1), corridors=two),
+                      make(np.stack([straight(0.0), straight(900.0)], 1), corridors=padded)])
+    assert np.isnan(tr.corridors).any()
+    assert paired_intervention(tr, tr, resamples=50).diff_pct == 0.0
+    assert blockwise_intervention(tr, tr, 1) == [0.0, 0.0]
 
 
 def test_identical_recordings_differ_by_nothing():
@@ -78,6 +103,16 @@ def test_other_episodes_are_refused():
         paired_intervention(a, crowded_episode())
     with pytest.raises(ValueError, match="sample_episodes"):
         paired_intervention(a, a, sample_episodes=0)
+    with pytest.raises(ValueError, match="block must be 1..2"):
+        blockwise_intervention(a, a, 3)
+    other = concatenate([crowded_episode(), clear_episode()])
+    other.sep_min_m = 150.0
+    with pytest.raises(ValueError, match="not measured alike"):
+        paired_intervention(a, other)
+    shifted = concatenate([crowded_episode(), clear_episode()])
+    shifted.corridors = shifted.corridors + [0.0, 10.0, 0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="corridors differ"):
+        paired_intervention(a, shifted)
 
 
 def test_script_prints_the_interval_and_refuses_in_one_line(tmp_path):
@@ -98,4 +133,12 @@ def test_script_prints_the_interval_and_refuses_in_one_line(tmp_path):
     other = concatenate([clear_episode() for _ in range(3)])
     other.save_npz(tmp_path / "c.npz")
     bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "c.npz")], capture_output=True, text=True)
-    assert bad.returncode == 2 and "not the same episodes" in bad.stderr
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "not the same episodes" in bad.stderr
+    (tmp_path / "empty.npz").write_bytes(b"")
+    (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not a zip")
+    for junk in ("empty.npz", "junk.npz"):
+        bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / junk)], capture_output=True, text=True)
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cannot read" in bad.stderr, bad.stderr
+    bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "b.npz"), "--block", "0"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "block must be" in bad.stderr
