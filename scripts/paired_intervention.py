@@ -30,7 +30,7 @@ def main() -> int:
     parser.add_argument("--block", type=int, default=None, help="also the difference over blocks of this many")
     args = parser.parse_args()
 
-    from corridorsb3.analysis.compare import blockwise_intervention, paired_intervention
+    from corridorsb3.analysis.compare import PairedSamples
     from corridorsb3.analysis.trajectories import Trajectories
 
     try:
@@ -40,10 +40,11 @@ def main() -> int:
               file=sys.stderr)
         return 2
     try:
-        results = [paired_intervention(a, b, sample_episodes=k, resamples=args.resamples,
-                                       confidence=args.confidence, seed=args.seed)
+        paired = PairedSamples.of(a, b)
+        results = [paired.bootstrap(sample_episodes=k, resamples=args.resamples, confidence=args.confidence,
+                                    seed=args.seed)
                    for k in (args.sample_episodes or [None])]
-        blocks = blockwise_intervention(a, b, args.block) if args.block is not None else None
+        blocks = paired.blocks(args.block) if args.block is not None else None
     except (ValueError, IndexError) as exc:  # IndexError: arrays of an npz that do not fit together
         print(f"paired_intervention.py: error: {exc}", file=sys.stderr)
         return 2

@@ -62,6 +62,58 @@ def _check_same_episodes(a: Trajectories, b: Trajectories) -> None:
         raise ValueError("not the same episodes: the start positions differ (fly both with the same --seed)")
 
 
+@dataclass(frozen=True)
+class PairedSamples:
+    """The ``(E, N)`` counts behind I% (:func:`~corridorsb3.analysis.metrics.intervention_samples`) of two
+    recordings of the same E episodes: the expensive part, computed once for every interval and block read."""
+
+    a_crowded: np.ndarray
+    a_traversal: np.ndarray
+    b_crowded: np.ndarray
+    b_traversal: np.ndarray
+
+    @classmethod
+    def of(cls, a: Trajectories, b: Trajectories) -> "PairedSamples":
+        """:raises ValueError: one line, where the recordings are not the same episodes."""
+        _check_same_episodes(a, b)
+        return cls(*intervention_samples(a), *intervention_samples(b))
+
+    @property
+    def episodes(self) -> int:
+        return self.a_crowded.shape[0]
+
+    def difference(self, idx: np.ndarray | slice) -> float:
+        """I% of ``a`` minus I% of ``b`` over the episodes ``idx``, in percentage points."""
+        return (_mean_of_ratios(self.a_crowded[idx], self.a_traversal[idx])
+                - _mean_of_ratios(self.b_crowded[idx], self.b_traversal[idx]))
+
+    def bootstrap(self, *, sample_episodes: int | None = None, resamples: int = 4000, confidence: float = 0.95,
+                  seed: int = 0) -> PairedDifference:
+        """See :func:`paired_intervention`."""
+        e = self.episodes
+        k = e if sample_episodes is None else sample_episodes
+        if not isinstance(k, int) or k < 1 or resamples < 1 or not 0.0 < confidence < 1.0:
+            raise ValueError(f"need sample_episodes >= 1, resamples >= 1 and 0 < confidence < 1 "
+                             f"(got {k}, {resamples}, {confidence})")
+        rng = np.random.default_rng(seed)
+        diffs = np.array([self.difference(rng.integers(0, e, k)) for _ in range(resamples)])
+        tail = 100.0 * (1.0 - confidence) / 2.0
+        a_pct = _mean_of_ratios(self.a_crowded, self.a_traversal)
+        b_pct = _mean_of_ratios(self.b_crowded, self.b_traversal)
+        return PairedDifference(a_pct=a_pct, b_pct=b_pct, diff_pct=a_pct - b_pct,
+                                low_pct=float(np.nanpercentile(diffs, tail)),
+                                high_pct=float(np.nanpercentile(diffs, 100.0 - tail)),
+                                a_higher_share=float(np.mean(diffs[np.isfinite(diffs)] > 0)), episodes=e,
+                                sample_episodes=k, confidence=confidence)
+
+    def blocks(self, block: int) -> list[float]:
+        """See :func:`blockwise_intervention`."""
+        e = self.episodes
+        if not isinstance(block, int) or not 1 <= block <= e:
+            raise ValueError(f"block must be 1..{e} episodes (got {block})")
+        return [self.difference(slice(j, j + block)) for j in range(0, e - block + 1, block)]
+
+
 def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: int | None = None,
                         resamples: int = 4000, confidence: float = 0.95, seed: int = 0) -> PairedDifference:
     """Bootstrap the difference of I% between ``a`` and ``b``, resampling episodes with the same indices for both.
@@ -74,25 +126,8 @@ def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: in
     :param seed: seed of the resampling.
     :raises ValueError: one line, where the recordings are not the same episodes or an argument is out of range.
     """
-    _check_same_episodes(a, b)
-    e = a.active.shape[0]
-    k = e if sample_episodes is None else sample_episodes
-    if not isinstance(k, int) or k < 1 or resamples < 1 or not 0.0 < confidence < 1.0:
-        raise ValueError(f"need sample_episodes >= 1, resamples >= 1 and 0 < confidence < 1 "
-                         f"(got {k}, {resamples}, {confidence})")
-    (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
-    rng = np.random.default_rng(seed)
-    diffs = np.empty(resamples)
-    for r in range(resamples):
-        idx = rng.integers(0, e, k)
-        diffs[r] = _mean_of_ratios(na[idx], da[idx]) - _mean_of_ratios(nb[idx], db[idx])
-    tail = 100.0 * (1.0 - confidence) / 2.0
-    a_pct, b_pct = _mean_of_ratios(na, da), _mean_of_ratios(nb, db)
-    return PairedDifference(a_pct=a_pct, b_pct=b_pct, diff_pct=a_pct - b_pct,
-                            low_pct=float(np.nanpercentile(diffs, tail)),
-                            high_pct=float(np.nanpercentile(diffs, 100.0 - tail)),
-                            a_higher_share=float(np.mean(diffs[np.isfinite(diffs)] > 0)), episodes=e,
-                            sample_episodes=k, confidence=confidence)
+    return PairedSamples.of(a, b).bootstrap(sample_episodes=sample_episodes, resamples=resamples,
+                                            confidence=confidence, seed=seed)
 
 
 def blockwise_intervention(a: Trajectories, b: Trajectories, block: int) -> list[float]:
@@ -104,10 +139,4 @@ def blockwise_intervention(a: Trajectories, b: Trajectories, block: int) -> list
     :return: ``E // block`` differences, I% of ``a`` minus I% of ``b`` in percentage points, in episode order.
     :raises ValueError: one line, where the recordings are not the same episodes or ``block`` is out of range.
     """
-    _check_same_episodes(a, b)
-    e = a.active.shape[0]
-    if not isinstance(block, int) or not 1 <= block <= e:
-        raise ValueError(f"block must be 1..{e} episodes (got {block})")
-    (na, da), (nb, db) = intervention_samples(a), intervention_samples(b)
-    return [_mean_of_ratios(na[j:j + block], da[j:j + block]) - _mean_of_ratios(nb[j:j + block], db[j:j + block])
-            for j in range(0, e - block + 1, block)]
+    return PairedSamples.of(a, b).blocks(block)
