@@ -173,7 +173,8 @@ def cmd_train(args: argparse.Namespace) -> int:
             args.scenario = _recorded_network(meta)
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
     _warn_network(args.scenario, _env_flags(args))
-    from .learn.train_config import STAGED_KEYS, load_config, read_config
+    from .learn.recipe import resolve_recipe, run_recipe, staged_record
+    from .learn.train_config import STAGED_KEYS, read_config
     from .sim.config import expand_setting
     from .learn.training import train
 
@@ -184,29 +185,41 @@ def cmd_train(args: argparse.Namespace) -> int:
         # A --setting replaces the YAML's (or the resumed run's) aircraft, metering and spawn, as on eval.
         ("env", expand_setting(_env_flags(args)) or None),
         ("warm_start", {"teacher": args.warm_start} if args.warm_start else None),
-        ("compile", True if args.compile else None)) if value is not None}
+        ("compile", args.compile)) if value is not None}
     if args.resume and args.warm_start:
         raise UsageError("--warm-start starts a new run; a resumed run keeps its own warm start and imitation "
                          "schedule")
+    recipe = staged = None
     if args.resume:
+        staged = None if args.recipe else staged_record(args.resume)
         # A resumed run keeps its own hyperparameters; the config may change only the staged ones.
-        hyper = read_config(args.config) if args.config else {}
+        hyper = read_config(args.recipe) if args.recipe else {}
         fixed = sorted(set(hyper) - set(STAGED_KEYS))
         if fixed:
             raise UsageError(f"--resume keeps the run's {', '.join(fixed)}; a resumed config may set only "
                              f"{', '.join(STAGED_KEYS)}")
         hyper.update(flags)
+        if args.show_recipe:
+            raise UsageError("--show-recipe shows a new run's recipe; a resumed run keeps its own")
     else:
-        hyper = load_config(args.scenario, args.config).merged(flags)
+        recipe = resolve_recipe(args.scenario, args.recipe, args.setting)
+        hyper = recipe.config(args.scenario, flags)
+        if args.show_recipe:
+            print(recipe.describe(args.scenario, flags, args.timesteps, args.max_minutes), end="")
+            return 0
     from pathlib import Path
 
     from .learn.callbacks import sibling
+
+    stage_names = ([st["name"] for st in staged["stages"]] if staged is not None else
+                   [st.name for st in recipe.stages] if recipe is not None else [])
 
     def taken(path: str) -> list[Path]:
         """The outputs of another run that exist already: the zip, its .best and .ckpt. None when this run
         resumes one of them: it continues that run (an interrupted run's ``--resume X.ckpt.zip --out X.zip``)."""
         p = Path(path)
-        family = (p, sibling(p, "best"), sibling(p, "ckpt"))
+        stages = [sibling(p, name) for name in stage_names[:-1]]   # a staged recipe's earlier stages
+        family = tuple(q for z in [p, *stages] for q in (z, sibling(z, "best"), sibling(z, "ckpt")))
         if args.resume and Path(args.resume).resolve() in {q.resolve() for q in family}:
             return []
         return [q for q in family if q.exists()]
@@ -222,15 +235,24 @@ def cmd_train(args: argparse.Namespace) -> int:
             print(f"note: runs/{stem}.zip (or its .best/.ckpt) exists; writing {out} (--force overwrites)",
                   file=sys.stderr)
     elif taken(out) and not args.force:
-        raise UsageError(f"--out {out}: {', '.join(map(str, taken(out)))} exists; pass --force to overwrite, or "
-                         "name another --out")
+        found = taken(out)
+        raise UsageError(f"--out {out}: {', '.join(map(str, found))} {'exists' if len(found) == 1 else 'exist'}; "
+                         "pass --force to overwrite, or name another --out")
+    if recipe is not None:
+        print(f"recipe: {recipe.label}", file=sys.stderr)
     import time
 
     started = time.time()
-    result = train(args.scenario, hyper, out=out, seed=args.seed, resume=args.resume,
-                   total_timesteps=args.timesteps, tensorboard=args.tensorboard, progress=not args.no_progress,
-                   log=lambda msg: print(msg, file=sys.stderr),
-                   max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes)
+    run = dict(out=out, seed=args.seed, total_timesteps=args.timesteps, tensorboard=args.tensorboard,
+               progress=not args.no_progress, log=lambda msg: print(msg, file=sys.stderr))
+    if staged is not None or (recipe is not None and recipe.stages):
+        result = run_recipe(args.scenario, recipe, flags=flags, resume=args.resume, max_minutes=args.max_minutes,
+                            **run)
+    else:
+        record = None if recipe is None else recipe.record(0, args.timesteps or hyper.total_timesteps,
+                                                           args.max_minutes)
+        result = train(args.scenario, hyper, resume=args.resume, recipe_record=record,
+                       max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes, **run)
     # A .best or .ckpt left by an earlier run that --force overwrote would pass for this run's: removed.
     for stale in taken(out):
         if stale != Path(out) and stale.stat().st_mtime < started:
@@ -827,14 +849,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None,
                    help="model zip (default: runs/SCENARIO.zip, or runs/SCENARIO-K.zip if that exists)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out (and its .best/.ckpt zips)")
-    p.add_argument("--config", default=None, help="YAML file overriding the packaged hyperparameters")
+    p.add_argument("--recipe", "--config", dest="recipe", default=None,
+                   help="training recipe: a YAML file (on the packaged defaults), 'defaults' (the packaged defaults "
+                        "alone), or 'default' (the scenario's own for --setting); with --resume, a file of staged "
+                        "keys (default: the scenario's recipe; on resume, the run's own)")
+    p.add_argument("--show-recipe", action="store_true",
+                   help="print the resolved recipe (every hyperparameter, the stages and where they end) and exit")
     p.add_argument("--resume", default=None, help="continue from this model or checkpoint zip")
     p.add_argument("--warm-start", choices=[t for t in TEACHERS if t != "none"], default=None,
                    help="clone this controller (behaviour cloning, then DAgger) before PPO, then imitate it with a "
                         "decaying weight (YAML: warm_start)")
-    p.add_argument("--compile", action="store_true",
+    p.add_argument("--compile", action=argparse.BooleanOptionalAction, default=None,
                    help="torch.compile the policy for training: faster updates after a minute of compiling; "
-                        "needs a C++ compiler (YAML: compile)")
+                        "needs a C++ compiler (default: the recipe's compile)")
     p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
     p.add_argument("--max-minutes", type=_positive_float, default=None,
                    help="stop and save once the run (all resumed stages included) has trained this long")

@@ -21,6 +21,7 @@ class Consecutive(Scenario):
     """
 
     description = "a 2.0 km southbound corridor, a quarter turn, then a 1.2 km eastbound corridor"
+    recipes = {"paper": "recipes/consecutive.yaml", "authors-code": "recipes/consecutive.authors-code.yaml"}
 
     length1_m: float = 2000.0
     length2_m: float = 1200.0

@@ -17,6 +17,7 @@ class Single(Scenario):
     """
 
     description = "one 1.6 km corridor, then a metering point 1 km past the exit"
+    recipes = {"paper": "recipes/single.yaml", "authors-code": "recipes/single.authors-code.yaml"}
 
     length_m: float = 1600.0
     width_m: float = 600.0

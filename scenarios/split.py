@@ -21,6 +21,7 @@ class Split(Scenario):
     """
 
     description = "a 2.0 km southbound corridor that splits into 1.2 km east- and westbound branches"
+    recipes = {"paper": "recipes/split.yaml", "authors-code": "recipes/split.authors-code.yaml"}
 
     trunk_length_m: float = 2000.0
     branch_length_m: float = 1200.0

@@ -316,6 +316,21 @@ class WallTimeLimit(BaseCallback):
         return True
 
 
+class StepLimit(BaseCallback):
+    """Stop at the first step past ``stop_at`` agent-steps (a stage's end), so that the rollout ending there is
+    learned from; ``reached`` tells afterwards."""
+
+    def __init__(self, stop_at: int) -> None:
+        super().__init__(verbose=0)
+        self.stop_at, self.reached = int(stop_at), False
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps > self.stop_at:
+            self.reached = True
+            return False
+        return True
+
+
 class StopFlag:
     """Context manager: SIGINT and SIGTERM during training set ``signum`` instead of killing the process
     mid-save (in the main thread only; a Ray Tune trial's thread leaves signals to its runner)."""

@@ -19,7 +19,7 @@ from stable_baselines3.common.callbacks import CallbackList
 
 from .. import __version__
 from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSignal, RunClock, StopFlag,
-                        StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
+                        StepLimit, StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
 from ..sim.config import resolved_env, setting_of
 from ..sim.observation import OBS_LAYOUT_VERSION
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
@@ -277,7 +277,8 @@ def _load_resumed(plan: RunPlan, model: PPO) -> None:
 def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
           resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
           tensorboard: str | os.PathLike | None = None, progress: bool = True,
-          log: Callable[[str], None] = print, max_wall_s: float | None = None) -> TrainResult:
+          log: Callable[[str], None] = print, max_wall_s: float | None = None,
+          stop_at_timesteps: int | None = None, recipe_record: Mapping[str, Any] | None = None) -> TrainResult:
     """Train (or continue) a shared policy; writes ``out``, ``out.best.zip`` and ``out.ckpt.zip`` atomically.
 
     :param hyper: the run's configuration (:func:`~corridorsb3.learn.train_config.load_config`, or its mapping); on
@@ -286,11 +287,19 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         included, reaches this many seconds: a training budget. ``None``: no limit.
     :param total_timesteps: the total agent-steps to reach (default ``total_timesteps`` of the configuration,
         or on resume the resumed run's total).
+    :param stop_at_timesteps: stop (and save ``out``) past this many agent-steps, with the schedules still spanning
+        ``total_timesteps``: a stage of a recipe (:mod:`corridorsb3.learn.recipe`).
+    :param recipe_record: the recipe the run belongs to, kept in the zip (``--resume`` continues its stages).
     :raises ValueError: on bad input, before anything is written.
     """
     plan = plan_run(scenario, hyper, out, seed=seed, resume=resume, total_timesteps=total_timesteps,
                     tensorboard=tensorboard, max_wall_s=max_wall_s)
+    if stop_at_timesteps is not None and not plan.done_before < stop_at_timesteps <= plan.total:
+        raise ValueError(f"the stage's end at {stop_at_timesteps} agent-steps must lie after the resumed "
+                         f"{plan.done_before} and at most at the run's {plan.total}")
     venv, model, meta = build(plan, log)
+    if recipe_record is not None:
+        meta["recipe"] = dict(recipe_record)
     cfg = plan.cfg
 
     warm = WarmStartConfig.from_dict(cfg.warm_start)
@@ -317,13 +326,14 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     evaluation = PeriodicEvaluation(scenario, sizes, int(cfg.eval_freq), int(cfg.eval_episodes), seed,
                                     plan.env_kwargs, cfg.deconfliction, saver, say, eval_score=cfg.eval_score)
     limit = WallTimeLimit(clock, max_wall_s) if max_wall_s is not None else None
+    step_limit = StepLimit(stop_at_timesteps) if stop_at_timesteps is not None else None
     imitation = None
     if warm.enabled and warm.imitation_weight > 0:
         imitation = ImitationTerm(warm, teacher, layout, int(cfg.batch_size), plan.run_seed, meta)
         model.imitation = imitation
     with StopFlag() as stop:
         jobs = [rollout_signal, bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
-                StopOnSignal(stop), imitation]
+                StopOnSignal(stop), imitation, step_limit]
         rollout = int(cfg.n_steps) * int(venv.num_envs)
         to_go = plan.total - plan.done_before
         if to_go % rollout:

@@ -11,7 +11,9 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import ClassVar, Sequence
+import sys
+from pathlib import Path
+from typing import ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -106,7 +108,23 @@ class Scenario(ABC):
     spawn_heading_noise_rad: float = 0.35
     _layout: Layout | None = field(default=None, init=False, repr=False, compare=False)
 
+    #: The scenario's default training recipes by setting: file names relative to the folder of the module that
+    #: defines the class (a plugin ships its own beside its code), e.g. ``{"paper": "recipes/mine.yaml"}``.
+    recipes: ClassVar[Mapping[str, str]] = {}
+
     # --- hooks ---------------------------------------------------------------------------------------------
+    @classmethod
+    def default_recipe(cls, setting: str) -> Path | None:
+        """The recipe file ``corridorsb3 train`` runs for ``setting`` without ``--recipe``
+        (:mod:`corridorsb3.learn.recipe`), rl-baselines3-zoo's tuned hyperparameters per env. Default: the
+        :attr:`recipes` entry, beside the class's module; ``None``: the packaged defaults alone."""
+        name = cls.recipes.get(setting)
+        if name is None:
+            return None
+        module = sys.modules.get(cls.__module__)
+        folder = Path(module.__file__).parent if module is not None and getattr(module, "__file__", None) else Path()
+        return folder / name
+
     @classmethod
     def default_hyperparams(cls) -> dict:
         """The scenario's changes to the packaged training defaults (``corridorsb3/learn/hyperparams/defaults.yml``),

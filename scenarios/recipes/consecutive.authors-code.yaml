@@ -1,0 +1,3 @@
+# consecutive, setting authors-code.
+base: warm-start.yaml
+env: {setting: authors-code}

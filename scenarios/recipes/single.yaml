@@ -1,0 +1,2 @@
+# single, setting paper.
+base: warm-start-cells.yaml

@@ -1,0 +1,2 @@
+# split, setting paper: consecutive's recipe.
+base: consecutive.yaml
