@@ -158,6 +158,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def train_flags(args: argparse.Namespace) -> dict:
+    """The hyperparameters that ``train``'s options set, on top of the recipe (or of a resumed run's own)."""
+    from .sim.config import expand_setting
+
+    return {key: value for key, value in (
+        ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
+        ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
+        ("deconfliction_penalty", args.deconfliction_penalty),
+        # A --setting replaces the YAML's (or the resumed run's) aircraft, metering and spawn, as on eval.
+        ("env", expand_setting(_env_flags(args)) or None),
+        ("warm_start", {"teacher": args.warm_start} if args.warm_start else None),
+        ("compile", args.compile)) if value is not None}
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from .sim.network import is_network_path
     from .sim.registry import load_class
@@ -178,14 +192,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .sim.config import expand_setting
     from .learn.training import train
 
-    flags = {key: value for key, value in (
-        ("n_agents", None if args.agents is None else (args.agents[0] if len(args.agents) == 1 else args.agents)),
-        ("n_envs", args.n_envs), ("vec", args.vec), ("deconfliction", args.deconfliction),
-        ("deconfliction_penalty", args.deconfliction_penalty),
-        # A --setting replaces the YAML's (or the resumed run's) aircraft, metering and spawn, as on eval.
-        ("env", expand_setting(_env_flags(args)) or None),
-        ("warm_start", {"teacher": args.warm_start} if args.warm_start else None),
-        ("compile", args.compile)) if value is not None}
+    flags = train_flags(args)
     if args.resume and args.warm_start:
         raise UsageError("--warm-start starts a new run; a resumed run keeps its own warm start and imitation "
                          "schedule")
@@ -741,6 +748,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_select(args: argparse.Namespace) -> int:
+    from .learn.modelio import read_meta
+    from .learn.selection import select
+
+    for path in args.candidates:   # every zip readable before hours of evaluation
+        read_meta(path)
+    best = select(args.candidates, args.scenario, args.episodes, args.setting, report=lambda m: print(m, flush=True))
+    print(f"selected {best.path}")
+    return 0
+
+
 DESCRIPTION = """corridorsb3: decentralised multi-agent RL for fixed-wing aircraft in Advanced Air Mobility corridors.
 Train a shared PPO policy, evaluate models and baseline controllers on the paper's metrics, plot flights, check
 network files. Usage errors print one line and exit with status 2."""
@@ -918,6 +936,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wide", action="store_true", help="every column (Δd in both forms, clean%%, filter%%)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_bluesky)
+
+    p = add("select", "pick the best of candidate zips on validation episodes (the paper's Table 1 cells)")
+    p.add_argument("candidates", nargs="+", help="model zips; a tie keeps the earlier one (list the shipped first)")
+    p.add_argument("--scenario", required=True, choices=["single", "consecutive", "split", "random"],
+                   help="single, consecutive or split (15 cells), or random (a generalist: 45 cells on the three)")
+    p.add_argument("--episodes", type=_positive_int, default=60, help="validation episodes per fleet size")
+    p.add_argument("--setting", choices=list(SETTINGS), default=None,
+                   help="fly every candidate in this setting (default: each in its own)")
+    p.set_defaults(func=cmd_select)
 
     p = add("sweep", "train and evaluate a grid of configurations on Ray Tune")
     p.add_argument("spec", help="sweep YAML: grid, fixed, eval")
