@@ -1,4 +1,4 @@
-"""The ablation's table (markdown) from scripts/select_model.py's output and the runs' zips.
+"""The ablation's table (markdown) from corridorsb3 select's output and the runs' zips.
 
     python scripts/ablation_table.py runs/abl-ws-single.txt [--names full no-teacher ...]
 

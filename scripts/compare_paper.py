@@ -101,8 +101,9 @@ def main() -> int:
     # The paper's columns, by our column name: Table 1 gives C, S, T, Δd (mean ± std) and I.
     paper_cells = {"C": "{C}", "S": "{S}", "T": "{T}", "dd_median": "{dd_mean} ± {dd_std}", "I": "{I}"}
     bar_of = {"C": "C", "S": "S", "T": "T", "dd_median": "dd_mean", "I": "I"}   # -> corridorsb3.paper.BAR
+    authors_of = {"S_authors": "S", "T_authors": "T"}   # the same cells by the authors' runner's S and T
     body = []
-    met = total = 0
+    met = met_authors = total = 0
     for p in paper:
         key = (p["scenario"], p["agents"])
         body.append([key[0], str(key[1]), "paper", *(paper_cells.get(n, "").format(**p) for n in PAPER_TABLE)])
@@ -110,14 +111,17 @@ def main() -> int:
             r = table.get(key)
             if r is None:
                 continue
-            ok = cells_met(r, p)
-            body.append(["", "", label, *(col.render(r) + (" ✓" if n in bar_of and ok[bar_of[n]] else "")
+            ok, ok_a = cells_met(r, p), cells_met(r, p, rule="authors")
+            body.append(["", "", label, *(col.render(r) + (" ✓" if (n in bar_of and ok[bar_of[n]])
+                                                           or (n in authors_of and ok_a[authors_of[n]]) else "")
                                           for n, col in zip(PAPER_TABLE, cols))])
             if label == "corridorsb3":
                 met += sum(ok.values())
+                met_authors += sum(ok_a.values())
                 total += 5
     print(markdown_table(body, ["scenario", "N", "source", *(c.header for c in cols)]))
-    print(f"\ncorridorsb3 meets the paper's bar in {met} of {total} cells.")
+    print(f"\ncorridorsb3 meets the paper's bar in {met} of {total} cells ({met_authors} with S and T by the authors' "
+          "rules).")
     return 0
 
 

@@ -16,7 +16,7 @@ Policy = Callable[[np.ndarray], np.ndarray]
 #: Independent seed streams: evaluation episodes never reuse a training copy's seed.
 EVAL_STREAM = 1
 TRAINING_EVAL_STREAM = 2   # the periodic evaluation in training, which keeps ``.best.zip``
-VALIDATION_STREAM = 3      # model selection (scripts/select_model.py): disjoint from both others
+VALIDATION_STREAM = 3      # model selection (corridorsb3 select): disjoint from both others
 
 
 def derive_seed(*parts: int) -> int:

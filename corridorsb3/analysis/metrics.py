@@ -23,7 +23,11 @@ Definitions (README, *Metrics*):
 - M%: share of consecutive arrivals at one goal spaced at least the metering interval apart (metered goals only;
   none without metering);
 - losses of separation: the pooled count above (pair-steps under d_s) and the share of episodes with any;
-- filter-active %: share of active aircraft-steps in which a deconfliction layer changed the action.
+- filter-active %: share of active aircraft-steps in which a deconfliction layer changed the action;
+- S% by the authors' rule (their runner's ``get_fraction_episodes``): share of all aircraft that exited the last
+  corridor of their route (through its gates, as replayed above), whether or not they reached the goal;
+- T by the authors' rule (their runner's ``time_taken[-1]``): per episode, the first time the last-indexed aircraft
+  is within :data:`AUTHORS_GOAL_THRESHOLD_M` of its goal, or the episode's length if it never is; mean.
 """
 
 from __future__ import annotations
@@ -34,6 +38,10 @@ import numpy as np
 
 from ..sim.geometry import CLENGTH, CWIDTH, frame_of_rows as _frame, gate_crossed, pairwise
 from .trajectories import Trajectories
+
+
+#: The goal threshold of the authors' ``AirTaxiConfig`` (0.35 km), which their runner's T uses.
+AUTHORS_GOAL_THRESHOLD_M = 350.0
 
 
 @dataclass(frozen=True)
@@ -56,6 +64,8 @@ class Metrics:
     min_separation_m: float
     los_episodes_pct: float
     filter_active_pct: float
+    success_authors_pct: float
+    completion_authors_s: float
 
     def to_dict(self) -> dict:
         return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in asdict(self).items()}
@@ -170,7 +180,22 @@ def compute_metrics(tr: Trajectories) -> Metrics:
         min_separation_m=float(finite.min()) if finite.size else float("nan"),
         los_episodes_pct=float(100.0 * np.mean(violating.any(axis=(1, 2)))),
         filter_active_pct=filter_active_share(tr),
+        success_authors_pct=float(100.0 * np.mean(completed)),
+        completion_authors_s=authors_completion(tr),
     )
+
+
+def authors_completion(tr: Trajectories) -> float:
+    """T by the authors' rule: mean over episodes of the first time (s) the last-indexed aircraft is within
+    :data:`AUTHORS_GOAL_THRESHOLD_M` of its goal, or the episode's length where it never is."""
+    last = tr.pos[:, :, -1]                                                     # (E, T+1, 2)
+    goal = tr.goal[:, -1]                                                       # (E, 2)
+    with np.errstate(invalid="ignore"):
+        near = np.hypot(*(last - goal[:, None]).transpose(2, 0, 1)) <= AUTHORS_GOAL_THRESHOLD_M
+    steps = np.arange(tr.pos.shape[1])[None, :] <= tr.episode_lengths[:, None]
+    near &= steps
+    first = np.where(near.any(axis=1), near.argmax(axis=1), tr.episode_lengths)
+    return float(np.mean(first * tr.dt))
 
 
 def filter_active_share(tr: Trajectories) -> float:

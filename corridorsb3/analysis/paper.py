@@ -1,6 +1,6 @@
 """The paper's bar: which cells of one evaluation row meet Table 1 (Aloor & Balakrishnan).
 
-One rule, used by ``scripts/compare_paper.py`` (the README's table) and ``scripts/select_model.py`` (model
+One rule, used by ``scripts/compare_paper.py`` (the README's table) and ``corridorsb3 select`` (model
 choice): C and S at least the paper's; T, Δd and I at most. The paper's Δd cell is compared with the
 per-episode median (``delta_d_episode_median_m``), the form of the authors' evaluation code: the paper's
 "0 ± 36" cannot be a mean of positive shortfalls, so it is not the pooled mean over violating pair-steps.
@@ -23,6 +23,13 @@ BAR: dict[str, tuple[str, bool]] = {
 }
 
 
+#: The same bar with S and T read by the authors' runner (:func:`~corridorsb3.analysis.metrics.authors_completion`).
+BAR_AUTHORS: dict[str, tuple[str, bool]] = {**BAR, "S": ("success_authors_pct", True),
+                                            "T": ("completion_authors_s", False)}
+#: The bars by name: ``ours`` (the package's definitions) and ``authors`` (S and T by the authors' runner).
+RULES = {"ours": BAR, "authors": BAR_AUTHORS}
+
+
 @functools.lru_cache(maxsize=1)
 def _rows() -> tuple[dict, ...]:
     return tuple(json.loads((Path(__file__).with_name("paper_table1.json")).read_text())["rows"])
@@ -36,7 +43,7 @@ def table1() -> dict[tuple[str, int], dict[str, float]]:
 
 def selection_key(scenario: str, rows: Mapping[int, Mapping[str, float | None]]) -> tuple[int, float]:
     """The model-selection rule: ``(cells met, S + C - I)`` summed over ``rows`` (fleet size -> an evaluation
-    row), larger is better; ``scripts/select_model.py`` and the periodic evaluation's ``paper-cells`` score. A
+    row), larger is better; ``corridorsb3 select`` and the periodic evaluation's ``paper-cells`` score. A
     metric without samples (``None``: no aircraft entered a corridor, so C and I) adds 0 to the tie-break.
 
     :raises ValueError: a size without a Table 1 row for ``scenario``.
@@ -52,11 +59,13 @@ def selection_key(scenario: str, rows: Mapping[int, Mapping[str, float | None]])
     return met, tie
 
 
-def cells_met(row: Mapping[str, float | None], paper_row: Mapping[str, float]) -> dict[str, bool]:
+def cells_met(row: Mapping[str, float | None], paper_row: Mapping[str, float],
+              rule: str = "ours") -> dict[str, bool]:
     """Per Table 1 column, whether ``row`` (an ``eval --json`` row or ``Metrics.to_dict()``) meets the paper's
-    ``paper_row``; a metric without samples (``None``) does not."""
+    ``paper_row`` by ``rule`` (:data:`RULES`); a metric without samples (``None``, or absent from an older row)
+    does not."""
     out = {}
-    for col, (key, higher) in BAR.items():
+    for col, (key, higher) in RULES[rule].items():
         v = row.get(key)
         out[col] = v is not None and (v >= paper_row[col] if higher else v <= paper_row[col])
     return out

@@ -67,6 +67,8 @@ COLUMNS: dict[str, Column] = {
     "C": _col("C%", "conformance_pct", 1),
     "S": _col("S%", "success_pct", 1),
     "T": _col("T s", "completion_s", 1),
+    "S_authors": _col("S% (authors' rule)", "success_authors_pct", 1, 18),
+    "T_authors": _col("T s (authors' rule)", "completion_authors_s", 1, 19),
     "free": _col("free s", "free_flight_s", 1, 6),
     "dd_median": _col("Δd ep. med m", "delta_d_episode_median_m", 0, 12),
     "dd_episode": Column("Δd ep. m±sd", _pm("delta_d_episode_mean_m", "delta_d_episode_std_m"), 12),
@@ -81,7 +83,7 @@ COLUMNS: dict[str, Column] = {
 }
 
 #: ``corridorsb3 eval``: Table 1's columns, then the extra ones.
-EVAL_TABLE = ("scenario", "N", "C", "S", "T", "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
+EVAL_TABLE = ("scenario", "N", "C", "S", "T", "S_authors", "T_authors", "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
               "I", "M", "min_sep", "los_episodes", "filter")
 #: ``corridorsb3 eval`` by default: Table 1's cells and the safety columns, within 100 characters.
 EVAL_TABLE_COMPACT = ("scenario", "N", "C", "S", "T", "dd_median", "I", "M", "min_sep", "los_episodes")
@@ -90,6 +92,8 @@ COLUMN_HELP = {
     "C": "C% conformance: traversal samples inside the corridor walls",
     "S": "S% success: aircraft that reach their goal through every gate",
     "T": "T s: time of an episode's last arrival (the episode's length if one does not arrive)",
+    "S_authors": "S% (authors' rule): aircraft that exit their last corridor, arrived or not (their runner)",
+    "T_authors": "T s (authors' rule): when the last-indexed aircraft first comes within 350 m of its goal",
     "free": "free s: the longest route's straight-leg time at v_max",
     "dd_median": "Δd ep. med m: median over episodes of the mean shortfall below the separation in traversals",
     "dd_episode": "Δd ep. m±sd: its mean ± std over episodes",
@@ -103,7 +107,7 @@ COLUMN_HELP = {
     "filter": "filter%: steps where the deconfliction layer changed an action",
 }
 #: Beside the paper's Table 1 (``scripts/compare_paper.py``).
-PAPER_TABLE = ("C", "S", "T", "dd_median", "dd_episode", "dd_pooled", "I", "M", "min_sep")
+PAPER_TABLE = ("C", "S", "T", "S_authors", "T_authors", "dd_median", "dd_episode", "dd_pooled", "I", "M", "min_sep")
 #: The sweep's summary: mean ± std over training seeds of each number.
 SWEEP_TABLE = ("C", "S", "T", "dd_median", "I", "M")
 #: ``scripts/deconfliction_table.py``.

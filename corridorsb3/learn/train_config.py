@@ -61,7 +61,7 @@ class TrainConfig:
         sizes.
     :param eval_score: what ``.best.zip`` is kept on (:data:`EVAL_SCORES`): ``success-conformance``, the mean of
         S + C over the sizes (each 0..100, so it saturates at 200 and cannot see T or I), or ``paper-cells``, the
-        Table 1 cells met over the sizes, ties broken by S + C - I (the rule of ``scripts/select_model.py``; every
+        Table 1 cells met over the sizes, ties broken by S + C - I (the rule of ``corridorsb3 select``; every
         size needs a Table 1 row of the scenario).
     """
 

@@ -1,12 +1,4 @@
-# Ablation of the sequencing features (README, ablation table): stage 1 of the v3 models with each sensed
-# aircraft's route progress, closing speed and closest approach left at zero (the env setting persists through
-# the later stages, which change only the reward and the fleet).
-policy_kwargs:
-  embed_dim: 32
-  n_heads: 2
-  net_arch: {pi: [64], vf: [64]}
-  log_std_init: -0.5
-  critic: central
+# Ablation of ctde-curriculum.yaml: no sequencing features in the observation.
+base: ctde-curriculum.yaml
 env:
-  observation:
-    sequencing: false
+  observation: {sequencing: false}

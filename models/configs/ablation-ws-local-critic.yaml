@@ -1,19 +1,2 @@
-# #22 item 6 ablation (scripts/ablation_warm.sh): models/configs/ws-sequencer-gap.yaml, the recipe of the shipped
-# single model, with one ingredient changed: a local critic (the actor's own graph view) instead of the centralised one.
-policy_kwargs:
-  embed_dim: 32
-  n_heads: 2
-  net_arch: {pi: [64], vf: [64]}
-  log_std_init: -1.0        # the actor's std after cloning: PPO explores from there
-  critic: local
-warm_start:
-  teacher: sequencer
-  demo_steps: 300000
-  dagger_rounds: 2
-  dagger_steps: 150000
-  bc_epochs: 10
-  value_steps: 100000
-  imitation_weight: 1.0
-  imitation_decay_steps: 3000000
-env:
-  reward: {gate_segments: true, headway: 0.3, headway_s: 2.0, leader_speed: 0.1}
+# Ablation of ws-sequencer-gap.yaml: the local critic, which is ws-local-gap.yaml itself.
+base: ws-local-gap.yaml

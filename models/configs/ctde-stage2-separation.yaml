@@ -1,8 +1,3 @@
-# Stage 2 of the v3 models, resumed from stage 1 with --resume: ramp the separation and conflict weights (twice
-# the defaults, the separation term felt 150 m before the 300 m minimum), still 3 aircraft per episode.
+# The v-models' second stage: single-stage2.yaml's separation terms at 3 aircraft.
+base: single-stage2.yaml
 n_agents: 3
-env:
-  reward:
-    separation: 2.0
-    separation_margin_m: 150.0
-    conflict: 2.0

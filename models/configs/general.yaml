@@ -1,27 +1,10 @@
-# #32: one policy for any corridor network. The recipe of models/configs/ws-local-gap.yaml (the sequencer cloned,
-# DAgger, value fit, PPO with a decaying imitation term, the gap reward terms, the local critic) on the random
-# networks of `--scenario random` (every copy flies its own, drawn anew at each reset), with mixed fleets of 3, 5
-# and 10 aircraft and a trust region (target_kl 0.02). Evaluations (which keep .best.zip) fly random networks
-# of their own seeds, disjoint from the held-out suite.
+# One policy for any corridor network: ws-local-gap.yaml on the random networks of `--scenario random` (every copy
+# flies its own, drawn anew at each reset), mixed fleets of 3, 5 and 10 aircraft, a trust region, a larger warm
+# start. Evaluations (which keep .best.zip) fly random networks of their own seeds, disjoint from the held-out suite.
+base: ws-local-gap.yaml
 n_agents: [3, 5, 10]
 n_envs: 6
 eval_freq: 1000000
 eval_episodes: 20
-policy_kwargs:
-  embed_dim: 32
-  n_heads: 2
-  net_arch: {pi: [64], vf: [64]}
-  log_std_init: -1.0        # the actor's std after cloning: PPO explores from there
-  critic: local
-warm_start:
-  teacher: sequencer
-  demo_steps: 400000
-  dagger_rounds: 2
-  dagger_steps: 200000
-  bc_epochs: 10
-  value_steps: 100000
-  imitation_weight: 1.0
-  imitation_decay_steps: 3000000
-env:
-  reward: {gate_segments: true, headway: 0.3, headway_s: 2.0, leader_speed: 0.1}
 target_kl: 0.02
+warm_start: {demo_steps: 400000, dagger_steps: 200000}

@@ -1,2 +1,2 @@
-# Stage 2 of the network model: the file's own 20 aircraft per episode (resumed from stage 1).
+# A network file's second stage: its 20 aircraft.
 n_agents: 20

@@ -1,7 +1,3 @@
-# Stage 2 of the single-corridor model (see models/MANIFEST.json): after learning to fly the corridor with the
-# default weights, resume with stronger separation and conflict terms, felt 150 m before the minimum.
+# A resumed stage: the separation terms (penalty weight 2, reaching 150 m outside the minimum; conflict 2).
 env:
-  reward:
-    separation: 2.0
-    separation_margin_m: 150.0
-    conflict: 2.0
+  reward: {separation: 2.0, separation_margin_m: 150.0, conflict: 2.0}

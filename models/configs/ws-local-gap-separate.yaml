@@ -1,23 +1,6 @@
-# #31 item 4: the `paper` preset's recipe (models/configs/ws-local-gap.yaml: the sequencer cloned, DAgger, value
-# fit, PPO with a decaying imitation term, the gap reward terms, 3 aircraft) with the value function on a features
-# extractor of its own (critic: separate; models/configs/ws-local-gap-authors-separate.yaml says why), and the
-# periodic evaluation (which keeps .best.zip) on the fleet sizes a model is judged on.
+# ws-local-gap.yaml with the critic on a features extractor of its own, so that the value loss cannot move the actor
+# outside PPO's clip (docs/stack-pitfalls.md), and the periodic evaluation on the sizes a model is judged on.
+base: ws-local-gap.yaml
 eval_agents: [3, 5, 10]
 eval_freq: 500000
-policy_kwargs:
-  embed_dim: 32
-  n_heads: 2
-  net_arch: {pi: [64], vf: [64]}
-  log_std_init: -1.0        # the actor's std after cloning: PPO explores from there
-  critic: separate
-warm_start:
-  teacher: sequencer
-  demo_steps: 300000
-  dagger_rounds: 2
-  dagger_steps: 150000
-  bc_epochs: 10
-  value_steps: 100000
-  imitation_weight: 1.0
-  imitation_decay_steps: 3000000
-env:
-  reward: {gate_segments: true, headway: 0.3, headway_s: 2.0, leader_speed: 0.1}
+policy_kwargs: {critic: separate}

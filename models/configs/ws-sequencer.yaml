@@ -1,11 +1,7 @@
-# The warm-started models (#22; scripts/train_warm.sh): clone the sequencer (behaviour cloning on 300k of its
-# agent-steps, two DAgger rounds of 150k on the learner's own states, a value fit on 100k returns of the clone,
-# the actor's log std -1.0 throughout), then PPO with 3 aircraft, the packaged reward and the centralised critic, with an
-# imitation term whose weight decays from 1 to 0 over the first 3M agent-steps.
+# Clone the sequencer (behaviour cloning on 300k of its agent-steps, two DAgger rounds of 150k on the learner's own
+# states, a value fit on 100k returns of the clone), then PPO with 3 aircraft, the packaged reward and the
+# centralised critic, with an imitation term whose weight decays from 1 to 0 over the first 3M agent-steps.
 policy_kwargs:
-  embed_dim: 32
-  n_heads: 2
-  net_arch: {pi: [64], vf: [64]}
   log_std_init: -1.0        # the actor's std after cloning: PPO explores from there
   critic: central
 warm_start:

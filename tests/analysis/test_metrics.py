@@ -194,3 +194,27 @@ def test_per_episode_delta_d_median_mean_std_over_episodes():
     assert even.delta_d_episode_median_m == pytest.approx(25.0)
     assert even.delta_d_episode_mean_m == pytest.approx(37.5)
     assert even.clean_episodes_pct == pytest.approx(50.0)
+
+
+def test_success_by_the_authors_rule_counts_exits_without_arrival():
+    # Both fly the corridor through its gates (exit at x = 1000 by t = 11); only the first arrives.
+    a, b = straight(0.0), straight(100.0)
+    around = straight(500.0)                          # bypasses the entrance gate: no exit counted
+    m = compute_metrics(make(np.stack([a, b, around], axis=1), arrival=[15, -1, -1]))
+    assert m.success_pct == pytest.approx(100 / 3)
+    assert m.success_authors_pct == pytest.approx(200 / 3)
+    short = straight(0.0, n_steps=8)                  # x reaches 700 only: still in the corridor at the end
+    assert compute_metrics(make(short[:, None, :])).success_authors_pct == 0.0
+
+
+def test_completion_by_the_authors_rule_is_the_last_indexed_aircraft_at_350_m():
+    # Goal (1500, 0); x = -100 + 100 t: the last-indexed aircraft is within 350 m from x = 1150, t = 12.5 -> 13.
+    first, last = straight(0.0), straight(0.0)
+    first[:, 0] -= 300.0                              # the first aircraft trails and arrives later, at 16
+    tr = make(np.stack([first, last], axis=1), arrival=[-1, 14])
+    m = compute_metrics(tr)
+    assert m.completion_s == 16.0                     # ours: the episode's length, one never arrived
+    assert m.completion_authors_s == 13.0             # theirs: the last-indexed aircraft only
+    # A last-indexed aircraft that never comes within 350 m counts the episode's length.
+    far = straight(600.0, x0=-2000.0)
+    assert compute_metrics(make(np.stack([last, far], axis=1))).completion_authors_s == 16.0
