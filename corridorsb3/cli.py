@@ -748,6 +748,29 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    import dataclasses
+    import datetime as dt
+    from pathlib import Path
+
+    from .learn.benchmark import BenchmarkSpec, run_benchmark, write_outputs
+
+    spec = BenchmarkSpec.read(args.spec)
+    if args.episodes is not None:
+        spec = dataclasses.replace(spec, episodes=args.episodes)
+    if args.seeds is not None:
+        spec = dataclasses.replace(spec, seeds=tuple(args.seeds))
+    spec.check()   # every scenario and zip, before anything is flown
+    rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr))
+    import shlex
+
+    command = "corridorsb3 " + shlex.join(args.argv)
+    date = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    for path in write_outputs(Path(args.out), spec, rows, paired, command, date):
+        print(f"wrote {path}")
+    return 0
+
+
 def cmd_select(args: argparse.Namespace) -> int:
     from .learn.modelio import read_meta
     from .learn.selection import select
@@ -937,6 +960,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_bluesky)
 
+    p = add("benchmark", "fly a benchmark spec: policies x scenarios x sizes x seeds x settings x layers")
+    p.add_argument("spec", help="benchmark YAML (corridorsb3.learn.benchmark; benchmarks/specs/ has the repo's)")
+    p.add_argument("--out", required=True, help="folder for rows.csv, rows.json and tables.md")
+    p.add_argument("--episodes", type=_positive_int, default=None, help="episodes per row (default: the spec's)")
+    p.add_argument("--seeds", type=_nonnegative_int, nargs="+", default=None, help="default: the spec's")
+    p.set_defaults(func=cmd_benchmark)
+
     p = add("select", "pick the best of candidate zips on validation episodes (the paper's Table 1 cells)")
     p.add_argument("candidates", nargs="+", help="model zips; a tie keeps the earlier one (list the shipped first)")
     p.add_argument("--scenario", required=True, choices=["single", "consecutive", "split", "random"],
@@ -962,6 +992,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)   # what a result file records as its command
     try:
         return int(args.func(args) or 0)
     except (UsageError, ValueError, OSError) as exc:

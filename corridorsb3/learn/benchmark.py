@@ -1,0 +1,365 @@
+"""Experiments as data: one driver (``corridorsb3 benchmark SPEC.yaml``) flies policies x scenarios x fleet sizes x
+seeds x settings x deconfliction layers and writes one tidy table (CSV and JSON) and the Markdown tables built from it.
+
+A spec, validated once into :class:`BenchmarkSpec`::
+
+    name: Table 1, setting paper
+    policies:                         # label -> a model zip ({scenario} is replaced) or a controller
+      learned: {model: "models/{scenario}.zip"}
+      sequencer: {controller: sequencer}
+    scenarios: [single, consecutive, split]    # names, installed networks or files (relative to the spec)
+    agents: [3, 5, 10]
+    seeds: [0, 1, 2]
+    episodes: 100
+    settings: [own]                   # own (a model's own, a controller's paper), paper or authors-code
+    deconfliction: [none]
+    tables: [paper, intervals]        # which Markdown tables (TABLES)
+    paired: [learned, sequencer]      # optional: the paired bootstrap of I% between two policies
+
+Every row carries what flew where (policy, model, setting, scenario, agents, seed, deconfliction) and the metrics of
+:func:`~corridorsb3.analysis.metrics.compute_metrics`; the paper's tables are computed from those rows alone.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+#: The Markdown tables a spec may ask for.
+TABLES = ("paper", "intervals", "rows")
+#: What ``settings`` may name.
+SETTING_CHOICES = ("own", "paper", "authors-code")
+#: The columns of the tidy table, in order (then every metric).
+ROW_TAGS = ("policy", "model", "setting", "scenario", "agents", "seed", "episodes", "deconfliction")
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """One policy of a benchmark: a model zip (``{scenario}`` in its path is the scenario flown) or a controller.
+
+    :param label: its name in the rows and tables.
+    :param model: the zip's path template, relative to the spec's folder; ``None`` for a controller.
+    :param controller: ``scripted`` or ``sequencer``; ``None`` for a model.
+    """
+
+    label: str
+    model: str | None = None
+    controller: str | None = None
+
+    def zip_for(self, scenario: str, root: Path) -> Path | None:
+        if self.model is None:
+            return None
+        name = Path(scenario).stem if scenario.endswith((".yaml", ".yml")) else scenario
+        return root / self.model.format(scenario=name)
+
+
+@dataclass(frozen=True)
+class BenchmarkSpec:
+    """A validated benchmark spec (the module's docstring gives the format)."""
+
+    name: str
+    policies: tuple[PolicySpec, ...]
+    scenarios: tuple[str, ...]
+    agents: tuple[int, ...]
+    seeds: tuple[int, ...]
+    episodes: int
+    settings: tuple[str, ...] = ("own",)
+    deconfliction: tuple[str, ...] = ("none",)
+    tables: tuple[str, ...] = ("paper",)
+    paired: tuple[str, str] | None = None
+    root: Path = field(default=Path("."))
+
+    @classmethod
+    def read(cls, path: str | os.PathLike) -> "BenchmarkSpec":
+        """:raises ValueError: one line naming the file and the key."""
+        from .train_config import read_yaml_mapping
+
+        doc, _ = read_yaml_mapping(path, "benchmark spec")
+        try:
+            return cls.from_dict(doc, Path(path).resolve().parent)
+        except ValueError as exc:
+            raise ValueError(f"benchmark spec {path}: {exc}") from None
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any], root: Path) -> "BenchmarkSpec":
+        from ..control import CONTROLLERS
+        from ..control.deconfliction import LAYERS
+        from ..sim.config import MAX_AGENTS
+
+        known = {"name", "policies", "scenarios", "agents", "seeds", "episodes", "settings", "deconfliction",
+                 "tables", "paired"}
+        unknown = sorted(set(doc) - known)
+        if unknown:
+            raise ValueError(f"unknown key {unknown[0]}; valid: {', '.join(sorted(known))}")
+        for key in ("name", "policies", "scenarios", "agents", "seeds", "episodes"):
+            if key not in doc:
+                raise ValueError(f"missing key {key}")
+        if not isinstance(doc["name"], str) or not doc["name"].strip():
+            raise ValueError("name must be a non-empty string")
+        if not isinstance(doc["policies"], dict) or not doc["policies"]:
+            raise ValueError("policies must map labels to {model: PATH} or {controller: NAME}")
+        policies = []
+        for label, p in doc["policies"].items():
+            if not isinstance(p, dict) or len(p) != 1 or not ({"model", "controller"} & set(p)):
+                raise ValueError(f"policy {label}: give exactly one of model: PATH or controller: NAME")
+            if "controller" in p and p["controller"] not in CONTROLLERS:
+                raise ValueError(f"policy {label}: controller must be one of {', '.join(CONTROLLERS)}")
+            if "model" in p and (not isinstance(p["model"], str) or not p["model"].endswith(".zip")):
+                raise ValueError(f"policy {label}: model must be the path of a zip")
+            policies.append(PolicySpec(str(label), p.get("model"), p.get("controller")))
+        scenarios = _list(doc["scenarios"], "scenarios", str)
+        agents = _list(doc["agents"], "agents", int)
+        if any(not 1 <= n <= MAX_AGENTS for n in agents):
+            raise ValueError(f"agents must be fleet sizes in 1..{MAX_AGENTS}")
+        seeds = _list(doc["seeds"], "seeds", int)
+        episodes = doc["episodes"]
+        if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= 100_000:
+            raise ValueError(f"episodes must be an integer in 1..100,000, got {episodes!r}")
+        settings = _list(doc.get("settings", ["own"]), "settings", str)
+        if any(s not in SETTING_CHOICES for s in settings):
+            raise ValueError(f"settings must be among {', '.join(SETTING_CHOICES)}")
+        layers = _list(doc.get("deconfliction", ["none"]), "deconfliction", str)
+        if any(s not in LAYERS for s in layers):
+            raise ValueError(f"deconfliction must be among {', '.join(LAYERS)}")
+        tables = _list(doc.get("tables", ["paper"]), "tables", str)
+        if any(t not in TABLES for t in tables):
+            raise ValueError(f"tables must be among {', '.join(TABLES)}")
+        paired = doc.get("paired")
+        if paired is not None:
+            paired = tuple(_list(paired, "paired", str))
+            labels = {p.label for p in policies}
+            if len(paired) != 2 or not set(paired) <= labels or paired[0] == paired[1]:
+                raise ValueError(f"paired must name two of the policies ({', '.join(sorted(labels))})")
+        resolved = tuple(str(root / s) if s.endswith((".yaml", ".yml")) else s for s in scenarios)
+        return cls(doc["name"], tuple(policies), resolved, tuple(agents), tuple(seeds), episodes, tuple(settings),
+                   tuple(layers), tuple(tables), paired, root)
+
+    def check(self) -> None:
+        """Every scenario is known and every model zip readable, before anything is flown.
+
+        :raises ValueError: one line.
+        """
+        from ..sim.registry import load_class
+        from .modelio import read_meta
+
+        for s in self.scenarios:
+            load_class(s)
+        for p in self.policies:
+            for s in self.scenarios:
+                z = p.zip_for(s, self.root)
+                if z is not None:
+                    read_meta(z)
+
+    @property
+    def runs(self) -> int:
+        return len(self.policies) * len(self.scenarios) * len(self.seeds) * len(self.settings) * len(self.deconfliction)
+
+
+def _list(value: Any, key: str, kind: type) -> list:
+    if not isinstance(value, list) or not value or any(isinstance(v, bool) or not isinstance(v, kind) for v in value):
+        raise ValueError(f"{key} must be a non-empty list of {kind.__name__}s, got {value!r}")
+    return list(value)
+
+
+def flight(policy: PolicySpec, scenario: str, setting: str, root: Path):
+    """What flies: ``(policy object, env kwargs, setting name, model path or None)``; a model in its own settings
+    (``setting`` ``own``) or with ``setting`` on top, a controller in ``setting`` (``own``: paper)."""
+    from ..analysis.evaluation import SB3Policy
+    from ..control import make_controller
+    from ..envs.env import make_env
+    from ..sim.config import expand_setting
+    from .modelio import load_policy, model_env_kwargs, setting_of_kwargs
+
+    on_top = {} if setting == "own" else expand_setting({"setting": setting})
+    z = policy.zip_for(scenario, root)
+    if z is None:
+        kwargs = expand_setting({"setting": "paper" if setting == "own" else setting})
+        probe = make_env(scenario, **kwargs)
+        actor = make_controller(policy.controller, probe.config, probe.obs_layout)
+    else:
+        sb3, meta = load_policy(z)
+        kwargs = {**model_env_kwargs(meta, scenario), **on_top}
+        actor = SB3Policy(sb3)
+    return actor, kwargs, setting_of_kwargs(kwargs, scenario), None if z is None else str(z)
+
+
+def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print):
+    """Every row of ``spec`` and, where ``spec.paired`` asks, the trajectories of both policies. Returns
+    ``(rows, paired)`` with ``paired`` a list of ``(row key, PairedDifference)``."""
+    import torch as th
+
+    from ..analysis.compare import paired_intervention
+    from ..analysis.evaluation import evaluate_rows
+
+    th.set_num_threads(1)
+    spec.check()
+    rows, kept, paired = [], {}, []
+    k = 0
+    for setting in spec.settings:
+        for layer in spec.deconfliction:
+            for scenario in spec.scenarios:
+                for policy in spec.policies:
+                    actor, kwargs, flown, model = flight(policy, scenario, setting, spec.root)
+                    for seed in spec.seeds:
+                        k += 1
+                        log(f"[{k}/{spec.runs}] {policy.label} on {Path(scenario).stem}, seed {seed}, {flown}"
+                            + (f", {layer}" if layer != "none" else ""))
+                        out, trs = evaluate_rows(actor, scenario, list(spec.agents), spec.episodes, seed=seed,
+                                                 env_kwargs=kwargs, deconfliction=layer)
+                        for row, tr in zip(out, trs):
+                            rows.append({"policy": policy.label, "model": model, "setting": flown,
+                                         "setting_asked": setting, **row})
+                            if spec.paired and policy.label in spec.paired:
+                                kept[(policy.label, setting, layer, scenario, row["agents"], seed)] = tr
+    if spec.paired:
+        a, b = spec.paired
+        for (label, *key), tr in kept.items():
+            if label == a and (b, *key) in kept:
+                paired.append((tuple(key), paired_intervention(tr, kept[(b, *key)])))
+    return rows, paired
+
+
+def tidy_csv(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The rows as CSV: the tags first, then every metric, in the order of the first row."""
+    keys = list(ROW_TAGS) + [k for k in rows[0] if k not in ROW_TAGS] if rows else list(ROW_TAGS)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
+    return buf.getvalue()
+
+
+#: Student's t at 0.975 for 1..30 degrees of freedom (then the normal's 1.96 stands for more).
+T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+
+
+def _interval(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and the half-width of a 95 % t-interval over seeds (0 for one seed)."""
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    if not v:
+        return float("nan"), float("nan")
+    m = sum(v) / len(v)
+    if len(v) < 2:
+        return m, 0.0
+    sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1))
+    return m, T975[min(len(v) - 1, len(T975)) - 1] * sd / math.sqrt(len(v))
+
+
+def paper_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Per policy, setting and layer: the Table 1 cells met on each seed (ours, and with S and T by the authors'
+    rules), then each cell of the first seed as ``value ✓ / paper`` with its margin to the paper's figure."""
+    from ..analysis.paper import BAR, cells_met, table1
+    from ..analysis.tables import COLUMNS, markdown_table
+
+    paper = table1()
+    groups: dict[tuple, list] = {}
+    for r in rows:
+        if (r["scenario"], r["agents"]) in paper:
+            groups.setdefault((r["policy"], r["setting"], r["deconfliction"]), []).append(r)
+    out = []
+    names = ("C", "S", "T", "dd_median", "I")
+    for (label, setting, layer), rs in groups.items():
+        seeds = sorted({r["seed"] for r in rs})
+        counts = []
+        for s in seeds:
+            of = [r for r in rs if r["seed"] == s]
+            ours = sum(sum(cells_met(r, paper[(r["scenario"], r["agents"])]).values()) for r in of)
+            theirs = sum(sum(cells_met(r, paper[(r["scenario"], r["agents"])], "authors").values()) for r in of)
+            counts.append(f"seed {s}: {ours} of {5 * len(of)} ({theirs} by the authors' S and T)")
+        out.append(f"**{label}**, setting {setting}" + (f", layer {layer}" if layer != "none" else "")
+                   + ": " + "; ".join(counts) + ".\n")
+        body = []
+        for r in (r for r in rs if r["seed"] == seeds[0]):   # the spec's order
+            p = paper[(r["scenario"], r["agents"])]
+            ok = cells_met(r, p)
+            cells = []
+            for name, col in zip(names, BAR):
+                key, higher = BAR[col]
+                v = r.get(key)
+                margin = "" if v is None else f" ({'+' if (v - p[col]) * (1 if higher else -1) >= 0 else '-'}" \
+                    f"{abs(v - p[col]):.1f})"
+                cells.append(COLUMNS[name].render(r) + (" ✓" if ok[col] else "") + f" / {p[col]}{margin}")
+            body.append([r["scenario"], str(r["agents"]), *cells])
+        out.append(f"Seed {seeds[0]}; each cell `value ✓ / paper (margin, + where it meets the bar)`:\n")
+        out.append(markdown_table(body, ["scenario", "N", "C %", "S %", "T s", "Δd m (ep. median)", "I %"]) + "\n")
+    return "\n".join(out)
+
+
+def intervals_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Per policy, setting, layer, scenario and size: mean ± 95 % t-interval over the seeds of C, S, T, Δd and I,
+    with S and T by the authors' rules."""
+    from ..analysis.tables import markdown_table, scenario_label
+
+    keys = ("conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct",
+            "success_authors_pct", "completion_authors_s")
+    groups: dict[tuple, list] = {}
+    for r in rows:
+        groups.setdefault((r["policy"], r["setting"], r["deconfliction"], r["scenario"], r["agents"]), []).append(r)
+    body = []
+    for (label, setting, layer, scenario, n), rs in groups.items():
+        cells = []
+        for k in keys:
+            m, h = _interval([r.get(k) for r in rs])
+            cells.append("n/a" if not math.isfinite(m) else f"{m:.1f} ± {h:.1f}")
+        body.append([label, setting, layer, scenario_label(scenario, 20), str(n), str(len(rs)), *cells])
+    return markdown_table(body, ["policy", "setting", "layer", "scenario", "N", "seeds", "C %", "S %", "T s",
+                                 "Δd m", "I %", "S % (authors')", "T s (authors')"]) + "\n"
+
+
+def rows_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Every row: C, S, T, Δd, I, minimum separation."""
+    from ..analysis.tables import COLUMNS, markdown_table, scenario_label
+
+    names = ("C", "S", "T", "dd_median", "I", "min_sep")
+    body = [[r["policy"], r["setting"], r["deconfliction"], scenario_label(r["scenario"], 20), str(r["agents"]),
+             str(r["seed"]), *(COLUMNS[n].render(r) for n in names)] for r in rows]
+    return markdown_table(body, ["policy", "setting", "layer", "scenario", "N", "seed",
+                                 *(COLUMNS[n].header for n in names)]) + "\n"
+
+
+def paired_table(paired: Sequence[tuple[tuple, Any]], labels: tuple[str, str]) -> str:
+    from ..analysis.tables import markdown_table, scenario_label
+
+    a, b = labels
+    body = [[setting, layer, scenario_label(scenario, 20), str(n), str(seed), f"{d.a_pct:.1f}", f"{d.b_pct:.1f}",
+             f"{d.diff_pct:+.2f} [{d.low_pct:+.2f}, {d.high_pct:+.2f}]"]
+            for (setting, layer, scenario, n, seed), d in paired]
+    return (f"I% of {a} minus {b} on the same episodes, paired bootstrap 95 % interval "
+            "(corridorsb3.analysis.compare):\n\n"
+            + markdown_table(body, ["setting", "layer", "scenario", "N", "seed", f"I% {a}", f"I% {b}",
+                                    "difference"]) + "\n")
+
+
+def markdown(spec: BenchmarkSpec, rows, paired, command: str, date: str) -> str:
+    """The spec's Markdown tables, headed by its name, the command that made them and the date."""
+    parts = [f"## {spec.name}\n", f"`{command}` ({date}; {spec.episodes} episodes per row).\n"]
+    for t in spec.tables:
+        parts.append({"paper": paper_table, "intervals": intervals_table, "rows": rows_table}[t](rows))
+    if spec.paired and paired:
+        parts.append(paired_table(paired, spec.paired))
+    return "\n".join(parts)
+
+
+def write_outputs(out: Path, spec: BenchmarkSpec, rows, paired, command: str, date: str) -> list[Path]:
+    """``OUT/rows.csv``, ``OUT/rows.json`` and ``OUT/tables.md``, each written atomically."""
+    from .. import __version__
+    from ..fileio import atomic_paths
+
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {"name": spec.name, "command": command, "date": date, "package_version": __version__, "rows": rows,
+           "paired": [{"key": list(k), **vars(d)} for k, d in paired]}
+    files = [(out / "rows.csv", lambda p: p.write_text(tidy_csv(rows))),
+             (out / "rows.json", lambda p: p.write_text(json.dumps(doc, indent=1) + "\n")),
+             (out / "tables.md", lambda p: p.write_text(markdown(spec, rows, paired, command, date)))]
+    with atomic_paths([f for f, _ in files]) as tmps:
+        for tmp, (_, write) in zip(tmps, files):
+            write(tmp)
+    return [f for f, _ in files]

@@ -1,0 +1,72 @@
+"""corridorsb3 benchmark: a spec validated once, one tidy table, the paper's tables computed from its rows."""
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from corridorsb3.analysis.paper import cells_met, table1
+from corridorsb3.learn.benchmark import BenchmarkSpec
+from conftest import one_line_exit_2, run_cli_here as cli
+
+ROOT = Path(__file__).resolve().parents[2]
+SPEC = {"name": "tiny", "policies": {"learned": {"model": str(ROOT / "models" / "{scenario}.zip")},
+                                     "sequencer": {"controller": "sequencer"}},
+        "scenarios": ["single"], "agents": [3, 5], "seeds": [0, 1], "episodes": 2, "settings": ["paper"],
+        "tables": ["paper", "intervals", "rows"], "paired": ["learned", "sequencer"]}
+
+
+def test_a_benchmark_writes_one_row_per_cell_and_counts_the_paper_cells_from_them(tmp_path):
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(SPEC))
+    r = cli("benchmark", "s.yaml", "--out", "out", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "out" / "rows.json").read_text())
+    rows = doc["rows"]
+    assert doc["command"] == "corridorsb3 benchmark s.yaml --out out"
+    assert sorted((x["policy"], x["seed"], x["agents"]) for x in rows) == sorted(
+        (p, s, n) for p in ("learned", "sequencer") for s in (0, 1) for n in (3, 5))
+    assert all(x["setting"] == "paper" and x["episodes"] == 2 for x in rows)
+    with open(tmp_path / "out" / "rows.csv") as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == len(rows) and table[0]["policy"] == rows[0]["policy"]
+    md = (tmp_path / "out" / "tables.md").read_text()
+    paper = table1()
+    for label in ("learned", "sequencer"):
+        for seed in (0, 1):
+            of = [x for x in rows if x["policy"] == label and x["seed"] == seed]
+            ours = sum(sum(cells_met(x, paper[("single", x["agents"])]).values()) for x in of)
+            theirs = sum(sum(cells_met(x, paper[("single", x["agents"])], "authors").values()) for x in of)
+            assert f"seed {seed}: {ours} of 10 ({theirs} by the authors' S and T)" in md
+    assert md.count("| learned | paper | none | single |") == 2 + 4    # intervals (2 sizes) and rows (4)
+    assert len(doc["paired"]) == 4 and "paired bootstrap" in md
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"policies": {"x": {"controller": "nope"}}}, "controller must be one of"),
+    ({"policies": {"x": {"model": "a.zip", "controller": "scripted"}}}, "exactly one of"),
+    ({"agents": [0]}, "agents must be fleet sizes"),
+    ({"settings": ["moon"]}, "settings must be among"),
+    ({"tables": ["pie"]}, "tables must be among"),
+    ({"paired": ["learned", "nobody"]}, "paired must name two"),
+    ({"colour": 1}, "unknown key colour"),
+])
+def test_a_bad_spec_is_one_line_before_anything_flies(tmp_path, change, words):
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({**SPEC, **change}))
+    line = one_line_exit_2(cli("benchmark", "s.yaml", "--out", "out", cwd=tmp_path))
+    assert words in line and "s.yaml" in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_missing_zip_is_refused_before_anything_flies(tmp_path):
+    spec = {**SPEC, "policies": {"learned": {"model": "nowhere/{scenario}.zip"}}, "paired": None}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({k: v for k, v in spec.items() if v is not None}))
+    assert "nowhere/single.zip" in one_line_exit_2(cli("benchmark", "s.yaml", "--out", "out", cwd=tmp_path))
+
+
+def test_every_spec_in_the_repo_validates():
+    specs = sorted((ROOT / "benchmarks" / "specs").glob("*.yaml"))
+    assert specs
+    for path in specs:
+        BenchmarkSpec.read(path).check()
