@@ -760,7 +760,12 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         spec = dataclasses.replace(spec, episodes=args.episodes)
     if args.seeds is not None:
         spec = dataclasses.replace(spec, seeds=tuple(args.seeds))
-    spec.check()   # every scenario and zip, before anything is flown
+    spec.check()   # every scenario and zip, and every output's folder, before anything is flown
+    from .learn.training import check_writable_dir
+
+    check_writable_dir(Path(args.out) / "rows.json", "benchmark results")
+    if args.doc:
+        check_writable_dir(Path(args.doc), "document")
     rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr))
     import shlex
 
@@ -768,6 +773,16 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     date = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     for path in write_outputs(Path(args.out), spec, rows, paired, command, date):
         print(f"wrote {path}")
+    if args.doc:   # the spec's section of a generated document, replaced in place
+        from .fileio import atomic_path
+        from .learn.benchmark import replace_section
+
+        doc = Path(args.doc)
+        text = replace_section(doc.read_text() if doc.exists() else "", spec.name,
+                               (Path(args.out) / "tables.md").read_text())
+        with atomic_path(doc, suffix=".md") as tmp:
+            tmp.write_text(text)
+        print(f"wrote {doc} (section {spec.name!r})")
     return 0
 
 
@@ -965,6 +980,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="folder for rows.csv, rows.json and tables.md")
     p.add_argument("--episodes", type=_positive_int, default=None, help="episodes per row (default: the spec's)")
     p.add_argument("--seeds", type=_nonnegative_int, nargs="+", default=None, help="default: the spec's")
+    p.add_argument("--doc", default=None,
+                   help="also replace the spec's section of this Markdown file (docs/results.md), or append it")
     p.set_defaults(func=cmd_benchmark)
 
     p = add("select", "pick the best of candidate zips on validation episodes (the paper's Table 1 cells)")

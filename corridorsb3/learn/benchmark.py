@@ -7,7 +7,7 @@ A spec, validated once into :class:`BenchmarkSpec`::
     policies:                         # label -> a model zip ({scenario} is replaced) or a controller
       learned: {model: "models/{scenario}.zip"}
       sequencer: {controller: sequencer}
-    scenarios: [single, consecutive, split]    # names, installed networks or files (relative to the spec)
+    scenarios: [single, consecutive, split]    # names, installed networks, files or patterns (relative to the spec)
     agents: [3, 5, 10]
     seeds: [0, 1, 2]
     episodes: 100
@@ -136,7 +136,18 @@ class BenchmarkSpec:
             labels = {p.label for p in policies}
             if len(paired) != 2 or not set(paired) <= labels or paired[0] == paired[1]:
                 raise ValueError(f"paired must name two of the policies ({', '.join(sorted(labels))})")
-        resolved = tuple(str(root / s) if s.endswith((".yaml", ".yml")) else s for s in scenarios)
+        resolved = []
+        for s in scenarios:   # a file relative to the spec; a pattern expands to its files in name order
+            if not s.endswith((".yaml", ".yml")):
+                resolved.append(s)
+            elif any(c in s for c in "*?["):
+                found = sorted(root.glob(s))
+                if not found:
+                    raise ValueError(f"scenarios: no file matches {s}")
+                resolved += [str(f) for f in found]
+            else:
+                resolved.append(str(root / s))
+        resolved = tuple(resolved)
         return cls(doc["name"], tuple(policies), resolved, tuple(agents), tuple(seeds), episodes, tuple(settings),
                    tuple(layers), tuple(tables), paired, root)
 
@@ -363,3 +374,17 @@ def write_outputs(out: Path, spec: BenchmarkSpec, rows, paired, command: str, da
         for tmp, (_, write) in zip(tmps, files):
             write(tmp)
     return [f for f, _ in files]
+
+
+def section_markers(name: str) -> tuple[str, str]:
+    """The comments that enclose a spec's section in a generated document."""
+    return f"<!-- benchmark: {name} -->", f"<!-- end of benchmark: {name} -->"
+
+
+def replace_section(doc: str, name: str, body: str) -> str:
+    """``doc`` with the section of spec ``name`` replaced by ``body`` (appended where it has none yet)."""
+    start, end = section_markers(name)
+    block = f"{start}\n{body.rstrip()}\n{end}"
+    if start in doc and end in doc and doc.index(start) < doc.index(end):
+        return doc[:doc.index(start)] + block + doc[doc.index(end) + len(end):]
+    return doc.rstrip() + "\n\n" + block + "\n"

@@ -70,3 +70,15 @@ def test_every_spec_in_the_repo_validates():
     assert specs
     for path in specs:
         BenchmarkSpec.read(path).check()
+
+
+def test_a_spec_section_of_a_document_is_replaced_in_place_or_appended():
+    from corridorsb3.learn.benchmark import replace_section, section_markers
+
+    start, end = section_markers("A")
+    doc = f"# Results\n\nintro\n\n{start}\nold A\n{end}\n\nafter\n"
+    once = replace_section(doc, "A", "new A\n")
+    assert once == f"# Results\n\nintro\n\n{start}\nnew A\n{end}\n\nafter\n"
+    assert replace_section(once, "A", "new A\n") == once
+    both = replace_section(once, "B", "b")
+    assert both.startswith(once.rstrip()) and both.endswith(f"{section_markers('B')[0]}\nb\n{section_markers('B')[1]}\n")
