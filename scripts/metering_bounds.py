@@ -2,7 +2,7 @@
 setting (--setting authors-code): which T cells no policy can meet, whatever it learns.
 
     python scripts/metering_bounds.py [--grid-m 50] [--gate-points 121]
-    python scripts/metering_bounds.py --setting authors-code [--episodes 4000] [--gate-points 121]
+    python scripts/metering_bounds.py --setting authors-code [--authors-rule] [--episodes 4000] [--gate-points 121]
 
 An episode's T is its last arrival (or its length). Its first arrival needs at least L / v_max, where L is the
 shortest path from any point of the spawn area through every gate of the route, in order, to within the goal radius
@@ -57,17 +57,23 @@ def paths_to_goal_m(starts: np.ndarray, gates: list[np.ndarray], goal: np.ndarra
     return (np.hypot(*(starts[:, None, :] - gates[0][None, :, :]).transpose(2, 0, 1)) + to_go[None, :]).min(axis=1)
 
 
-def episode_bounds_s(name: str, n: int, seeds: list[int], goal_sets: list, lost_m: float) -> np.ndarray:
-    """Per episode: T's bound, s, on the spawns the env draws from ``seeds`` (as an evaluation does)."""
+def episode_bounds_s(name: str, n: int, seeds: list[int], goal_sets: list, lost_m: float,
+                     authors_rule: bool = False) -> np.ndarray:
+    """Per episode: T's bound, s, on the spawns the env draws from ``seeds`` (as an evaluation does); with
+    ``authors_rule``, the bound on the authors' runner's T: the last-indexed aircraft alone, to within 350 m."""
+    from corridorsb3.analysis.metrics import AUTHORS_GOAL_THRESHOLD_M
+
     from corridorsb3.envs.env import make_fleet
 
     fleet = make_fleet(name, n_agents=n, n_envs=len(seeds), setting="authors-code")
     fleet.reset(range(len(seeds)), seeds)
     cfg, rows = fleet.config, len(seeds) * n
     assert np.allclose(fleet.speed[:rows], cfg.aircraft.v_min_mps)  # the authors' spawn: at v_min
-    length = np.min([paths_to_goal_m(fleet.pos[:rows], g, goal, cfg.goal_radius_m) for g, goal in goal_sets],
+    radius = AUTHORS_GOAL_THRESHOLD_M if authors_rule else cfg.goal_radius_m
+    length = np.min([paths_to_goal_m(fleet.pos[:rows], g, goal, radius) for g, goal in goal_sets],
                     axis=0).reshape(len(seeds), n)
-    return np.minimum((length.max(axis=1) + lost_m) / cfg.aircraft.v_max_mps, cfg.episode_s)
+    longest = length[:, -1] if authors_rule else length.max(axis=1)
+    return np.minimum((longest + lost_m) / cfg.aircraft.v_max_mps, cfg.episode_s)
 
 
 def authors_bounds(args) -> int:
@@ -85,7 +91,9 @@ def authors_bounds(args) -> int:
     print(f"setting authors-code: v_min {a.v_min_mps:.1f}, v_max {a.v_max_mps:.1f} m/s, a_max "
           f"{a.a_max_mps2:g} m/s^2 (accelerating from v_min costs {lost_m:.0f} m), no metering, goal "
           f"radius {cfg.goal_radius_m:g} m; expectation over {args.episodes} spawns; the evaluation's "
-          f"own spawns of seeds {', '.join(map(str, args.eval_seeds))} (100 episodes each)\n")
+          f"own spawns of seeds {', '.join(map(str, args.eval_seeds))} (100 episodes each)"
+          + ("; T by the authors' rule: the last-indexed aircraft to within 350 m" if args.authors_rule else "")
+          + "\n")
     print("| scenario | N | T bound s, expected (+- s.e.) | on the evaluation's seeds | paper T s | reachable |")
     print("| --- | --- | --- | --- | --- | --- |")
     for name, options in routes.items():
@@ -99,9 +107,9 @@ def authors_bounds(args) -> int:
             goal_sets.append((gates, lay.goals[goal].position))
         for n in (3, 5, 10):
             drawn = episode_bounds_s(name, n, [episode_seed(args.seed, k, stream=99) for k in range(args.episodes)],
-                                     goal_sets, lost_m)
+                                     goal_sets, lost_m, args.authors_rule)
             own = [episode_bounds_s(name, n, [episode_seed(s, k, EVAL_STREAM) for k in range(100)], goal_sets,
-                                    lost_m).mean() for s in args.eval_seeds]
+                                    lost_m, args.authors_rule).mean() for s in args.eval_seeds]
             t_paper = paper[(name, n)]["T"]
             out = [s for s, b in zip(args.eval_seeds, own) if b > t_paper]
             verdict = ("yes" if not out else "**no**" if len(out) == len(own) else
@@ -118,6 +126,8 @@ def main() -> int:
     parser.add_argument("--setting", choices=("paper", "authors-code"), default="paper")
     parser.add_argument("--episodes", type=int, default=4000, help="authors-code: spawns drawn for the expectation")
     parser.add_argument("--seed", type=int, default=0, help="authors-code: those spawns' seed")
+    parser.add_argument("--authors-rule", action="store_true",
+                        help="authors-code: bound T as the authors' runner reads it (the last-indexed aircraft, 350 m)")
     parser.add_argument("--eval-seeds", type=int, nargs="+", default=[0, 1, 2],
                         help="authors-code: the bound on the spawns of `corridorsb3 eval --seed S --episodes 100`")
     args = parser.parse_args()
