@@ -51,3 +51,4 @@ def test_each_shipped_model_is_made_by_corridorsb3_commands_that_resolve_to_its_
 def test_the_manifest_names_no_driver_script():
     text = json.dumps([[s["command"] for s in e["stages"]] + e.get("selection", []) for e in MANIFEST.values()])
     assert "bash " not in text and "python " not in text and "CONFIG=" not in text
+    assert "--tensorboard" not in text   # an extra the base install lacks; it does not change the model
