@@ -30,15 +30,17 @@ def test_every_paper_scenario_has_a_default_recipe_that_warm_starts_in_its_setti
     assert setting_of(env.config) == setting
 
 
-def test_the_default_recipe_is_what_the_shipped_model_was_trained_with():
-    # models/consecutive.zip's recorded hyperparameters are the default recipe's, but for its budget (its run's
-    # --timesteps 20000000 under --max-minutes 60; the default is a step budget that ends within the hour).
+def test_the_default_recipe_is_the_shipped_models_recipe_with_its_two_changes():
+    # models/consecutive.zip's recorded hyperparameters are the default recipe's but for its budget (its run's
+    # --timesteps 20000000 under --max-minutes 60) and the imitation term's release (3M agent-steps there, 1M here).
     meta = read_meta(ROOT / "models" / "consecutive.zip")
     shipped = meta["hyperparams"]
     ours = default_recipe("consecutive").config("consecutive").to_dict()
     differ = sorted(k for k in ours if shipped.get(k, ours[k]) != ours[k])
-    assert differ == ["total_timesteps"], differ
-    assert (meta["total_timesteps"], ours["total_timesteps"]) == (20_000_000, 10_000_000)
+    assert differ == ["total_timesteps", "warm_start"], differ
+    assert (meta["total_timesteps"], ours["total_timesteps"]) == (20_000_000, 6_000_000)
+    assert {k: v for k, v in ours["warm_start"].items() if shipped["warm_start"].get(k) != v} == {
+        "imitation_decay_steps": 1_000_000}
 
 
 def test_a_recipe_without_its_own_recipe_falls_back_to_the_packaged_defaults(tmp_path):
