@@ -198,7 +198,10 @@ def cmd_train(args: argparse.Namespace) -> int:
                          "schedule")
     recipe = staged = None
     if args.resume:
-        staged = None if args.recipe else staged_record(args.resume)
+        staged = staged_record(args.resume)
+        if staged is not None and args.recipe:
+            raise UsageError(f"--resume {args.resume} continues its own staged recipe ({staged['label']}); a "
+                             "--recipe cannot change it (set the staged keys in a stage of the recipe instead)")
         # A resumed run keeps its own hyperparameters; the config may change only the staged ones.
         hyper = read_config(args.recipe) if args.recipe else {}
         fixed = sorted(set(hyper) - set(STAGED_KEYS))
@@ -245,20 +248,26 @@ def cmd_train(args: argparse.Namespace) -> int:
         found = taken(out)
         raise UsageError(f"--out {out}: {', '.join(map(str, found))} {'exists' if len(found) == 1 else 'exist'}; "
                          "pass --force to overwrite, or name another --out")
-    if recipe is not None:
-        print(f"recipe: {recipe.label}", file=sys.stderr)
     import time
 
     started = time.time()
     run = dict(out=out, seed=args.seed, total_timesteps=args.timesteps, tensorboard=args.tensorboard,
                progress=not args.no_progress, log=lambda msg: print(msg, file=sys.stderr))
     if staged is not None or (recipe is not None and recipe.stages):
-        result = run_recipe(args.scenario, recipe, flags=flags, resume=args.resume, max_minutes=args.max_minutes,
-                            **run)
+        results = run_recipe(args.scenario, recipe, flags=flags, resume=args.resume, max_minutes=args.max_minutes,
+                             **run)
+        for r in results[:-1]:   # the earlier stages' best evaluations, which the last line does not name
+            if r.best_path is not None:
+                print(f"stage {r.path}: best evaluation in {r.best_path}", file=sys.stderr)
+        if not results:   # every remaining stage's minutes were spent: nothing trained
+            print(f"saved {out}: the run had spent every remaining stage's minutes")
+            return 0
+        result = results[-1]
     else:
         record = None if recipe is None else recipe.record(0, args.timesteps or hyper.total_timesteps,
                                                            args.max_minutes)
         result = train(args.scenario, hyper, resume=args.resume, recipe_record=record,
+                       header=None if recipe is None else f"recipe: {recipe.label}",
                        max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes, **run)
     # A .best or .ckpt left by an earlier run that --force overwrote would pass for this run's: removed.
     for stale in taken(out):
@@ -906,7 +915,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model zip (default: runs/SCENARIO.zip, or runs/SCENARIO-K.zip if that exists)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out (and its .best/.ckpt zips)")
     p.add_argument("--recipe", "--config", dest="recipe", default=None,
-                   help="training recipe: a YAML file (on the packaged defaults), 'defaults' (the packaged defaults "
+                   help="training recipe: a YAML file (on the packaged defaults), 'none' (the packaged defaults "
                         "alone), or 'default' (the scenario's own for --setting); with --resume, a file of staged "
                         "keys (default: the scenario's recipe; on resume, the run's own)")
     p.add_argument("--show-recipe", action="store_true",

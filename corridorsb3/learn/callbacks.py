@@ -317,18 +317,19 @@ class WallTimeLimit(BaseCallback):
 
 
 class StepLimit(BaseCallback):
-    """Stop at the first step past ``stop_at`` agent-steps (a stage's end), so that the rollout ending there is
-    learned from; ``reached`` tells afterwards."""
+    """Stop once ``stop_at`` agent-steps (a stage's end) are learned from: at the first step of the first rollout
+    that starts there or later, so that every whole rollout before it is learned from (SB3 drops a rollout that a
+    callback cuts); ``reached`` tells afterwards."""
 
     def __init__(self, stop_at: int) -> None:
         super().__init__(verbose=0)
         self.stop_at, self.reached = int(stop_at), False
 
+    def _on_rollout_start(self) -> None:
+        self.reached = self.num_timesteps >= self.stop_at
+
     def _on_step(self) -> bool:
-        if self.num_timesteps > self.stop_at:
-            self.reached = True
-            return False
-        return True
+        return not self.reached
 
 
 class StopFlag:

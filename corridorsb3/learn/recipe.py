@@ -24,8 +24,8 @@ import yaml
 
 from .train_config import (STAGED_KEYS, TrainConfig, check_hyperparams, load_config, read_yaml_mapping)
 
-#: ``--recipe`` names that are not files: the packaged defaults alone (no warm start), or the scenario's default.
-BARE, DEFAULT = "defaults", "default"
+#: ``--recipe`` names that are not files: no recipe (the packaged defaults alone, no warm start), or the scenario's.
+BARE, DEFAULT = "none", "default"
 #: Keys of a stage besides the staged hyperparameters.
 STAGE_KEYS = ("share", "name")
 #: A recipe's own keys besides the hyperparameters.
@@ -80,6 +80,42 @@ class Recipe:
             cfg = cfg.merged(self.stages[0].overrides)
         return cfg.merged(dict(flags or {}))
 
+    def stage_configs(self, scenario: str, flags: Mapping[str, Any] | None = None) -> list[TrainConfig]:
+        """Each stage's configuration, as its run will have it: the first :meth:`config`, each later one the stage
+        before with its staged keys (:meth:`TrainConfig.staged`) and the command line's staged ``flags``."""
+        flags = dict(flags or {})
+        cfgs = [self.config(scenario, flags)]
+        for k, stage in enumerate(self.stages[1:], 2):
+            try:
+                cfgs.append(cfgs[-1].staged({**stage.overrides,
+                                             **{key: v for key, v in flags.items() if key in STAGED_KEYS}}))
+            except ValueError as exc:
+                raise ValueError(f"recipe {self.label}: stage {k} ({stage.name}): {exc}") from None
+        return cfgs
+
+    def check(self, scenario: str, flags: Mapping[str, Any] | None, total: int, max_minutes: float | None) -> None:
+        """Every stage's configuration complete and in range, its fleets and evaluation sizes flyable, and every
+        stage's end after the one before, before the first stage writes anything.
+
+        :raises ValueError: one line naming the stage.
+        """
+        from ..envs.env import make_env
+
+        ends = self.bounds(total, max_minutes)
+        for k, (stage, cfg) in enumerate(zip(self.stages, self.stage_configs(scenario, flags))):
+            where = f"recipe {self.label}: stage {k + 1} ({stage.name})"
+            try:
+                check_hyperparams(cfg.to_dict())
+                env_kwargs = {"scenario_params": cfg.scenario_params or {}, **(cfg.env or {})}
+                for n in sorted(set(cfg.fleet_sizes) | set(cfg.eval_agents or [])):
+                    make_env(scenario, n_agents=n, **env_kwargs)
+            except ValueError as exc:
+                raise ValueError(f"{where}: {exc}") from None
+            before = ends[k - 1][0] if k else 0
+            if ends[k][0] <= before:
+                raise ValueError(f"{where} ends at {ends[k][0]:,} agent-steps, not after the stage before "
+                                 f"({before:,}): its share is too small for a budget of {total:,}")
+
     def bounds(self, total: int, max_minutes: float | None) -> list[tuple[int, float | None]]:
         """Where each stage ends: ``(agent-steps, minutes or None)``, cumulative, the last at the whole budget."""
         shares = [s.share for s in self.stages] or [1.0]
@@ -114,11 +150,12 @@ class Recipe:
         body = yaml.safe_dump(cfg.to_dict(), sort_keys=True, default_flow_style=None, width=110)
         text = "\n".join(head) + "\n" + body
         if self.stages:
-            rows = []
+            text += "stages:\n"
             for stage, (steps, minutes) in zip(self.stages, self.bounds(total, max_minutes)):
                 end = f"to {steps:,} agent-steps" + (f" or {minutes:.1f} min" if minutes is not None else "")
-                rows.append({"name": stage.name, "share": stage.share, "ends": end, **stage.overrides})
-            text += yaml.safe_dump({"stages": rows}, sort_keys=False, default_flow_style=None, width=110)
+                item = yaml.safe_dump([{"name": stage.name, "share": stage.share, **stage.overrides}],
+                                      sort_keys=False, default_flow_style=None, width=110)
+                text += f"# {stage.name} ends {end}\n" + "".join(f"  {line}\n" for line in item.splitlines())
         return text
 
 
@@ -126,7 +163,7 @@ def _read_with_bases(path: Path, within: tuple[Path, ...]) -> dict[str, Any]:
     from .train_config import MAX_CONFIG_BASES
     from ..sim.config import deep_merge
 
-    doc, _ = read_yaml_mapping(path, "recipe")
+    doc, _ = read_yaml_mapping(path, "config")
     if "base" in doc:
         base = doc.pop("base")
         if not isinstance(base, str) or not base.strip():
@@ -183,7 +220,7 @@ def default_recipe(scenario: str, setting: str | None = None) -> Recipe:
     setting = setting or "paper"
     path = cls.default_recipe(setting)
     if path is None:
-        return Recipe(f"{BARE} (the scenario has no recipe for setting {setting})", None, {})
+        return Recipe(f"none (the scenario has no recipe for setting {setting}: the packaged defaults)", None, {})
     if not Path(path).is_file():
         raise ValueError(f"scenario {scenario!r} names recipe {path} for setting {setting}, which does not exist")
     name = cls.name or scenario
@@ -191,12 +228,12 @@ def default_recipe(scenario: str, setting: str | None = None) -> Recipe:
 
 
 def resolve_recipe(scenario: str, recipe: str | None, setting: str | None = None) -> Recipe:
-    """``--recipe`` as given: ``None`` or ``default`` (the scenario's), ``defaults`` (the packaged defaults alone),
-    or a file."""
+    """``--recipe`` as given: ``None`` or ``default`` (the scenario's), ``none`` (the packaged defaults alone), or a
+    file."""
     if recipe is None or recipe == DEFAULT:
         return default_recipe(scenario, setting)
     if recipe == BARE:
-        return Recipe(BARE, None, {})
+        return Recipe("none (the packaged defaults)", None, {})
     return Recipe.read(recipe)
 
 
@@ -211,14 +248,20 @@ def run_recipe(scenario: str, recipe: Recipe, out: str | os.PathLike, seed: int 
                flags: Mapping[str, Any] | None = None, total_timesteps: int | None = None,
                max_minutes: float | None = None, resume: str | os.PathLike | None = None,
                tensorboard: str | os.PathLike | None = None, progress: bool = True,
-               log: Callable[[str], None] = print):
+               log: Callable[[str], None] = print) -> list:
     """Train a staged ``recipe`` on ``scenario``: one :func:`~corridorsb3.learn.training.train` per stage, each
     resumed from the stage before and stopping at its share of the budget (:meth:`Recipe.bounds`). ``resume``, a
-    stage's zip or checkpoint (which records the recipe and the budget), continues the run inside its list.
-    Returns the last stage's :class:`~corridorsb3.learn.training.TrainResult`, or an interrupted stage's.
+    stage's zip or checkpoint (which records the recipe and the budget), continues the run inside its list. A stage
+    whose minutes the stages before it spent is skipped (said in the log); where the last is, the zip it would
+    have continued from is copied to ``out``. Returns each stage's
+    :class:`~corridorsb3.learn.training.TrainResult`, in order; an interrupted stage's is the last.
 
     :raises ValueError: on bad input, before the first stage writes anything.
     """
+    import shutil
+
+    from ..fileio import atomic_path
+    from .modelio import read_meta
     from .training import train
 
     out = Path(out)
@@ -229,36 +272,69 @@ def run_recipe(scenario: str, recipe: Recipe, out: str | os.PathLike, seed: int 
         source = Path(resume)
     if not recipe.stages:
         raise ValueError(f"recipe {recipe.label} has no stages")
-    base_cfg = recipe.config(scenario, flags)
-    total = int(total_timesteps or base_cfg.total_timesteps)
+    cfgs = recipe.stage_configs(scenario, flags)
+    total = int(total_timesteps or cfgs[0].total_timesteps)
+    recipe.check(scenario, flags, total, max_minutes)
+    overridden = sorted({k for k in flags if any(k in st.overrides for st in recipe.stages)})
+    if overridden:
+        log(f"note: the command line sets {', '.join(overridden)} for every stage, over the stages' own")
     ends = recipe.bounds(total, max_minutes)
-    result = None
+    results = []
     for k in range(first, len(recipe.stages)):
         stage = recipe.stages[k]
         steps, minutes = ends[k]
         target = stage_path(out, recipe, k)
-        log(f"stage {k + 1}/{len(recipe.stages)} ({stage.name}): to {steps:,} agent-steps"
-            + (f" or {minutes:.1f} min" if minutes is not None else "") + f" -> {target}")
+        where = (f"stage {k + 1}/{len(recipe.stages)} ({stage.name}): to {steps:,} agent-steps"
+                 + (f" or {minutes:.1f} min" if minutes is not None else ""))
+        if source is not None and minutes is not None and float(read_meta(source).get("wall_time_s", 0.0)) >= 60 * minutes:
+            log(f"{where}: skipped, the stages before it spent its minutes")
+            if k == len(recipe.stages) - 1:
+                with atomic_path(out, suffix=".zip") as tmp:
+                    shutil.copyfile(source, tmp)
+                log(f"copied {source} to {out}, the run's last zip")
+            continue
         if source is None:
-            hyper: Any = base_cfg
+            hyper: Any = cfgs[0]
         else:  # a resumed stage: the stage's keys (and the command line's staged flags) on the run's own
             hyper = {**stage.overrides, **{key: v for key, v in flags.items() if key in STAGED_KEYS}}
         result = train(scenario, hyper, out=target, seed=seed, resume=source, total_timesteps=total,
                        tensorboard=tensorboard, progress=progress, log=log,
                        max_wall_s=None if minutes is None else 60.0 * minutes, stop_at_timesteps=steps,
-                       recipe_record=recipe.record(k, total, max_minutes))
+                       recipe_record=recipe.record(k, total, max_minutes),
+                       header=(f"recipe: {recipe.label}\n" if not results else "") + f"{where} -> {target}")
+        results.append(result)
         if result.interrupted:
-            return result
+            break
         source = result.path
-    return result
+    return results
 
 
 def staged_record(resume: str | os.PathLike) -> dict[str, Any] | None:
-    """The recipe record of a zip trained by a staged recipe, or ``None``."""
-    from .modelio import read_meta
+    """The recipe record of a zip trained by a staged recipe, validated, or ``None`` for any other zip.
+
+    :raises ~corridorsb3.learn.modelio.ModelFileError: a record that no recipe wrote (one line).
+    """
+    from .modelio import ModelFileError, read_meta
 
     rec = read_meta(resume).get("recipe")
-    return rec if isinstance(rec, dict) and rec.get("stages") else None
+    if not isinstance(rec, dict) or not rec.get("stages"):
+        return None
+    try:
+        if not isinstance(rec["stages"], list) or not isinstance(rec.get("overrides"), dict):
+            raise ValueError("stages and overrides must be a list and a mapping")
+        stages = _stages([{"name": st.get("name"), "share": st.get("share"), **dict(st.get("overrides") or {})}
+                          if isinstance(st, dict) else st for st in rec["stages"]], resume)
+        stage, total, minutes = rec.get("stage"), rec.get("total_timesteps"), rec.get("max_minutes")
+        if isinstance(stage, bool) or not isinstance(stage, int) or not 0 <= stage < len(stages):
+            raise ValueError(f"stage {stage!r} is not one of its {len(stages)} stages")
+        if isinstance(total, bool) or not isinstance(total, int) or total < 1:
+            raise ValueError(f"total_timesteps {total!r} is not a positive integer")
+        if minutes is not None and (isinstance(minutes, bool) or not isinstance(minutes, (int, float))
+                                    or not math.isfinite(minutes) or minutes <= 0):
+            raise ValueError(f"max_minutes {minutes!r} is not a number > 0")
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ModelFileError(f"--resume model {resume}: its recipe record cannot be continued ({exc})") from None
+    return {**rec, "stages": [dataclasses.asdict(st) for st in stages]}
 
 
 def resume_point(resume: str | os.PathLike, total_timesteps: int | None,

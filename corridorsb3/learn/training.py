@@ -257,7 +257,7 @@ def compile_policy(policy: th.nn.Module, probe_obs: np.ndarray) -> None:
     except Exception as exc:  # inductor raises many types; the user needs one line and the way out
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:200]
         raise ValueError(f"compile: torch.compile failed ({type(exc).__name__}: {first}); "
-                         f"train with compile: false") from None
+                         f"train with --no-compile (compile: false)") from None
 
 
 def _load_resumed(plan: RunPlan, model: PPO) -> None:
@@ -278,7 +278,8 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
           resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
           tensorboard: str | os.PathLike | None = None, progress: bool = True,
           log: Callable[[str], None] = print, max_wall_s: float | None = None,
-          stop_at_timesteps: int | None = None, recipe_record: Mapping[str, Any] | None = None) -> TrainResult:
+          stop_at_timesteps: int | None = None, recipe_record: Mapping[str, Any] | None = None,
+          header: str | None = None) -> TrainResult:
     """Train (or continue) a shared policy; writes ``out``, ``out.best.zip`` and ``out.ckpt.zip`` atomically.
 
     :param hyper: the run's configuration (:func:`~corridorsb3.learn.train_config.load_config`, or its mapping); on
@@ -290,6 +291,8 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     :param stop_at_timesteps: stop (and save ``out``) past this many agent-steps, with the schedules still spanning
         ``total_timesteps``: a stage of a recipe (:mod:`corridorsb3.learn.recipe`).
     :param recipe_record: the recipe the run belongs to, kept in the zip (``--resume`` continues its stages).
+    :param header: logged once the run is validated and built, before it trains (the recipe and stage it runs).
+    :param max_wall_s: the wall time counts from before the model is built (compiling included).
     :raises ValueError: on bad input, before anything is written.
     """
     plan = plan_run(scenario, hyper, out, seed=seed, resume=resume, total_timesteps=total_timesteps,
@@ -297,7 +300,10 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     if stop_at_timesteps is not None and not plan.done_before < stop_at_timesteps <= plan.total:
         raise ValueError(f"the stage's end at {stop_at_timesteps} agent-steps must lie after the resumed "
                          f"{plan.done_before} and at most at the run's {plan.total}")
+    clock = RunClock(plan.wall_before_s)   # from here: building and compiling count against max_wall_s
     venv, model, meta = build(plan, log)
+    if header:
+        log(header)
     if recipe_record is not None:
         meta["recipe"] = dict(recipe_record)
     cfg = plan.cfg
@@ -312,7 +318,6 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         teacher, layout = make_controller(warm.teacher, probe.config, probe.obs_layout), probe.obs_layout
         if plan.resume is not None:
             meta["warm_start_record"] = read_meta(plan.resume).get("warm_start_record")
-    clock = RunClock(plan.wall_before_s)
     from ..envs.env import make_env as _make_env
 
     probe = _make_env(plan.scenario, n_agents=cfg.fleet_sizes[0], **plan.env_kwargs)
@@ -335,11 +340,10 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         jobs = [rollout_signal, bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
                 StopOnSignal(stop), imitation, step_limit]
         rollout = int(cfg.n_steps) * int(venv.num_envs)
-        to_go = plan.total - plan.done_before
+        to_go = (plan.total if stop_at_timesteps is None else stop_at_timesteps) - plan.done_before
         if to_go % rollout:
             say(f"note: training {-(-to_go // rollout) * rollout:,} agent-steps: {to_go:,} rounded up to whole "
                 f"rollouts of {rollout:,} (n_steps {int(cfg.n_steps)} x {venv.num_envs} aircraft sub-envs)")
-        clock.start()
         if warm.enabled and plan.resume is None:
             meta["warm_start_record"] = warm_start(model, warm, teacher, layout, float(cfg.gamma), plan.run_seed,
                                                    sizes=cfg.fleet_sizes, log=say,
@@ -347,6 +351,8 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
         model.learn(total_timesteps=plan.total - plan.done_before,
                     callback=CallbackList([j for j in jobs if j is not None]),
                     reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario}_seed{seed}")
+    if step_limit is not None and step_limit.reached:
+        model.num_timesteps -= venv.num_envs   # the one step of the rollout that the limit cut, never learned from
     venv.close()
 
     interrupted = stop.signum is not None

@@ -48,7 +48,7 @@ def test_a_recipe_without_its_own_recipe_falls_back_to_the_packaged_defaults(tmp
     recipe = default_recipe(str(net))
     assert recipe.path is None and "no recipe" in recipe.label
     assert recipe.config(str(net)) == load_config(str(net))
-    assert resolve_recipe("consecutive", "defaults").config("consecutive") == load_config("consecutive")
+    assert resolve_recipe("consecutive", "none").config("consecutive") == load_config("consecutive")
 
 
 def test_bases_merge_and_stages_replace(tmp_path):
@@ -99,13 +99,17 @@ def test_a_staged_recipe_runs_its_stages_in_order_and_resume_continues_inside_th
     assert "stage 1/2 (small): to 1,000 agent-steps -> m.small.zip" in r.stderr
     first, last = read_meta(tmp_path / "m.small.zip"), read_meta(tmp_path / "m.zip")
     assert first["n_agents"] == 2 and last["n_agents"] == 4
-    assert 1000 < first["timesteps"] < 2000 <= last["timesteps"]
+    # Stage ends fall on whole rollouts, every one learned from: 4 sub-envs x 64 steps, then 8 x 64.
+    assert (first["timesteps"], last["timesteps"]) == (1024, 2048)
     # One schedule over the whole recipe: both stages record the recipe's total.
     assert first["total_timesteps"] == last["total_timesteps"] == 2000
     assert first["recipe"]["stage"] == 0 and last["recipe"]["stage"] == 1
     # Resuming the finished first stage continues with the second, from the first's weights.
     again, stage, total, _ = resume_point(tmp_path / "m.small.zip", None, None)
     assert stage == 1 and total == 2000 and [s.name for s in again.stages] == ["small", "big"]
+    line = one_line_exit_2(cli("train", "--resume", "m.small.zip", "--recipe", "r.yaml", "--out", "n.zip",
+                               cwd=tmp_path))
+    assert "continues its own staged recipe" in line
     r = cli("train", "--resume", "m.small.zip", "--out", "n.zip", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "stage 2/2 (big)" in r.stderr and "stage 1/2" not in r.stderr
@@ -119,3 +123,35 @@ def test_a_staged_recipe_runs_its_stages_in_order_and_resume_continues_inside_th
             "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert read_meta(tmp_path / "m.zip")["total_timesteps"] == 600
+
+
+def test_every_stage_is_checked_before_the_first_trains(tmp_path):
+    recipe = {**TINY, "total_timesteps": 2000,
+              "stages": [{"name": "a", "share": 1}, {"name": "b", "share": 1, "n_agents": 1, "n_envs": 1}]}
+    (tmp_path / "r.yaml").write_text(yaml.safe_dump(recipe))
+    line = one_line_exit_2(cli("train", "--scenario", "single", "--recipe", "r.yaml", "--out", "m.zip", cwd=tmp_path))
+    assert "stage 2 (b)" in line and "batch_size" in line
+    assert not (tmp_path / "m.a.zip").exists() and not (tmp_path / "m.zip").exists()
+    (tmp_path / "r.yaml").write_text(yaml.safe_dump({**recipe, "stages": [{"share": 1}, {"share": 1e-9}]}))
+    line = one_line_exit_2(cli("train", "--scenario", "single", "--recipe", "r.yaml", "--out", "m.zip", cwd=tmp_path))
+    assert "not after the stage before" in line
+
+
+@pytest.mark.slow
+def test_a_zip_whose_recipe_record_is_broken_is_one_line_on_resume(tmp_path):
+    import json
+    import zipfile
+
+    recipe = {**TINY, "total_timesteps": 600, "stages": [{"name": "a", "share": 1}, {"name": "b", "share": 1}]}
+    (tmp_path / "r.yaml").write_text(yaml.safe_dump(recipe))
+    r = cli("train", "--scenario", "single", "--recipe", "r.yaml", "--out", "m.zip", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(tmp_path / "m.a.zip") as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    meta = json.loads(entries["corridorsb3.json"])
+    for broken in ({**meta["recipe"], "stage": 5}, {**meta["recipe"], "stages": [{"share": 1}]}):
+        with zipfile.ZipFile(tmp_path / "bad.zip", "w") as z:
+            for n, data in entries.items():
+                z.writestr(n, json.dumps({**meta, "recipe": broken}) if n == "corridorsb3.json" else data)
+        line = one_line_exit_2(cli("train", "--resume", "bad.zip", "--out", "n.zip", cwd=tmp_path))
+        assert "recipe record cannot be continued" in line

@@ -424,7 +424,7 @@ def test_compile_failure_and_bad_value_are_one_line_errors(tmp_path, monkeypatch
 
     monkeypatch.setattr(th.nn.Module, "compile", no_compiler)
     with pytest.raises(ValueError, match=r"^compile: torch.compile failed \(RuntimeError: InvalidCxxCompiler: No "
-                                         r"working C\+\+ compiler found\); train with compile: false$"):
+                                         r"working C\+\+ compiler found\); train with --no-compile \(compile: false\)$"):
         train("single", _hyper("single", compile=True), out=tmp_path / "c.zip", total_timesteps=600,
               progress=False, log=lambda m: None)
     assert not list(tmp_path.iterdir())
