@@ -799,8 +799,11 @@ def cmd_select(args: argparse.Namespace) -> int:
     from .learn.modelio import read_meta
     from .learn.selection import select
 
-    for path in args.candidates:   # every zip readable before hours of evaluation
-        read_meta(path)
+    for path in args.candidates:   # every zip readable, and a generalist's, before hours of evaluation
+        meta = read_meta(path)
+        if args.scenario == "random" and meta["scenario"] != "random":
+            raise UsageError(f"{path} was trained on {meta['scenario']!r}: --scenario random selects among "
+                             "generalists (models of random networks)")
     best = select(args.candidates, args.scenario, args.episodes, args.setting, report=lambda m: print(m, flush=True))
     print(f"selected {best.path}")
     return 0

@@ -120,8 +120,9 @@ def main() -> int:
                 met_authors += sum(ok_a.values())
                 total += 5
     print(markdown_table(body, ["scenario", "N", "source", *(c.header for c in cols)]))
-    print(f"\ncorridorsb3 meets the paper's bar in {met} of {total} cells ({met_authors} with S and T by the authors' "
-          "rules).")
+    dated = any(r.get("success_authors_pct") is None for r in ours.values())   # rows older than those columns
+    print(f"\ncorridorsb3 meets the paper's bar in {met} of {total} cells"
+          + ("." if dated else f" ({met_authors} with S and T by the authors' rules)."))
     return 0
 
 

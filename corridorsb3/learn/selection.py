@@ -81,6 +81,9 @@ def score_generalist(path: str | os.PathLike, episodes: int, setting: str | None
     from .modelio import load_policy
 
     policy, meta = load_policy(path)
+    if meta["scenario"] != "random":
+        raise ValueError(f"{path} was trained on {meta['scenario']!r}, not random networks: a generalist's rule "
+                         "needs its random networks (select it with --scenario of its own)")
     met, tie, lines = 0, 0.0, []
     for scenario in PAPER_SCENARIOS:
         m, t, own = cells_on(policy, meta, scenario, episodes, setting)

@@ -155,3 +155,25 @@ def test_a_zip_whose_recipe_record_is_broken_is_one_line_on_resume(tmp_path):
                 z.writestr(n, json.dumps({**meta, "recipe": broken}) if n == "corridorsb3.json" else data)
         line = one_line_exit_2(cli("train", "--resume", "bad.zip", "--out", "n.zip", cwd=tmp_path))
         assert "recipe record cannot be continued" in line
+
+
+@pytest.mark.parametrize("zip_path, scenario, setting, differ", [
+    ("single.zip", "single", "paper", ["total_timesteps", "warm_start"]),
+    ("consecutive.zip", "consecutive", "paper", ["total_timesteps", "warm_start"]),
+    ("general.zip", "random", "paper", ["total_timesteps"]),
+    ("authors-code/single.zip", "single", "authors-code", ["total_timesteps"]),
+    ("authors-code/consecutive.zip", "consecutive", "authors-code", ["total_timesteps"]),
+    ("authors-code/split.zip", "split", "authors-code", ["total_timesteps"]),
+    ("authors-code/general.zip", "random", "authors-code", ["total_timesteps"]),
+])
+def test_each_default_recipe_ends_in_its_shipped_models_configuration_but_for_what_is_said(zip_path, scenario,
+                                                                                           setting, differ):
+    # The budget is a step count here where the shipped runs were cut by --max-minutes; the paper specialists
+    # release the imitation term sooner. models/split.zip (v1, no warm start) is no default recipe's: the
+    # warm-started split recipe is consecutive's.
+    from corridorsb3.learn.train_config import TrainConfig, from_model_zip
+
+    shipped = TrainConfig.from_dict(from_model_zip(read_meta(ROOT / "models" / zip_path)["hyperparams"])).to_dict()
+    recipe = default_recipe(scenario, setting)
+    last = (recipe.stage_configs(scenario) if recipe.stages else [recipe.config(scenario)])[-1].to_dict()
+    assert sorted(k for k in last if shipped[k] != last[k]) == differ
