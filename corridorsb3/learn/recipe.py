@@ -22,7 +22,7 @@ from typing import Any, Callable, Mapping
 
 import yaml
 
-from .train_config import (STAGED_KEYS, TrainConfig, check_hyperparams, load_config, read_yaml_mapping)
+from .train_config import STAGED_KEYS, TrainConfig, check_hyperparams, load_config, read_with_bases
 
 #: ``--recipe`` names that are not files: no recipe (the packaged defaults alone, no warm start), or the scenario's.
 BARE, DEFAULT = "none", "default"
@@ -64,7 +64,7 @@ class Recipe:
     @classmethod
     def read(cls, path: str | os.PathLike, label: str | None = None) -> "Recipe":
         """:raises ValueError: one line naming the file and the key."""
-        doc = _read_with_bases(Path(path), ())
+        doc = read_with_bases(path)
         raw_stages = doc.pop("stages", None)
         try:
             check_hyperparams(doc, partial=True)
@@ -157,28 +157,6 @@ class Recipe:
                                       sort_keys=False, default_flow_style=None, width=110)
                 text += f"# {stage.name} ends {end}\n" + "".join(f"  {line}\n" for line in item.splitlines())
         return text
-
-
-def _read_with_bases(path: Path, within: tuple[Path, ...]) -> dict[str, Any]:
-    from .train_config import MAX_CONFIG_BASES
-    from ..sim.config import deep_merge
-
-    doc, _ = read_yaml_mapping(path, "config")
-    if "base" in doc:
-        base = doc.pop("base")
-        if not isinstance(base, str) or not base.strip():
-            raise ValueError(f"recipe {path}: base must be the path of another recipe, got {base!r}")
-        target = (path.parent / base).resolve()
-        chain = within + (path.resolve(),)
-        if target in chain:
-            raise ValueError(f"recipe {path}: base {base} is a recipe that stands on this one (a cycle)")
-        if len(chain) > MAX_CONFIG_BASES:
-            raise ValueError(f"recipe {path}: more than {MAX_CONFIG_BASES} bases, one on another")
-        parent = _read_with_bases(target, chain)
-        if "stages" in doc:
-            parent.pop("stages", None)  # a list is replaced, not merged
-        doc = deep_merge(parent, doc)
-    return doc
 
 
 def _stages(raw: Any, path: Any) -> tuple[Stage, ...]:

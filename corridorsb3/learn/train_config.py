@@ -449,26 +449,39 @@ def read_yaml_mapping(path: str | os.PathLike, what: str) -> tuple[dict[str, Any
 MAX_CONFIG_BASES = 8
 
 
-def read_config(config_path: str | os.PathLike, _within: tuple[Path, ...] = ()) -> dict[str, Any]:
+def read_with_bases(path: str | os.PathLike, _within: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """A YAML mapping with its ``base:`` chain merged under it (mappings key by key, anything else replaced; a
+    list such as a recipe's ``stages`` is the top file's where it has one), unchecked.
+
+    :raises ValueError: one line naming the file (unreadable, not a mapping, a cycle, too many bases).
+    """
+    doc, _ = read_yaml_mapping(path, "config")
+    if "base" in doc:
+        base = doc.pop("base")
+        if not isinstance(base, str) or not base.strip():
+            raise ValueError(f"config {path}: base must be the path of another config, got {base!r}")
+        target = (Path(path).parent / base).resolve()
+        chain = _within + (Path(path).resolve(),)
+        if target in chain:
+            raise ValueError(f"config {path}: base {base} is a config that stands on this one (a cycle)")
+        if len(chain) > MAX_CONFIG_BASES:
+            raise ValueError(f"config {path}: more than {MAX_CONFIG_BASES} bases, one on another")
+        doc = deep_merge(read_with_bases(target, chain), doc)
+    return doc
+
+
+def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
     """A user's YAML hyperparameter file, read with ``yaml.safe_load`` and checked: unknown keys, types and
     ranges of the keys it sets, and alias expansion (:data:`MAX_CONFIG_NODES`).
 
     ``base: OTHER.yaml`` (a path relative to this file's folder) reads that file first and puts this one on top,
     mappings merged key by key, as a user's config goes on the defaults: a recipe that changes one key of another
-    is that key and its base, not a copy.
+    is that key and its base, not a copy. A recipe's ``stages`` belong to ``corridorsb3.learn.recipe``.
     """
-    extra, _ = read_yaml_mapping(config_path, "config")
-    if "base" in extra:
-        base = extra.pop("base")
-        if not isinstance(base, str) or not base.strip():
-            raise ValueError(f"config {config_path}: base must be the path of another config, got {base!r}")
-        path = (Path(config_path).parent / base).resolve()
-        chain = _within + (Path(config_path).resolve(),)
-        if path in chain:
-            raise ValueError(f"config {config_path}: base {base} is a config that stands on this one (a cycle)")
-        if len(chain) > MAX_CONFIG_BASES:
-            raise ValueError(f"config {config_path}: more than {MAX_CONFIG_BASES} bases, one on another")
-        extra = deep_merge(read_config(path, chain), extra)
+    extra = read_with_bases(config_path)
+    if "stages" in extra:
+        raise ValueError(f"config {config_path}: stages belong to a new run's recipe (train --recipe), not to "
+                         "a resumed run's staged keys")
     try:
         check_hyperparams(extra, partial=True)
     except ValueError as exc:

@@ -138,9 +138,24 @@ def _recipes() -> list[Path]:
 
 
 @pytest.mark.parametrize("path", _recipes(), ids=lambda p: p.name)
-def test_every_shipped_recipe_loads(path):
-    cfg = load_config("random", path)
-    assert cfg.total_timesteps > 0 and cfg.n_envs >= 1
-    if cfg.scenario_params:      # the generator checks its keys (a layout's name, the shares) when it is built
-        from corridorsb3 import make_env
-        make_env("random", n_agents=3, scenario_params=cfg.scenario_params)
+def test_every_recipe_in_models_configs_resolves_and_checks_every_stage(path):
+    # A staged recipe is checked stage by stage, as before its first stage trains: each stage's whole
+    # configuration, its fleets and evaluation sizes flown on the generator's networks, and its end after the
+    # one before; a file of staged keys (for --resume) must not hold stages.
+    from corridorsb3.learn.recipe import Recipe
+
+    recipe = Recipe.read(path)
+    where = (str(path.parents[2] / "scenarios" / "networks" / "two-inflows.yaml") if path.name.startswith("network")
+             else "random")   # a network file's curriculum flies its 20 aircraft there
+    cfgs = recipe.stage_configs(where) if recipe.stages else [recipe.config(where)]
+    if recipe.stages:
+        recipe.check(where, None, cfgs[0].total_timesteps, 60.0)
+        assert len(cfgs) == len(recipe.stages) >= 2
+        with pytest.raises(ValueError, match="stages belong to a new run's recipe"):
+            read_config(path)
+    else:
+        read_config(path)
+    from corridorsb3 import make_env
+
+    for cfg in cfgs:
+        make_env(where, n_agents=max(cfg.fleet_sizes), scenario_params=cfg.scenario_params)
