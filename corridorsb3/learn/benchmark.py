@@ -227,12 +227,14 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print):
                             rows.append({"policy": policy.label, "model": model, "setting": flown,
                                          "setting_asked": setting, **row})
                             if spec.paired and policy.label in spec.paired:
-                                kept[(policy.label, setting, layer, scenario, row["agents"], seed)] = tr
-    if spec.paired:
-        a, b = spec.paired
-        for (label, *key), tr in kept.items():
-            if label == a and (b, *key) in kept:
-                paired.append((tuple(key), paired_intervention(tr, kept[(b, *key)])))
+                                kept[(policy.label, row["agents"], seed)] = tr
+                if spec.paired:   # both policies flew this scenario: compare, then let the trajectories go
+                    a, b = spec.paired
+                    for (label, n, seed), tr in kept.items():
+                        if label == a and (b, n, seed) in kept:
+                            paired.append(((setting, layer, scenario, n, seed),
+                                           paired_intervention(tr, kept[(b, n, seed)])))
+                    kept.clear()
     return rows, paired
 
 
