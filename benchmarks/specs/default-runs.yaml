@@ -3,7 +3,7 @@
 name: 30-minute default runs
 policies:
   default-30min: {model: "../../models/results/default-runs/{scenario}-30min.zip"}
-scenarios: [consecutive]
+scenarios: [single, consecutive]
 agents: [3, 5, 10]
 seeds: [5]
 episodes: 100

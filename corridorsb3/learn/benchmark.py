@@ -286,7 +286,11 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> str:
             of = [r for r in rs if r["seed"] == s]
             ours = sum(sum(cells_met(r, paper[(r["scenario"], r["agents"])]).values()) for r in of)
             theirs = sum(sum(cells_met(r, paper[(r["scenario"], r["agents"])], "authors").values()) for r in of)
-            counts.append(f"seed {s}: {ours} of {5 * len(of)} ({theirs} by the authors' S and T)")
+            flown = list(dict.fromkeys(r["scenario"] for r in of))
+            each = "" if len(flown) < 2 else " (" + ", ".join(
+                f"{n} {sum(sum(cells_met(r, paper[(n, r['agents'])]).values()) for r in of if r['scenario'] == n)}"
+                for n in flown) + ")"
+            counts.append(f"seed {s}: {ours} of {5 * len(of)}{each}, {theirs} by the authors' S and T")
         out.append(f"**{label}**, setting {setting}" + (f", layer {layer}" if layer != "none" else "")
                    + ": " + "; ".join(counts) + ".\n")
         body = []

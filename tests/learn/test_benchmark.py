@@ -14,7 +14,8 @@ from conftest import one_line_exit_2, run_cli_here as cli
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = {"name": "tiny", "policies": {"learned": {"model": str(ROOT / "models" / "{scenario}.zip")},
                                      "sequencer": {"controller": "sequencer"}},
-        "scenarios": ["single"], "agents": [3, 5], "seeds": [0, 1], "episodes": 2, "settings": ["paper"],
+        "scenarios": ["single", "consecutive"], "agents": [3, 5], "seeds": [0, 1], "episodes": 2,
+        "settings": ["paper"],
         "tables": ["paper", "intervals", "rows"], "paired": ["learned", "sequencer"]}
 
 
@@ -25,8 +26,9 @@ def test_a_benchmark_writes_one_row_per_cell_and_counts_the_paper_cells_from_the
     doc = json.loads((tmp_path / "out" / "rows.json").read_text())
     rows = doc["rows"]
     assert doc["command"] == "corridorsb3 benchmark s.yaml --out out"
-    assert sorted((x["policy"], x["seed"], x["agents"]) for x in rows) == sorted(
-        (p, s, n) for p in ("learned", "sequencer") for s in (0, 1) for n in (3, 5))
+    assert sorted((x["policy"], x["scenario"], x["seed"], x["agents"]) for x in rows) == sorted(
+        (p, c, s, n) for p in ("learned", "sequencer") for c in ("single", "consecutive") for s in (0, 1)
+        for n in (3, 5))
     assert all(x["setting"] == "paper" and x["episodes"] == 2 for x in rows)
     with open(tmp_path / "out" / "rows.csv") as f:
         table = list(csv.DictReader(f))
@@ -36,11 +38,13 @@ def test_a_benchmark_writes_one_row_per_cell_and_counts_the_paper_cells_from_the
     for label in ("learned", "sequencer"):
         for seed in (0, 1):
             of = [x for x in rows if x["policy"] == label and x["seed"] == seed]
-            ours = sum(sum(cells_met(x, paper[("single", x["agents"])]).values()) for x in of)
-            theirs = sum(sum(cells_met(x, paper[("single", x["agents"])], "authors").values()) for x in of)
-            assert f"seed {seed}: {ours} of 10 ({theirs} by the authors' S and T)" in md
+            each = {c: sum(sum(cells_met(x, paper[(c, x["agents"])]).values()) for x in of if x["scenario"] == c)
+                    for c in ("single", "consecutive")}
+            theirs = sum(sum(cells_met(x, paper[(x["scenario"], x["agents"])], "authors").values()) for x in of)
+            assert (f"seed {seed}: {sum(each.values())} of 20 (single {each['single']}, consecutive "
+                    f"{each['consecutive']}), {theirs} by the authors' S and T") in md
     assert md.count("| learned | paper | none | single |") == 2 + 4    # intervals (2 sizes) and rows (4)
-    assert len(doc["paired"]) == 4 and "paired bootstrap" in md
+    assert len(doc["paired"]) == 8 and "paired bootstrap" in md
 
 
 @pytest.mark.parametrize("change, words", [
