@@ -1,6 +1,6 @@
 """The paper's bar: which cells of one evaluation row meet Table 1 (Aloor & Balakrishnan).
 
-One rule, used by ``scripts/compare_paper.py`` (the README's table) and ``corridorsb3 select`` (model
+One rule, used by ``corridorsb3 benchmark`` (the README's table) and ``corridorsb3 select`` (model
 choice): C and S at least the paper's; T, Δd and I at most. The paper's Δd cell is compared with the
 per-episode median (``delta_d_episode_median_m``), the form of the authors' evaluation code: the paper's
 "0 ± 36" cannot be a mean of positive shortfalls, so it is not the pooled mean over violating pair-steps.

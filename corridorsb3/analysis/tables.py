@@ -1,5 +1,5 @@
 """One column spec for every results table: ``corridorsb3 eval``'s text table, the sweep's Markdown summary, the
-comparison with the paper (``scripts/compare_paper.py``) and the deconfliction table
+comparison with the paper (``corridorsb3 benchmark``) and the deconfliction table
 (``scripts/deconfliction_table.py``). A row is an ``eval --json`` row (``Metrics.to_dict()`` plus ``scenario``,
 ``agents`` and ``deconfliction``); each table is a tuple of column names from :data:`COLUMNS`, rendered by
 :func:`text_table` or :func:`markdown_table`, so that a header and its rows always have the same columns.
@@ -83,7 +83,8 @@ COLUMNS: dict[str, Column] = {
 }
 
 #: ``corridorsb3 eval``: Table 1's columns, then the extra ones.
-EVAL_TABLE = ("scenario", "N", "C", "S", "T", "S_authors", "T_authors", "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
+EVAL_TABLE = ("scenario", "N", "C", "S", "T", "S_authors", "T_authors",
+              "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
               "I", "M", "min_sep", "los_episodes", "filter")
 #: ``corridorsb3 eval`` by default: Table 1's cells and the safety columns, within 100 characters.
 EVAL_TABLE_COMPACT = ("scenario", "N", "C", "S", "T", "dd_median", "I", "M", "min_sep", "los_episodes")
@@ -106,8 +107,6 @@ COLUMN_HELP = {
     "los_episodes": "LoS ep%: episodes with a loss of separation",
     "filter": "filter%: steps where the deconfliction layer changed an action",
 }
-#: Beside the paper's Table 1 (``scripts/compare_paper.py``).
-PAPER_TABLE = ("C", "S", "T", "S_authors", "T_authors", "dd_median", "dd_episode", "dd_pooled", "I", "M", "min_sep")
 #: The sweep's summary: mean ± std over training seeds of each number.
 SWEEP_TABLE = ("C", "S", "T", "dd_median", "I", "M")
 #: ``scripts/deconfliction_table.py``.

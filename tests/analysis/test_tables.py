@@ -5,7 +5,7 @@ import pytest
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import evaluate_rows
 from corridorsb3.analysis.tables import (COLUMN_HELP, COLUMNS, DECONFLICTION_TABLE, EVAL_TABLE, EVAL_TABLE_COMPACT,
-                                         PAPER_TABLE, SWEEP_TABLE, columns, markdown_table, text_table)
+                                         SWEEP_TABLE, columns, markdown_table, text_table)
 from corridorsb3.cli import main
 from corridorsb3.control.scripted import ScriptedController
 
@@ -28,7 +28,7 @@ def _cells(line: str, names) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("names", [EVAL_TABLE, EVAL_TABLE_COMPACT, PAPER_TABLE, SWEEP_TABLE, DECONFLICTION_TABLE])
+@pytest.mark.parametrize("names", [EVAL_TABLE, EVAL_TABLE_COMPACT, SWEEP_TABLE, DECONFLICTION_TABLE])
 def test_every_row_fills_exactly_the_header_columns(rows, names):
     header, *body = text_table(rows, names).splitlines()
     assert [c.strip() for c in _cells(header, names)] == [COLUMNS[n].header for n in names]
