@@ -768,13 +768,18 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         spec = dataclasses.replace(spec, episodes=args.episodes)
     if args.seeds is not None:
+        if len(set(args.seeds)) != len(args.seeds):
+            raise UsageError("--seeds must not repeat a seed")
         spec = dataclasses.replace(spec, seeds=tuple(args.seeds))
     spec.check()   # every scenario and zip, and every output's folder, before anything is flown
     from .learn.training import check_writable_dir
 
-    check_writable_dir(Path(args.out) / "rows.json", "benchmark results")
-    if args.doc:
+    if args.doc:   # a document whose markers are broken is refused before anything flies
+        from .learn.benchmark import replace_section
+
         check_writable_dir(Path(args.doc), "document")
+        replace_section(Path(args.doc).read_text() if Path(args.doc).exists() else "", spec.name, "")
+    check_writable_dir(Path(args.out) / "rows.json", "benchmark results")
     rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr))
     import shlex
 

@@ -4,7 +4,7 @@
 # each shipped model with BlueSky's RESO MVP (our layers off) and with our mvp layer (BlueSky's resolution off).
 #   bash scripts/bluesky_results.sh [paper|authors-code ...]
 #   -> models/results/bluesky/{PRESET}_{POLICY}_{SCENARIO}.json and {PRESET}_{SCENARIO}_{reso-mvp|layer-mvp}.json
-# then prints docs/results.md's tables (scripts/bluesky_table.py). Each file is written atomically by
+# then prints the BlueSky tables (scripts/bluesky_table.py). Each file is written atomically by
 # `corridorsb3 bluesky --json`. Environment: EPISODES (default 20), SCENARIOS (default "single consecutive split").
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,4 +1,4 @@
-"""The tables of docs/results.md's BlueSky section, from the files of scripts/bluesky_results.sh.
+"""The BlueSky tables (git show a7a9703:docs/results.md), from the files of scripts/bluesky_results.sh.
 
     python scripts/bluesky_table.py models/results/bluesky
 

@@ -64,6 +64,8 @@ def cells_met(row: Mapping[str, float | None], paper_row: Mapping[str, float],
     """Per Table 1 column, whether ``row`` (an ``eval --json`` row or ``Metrics.to_dict()``) meets the paper's
     ``paper_row`` by ``rule`` (:data:`RULES`); a metric without samples (``None``, or absent from an older row)
     does not."""
+    if rule not in RULES:
+        raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
     out = {}
     for col, (key, higher) in RULES[rule].items():
         v = row.get(key)

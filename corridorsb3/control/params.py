@@ -25,7 +25,7 @@ class ControllerParams:
     :param lane_inset_m: the sequencer's lanes lie this far inside the corridor's walls: room for its lateral
         tracking error. Not scaled with the aircraft: scaled with the turn radius (24 m under ``authors-code``) it
         put the lanes so near the walls that one aircraft in ten left the corridor (S 89 % at single/3, 40
-        episodes), while 120 m flies S 100 % under both presets (docs/results.md).
+        episodes), while 120 m flies S 100 % under both presets (git show a7a9703:docs/results.md).
     :param transition_speed_mps: speed held inside a corridor that is not the route's last, so that the turn into
         the next one is tight enough. 50 m/s under the paper preset, a turn radius of 667 m; it keeps that radius
         (it scales with ``omega_max_radps``), within ``[v_min_mps, v_max_mps]``.

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import csv
 import io
+import string
 import json
 import math
 import os
@@ -56,7 +57,7 @@ class PolicySpec:
         if self.model is None:
             return None
         name = Path(scenario).stem if scenario.endswith((".yaml", ".yml")) else scenario
-        return root / self.model.format(scenario=name)
+        return Path(os.path.relpath(os.path.normpath(root / self.model.format(scenario=name))))
 
 
 @dataclass(frozen=True)
@@ -112,6 +113,14 @@ class BenchmarkSpec:
                 raise ValueError(f"policy {label}: controller must be one of {', '.join(CONTROLLERS)}")
             if "model" in p and (not isinstance(p["model"], str) or not p["model"].endswith(".zip")):
                 raise ValueError(f"policy {label}: model must be the path of a zip")
+            if "model" in p:
+                try:
+                    fields = {f for _, f, _, _ in string.Formatter().parse(p["model"]) if f is not None}
+                except ValueError as exc:
+                    raise ValueError(f"policy {label}: model {p['model']!r}: {exc}") from None
+                if fields - {"scenario"}:
+                    raise ValueError(f"policy {label}: model may use only {{scenario}}, not "
+                                     f"{', '.join('{' + f + '}' for f in sorted(fields - {'scenario'}))}")
             policies.append(PolicySpec(str(label), p.get("model"), p.get("controller")))
         scenarios = _list(doc["scenarios"], "scenarios", str)
         agents = _list(doc["agents"], "agents", int)
@@ -147,7 +156,12 @@ class BenchmarkSpec:
                 resolved += [str(f) for f in found]
             else:
                 resolved.append(str(root / s))
-        resolved = tuple(resolved)
+        resolved = tuple(os.path.relpath(os.path.normpath(r)) if r.endswith((".yaml", ".yml")) else r
+                         for r in resolved)
+        for key, values in (("scenarios", resolved), ("agents", agents), ("seeds", seeds), ("settings", settings),
+                            ("deconfliction", layers)):
+            if len(set(values)) != len(values):
+                raise ValueError(f"{key} must not repeat an entry (a pattern may match a file named too)")
         return cls(doc["name"], tuple(policies), resolved, tuple(agents), tuple(seeds), episodes, tuple(settings),
                    tuple(layers), tuple(tables), paired, root)
 
@@ -232,8 +246,12 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print):
                     a, b = spec.paired
                     for (label, n, seed), tr in kept.items():
                         if label == a and (b, n, seed) in kept:
-                            paired.append(((setting, layer, scenario, n, seed),
-                                           paired_intervention(tr, kept[(b, n, seed)])))
+                            try:
+                                paired.append(((setting, layer, scenario, n, seed),
+                                               paired_intervention(tr, kept[(b, n, seed)])))
+                            except ValueError as exc:   # other spawns (settings): the rows still stand
+                                log(f"note: {a} and {b} on {Path(scenario).stem} at {n}, seed {seed}, are not "
+                                    f"paired: {exc}")
                     kept.clear()
     return rows, paired
 
@@ -249,7 +267,7 @@ def tidy_csv(rows: Sequence[Mapping[str, Any]]) -> str:
     return buf.getvalue()
 
 
-#: Student's t at 0.975 for 1..30 degrees of freedom (then the normal's 1.96 stands for more).
+#: Student's t at 0.975 for 1..30 degrees of freedom (30's stands for more: at most 4 % wide of the normal's 1.96).
 T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 
@@ -261,7 +279,7 @@ def _interval(values: Sequence[float]) -> tuple[float, float]:
         return float("nan"), float("nan")
     m = sum(v) / len(v)
     if len(v) < 2:
-        return m, 0.0
+        return m, float("nan")   # one seed: no interval
     sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1))
     return m, T975[min(len(v) - 1, len(T975)) - 1] * sd / math.sqrt(len(v))
 
@@ -276,10 +294,10 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> str:
     groups: dict[tuple, list] = {}
     for r in rows:
         if (r["scenario"], r["agents"]) in paper:
-            groups.setdefault((r["policy"], r["setting"], r["deconfliction"]), []).append(r)
+            groups.setdefault((r["policy"], r["setting"], r["deconfliction"], r["setting_asked"]), []).append(r)
     out = []
     names = ("C", "S", "T", "dd_median", "I")
-    for (label, setting, layer), rs in groups.items():
+    for (label, setting, layer, _), rs in groups.items():
         seeds = sorted({r["seed"] for r in rs})
         counts = []
         for s in seeds:
@@ -319,13 +337,14 @@ def intervals_table(rows: Sequence[Mapping[str, Any]]) -> str:
             "success_authors_pct", "completion_authors_s")
     groups: dict[tuple, list] = {}
     for r in rows:
-        groups.setdefault((r["policy"], r["setting"], r["deconfliction"], r["scenario"], r["agents"]), []).append(r)
+        groups.setdefault((r["policy"], r["setting"], r["deconfliction"], r["scenario"], r["agents"],
+                           r["setting_asked"]), []).append(r)
     body = []
-    for (label, setting, layer, scenario, n), rs in groups.items():
+    for (label, setting, layer, scenario, n, _), rs in groups.items():
         cells = []
         for k in keys:
             m, h = _interval([r.get(k) for r in rs])
-            cells.append("n/a" if not math.isfinite(m) else f"{m:.1f} ± {h:.1f}")
+            cells.append("n/a" if not math.isfinite(m) else f"{m:.1f}" if not math.isfinite(h) else f"{m:.1f} ± {h:.1f}")
         body.append([label, setting, layer, scenario_label(scenario, 20), str(n), str(len(rs)), *cells])
     return markdown_table(body, ["policy", "setting", "layer", "scenario", "N", "seeds", "C %", "S %", "T s",
                                  "Δd m", "I %", "S % (authors')", "T s (authors')"]) + "\n"
@@ -372,9 +391,10 @@ def write_outputs(out: Path, spec: BenchmarkSpec, rows, paired, command: str, da
 
     out.mkdir(parents=True, exist_ok=True)
     doc = {"name": spec.name, "command": command, "date": date, "package_version": __version__, "rows": rows,
-           "paired": [{"key": list(k), **vars(d)} for k, d in paired]}
+           "paired": [{"key": list(k), **{f: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                           for f, v in vars(d).items()}} for k, d in paired]}
     files = [(out / "rows.csv", lambda p: p.write_text(tidy_csv(rows))),
-             (out / "rows.json", lambda p: p.write_text(json.dumps(doc, indent=1) + "\n")),
+             (out / "rows.json", lambda p: p.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")),
              (out / "tables.md", lambda p: p.write_text(markdown(spec, rows, paired, command, date)))]
     with atomic_paths([f for f, _ in files]) as tmps:
         for tmp, (_, write) in zip(tmps, files):
@@ -391,6 +411,10 @@ def replace_section(doc: str, name: str, body: str) -> str:
     """``doc`` with the section of spec ``name`` replaced by ``body`` (appended where it has none yet)."""
     start, end = section_markers(name)
     block = f"{start}\n{body.rstrip()}\n{end}"
-    if start in doc and end in doc and doc.index(start) < doc.index(end):
-        return doc[:doc.index(start)] + block + doc[doc.index(end) + len(end):]
-    return doc.rstrip() + "\n\n" + block + "\n"
+    counts = (doc.count(start), doc.count(end))
+    if counts == (0, 0):
+        return doc.rstrip() + "\n\n" + block + "\n"
+    if counts != (1, 1) or doc.index(start) > doc.index(end):
+        raise ValueError(f"the document's markers of section {name!r} are broken ({counts[0]} start, {counts[1]} "
+                         "end, or out of order): mend them by hand; nothing was replaced")
+    return doc[:doc.index(start)] + block + doc[doc.index(end) + len(end):]

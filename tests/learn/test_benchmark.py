@@ -55,6 +55,8 @@ def test_a_benchmark_writes_one_row_per_cell_and_counts_the_paper_cells_from_the
     ({"tables": ["pie"]}, "tables must be among"),
     ({"paired": ["learned", "nobody"]}, "paired must name two"),
     ({"colour": 1}, "unknown key colour"),
+    ({"seeds": [0, 0]}, "seeds must not repeat"),
+    ({"policies": {"x": {"model": "models/{name}.zip"}}}, "model may use only {scenario}"),
 ])
 def test_a_bad_spec_is_one_line_before_anything_flies(tmp_path, change, words):
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({**SPEC, **change}))
@@ -86,3 +88,19 @@ def test_a_spec_section_of_a_document_is_replaced_in_place_or_appended():
     assert replace_section(once, "A", "new A\n") == once
     both = replace_section(once, "B", "b")
     assert both.startswith(once.rstrip()) and both.endswith(f"{section_markers('B')[0]}\nb\n{section_markers('B')[1]}\n")
+
+
+def test_doc_sections_with_broken_markers_are_refused_before_anything_flies(tmp_path):
+    from corridorsb3.learn.benchmark import section_markers
+
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({**SPEC, "scenarios": ["single"], "agents": [3], "seeds": [0],
+                                                     "episodes": 1}))
+    start, end = section_markers("tiny")
+    (tmp_path / "doc.md").write_text(f"# doc\n\nkeep me\n\n{start}\nold\n")   # an end marker lost by hand
+    line = one_line_exit_2(cli("benchmark", "s.yaml", "--out", "out", "--doc", "doc.md", cwd=tmp_path))
+    assert "markers" in line and not (tmp_path / "out").exists()
+    (tmp_path / "doc.md").write_text(f"# doc\n\nkeep me\n\n{start}\nold\n{end}\n\nafter\n")
+    r = cli("benchmark", "s.yaml", "--out", "out", "--doc", "doc.md", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "doc.md").read_text()
+    assert "keep me" in text and text.endswith("after\n") and "old" not in text and "## tiny" in text

@@ -28,7 +28,12 @@ def test_select_picks_the_most_cells_on_validation_episodes_and_a_tie_keeps_the_
     want = max((SPLIT, SINGLE), key=lambda p: keys[p])
     assert r.stdout.strip().splitlines()[-1] == f"selected {want}"
     assert f"{SINGLE}: {keys[SINGLE][0]}/15 cells" in r.stdout
-    r = cli("select", "--scenario", "single", SINGLE, SINGLE, "--episodes", "2", cwd=tmp_path)
+    import shutil
+
+    shutil.copyfile(SINGLE, tmp_path / "a.zip")   # the same policy twice: the one listed first stays
+    r = cli("select", "--scenario", "single", "a.zip", SINGLE, "--episodes", "2", cwd=tmp_path)
+    assert r.stdout.strip().splitlines()[-1] == "selected a.zip"
+    r = cli("select", "--scenario", "single", SINGLE, "a.zip", "--episodes", "2", cwd=tmp_path)
     assert r.stdout.strip().splitlines()[-1] == f"selected {SINGLE}"
 
 
@@ -37,3 +42,5 @@ def test_select_refuses_an_unreadable_zip_before_evaluating_anything(tmp_path):
     line = one_line_exit_2(cli("select", "--scenario", "single", SINGLE, "bad.zip", cwd=tmp_path))
     assert "bad.zip" in line
     one_line_exit_2(cli("select", "--scenario", "nowhere", SINGLE, cwd=tmp_path))
+    assert "selects among generalists" in one_line_exit_2(cli("select", "--scenario", "random", SINGLE,
+                                                              cwd=tmp_path))
