@@ -6,7 +6,7 @@
 # {imitation_decay_steps: 1000000}}`, before scenarios/recipes/consecutive.yaml was that recipe.
 name: 30-minute default runs
 policies:
-  default-30min: {model: "../../models/results/default-runs/{scenario}-30min.zip"}
+  default-30min: {model: "../runs/{scenario}-30min.zip"}
 scenarios: [single, consecutive, split]
 agents: [3, 5, 10]
 seeds: [5]
