@@ -111,8 +111,6 @@ COLUMN_HELP = {
 SWEEP_TABLE = ("C", "S", "T", "dd_median", "I", "M")
 #: ``scripts/deconfliction_table.py``.
 DECONFLICTION_TABLE = ("N", "layer", "dd_count", "los_episodes", "min_sep", "C", "S", "T", "I", "filter")
-#: ``scripts/network_table.py``: the network results (#24), Table 1's cells and metering, per layer.
-NETWORK_TABLE = ("N", "layer", "C", "S", "T", "dd_median", "I", "M", "min_sep")
 
 
 def columns(names: Sequence[str]) -> list[Column]:
