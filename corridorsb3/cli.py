@@ -189,7 +189,6 @@ def cmd_train(args: argparse.Namespace) -> int:
     _warn_network(args.scenario, _env_flags(args))
     from .learn.recipe import resolve_recipe, run_recipe, staged_record
     from .learn.train_config import STAGED_KEYS, read_config
-    from .sim.config import expand_setting
     from .learn.training import train
 
     flags = train_flags(args)

@@ -26,10 +26,6 @@ from .train_config import STAGED_KEYS, TrainConfig, check_hyperparams, load_conf
 
 #: ``--recipe`` names that are not files: no recipe (the packaged defaults alone, no warm start), or the scenario's.
 BARE, DEFAULT = "none", "default"
-#: Keys of a stage besides the staged hyperparameters.
-STAGE_KEYS = ("share", "name")
-#: A recipe's own keys besides the hyperparameters.
-RECIPE_KEYS = ("base", "stages")
 
 
 @dataclass(frozen=True)
