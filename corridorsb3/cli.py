@@ -764,6 +764,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     from .learn.benchmark import BenchmarkSpec, run_benchmark, write_outputs
 
     spec = BenchmarkSpec.read(args.spec)
+    if args.tables_only and (args.episodes is not None or args.seeds is not None):
+        raise UsageError("--tables-only flies nothing: --episodes and --seeds are those of the rows read")
     if args.episodes is not None:
         spec = dataclasses.replace(spec, episodes=args.episodes)
     if args.seeds is not None:
@@ -779,11 +781,17 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         check_writable_dir(Path(args.doc), "document")
         replace_section(Path(args.doc).read_text() if Path(args.doc).exists() else "", spec.name, "")
     check_writable_dir(Path(args.out) / "rows.json", "benchmark results")
-    rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr))
-    import shlex
+    if args.tables_only:   # the tables of the rows already flown, with the command and date that flew them
+        from .learn.benchmark import read_outputs
 
-    command = "corridorsb3 " + shlex.join(args.argv)
-    date = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        rows, paired, command, date = read_outputs(Path(args.out), spec)
+        spec = dataclasses.replace(spec, episodes=rows[0]["episodes"] if rows else spec.episodes)
+    else:
+        rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr), worlds=_benchmark_worlds(spec, args))
+        import shlex
+
+        command = "corridorsb3 " + shlex.join(args.argv)
+        date = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     for path in write_outputs(Path(args.out), spec, rows, paired, command, date):
         print(f"wrote {path}")
     if args.doc:   # the spec's section of a generated document, replaced in place
@@ -797,6 +805,19 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             tmp.write_text(text)
         print(f"wrote {doc} (section {spec.name!r})")
     return 0
+
+
+def _benchmark_worlds(spec, args: argparse.Namespace) -> dict:
+    """The worlds a spec flies in beyond the engine: the bridge sits above learn/, so the driver is handed them."""
+    if "bluesky" not in spec.worlds:
+        return {}
+    from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig, BlueSkyWorld
+
+    try:
+        import bluesky  # noqa: F401
+    except ImportError:
+        raise UsageError(f"benchmark {spec.name!r} flies in BlueSky: {INSTALL_HINT}") from None
+    return {"bluesky": lambda preset: BlueSkyWorld(BlueSkyConfig(workdir=args.bluesky_dir), preset=preset)}
 
 
 def cmd_select(args: argparse.Namespace) -> int:
@@ -998,6 +1019,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=_nonnegative_int, nargs="+", default=None, help="default: the spec's")
     p.add_argument("--doc", default=None,
                    help="also replace the spec's section of this Markdown file (docs/results.md), or append it")
+    p.add_argument("--bluesky-dir", default=None,
+                   help="BlueSky's folder for a spec with worlds: [.., bluesky] (default: a temporary one)")
+    p.add_argument("--tables-only", action="store_true",
+                   help="fly nothing: rebuild tables.md (and --doc) from OUT/rows.json of an earlier run of the spec")
     p.set_defaults(func=cmd_benchmark)
 
     p = add("select", "pick the best of candidate zips on validation episodes (the paper's Table 1 cells)")

@@ -8,4 +8,4 @@ seeds: [0]
 episodes: 100
 settings: [paper]
 deconfliction: [none, mvp, cbf]
-tables: [rows]
+tables: [layers]

@@ -10,3 +10,4 @@ seeds: [0, 1, 2]
 episodes: 100
 settings: [authors-code]
 tables: [paper, intervals]
+detail: [learned]

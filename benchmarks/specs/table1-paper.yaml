@@ -10,4 +10,5 @@ seeds: [0, 1, 2]
 episodes: 100
 settings: [paper]
 tables: [paper, intervals]
+detail: [learned]
 paired: [learned, sequencer]

@@ -15,5 +15,4 @@ agents: [5, 10]
 seeds: [0]
 episodes: 100
 settings: [own]
-paired: [general, sequencer]
-tables: [rows]
+tables: [matrix]

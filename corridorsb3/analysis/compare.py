@@ -65,7 +65,7 @@ def _check_same_episodes(a: Trajectories, b: Trajectories) -> None:
 @dataclass(frozen=True)
 class PairedSamples:
     """The ``(E, N)`` counts behind I% (:func:`~corridorsb3.analysis.metrics.intervention_samples`) of two
-    recordings of the same E episodes: the expensive part, computed once for every interval and block read."""
+    recordings of the same E episodes: the expensive part, computed once for every interval read."""
 
     a_crowded: np.ndarray
     a_traversal: np.ndarray
@@ -106,12 +106,6 @@ class PairedSamples:
                                 a_higher_share=float(np.mean(diffs[np.isfinite(diffs)] > 0)), episodes=e,
                                 sample_episodes=k, confidence=confidence)
 
-    def blocks(self, block: int) -> list[float]:
-        """See :func:`blockwise_intervention`."""
-        e = self.episodes
-        if not isinstance(block, int) or not 1 <= block <= e:
-            raise ValueError(f"block must be 1..{e} episodes (got {block})")
-        return [self.difference(slice(j, j + block)) for j in range(0, e - block + 1, block)]
 
 
 def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: int | None = None,
@@ -128,15 +122,3 @@ def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: in
     """
     return PairedSamples.of(a, b).bootstrap(sample_episodes=sample_episodes, resamples=resamples,
                                             confidence=confidence, seed=seed)
-
-
-def blockwise_intervention(a: Trajectories, b: Trajectories, block: int) -> list[float]:
-    """What tables of ``block`` episodes on successive episode ranges would read.
-
-    :param a: trajectories ``(E, T+1, N)`` of one controller.
-    :param b: the same E episodes flown by another.
-    :param block: episodes per block, 1..E; a last, shorter block is dropped.
-    :return: ``E // block`` differences, I% of ``a`` minus I% of ``b`` in percentage points, in episode order.
-    :raises ValueError: one line, where the recordings are not the same episodes or ``block`` is out of range.
-    """
-    return PairedSamples.of(a, b).blocks(block)

@@ -1,6 +1,6 @@
 """One column spec for every results table: ``corridorsb3 eval``'s text table, the sweep's Markdown summary, the
 comparison with the paper (``corridorsb3 benchmark``) and the deconfliction table
-(``scripts/deconfliction_table.py``). A row is an ``eval --json`` row (``Metrics.to_dict()`` plus ``scenario``,
+(the ``layers`` table of ``corridorsb3 benchmark``). A row is an ``eval --json`` row (``Metrics.to_dict()`` plus ``scenario``,
 ``agents`` and ``deconfliction``); each table is a tuple of column names from :data:`COLUMNS`, rendered by
 :func:`text_table` or :func:`markdown_table`, so that a header and its rows always have the same columns.
 """
@@ -109,7 +109,7 @@ COLUMN_HELP = {
 }
 #: The sweep's summary: mean ± std over training seeds of each number.
 SWEEP_TABLE = ("C", "S", "T", "dd_median", "I", "M")
-#: ``scripts/deconfliction_table.py``.
+#: What a tactical layer changes (``corridorsb3 benchmark``'s ``layers`` table).
 DECONFLICTION_TABLE = ("N", "layer", "dd_count", "los_episodes", "min_sep", "C", "S", "T", "I", "filter")
 
 

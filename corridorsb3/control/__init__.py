@@ -3,7 +3,7 @@ deconfliction layers."""
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -15,14 +15,26 @@ from ..sim.observation import ObservationLayout
 CONTROLLERS = ("scripted", "sequencer")
 
 
-def make_controller(name: str, config: EnvConfig, layout: ObservationLayout) -> Callable[[np.ndarray], np.ndarray]:
-    """The baseline controller ``name`` (one of :data:`CONTROLLERS`) for an env's configuration and layout."""
+def controller_class(name: str) -> type:
+    """The dataclass of the baseline controller ``name`` (one of :data:`CONTROLLERS`).
+
+    :raises ValueError: an unknown name.
+    """
     if name == "scripted":
         from .scripted import ScriptedController
 
-        return ScriptedController(config, layout)
+        return ScriptedController
     if name == "sequencer":
         from .sequencer import SequencerController
 
-        return SequencerController(config, layout)
+        return SequencerController
     raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
+
+
+def make_controller(name: str, config: EnvConfig, layout: ObservationLayout,
+                    **fields: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """The baseline controller ``name`` for an env's configuration and layout, with ``fields`` over its defaults.
+
+    :raises ValueError: an unknown name; :raises TypeError: an unknown field.
+    """
+    return controller_class(name)(config, layout, **fields)

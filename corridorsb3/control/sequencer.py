@@ -49,7 +49,7 @@ class SequencerController:
         comes from (they are then more than the separation apart); otherwise at the offset itself, clamped.
     :param lane_clearance_m: aircraft at least this far apart across the axis do not space along it. Default:
         all do, since lanes are not held tightly enough under the paper's turn rate (340 m raised I% at single/3
-        from 4.9 to 10.8 % in ``scripts/sequencer_calibration.py``, 40 episodes of eval seed 11).
+        from 4.9 to 10.8 % in ``benchmarks/specs/sequencer-lane-clearance.yaml``, 40 episodes of eval seed 11).
     :param lookahead_m: carrot distance along the lane, m.
     :param turn_gain_rad: heading error at which the turn command saturates.
     :param speed_gain_s: time constant of the speed loop before the gate, s.

@@ -1,19 +1,13 @@
 """The paired bootstrap of I% on hand-built episodes whose answers are known."""
 
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from corridorsb3.analysis.compare import blockwise_intervention, paired_intervention
+from corridorsb3.analysis.compare import paired_intervention
 from corridorsb3.analysis.metrics import compute_metrics, intervention_samples
 from corridorsb3.analysis.trajectories import concatenate
 
 from test_metrics import COR, make, straight  # pytest puts this test's own folder on sys.path
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def crowded_episode():
@@ -79,19 +73,12 @@ def test_networks_of_different_sizes_pair():
                       make(np.stack([straight(0.0), straight(900.0)], 1), corridors=padded)])
     assert np.isnan(tr.corridors).any()
     assert paired_intervention(tr, tr, resamples=50).diff_pct == 0.0
-    assert blockwise_intervention(tr, tr, 1) == [0.0, 0.0]
 
 
 def test_identical_recordings_differ_by_nothing():
     a = concatenate([crowded_episode(), clear_episode()])
     r = paired_intervention(a, a, resamples=200)
     assert (r.diff_pct, r.low_pct, r.high_pct, r.a_higher_share) == (0.0, 0.0, 0.0, 0.0)
-
-
-def test_blocks_read_each_range_of_episodes():
-    a = concatenate([crowded_episode(), crowded_episode(), clear_episode(), clear_episode(), crowded_episode()])
-    b = concatenate([clear_episode() for _ in range(5)])
-    assert blockwise_intervention(a, b, 2) == [pytest.approx(100.0), pytest.approx(0.0)]   # the 5th is dropped
 
 
 def test_other_episodes_are_refused():
@@ -103,8 +90,6 @@ def test_other_episodes_are_refused():
         paired_intervention(a, crowded_episode())
     with pytest.raises(ValueError, match="sample_episodes"):
         paired_intervention(a, a, sample_episodes=0)
-    with pytest.raises(ValueError, match="block must be 1..2"):
-        blockwise_intervention(a, a, 3)
     other = concatenate([crowded_episode(), clear_episode()])
     other.sep_min_m = 150.0
     with pytest.raises(ValueError, match="not measured alike"):
@@ -113,32 +98,3 @@ def test_other_episodes_are_refused():
     shifted.corridors = shifted.corridors + [0.0, 10.0, 0.0, 0.0, 0.0]
     with pytest.raises(ValueError, match="corridors differ"):
         paired_intervention(a, shifted)
-
-
-def test_script_prints_the_interval_and_refuses_in_one_line(tmp_path):
-    a = concatenate([crowded_episode() if i % 2 == 0 else clear_episode() for i in range(10)])
-    b = concatenate([clear_episode() for _ in range(10)])
-    a.save_npz(tmp_path / "a.npz")
-    b.save_npz(tmp_path / "b.npz")
-    script = [sys.executable, str(ROOT / "scripts" / "paired_intervention.py")]
-    out = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "b.npz"), "--sample-episodes", "10", "4",
-                                   "--block", "5", "--resamples", "500"], capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
-    assert "difference +50.00 points" in out.stdout
-    assert "resamples of 10 episodes" in out.stdout and "resamples of 4 episodes" in out.stdout
-    assert "by blocks of 5 episodes: +60.0, +40.0" in out.stdout
-    bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "missing.npz")],
-                         capture_output=True, text=True)
-    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cannot read" in bad.stderr
-    other = concatenate([clear_episode() for _ in range(3)])
-    other.save_npz(tmp_path / "c.npz")
-    bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "c.npz")], capture_output=True, text=True)
-    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "not the same episodes" in bad.stderr
-    (tmp_path / "empty.npz").write_bytes(b"")
-    (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not a zip")
-    for junk in ("empty.npz", "junk.npz"):
-        bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / junk)], capture_output=True, text=True)
-        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "cannot read" in bad.stderr, bad.stderr
-    bad = subprocess.run(script + [str(tmp_path / "a.npz"), str(tmp_path / "b.npz"), "--block", "0"],
-                         capture_output=True, text=True)
-    assert bad.returncode == 2 and "block must be" in bad.stderr

@@ -57,6 +57,14 @@ def test_a_benchmark_writes_one_row_per_cell_and_counts_the_paper_cells_from_the
     ({"colour": 1}, "unknown key colour"),
     ({"seeds": [0, 0]}, "seeds must not repeat"),
     ({"policies": {"x": {"model": "models/{name}.zip"}}}, "model may use only {scenario}"),
+    ({"policies": {"x": {"controller": "sequencer", "fields": {"colour_m": 1}}}}, "sequencer has no field colour_m"),
+    ({"policies": {"x": {"controller": "sequencer", "fields": {"config": 1}}}}, "has no field config"),
+    ({"policies": {"x": {"controller": "sequencer", "fields": {"margin_m": "wide"}}}}, "must be a number"),
+    ({"policies": {"x": {"model": "a.zip", "fields": {"margin_m": 1}}}}, "only a controller has them"),
+    ({"worlds": ["moon"]}, "worlds must be among"),
+    ({"tables": ["gaps"]}, "gaps table needs"),
+    ({"worlds": ["bluesky", "engine"], "tables": ["gaps"]}, "gaps table needs"),
+    ({"detail": ["nobody"]}, "detail must name"),
 ])
 def test_a_bad_spec_is_one_line_before_anything_flies(tmp_path, change, words):
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({**SPEC, **change}))
@@ -104,3 +112,82 @@ def test_doc_sections_with_broken_markers_are_refused_before_anything_flies(tmp_
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "doc.md").read_text()
     assert "keep me" in text and text.endswith("after\n") and "old" not in text and "## tiny" in text
+
+
+def _spec(**change) -> BenchmarkSpec:
+    return BenchmarkSpec.from_dict({**SPEC, "paired": None, **change} if "paired" in change else
+                                   {k: v for k, v in {**SPEC, **change}.items() if k != "paired"}, ROOT)
+
+
+def test_a_controllers_fields_are_what_flies():
+    from corridorsb3.analysis.evaluation import evaluate_rows
+    from corridorsb3.control.sequencer import SequencerController
+    from corridorsb3.envs.env import make_env
+    from corridorsb3.learn.benchmark import run_benchmark
+
+    spec = _spec(policies={"sequencer": {"controller": "sequencer"},
+                           "clear": {"controller": "sequencer", "fields": {"lane_clearance_m": 340}}},
+                 scenarios=["single"], agents=[3], seeds=[11], episodes=6)
+    rows, _ = run_benchmark(spec, log=lambda m: None)
+    got = {r["policy"]: r for r in rows}
+    env = make_env("single", setting="paper")
+    want, _ = evaluate_rows(SequencerController(env.config, env.obs_layout, lane_clearance_m=340), "single", [3], 6,
+                            seed=11, env_kwargs={"setting": "paper"})
+    assert got["clear"]["intervention_pct"] == pytest.approx(want[0]["intervention_pct"], abs=1e-9)
+    assert got["clear"]["intervention_pct"] != pytest.approx(got["sequencer"]["intervention_pct"], abs=1e-6)
+
+
+class _Halved:
+    """A world that flies half of every action and counts no loss of separation: its rows differ from the
+    engine's, and its count disagrees wherever the package's finds a pair."""
+
+    def begin(self, fleet, rows):
+        self.n, self.episodes = fleet.n_agents, rows // fleet.n_agents
+
+    def step(self, fleet, u, envs):
+        fleet.step(0.5 * u, envs)
+
+    def end(self, samples):
+        import numpy as np
+
+        return {"simulator_los": np.zeros((self.episodes, samples, self.n, self.n), dtype=bool)}
+
+
+def test_another_world_is_flown_beside_the_engine_and_differenced_against_it():
+    from corridorsb3.learn.benchmark import gaps_table, run_benchmark
+
+    spec = _spec(policies={"sequencer": {"controller": "sequencer"}}, scenarios=["single"], agents=[5], seeds=[0],
+                 episodes=3, worlds=["engine", "bluesky"], tables=["gaps"])
+    with pytest.raises(ValueError, match="does not supply"):
+        run_benchmark(spec, log=lambda m: None)
+    worlds = []
+    rows, _ = run_benchmark(spec, log=lambda m: None, worlds={"bluesky": lambda preset: worlds.append(preset)
+                                                               or _Halved()})
+    assert worlds == ["paper"] and [r["world"] for r in rows] == ["engine", "bluesky"]
+    engine, other = rows
+    assert other["completion_s"] != pytest.approx(engine["completion_s"])
+    assert other["simulator_los_pair_steps"] == 0 and other["los_only_ours"] == other["los_pair_steps"]
+    line = next(x for x in gaps_table(rows).splitlines() if x.startswith("| sequencer"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[5] == "bluesky" and float(cells[9]) == pytest.approx(other["completion_s"] - engine["completion_s"],
+                                                                       abs=0.051)
+    assert cells[11] == f"{other['los_pair_steps']} vs 0"
+
+
+def test_tables_only_rebuilds_the_tables_from_the_rows_flown(tmp_path):
+    spec = {**SPEC, "scenarios": ["single"], "agents": [3], "seeds": [0], "episodes": 2}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(spec))
+    assert cli("benchmark", "s.yaml", "--out", "out", cwd=tmp_path).returncode == 0
+    first = (tmp_path / "out" / "tables.md").read_text()
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({**spec, "tables": ["rows"], "detail": ["learned"]}))
+    r = cli("benchmark", "s.yaml", "--out", "out", "--tables-only", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    again = (tmp_path / "out" / "tables.md").read_text()
+    assert again.splitlines()[2] == first.splitlines()[2]   # the command and date that flew the rows
+    assert "| learned | paper | none | single | 3 | 0 |" in again and "paired bootstrap" in again
+    assert "seed 0:" not in again   # no paper table asked for now
+    (tmp_path / "t.yaml").write_text(yaml.safe_dump({**spec, "name": "other"}))
+    assert "not of 'other'" in one_line_exit_2(cli("benchmark", "t.yaml", "--out", "out", "--tables-only",
+                                                   cwd=tmp_path))
+    assert "--tables-only flies nothing" in one_line_exit_2(
+        cli("benchmark", "s.yaml", "--out", "out", "--tables-only", "--episodes", "3", cwd=tmp_path))

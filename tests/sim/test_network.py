@@ -225,7 +225,7 @@ def test_cli_check_and_refusals(tmp_path):
 
 @pytest.mark.parametrize("name", ["dogleg", "long-single"])
 def test_the_held_out_layouts_are_flyable_and_no_shipped_model_trained_on_them(name):
-    # scripts/transfer_results.sh measures transfer on them: a layout the sequencer cannot fly would measure
+    # benchmarks/specs/transfer.yaml measures transfer on them: a layout the sequencer cannot fly would measure
     # the file, not the models.
     import json
 

@@ -1,6 +1,6 @@
 """Step by step, how BlueSky's flight differs from the package's dynamics under the same commands.
 
-    python scripts/bluesky_dynamics.py [--model models/consecutive.zip] [--agents 10] [--episodes 20]
+    python benchmarks/bluesky_dynamics.py [--model models/consecutive.zip] [--agents 10] [--episodes 20]
                                        [--bank-deg DEG] [--bluesky-dir runs/bluesky]
 
 Flies the model in BlueSky (as ``corridorsb3 bluesky`` does) and, at every step, also integrates the package's

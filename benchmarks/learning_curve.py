@@ -2,7 +2,7 @@
 and the paper's cells among them) and PPO's diagnostics (approximate KL, clip fraction, entropy, explained
 variance, value loss, the action std) against agent-steps, from its TensorBoard folder.
 
-    python scripts/learning_curve.py RUN_TB_DIR --out docs/curves/NAME.png [--scenario NAME] [--agents 3]
+    python benchmarks/learning_curve.py RUN_TB_DIR --out docs/curves/NAME.png [--scenario NAME] [--agents 3]
         [--title TEXT]
 
 ``RUN_TB_DIR`` is what ``corridorsb3 train --tensorboard DIR`` wrote (its newest run subfolder is read). Each

@@ -11,7 +11,7 @@ gradient norm over all parameters at ``max_grad_norm`` applied, which a large va
 even when the extractors are separate). The zip's ``vf_coef``, ``max_grad_norm``, ``gamma`` and ``gae_lambda``.
 Models on today's observation layout.
 
-    .venv/bin/python scripts/value_gradient_share.py models/authors-code/consecutive.zip [MORE.zip ...]
+    .venv/bin/python benchmarks/value_gradient_share.py models/authors-code/consecutive.zip [MORE.zip ...]
         [--n-envs 8] [--n-agents 3] [--n-steps 256] [--seed 0]
 """
 from __future__ import annotations
