@@ -11,11 +11,10 @@ import numpy as np
 
 from .sim.config import AIRCRAFT_PRESETS, SETTINGS
 from .control import CONTROLLERS
+from .learn.flight import DEFAULT_CONTROLLER_SCENARIO, network_warnings, setting_label
 from .learn.train_config import TEACHERS
 
 
-#: The scenario a baseline (``--policy scripted|sequencer``) flies without ``--scenario``.
-DEFAULT_BASELINE_SCENARIO = "consecutive"
 
 
 class UsageError(Exception):
@@ -92,18 +91,12 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-def _warn_network(scenario: str, env_kwargs: dict) -> None:
-    """Print a network file's plausibility warnings (nothing for a plugin scenario)."""
-    from .sim.network import is_network_path, plausibility_warnings
-
-    if is_network_path(scenario):
-        from .envs.env import resolve
-        from .sim.registry import load_class
-
-        cls = load_class(scenario)
-        _, config = resolve(cls(), **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
-        for warning in plausibility_warnings(cls.network, config, scenario):
-            print(f"warning: {warning}", file=sys.stderr)
+def _say(flight) -> None:
+    """A flight's notes and warnings, on stderr."""
+    for note in flight.notes:
+        print(f"note: {note}", file=sys.stderr)
+    for warning in flight.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -173,7 +166,6 @@ def train_flags(args: argparse.Namespace) -> dict:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from .sim.network import is_network_path
     from .sim.registry import load_class
 
     if args.scenario is None:
@@ -181,12 +173,14 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise UsageError("--scenario is required (or --resume a model, which names its own)")
         from .learn.modelio import read_meta
 
-        meta = read_meta(args.resume)
-        args.scenario = meta["scenario"]
-        if meta.get("network") and is_network_path(args.scenario) and not os.path.exists(args.scenario):
-            args.scenario = _recorded_network(meta)
+        from .learn.flight import own_scenario
+
+        args.scenario, notes = own_scenario(read_meta(args.resume))
+        for note in notes:
+            print(f"note: {note}", file=sys.stderr)
     load_class(args.scenario)  # before importing torch: an unknown name fails fast
-    _warn_network(args.scenario, _env_flags(args))
+    for warning in network_warnings(args.scenario, _env_flags(args)):
+        print(f"warning: {warning}", file=sys.stderr)
     from .learn.recipe import resolve_recipe, run_recipe, staged_record
     from .learn.train_config import STAGED_KEYS, read_config
     from .learn.training import train
@@ -284,55 +278,21 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _policy_and_scenario(args: argparse.Namespace):
-    """The policy to fly (a shipped model, safely loaded, or the scripted baseline), its scenario, its env
-    settings (:func:`~corridorsb3.learn.modelio.model_env_kwargs`, or ``--aircraft`` on top) and a label that names
-    the setting flown."""
-    from .envs.env import make_env
-    from .sim.network import is_network_path
-    from .sim.registry import load_class
+def _flight(args: argparse.Namespace):
+    """The flight that ``--model`` or ``--policy`` names, its notes and warnings said."""
+    from .learn.flight import fly_controller, fly_model
 
-    aircraft = _env_flags(args)
     if args.policy in CONTROLLERS:
         if args.model:
             raise UsageError(f"--model {args.model} and --policy {args.policy} name two policies; give --model "
                              f"alone to fly the model, or --policy {args.policy} --scenario NAME for the baseline")
-        scenario = args.scenario or DEFAULT_BASELINE_SCENARIO
-        if args.scenario is None:
-            print(f"note: --policy {args.policy} flies {scenario} (no --scenario given)", file=sys.stderr)
-        load_class(scenario)
-        from .control import make_controller
-
-        probe = make_env(scenario, **aircraft)
-        _warn_network(scenario, aircraft)
-        return (make_controller(args.policy, probe.config, probe.obs_layout), scenario, aircraft,
-                f"{args.policy}, {setting_label(aircraft, scenario)}")
-    if not args.model:
+        flight = fly_controller(args.policy, args.scenario, _env_flags(args))
+    elif not args.model:
         raise UsageError(f"--model is required unless --policy is one of {', '.join(CONTROLLERS)}")
-    from .analysis.evaluation import SB3Policy
-    from .learn.modelio import load_policy, model_env_kwargs, read_meta
-
-    meta = read_meta(args.model)  # checks the file before torch is imported
-    scenario = args.scenario or meta["scenario"]
-    if args.scenario is None and meta.get("network") and is_network_path(scenario) and not os.path.exists(scenario):
-        scenario = _recorded_network(meta)
-    load_class(scenario)
-    from .learn.modelio import network_note
-
-    differs = network_note(meta, scenario)
-    if differs:
-        print(f"note: {differs}", file=sys.stderr)
-    env_kwargs = model_env_kwargs(meta, scenario, note=lambda m: print(f"note: {m}", file=sys.stderr))
-    trained = setting_label(env_kwargs, scenario)
-    if aircraft:
-        env_kwargs = _apply_flags(env_kwargs, aircraft)
-        flown = setting_label(env_kwargs, scenario)
-        if flown != trained:
-            print(f"note: the model was trained in {trained}, flown here in {flown}", file=sys.stderr)
-    make_env(scenario, **env_kwargs)  # a model's env or scenario parameters this package refuses: one line
-    _warn_network(scenario, env_kwargs)
-    policy, meta = load_policy(args.model)
-    return SB3Policy(policy), scenario, env_kwargs, f"{args.model}, {setting_label(env_kwargs, scenario)}"
+    else:
+        flight = fly_model(args.model, args.scenario, _env_flags(args))
+    _say(flight)
+    return flight
 
 
 def _env_flags(args: argparse.Namespace) -> dict:
@@ -345,65 +305,20 @@ def _env_flags(args: argparse.Namespace) -> dict:
     return out
 
 
-def _apply_flags(env_kwargs: dict, flags: dict) -> dict:
-    """A model's env settings with ``--setting``/``--aircraft`` on top: a setting replaces the model's aircraft,
-    metering and spawn; its other recorded options (reward, observation, ...) stay."""
-    from .sim.config import expand_setting
-
-    return {**env_kwargs, **expand_setting(flags)}
-
-
-def setting_label(env_kwargs: dict, scenario: str | None = None) -> str:
-    """``setting NAME``, or for a mix, what it is made of (``setting custom: aircraft ..., metering ..., spawn ...``);
-    on ``scenario``, why it does not fly the setting as named (a network's own metering, a plugin's own spawn)."""
-    from .learn.modelio import env_config_of, setting_exception
-    from .sim.config import setting_of
-
-    c = env_config_of(env_kwargs)
-    name = setting_of(c)
-    why = setting_exception(scenario, env_kwargs) if scenario and name != "custom" else None
-    if why:
-        return f"setting custom: {name}, but {why}"
-    if name != "custom":
-        return f"setting {name}"
-    return (f"setting custom: aircraft {c.aircraft.preset}, metering {c.metering_per_min:g}/min, "
-            f"spawn {c.spawn}")
-
-
-def _recorded_network(meta: dict) -> str:
-    """The scenario to fly for a model whose network file is not where it was trained: the installed file with the
-    same content, or else the text the zip recorded (said on stderr, one line)."""
-    from .sim.network import load_network
-    from .sim.registry import installed_networks, register_recorded_network
-
-    path, sha = meta["scenario"], meta["network"]["sha256"]
-    for name, installed in installed_networks().items():
-        if load_network(installed).sha256 == sha:
-            print(f"note: the model's network file {path} is not here; flying the installed {name} "
-                  f"({installed}), the same file (sha256 {sha[:12]})", file=sys.stderr)
-            return installed   # the path: a plugin of the same name (single, ...) is not this network
-    register_recorded_network(path, meta["network"]["text"])
-    print(f"note: the model's network file {path} is not here; flying the copy recorded in the model "
-          f"(sha256 {sha[:12]})", file=sys.stderr)
-    return path
-
-
-def _check_sizes(scenario: str, sizes: Sequence[int], env_kwargs: dict) -> None:
+def _check_sizes(flight, sizes: Sequence[int]) -> None:
     """Every requested fleet size can be flown (bounds, spawn area) before any episode runs."""
-    from .envs.env import make_fleet
-
     for n in sizes:
-        fleet = make_fleet(scenario, n_agents=n, n_envs=1, **env_kwargs)
         try:
-            fleet.reset([0], [0])
+            flight.check_size(n)
         except ValueError as exc:
             raise UsageError(f"--agents {n}: {exc}") from None
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
     _check_outputs(args)
-    policy, scenario, env_kwargs, label = _policy_and_scenario(args)
-    _check_sizes(scenario, args.agents, env_kwargs)
+    flight = _flight(args)
+    _check_sizes(flight, args.agents)
+    policy, scenario, env_kwargs, label = flight.policy, flight.scenario, dict(flight.env_kwargs), flight.label
 
     import torch as th
     from tqdm.auto import tqdm
@@ -411,7 +326,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from .analysis.evaluation import evaluate_rows
 
     th.set_num_threads(1)
-    bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {scenario}",
+    bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"eval {flight.scenario_name}",
                disable=args.no_progress)
     rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
@@ -421,7 +336,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     print(format_table(rows, label + (f" (scenario_params {params})" if params else "")
                        + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""),
                        wide=args.wide))
-    _write_outputs(args, rows, trajectories, scenario, label, env_kwargs)
+    _write_outputs(args, rows, trajectories, flight, label)
     return 0
 
 
@@ -442,16 +357,13 @@ def _check_outputs(args: argparse.Namespace) -> None:
         check_writable_dir(tdir / "probe" if tdir.is_dir() else tdir, "trajectories")
 
 
-def _row_tags(args: argparse.Namespace, scenario: str, env_kwargs: dict) -> dict:
+def _row_tags(args: argparse.Namespace, flight) -> dict:
     """What flew where, on every row, so that rows of several runs can be told apart once combined."""
-    from .learn.modelio import aircraft_preset_of, setting_of_kwargs
-
-    return {"policy": args.policy, "model": args.model if args.policy == "model" else None,
-            "setting": setting_of_kwargs(env_kwargs, scenario), "aircraft": aircraft_preset_of(env_kwargs)}
+    return {"policy": args.policy, "model": flight.model, "setting": flight.setting, "aircraft": flight.aircraft}
 
 
-def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, scenario: str, label: str,
-                   env_kwargs: dict, extra: dict | None = None) -> None:
+def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, flight, label: str,
+                   extra: dict | None = None) -> None:
     """--json, --csv and --trajectories of eval and bluesky: every output of the run is written together, or none
     is. ``extra`` goes into the JSON document (what else describes the run)."""
     import json
@@ -462,7 +374,8 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, sce
     from .fileio import atomic_paths
 
     outputs = []
-    who = _row_tags(args, scenario, env_kwargs)
+    scenario = flight.scenario_name
+    who = _row_tags(args, flight)
     tagged = [{**who, **row} for row in rows]
     if args.json:
         doc = {"rows": tagged, **who, "scenario": scenario, "label": label,
@@ -505,8 +418,9 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     if args.bluesky_dir and os.path.exists(args.bluesky_dir) and not os.path.isdir(args.bluesky_dir):
         raise UsageError(f"--bluesky-dir {args.bluesky_dir} is not a folder")
     _check_outputs(args)
-    policy, scenario, env_kwargs, label = _policy_and_scenario(args)
-    _check_sizes(scenario, args.agents, env_kwargs)
+    flight = _flight(args)
+    _check_sizes(flight, args.agents)
+    policy, scenario, env_kwargs, label = flight.policy, flight.scenario, dict(flight.env_kwargs), flight.label
 
     import torch as th
     from tqdm.auto import tqdm
@@ -514,12 +428,10 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     from .analysis.crosscheck import gap_rows, los_agreement
     from .analysis.evaluation import evaluate_rows
     from .bridges.bluesky import BlueSkyWorld
-    from .learn.modelio import aircraft_preset_of
 
     th.set_num_threads(1)
-    preset = aircraft_preset_of(env_kwargs)
-    world = BlueSkyWorld(bconfig, preset=preset)
-    bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"bluesky {scenario}",
+    world = BlueSkyWorld(bconfig, preset=flight.aircraft)
+    bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"bluesky {flight.scenario_name}",
                disable=args.no_progress)
     rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
@@ -550,13 +462,13 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
         engine_rows, _ = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
                                        env_kwargs=env_kwargs, deconfliction=args.deconfliction)
         print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
-        tags = {**_row_tags(args, scenario, env_kwargs), "simulator": "corridorsb3"}
+        tags = {**_row_tags(args, flight), "simulator": "corridorsb3"}
         engine_rows = [{**tags, **r} for r in engine_rows]
         gaps = gap_rows(rows, engine_rows, GAP_KEYS)
         print("BlueSky minus engine, per row: " + "; ".join(
             f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in GAP_KEYS) for g in gaps))
         extra.update(engine_rows=engine_rows, gap_rows=gaps)
-    _write_outputs(args, rows, trajectories, scenario, f"{label}, flown in {flown}", env_kwargs, extra)
+    _write_outputs(args, rows, trajectories, flight, f"{label}, flown in {flown}", extra)
     return 0
 
 
@@ -607,19 +519,19 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if len(args.agents) != 1:
         raise UsageError(f"plot draws one episode: give one --agents, not {len(args.agents)}")
     n_agents = args.agents[0]
-    policy, scenario, env_kwargs, label = _policy_and_scenario(args)
-    _check_sizes(scenario, [n_agents], env_kwargs)
+    flight = _flight(args)
+    _check_sizes(flight, [n_agents])
     from .analysis.evaluation import run_episodes
     from .analysis.plotting import animate_episode, plot_episode
 
     from .analysis.tables import scenario_label
 
-    tr = run_episodes(policy, scenario, n_agents, 1, seed=args.seed, env_kwargs=env_kwargs,
+    tr = run_episodes(flight.policy, flight.scenario, n_agents, 1, seed=args.seed, env_kwargs=flight.env_kwargs,
                       deconfliction=args.deconfliction)
     arrived = int((tr.arrival_step[0] >= 0).sum())
     flown = Path(args.model).name if args.policy == "model" else args.policy   # the file, not its whole path
-    title = (f"{scenario_label(scenario, 200)}, {n_agents} aircraft, seed {args.seed}, {flown}, "
-             f"{setting_label(env_kwargs, scenario)}"
+    title = (f"{scenario_label(flight.scenario_name, 200)}, {n_agents} aircraft, seed {args.seed}, {flown}, "
+             f"{setting_label(flight.env_kwargs, flight.scenario)}"
              + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")
              + f": {arrived}/{n_agents} arrived")
     plot_episode(tr, args.out, title=title)
@@ -867,7 +779,7 @@ def _flyer(p: argparse.ArgumentParser, layer_help: str) -> None:
                         "lanes)")
     p.add_argument("--scenario", default=None,
                    help=f"scenario name, installed network name or network file (default: the model's own; "
-                        f"{DEFAULT_BASELINE_SCENARIO} for a baseline controller)")
+                        f"{DEFAULT_CONTROLLER_SCENARIO} for a baseline controller)")
     p.add_argument("--deconfliction", choices=["none", "mvp", "cbf"], default="none", help=layer_help)
     p.add_argument("--setting", choices=list(SETTINGS), default=None,
                    help="fly in this setting: paper, or authors-code (their aircraft, no metering, their spawn; the "

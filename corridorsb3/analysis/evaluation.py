@@ -9,6 +9,7 @@ import numpy as np
 from ..sim.engine import Fleet
 from ..envs.env import make_fleet
 from ..sim.scenario import Scenario
+from ..sim.registry import scenario_name
 from .trajectories import Trajectories, concatenate
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -172,7 +173,7 @@ def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], ep
     ``batch_envs`` are :func:`run_episodes`'s."""
     from .metrics import compute_metrics
 
-    name = scenario if isinstance(scenario, str) else scenario.name
+    name = scenario_name(scenario)
     rows, trajectories = [], []
     for k, n in enumerate(sizes):
         tr = run_episodes(policy, scenario, n, episodes, seed=seed, env_kwargs=env_kwargs,

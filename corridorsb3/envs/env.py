@@ -237,7 +237,7 @@ def fleet_sizes(n_agents: int | Sequence[int], n_envs: int) -> list[int]:
 def resolve(scenario: str | Scenario, scenario_params: Mapping[str, Any] | None = None,
             **overrides: Any) -> tuple[Scenario, EnvConfig]:
     """The scenario object and the validated config that :func:`make_env` would use."""
-    if isinstance(scenario, str):
+    if isinstance(scenario, (str, type)):
         from ..sim.registry import make_scenario
 
         scenario = make_scenario(scenario, **dict(scenario_params or {}))

@@ -236,28 +236,17 @@ def _list(value: Any, key: str, kind: type) -> list:
 
 
 def flight(policy: PolicySpec, scenario: str, setting: str, root: Path):
-    """What flies: ``(policy object, env kwargs, setting name, model path or None)``; a model in its own settings
+    """The :class:`~corridorsb3.learn.flight.Flight` of ``policy`` on ``scenario``: a model in its own settings
     (``setting`` ``own``) or with ``setting`` on top, a controller in ``setting`` (``own``: paper)."""
-    from ..analysis.evaluation import SB3Policy
-    from ..control import make_controller
-    from ..envs.env import make_env
     from ..sim.config import expand_setting
-    from .modelio import load_policy, model_env_kwargs, setting_of_kwargs
+    from .flight import fly_controller, fly_model
 
-    on_top = {} if setting == "own" else expand_setting({"setting": setting})
     z = policy.zip_for(scenario, root)
     if z is None:
-        kwargs = expand_setting({"setting": "paper" if setting == "own" else setting})
-        probe = make_env(scenario, **kwargs)
-        try:
-            actor = make_controller(policy.controller, probe.config, probe.obs_layout, **dict(policy.fields))
-        except (TypeError, ValueError) as exc:   # a field's value the controller refuses
-            raise ValueError(f"policy {policy.label}: {exc}") from None
-    else:
-        sb3, meta = load_policy(z)
-        kwargs = {**model_env_kwargs(meta, scenario), **on_top}
-        actor = SB3Policy(sb3)
-    return actor, kwargs, setting_of_kwargs(kwargs, scenario), None if z is None else str(z)
+        return fly_controller(policy.controller, scenario,
+                              expand_setting({"setting": "paper" if setting == "own" else setting}),
+                              dict(policy.fields))
+    return fly_model(z, scenario, None if setting == "own" else {"setting": setting})
 
 
 def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
@@ -274,7 +263,6 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
     from ..analysis.compare import paired_intervention
     from ..analysis.crosscheck import los_agreement
     from ..analysis.evaluation import evaluate_rows
-    from .modelio import aircraft_preset_of
 
     missing = [w for w in spec.worlds if w != "engine" and w not in (worlds or {})]
     if missing:
@@ -287,9 +275,12 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
         for layer in spec.deconfliction:
             for scenario in spec.scenarios:
                 for policy in spec.policies:
-                    actor, kwargs, flown, model = flight(policy, scenario, setting, spec.root)
+                    f = flight(policy, scenario, setting, spec.root)
+                    actor, kwargs, flown, model = f.policy, dict(f.env_kwargs), f.setting, f.model
+                    for line in f.notes:
+                        log(f"note: {policy.label} on {Path(scenario).stem}: {line}")
                     for name in spec.worlds:
-                        world = None if name == "engine" else worlds[name](aircraft_preset_of(kwargs))
+                        world = None if name == "engine" else worlds[name](f.aircraft)
                         for seed in spec.seeds:
                             k += 1
                             log(f"[{k}/{spec.runs}] {policy.label} on {Path(scenario).stem}, seed {seed}, {flown}"

@@ -16,7 +16,10 @@ import os
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
+
+if TYPE_CHECKING:
+    from ..sim.scenario import Scenario
 
 from ..sim.config import MAX_NODES
 from ..fileio import atomic_path
@@ -397,7 +400,7 @@ def load_policy(path: str | os.PathLike):
     return policy, meta
 
 
-def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
+def model_env_kwargs(meta: dict[str, Any], scenario: str | type[Scenario] | None = None,
                      note: Callable[[str], None] | None = None) -> dict[str, Any]:
     """The environment settings a model flies with: its ``env`` overrides (its aircraft limits among them) and,
     on its own scenario, its ``scenario_params``; the keyword arguments of :func:`corridorsb3.make_env`.
@@ -405,8 +408,11 @@ def model_env_kwargs(meta: dict[str, Any], scenario: str | None = None,
     :param scenario: where it will fly (default: its own scenario). On another scenario, the model's
         ``scenario_params`` (which belong to its own) are not applied, and ``note`` is told so.
     """
+    from ..sim.registry import scenario_name
+
     kwargs = dict(meta.get("env") or {})
     params = meta.get("scenario_params") or {}
+    scenario = None if scenario is None else scenario_name(scenario)
     if scenario in (None, meta["scenario"]):
         if meta.get("generator"):
             from ..sim.generator import GENERATOR_VERSION
@@ -444,7 +450,7 @@ def setting_of_kwargs(env_kwargs: dict[str, Any], scenario: str | None = None) -
     return "custom" if name != "custom" and scenario and setting_exception(scenario, env_kwargs) else name
 
 
-def setting_exception(scenario: str, env_kwargs: dict[str, Any]) -> str | None:
+def setting_exception(scenario: str | type[Scenario], env_kwargs: dict[str, Any]) -> str | None:
     """Why ``scenario`` does not fly the setting of ``env_kwargs`` as named, or ``None``: a network file's goals
     with their own metering intervals, a plugin with its own ``spawn()``."""
     from ..envs.env import resolve
@@ -467,7 +473,7 @@ def aircraft_preset_of(env_kwargs: dict[str, Any]) -> str:
     return env_config_of(env_kwargs).aircraft.preset
 
 
-def network_record(scenario: str) -> dict[str, str] | None:
+def network_record(scenario: str | type[Scenario]) -> dict[str, str] | None:
     """What a model records of a network file it is trained on (its content and sha256), or ``None`` for a
     plugin scenario."""
     from ..sim.registry import load_class
@@ -476,12 +482,15 @@ def network_record(scenario: str) -> dict[str, str] | None:
     return None if net is None else {"name": net.name, "sha256": net.sha256, "text": net.text}
 
 
-def network_note(meta: dict[str, Any], scenario: str) -> str | None:
+def network_note(meta: dict[str, Any], scenario: str | type[Scenario]) -> str | None:
     """One line when a model trained on a network file flies another file (or a plugin), else ``None``."""
+    from ..sim.registry import scenario_name
+
     trained = meta.get("network")
     if trained is None:
         return None
     flown = network_record(scenario)
+    scenario = scenario_name(scenario)
     if flown is None:
         return (f"the model was trained on network {meta['scenario']} (sha256 {trained['sha256'][:12]}), flown here "
                 f"on scenario {scenario!r}")

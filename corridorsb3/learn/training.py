@@ -22,6 +22,7 @@ from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSign
                         StepLimit, StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
 from ..sim.config import resolved_env, setting_of
 from ..sim.observation import OBS_LAYOUT_VERSION
+from ..sim.registry import scenario_name
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
 from .imitation import ImitationPPO, ImitationTerm, warm_start
 from .train_config import TrainConfig, WarmStartConfig, _integer, _number, from_model_zip, schedule
@@ -109,9 +110,9 @@ def plan_run(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | o
         done_before, resumed_total, wall_before = 0, None, 0.0
     else:
         resume_meta = read_meta(resume)
-        if resume_meta["scenario"] != scenario:
+        if resume_meta["scenario"] != scenario_name(scenario):
             raise ModelFileError(f"--resume model {resume} was trained on scenario {resume_meta['scenario']!r}, "
-                                 f"not {scenario!r}")
+                                 f"not {scenario_name(scenario)!r}")
         if older_layout(resume_meta):
             raise ModelFileError(f"--resume model {resume} reads observation layout version "
                                  f"{resume_meta['obs_layout']['version']}; it still flies (eval, plot), but training "
@@ -194,7 +195,7 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
                         deconfliction=cfg.deconfliction, deconfliction_penalty=float(cfg.deconfliction_penalty),
                         critic_slots=slots, **plan.env_kwargs)
     meta = {
-        "format": 1, "scenario": plan.scenario, "n_agents": n_agents, "obs_layout": probe.obs_layout.to_dict(),
+        "format": 1, "scenario": scenario_name(plan.scenario), "n_agents": n_agents, "obs_layout": probe.obs_layout.to_dict(),
         "obs_clip": float(probe.config.observation.clip),
         "policy": cfg.policy, "policy_kwargs": cfg.policy_kwargs or {}, "critic_slots": slots,
         "env": resolved_env(cfg.env), "aircraft_preset": probe.config.aircraft.preset,
@@ -323,7 +324,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     probe = _make_env(plan.scenario, n_agents=cfg.fleet_sizes[0], **plan.env_kwargs)
     rollout_signal = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m,
                                    probe.config.separation_m)
-    bar = ProgressBar(f"train {scenario}", plan.total, lambda: evaluation.last_metrics, rollout_signal, clock,
+    bar = ProgressBar(f"train {scenario_name(scenario)}", plan.total, lambda: evaluation.last_metrics, rollout_signal, clock,
                       max_wall_s) if progress else None
     say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
     saver = ModelSaver(meta, plan.out, clock, say)
@@ -350,7 +351,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
                                                    stop=lambda: stop.signum is not None)
         model.learn(total_timesteps=plan.total - plan.done_before,
                     callback=CallbackList([j for j in jobs if j is not None]),
-                    reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario}_seed{seed}")
+                    reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario_name(scenario)}_seed{seed}")
     if step_limit is not None and step_limit.reached:
         model.num_timesteps -= venv.num_envs   # the one step of the rollout that the limit cut, never learned from
     venv.close()

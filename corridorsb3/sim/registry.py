@@ -60,33 +60,34 @@ def installed_networks() -> dict[str, str]:
     return out
 
 
-#: Networks known by their recorded text only (a model zip's, when its file is gone): path -> file text.
-_RECORDED: dict[str, str] = {}
+def recorded_network(path: str, text: str) -> type[Scenario]:
+    """The scenario that flies the network ``text`` (validated as a file would be), named ``path``: a model records
+    its network's text, so it flies where the file is not. Pass the class where a scenario's name goes.
+
+    :raises NetworkError: a text that cannot be flown (a ``ValueError``, one line).
+    """
+    from .network import network_scenario_class, parse_network
+
+    return network_scenario_class(parse_network(text, path), path)
 
 
-def register_recorded_network(name: str, text: str) -> None:
-    """Make ``load_class(name)`` fly the network ``text`` (validated as a file would be) while no file ``name``
-    exists: a model records its network's text, so it flies where the file is not."""
-    from .network import parse_network
-
-    parse_network(text, name)
-    _RECORDED[name] = text
+def scenario_name(scenario: "str | type[Scenario] | Scenario") -> str:
+    """The name a scenario is recorded and shown under: the name itself, or a class's or instance's ``name``."""
+    return scenario if isinstance(scenario, str) else str(scenario.name)
 
 
-def load_class(name: str) -> type[Scenario]:
+def load_class(name: "str | type[Scenario]") -> type[Scenario]:
     """The scenario class registered under ``name``, or, for a path ending in ``.yaml`` / ``.yml``, the class that
-    flies that network file (:mod:`corridorsb3.sim.network`), read and validated.
+    flies that network file (:mod:`corridorsb3.sim.network`), read and validated; a class is its own.
 
     :raises UnknownScenarioError: naming the available scenarios.
     :raises NetworkError: for a network file that cannot be flown (a ``ValueError``, one line).
     """
-    import os
+    from .network import is_network_path, load_network, network_scenario_class
 
-    from .network import is_network_path, load_network, network_scenario_class, parse_network
-
+    if isinstance(name, type) and issubclass(name, Scenario):
+        return name
     if is_network_path(name):
-        if name in _RECORDED and not os.path.exists(name):
-            return network_scenario_class(parse_network(_RECORDED[name], name), name)
         return network_scenario_class(load_network(name), name)
     eps = _entry_points()
     if name not in eps:
@@ -102,15 +103,16 @@ def load_class(name: str) -> type[Scenario]:
     return cls
 
 
-def make_scenario(name: str, **params: Any) -> Scenario:
-    """Instantiate scenario ``name`` with its dataclass parameters ``params``."""
+def make_scenario(name: "str | type[Scenario]", **params: Any) -> Scenario:
+    """Instantiate scenario ``name`` (or a scenario class) with its dataclass parameters ``params``."""
     cls = load_class(name)
     if params and getattr(cls, "network", None) is not None:
-        raise ValueError(f"network {name}: a network file takes no scenario parameters; edit the file instead")
+        raise ValueError(f"network {scenario_name(cls)}: a network file takes no scenario parameters; edit the file "
+                         "instead")
     try:
         scenario = cls(**params)
     except TypeError as exc:
-        raise ValueError(f"bad parameters for scenario {name!r}: {exc}") from None
+        raise ValueError(f"bad parameters for scenario {scenario_name(cls)!r}: {exc}") from None
     scenario.validate()
     return scenario
 

@@ -2,6 +2,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -78,3 +79,20 @@ def test_non_scenario_entry_point_is_rejected(plugin_path):
         "[corridorsb3.scenarios]\nbogus = os.path:join\n")
     with pytest.raises(TypeError, match="not a corridorsb3.Scenario"):
         load_class("bogus")
+
+
+def test_a_recorded_network_is_a_scenario_value_not_a_registration(tmp_path):
+    from corridorsb3.envs.env import make_env
+    from corridorsb3.sim.network import NetworkError
+    from corridorsb3.sim.registry import recorded_network, scenario_name
+
+    text = (Path(__file__).resolve().parents[2] / "scenarios" / "networks" / "two-inflows.yaml").read_text()
+    cls = recorded_network("lost/gone.yaml", text)
+    assert scenario_name(cls) == "lost/gone.yaml" and load_class(cls) is cls
+    env = make_env(cls, n_agents=3, seed=0)
+    env.reset(seed=0)
+    assert env.n_agents == 3
+    with pytest.raises(NetworkError):   # nothing was registered: the path itself is still no file
+        load_class("lost/gone.yaml")
+    with pytest.raises(NetworkError):
+        recorded_network("lost/bad.yaml", "corridors: [")

@@ -1,0 +1,195 @@
+"""What is flown: a :class:`Flight` is a policy (a model zip, safely loaded, or a baseline controller) on a
+scenario, in a setting, resolved once from what a user names. ``eval``, ``plot``, ``bluesky`` and the benchmark
+driver all fly one; nothing here prints: what the resolver noticed comes back as notes and warnings.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..sim.scenario import Scenario
+
+#: The scenario a controller flies when none is named.
+DEFAULT_CONTROLLER_SCENARIO = "consecutive"
+
+
+@dataclass(frozen=True)
+class Flight:
+    """A policy on a scenario in a setting.
+
+    :param policy: maps observations ``(B, size)`` to actions ``(B, 2)`` in ``[-1, 1]``.
+    :param scenario: what :func:`~corridorsb3.envs.env.make_env` takes: a scenario's name or a network file's path,
+        or, for a network known only by a model's record, the class that flies it.
+    :param env_kwargs: the env's settings: :class:`~corridorsb3.sim.config.EnvConfig` overrides and, on a model's
+        own scenario, its ``scenario_params``.
+    :param label: ``MODEL, setting NAME`` or ``CONTROLLER, setting NAME``.
+    :param model: the zip's path; ``None`` for a controller.
+    :param controller: the controller's name; ``None`` for a model.
+    :param notes: what the resolver noticed (the scenario it chose, a model flown in another setting or on another
+        network), one line each.
+    :param warnings: a network file's plausibility warnings.
+    """
+
+    policy: Callable[[np.ndarray], np.ndarray]
+    scenario: str | type[Scenario]
+    env_kwargs: Mapping[str, Any]
+    label: str
+    model: str | None = None
+    controller: str | None = None
+    notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def scenario_name(self) -> str:
+        from ..sim.registry import scenario_name
+
+        return scenario_name(self.scenario)
+
+    @property
+    def setting(self) -> str:
+        """``paper``, ``authors-code`` or ``custom`` (:func:`~corridorsb3.learn.modelio.setting_of_kwargs`)."""
+        from .modelio import setting_of_kwargs
+
+        return setting_of_kwargs(dict(self.env_kwargs), self.scenario)
+
+    @property
+    def aircraft(self) -> str:
+        from .modelio import aircraft_preset_of
+
+        return aircraft_preset_of(dict(self.env_kwargs))
+
+    def check_size(self, n_agents: int) -> None:
+        """``n_agents`` aircraft can be flown here (bounds, spawn area), before any episode runs.
+
+        :raises ValueError: one line.
+        """
+        from ..envs.env import make_fleet
+
+        make_fleet(self.scenario, n_agents=n_agents, n_envs=1, **self.env_kwargs).reset([0], [0])
+
+
+def setting_label(env_kwargs: Mapping[str, Any], scenario: str | type[Scenario] | None = None) -> str:
+    """``setting NAME``, or for a mix, what it is made of (``setting custom: aircraft ..., metering ..., spawn ...``);
+    on ``scenario``, why it does not fly the setting as named (a network's own metering, a plugin's own spawn)."""
+    from ..sim.config import setting_of
+    from .modelio import env_config_of, setting_exception
+
+    c = env_config_of(dict(env_kwargs))
+    name = setting_of(c)
+    why = setting_exception(scenario, dict(env_kwargs)) if scenario and name != "custom" else None
+    if why:
+        return f"setting custom: {name}, but {why}"
+    if name != "custom":
+        return f"setting {name}"
+    return (f"setting custom: aircraft {c.aircraft.preset}, metering {c.metering_per_min:g}/min, "
+            f"spawn {c.spawn}")
+
+
+def network_warnings(scenario: str | type[Scenario], env_kwargs: Mapping[str, Any]) -> tuple[str, ...]:
+    """A network's plausibility warnings under ``env_kwargs`` (none for a plugin scenario)."""
+    from ..envs.env import resolve
+    from ..sim.network import plausibility_warnings
+    from ..sim.registry import load_class, scenario_name
+
+    cls = load_class(scenario)
+    if getattr(cls, "network", None) is None:
+        return ()
+    _, config = resolve(cls(), **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
+    return tuple(plausibility_warnings(cls.network, config, scenario_name(scenario)))
+
+
+def recorded_scenario(meta: Mapping[str, Any]) -> tuple[str | type[Scenario], str]:
+    """For a model whose network file is not where it was trained: the installed file with the same content, or
+    else the scenario that flies the text the zip recorded; and a note that says which."""
+    from ..sim.network import load_network
+    from ..sim.registry import installed_networks, recorded_network
+
+    path, sha = meta["scenario"], meta["network"]["sha256"]
+    for name, installed in installed_networks().items():
+        if load_network(installed).sha256 == sha:
+            # The path: a plugin of the same name (single, ...) is not this network.
+            return installed, (f"the model's network file {path} is not here; flying the installed {name} "
+                               f"({installed}), the same file (sha256 {sha[:12]})")
+    return recorded_network(path, meta["network"]["text"]), (
+        f"the model's network file {path} is not here; flying the copy recorded in the model (sha256 {sha[:12]})")
+
+
+def own_scenario(meta: Mapping[str, Any]) -> tuple[str | type[Scenario], tuple[str, ...]]:
+    """The scenario a model flies when none is named: its own, or its recorded network where the file is gone."""
+    from ..sim.network import is_network_path
+
+    scenario = meta["scenario"]
+    if meta.get("network") and is_network_path(scenario) and not os.path.exists(scenario):
+        found, note = recorded_scenario(meta)
+        return found, (note,)
+    return scenario, ()
+
+
+def fly_controller(name: str, scenario: str | None = None, overrides: Mapping[str, Any] | None = None,
+                   fields: Mapping[str, Any] | None = None) -> Flight:
+    """Controller ``name`` (:data:`~corridorsb3.control.CONTROLLERS`) on ``scenario`` (default
+    :data:`DEFAULT_CONTROLLER_SCENARIO`) with env ``overrides`` (a ``setting``, an ``aircraft`` preset) and its
+    dataclass ``fields`` over their defaults.
+
+    :raises ValueError: one line: an unknown controller, scenario or field.
+    """
+    from ..control import make_controller
+    from ..envs.env import make_env
+    from ..sim.registry import load_class
+
+    notes = ()
+    if scenario is None:
+        scenario = DEFAULT_CONTROLLER_SCENARIO
+        notes = (f"--policy {name} flies {scenario} (no --scenario given)",)
+    load_class(scenario)
+    kwargs = dict(overrides or {})
+    probe = make_env(scenario, **kwargs)
+    try:
+        actor = make_controller(name, probe.config, probe.obs_layout, **dict(fields or {}))
+    except TypeError as exc:   # a field the controller does not have
+        raise ValueError(f"controller {name}: {exc}") from None
+    return Flight(actor, scenario, kwargs, f"{name}, {setting_label(kwargs, scenario)}", controller=name,
+                  notes=notes, warnings=network_warnings(scenario, kwargs))
+
+
+def fly_model(path: str | os.PathLike, scenario: str | None = None,
+              overrides: Mapping[str, Any] | None = None) -> Flight:
+    """The model zip at ``path`` (loaded without unpickling) on ``scenario`` (default: its own), in its own settings
+    (:func:`~corridorsb3.learn.modelio.model_env_kwargs`) with ``overrides`` on top: a ``setting`` replaces its
+    aircraft, metering and spawn; its other recorded options (reward, observation, ...) stay.
+
+    :raises ValueError: one line: an unreadable zip, an unknown scenario, settings this package refuses.
+    """
+    from ..analysis.evaluation import SB3Policy
+    from ..envs.env import make_env
+    from ..sim.config import expand_setting
+    from ..sim.registry import load_class
+    from .modelio import load_policy, model_env_kwargs, network_note, read_meta
+
+    path = str(path)
+    meta = read_meta(path)  # checks the file before torch is imported
+    notes: list[str] = []
+    if scenario is None:
+        flown, found = own_scenario(meta)
+        notes += found
+    else:
+        flown = scenario
+    load_class(flown)
+    differs = network_note(meta, flown)
+    if differs:
+        notes.append(differs)
+    kwargs = model_env_kwargs(meta, flown, note=notes.append)
+    if overrides:
+        trained = setting_label(kwargs, flown)
+        kwargs = {**kwargs, **expand_setting(dict(overrides))}
+        if setting_label(kwargs, flown) != trained:
+            notes.append(f"the model was trained in {trained}, flown here in {setting_label(kwargs, flown)}")
+    make_env(flown, **kwargs)  # a model's env or scenario parameters this package refuses: one line
+    warnings = network_warnings(flown, kwargs)
+    policy, _ = load_policy(path)
+    return Flight(SB3Policy(policy), flown, kwargs, f"{path}, {setting_label(kwargs, flown)}", model=path,
+                  notes=tuple(notes), warnings=warnings)
