@@ -396,11 +396,6 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, fli
             print(f"wrote {path}", file=sys.stderr)
 
 
-#: The metrics whose BlueSky-minus-engine gap ``bluesky --compare`` reports.
-GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct",
-            "metering_pct", "delta_d_count", "min_separation_m")
-
-
 def cmd_bluesky(args: argparse.Namespace) -> int:
     from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig
 
@@ -420,60 +415,27 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
     _check_outputs(args)
     flight = _flight(args)
     _check_sizes(flight, args.agents)
-    policy, scenario, env_kwargs, label = flight.policy, flight.scenario, dict(flight.env_kwargs), flight.label
-
-    import torch as th
     from tqdm.auto import tqdm
 
-    from .analysis.crosscheck import gap_rows, los_agreement
-    from .analysis.evaluation import evaluate_rows
-    from .bridges.bluesky import BlueSkyWorld
+    from .bridges.report import fly_in_bluesky, gap_line, los_lines
 
-    th.set_num_threads(1)
-    world = BlueSkyWorld(bconfig, preset=flight.aircraft)
     bar = tqdm(total=args.episodes * len(args.agents), unit="episode", desc=f"bluesky {flight.scenario_name}",
                disable=args.no_progress)
-    rows, trajectories = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
-                                       env_kwargs=env_kwargs, on_batch=lambda k: bar.update(k - bar.n),
-                                       deconfliction=args.deconfliction, world=world)
+    run = fly_in_bluesky(flight.policy, flight.scenario, flight.env_kwargs, flight.aircraft, bconfig, args.agents,
+                         args.episodes, seed=args.seed, deconfliction=args.deconfliction, compare=args.compare,
+                         on_batch=lambda k: bar.update(k - bar.n))
     bar.close()
-    from .bridges.bluesky import bluesky_version
-
-    flown = (f"BlueSky {world.actype}, bank {world.bank_deg:.1f} deg, resolution {bconfig.resolution}"
-             + (f", {bconfig.substeps} substeps" if bconfig.substeps > 1 else "")
-             + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else ""))
-    settings = {"simulator": "bluesky", "bluesky_version": bluesky_version(), "actype": world.actype,
-                "bank_deg": world.bank_deg, "type_vmax_mps": world.type_vmax_mps, "substeps": bconfig.substeps,
-                "resolution": bconfig.resolution, "altitude_m": bconfig.altitude_m,
-                "ref_lat_deg": bconfig.ref_lat_deg, "ref_lon_deg": bconfig.ref_lon_deg,
-                "episode_spacing_m": world.spacing_m}
-    for row, tr in zip(rows, trajectories):
-        row.update(settings, **los_agreement(tr))
-    print(format_table(rows, f"{label}, flown in {flown}", wide=args.wide))
-    for row in rows:
-        agree = row["los_only_ours"] == 0 and row["los_only_simulator"] == 0
-        print(f"{row['agents']} aircraft: loss-of-separation pair-steps, ours {row['los_pair_steps']}, BlueSky's "
-              f"{row['simulator_los_pair_steps']}: " + ("the same pairs at the same samples" if agree else
-              f"{row['los_only_ours']} only ours, {row['los_only_simulator']} only BlueSky's"
-              + ("" if row["los_disagreement_margin_m"] is None else
-                 f", within {row['los_disagreement_margin_m']:.3g} m of the separation")))
-    extra = {"bluesky": settings}
+    print(format_table(run.rows, f"{flight.label}, flown in {run.flown}", wide=args.wide))
+    print("\n".join(los_lines(run.rows)))
+    extra = {"bluesky": run.settings}
     if args.compare:
-        engine_rows, _ = evaluate_rows(policy, scenario, args.agents, args.episodes, seed=args.seed,
-                                       env_kwargs=env_kwargs, deconfliction=args.deconfliction)
-        print(format_table(engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=args.wide))
+        print(format_table(run.engine_rows, f"{flight.label}, flown in corridorsb3's engine (same seeds)",
+                           wide=args.wide))
         tags = {**_row_tags(args, flight), "simulator": "corridorsb3"}
-        engine_rows = [{**tags, **r} for r in engine_rows]
-        gaps = gap_rows(rows, engine_rows, GAP_KEYS)
-        print("BlueSky minus engine, per row: " + "; ".join(
-            f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in GAP_KEYS) for g in gaps))
-        extra.update(engine_rows=engine_rows, gap_rows=gaps)
-    _write_outputs(args, rows, trajectories, flight, f"{label}, flown in {flown}", extra)
+        extra.update(engine_rows=[{**tags, **r} for r in run.engine_rows], gap_rows=run.gaps)
+        print(gap_line(run.gaps))
+    _write_outputs(args, run.rows, run.trajectories, flight, f"{flight.label}, flown in {run.flown}", extra)
     return 0
-
-
-def _signed(value: float | None) -> str:
-    return "n/a" if value is None else f"{value:+.3g}"
 
 
 def _write_csv(path, rows: list[dict]) -> None:
