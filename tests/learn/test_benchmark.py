@@ -154,7 +154,8 @@ class _Halved:
 
 
 def test_another_world_is_flown_beside_the_engine_and_differenced_against_it():
-    from corridorsb3.learn.benchmark import gaps_table, run_benchmark
+    from corridorsb3.analysis.benchmark_tables import gaps_table
+    from corridorsb3.learn.benchmark import run_benchmark
 
     spec = _spec(policies={"sequencer": {"controller": "sequencer"}}, scenarios=["single"], agents=[5], seeds=[0],
                  episodes=3, worlds=["engine", "bluesky"], tables=["gaps"])
