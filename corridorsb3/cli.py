@@ -212,33 +212,22 @@ def cmd_train(args: argparse.Namespace) -> int:
             return 0
     from pathlib import Path
 
-    from .learn.callbacks import sibling
+    from .learn.outputs import RunOutputs, default_out
+    from .sim.registry import scenario_name
 
-    stage_names = ([st["name"] for st in staged["stages"]] if staged is not None else
-                   [st.name for st in recipe.stages] if recipe is not None else [])
-
-    def taken(path: str) -> list[Path]:
-        """The outputs of another run that exist already: the zip, its .best and .ckpt. None when this run
-        resumes one of them: it continues that run (an interrupted run's ``--resume X.ckpt.zip --out X.zip``)."""
-        p = Path(path)
-        stages = [sibling(p, name) for name in stage_names[:-1]]   # a staged recipe's earlier stages
-        family = tuple(q for z in [p, *stages] for q in (z, sibling(z, "best"), sibling(z, "ckpt")))
-        if args.resume and Path(args.resume).resolve() in {q.resolve() for q in family}:
-            return []
-        return [q for q in family if q.exists()]
-
+    stage_names = tuple([st["name"] for st in staged["stages"]] if staged is not None else
+                        [st.name for st in recipe.stages] if recipe is not None else [])
     out = args.out
-    if out is None:   # runs/NAME.zip (a network file's stem), or the next free runs/NAME-K.zip
-        stem = Path(args.scenario).stem
-        out, k = f"runs/{stem}.zip", 1
-        while taken(out) and not args.force:
-            k += 1
-            out = f"runs/{stem}-{k}.zip"
-        if k > 1:
+    if out is None:   # runs/NAME.zip, or the next free runs/NAME-K.zip
+        stem = Path(scenario_name(args.scenario)).stem
+        found, moved = default_out(stem, stage_names, args.resume, args.force)
+        out = str(found)
+        if moved:
             print(f"note: runs/{stem}.zip (or its .best/.ckpt) exists; writing {out} (--force overwrites)",
                   file=sys.stderr)
-    elif taken(out) and not args.force:
-        found = taken(out)
+    outputs = RunOutputs(Path(out), stage_names, None if args.resume is None else Path(args.resume))
+    found = outputs.taken()
+    if found and not args.force:
         raise UsageError(f"--out {out}: {', '.join(map(str, found))} {'exists' if len(found) == 1 else 'exist'}; "
                          "pass --force to overwrite, or name another --out")
     import time
@@ -262,11 +251,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         result = train(args.scenario, hyper, resume=args.resume, recipe_record=record,
                        header=None if recipe is None else f"recipe: {recipe.label}",
                        max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes, **run)
-    # A .best or .ckpt left by an earlier run that --force overwrote would pass for this run's: removed.
-    for stale in taken(out):
-        if stale != Path(out) and stale.stat().st_mtime < started:
-            stale.unlink()
-            print(f"note: removed {stale}, left by the run that --force overwrote", file=sys.stderr)
+    for stale in outputs.stale(started):
+        stale.unlink()
+        print(f"note: removed {stale}, left by the run that --force overwrote", file=sys.stderr)
     if result.interrupted:
         return 128 + int(result.signum)  # 130 for Ctrl-C, 143 for SIGTERM
     best = f"; best evaluation {result.best_score:.1f} in {result.best_path}" if result.best_path else ""
