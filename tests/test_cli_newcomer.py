@@ -191,6 +191,7 @@ def test_the_rollout_signal_reports_arrivals_rewards_and_losses(tmp_path):
     from corridorsb3 import make_env
     from corridorsb3.envs.vec import make_vec_env
     from corridorsb3.learn.callbacks import RolloutSignal
+    from corridorsb3.sim.codec import ObservationCodec
     from corridorsb3.learn.modelio import policy_class, policy_kwargs
 
     probe = make_env("single", n_agents=3)
@@ -200,7 +201,7 @@ def test_the_rollout_signal_reports_arrivals_rewards_and_losses(tmp_path):
     venv = make_vec_env("single", n_agents=3, n_envs=2, seed=1, episode_s=20.0)
     model = PPO(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=0, device="cpu", n_steps=64,
                 batch_size=128, n_epochs=1)
-    signal = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m, probe.config.separation_m)
+    signal = RolloutSignal(ObservationCodec(probe.config, probe.obs_layout), probe.config.separation_m)
     model.learn(6 * 64, callback=signal)
     assert signal.last["arrival_rate"] == 0.0
     ended = [info["r"] for info in model.ep_info_buffer]
@@ -208,14 +209,14 @@ def test_the_rollout_signal_reports_arrivals_rewards_and_losses(tmp_path):
     assert 0.0 <= signal.last["los_share"] <= 1.0
     # Read against a 3 km minimum, larger than the spawn area, nearly every flying aircraft is in a loss: the share
     # reads the nearest sensed neighbour's distance, not some other feature.
-    wide = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m, 3000.0)
+    wide = RolloutSignal(ObservationCodec(probe.config, probe.obs_layout), 3000.0)
     wide.init_callback(model)
     wide.on_rollout_end()
     assert wide.last["los_share"] > 0.9 > signal.last["los_share"] > 0.0
     # A lone aircraft never loses separation.
     lone = PPO(policy_class(meta), make_vec_env("single", n_agents=1, n_envs=2, seed=1), policy_kwargs=policy_kwargs(meta),
                seed=0, device="cpu", n_steps=32, batch_size=64, n_epochs=1)
-    alone = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m, probe.config.separation_m)
+    alone = RolloutSignal(ObservationCodec(probe.config, probe.obs_layout), probe.config.separation_m)
     lone.learn(64, callback=alone)
     assert alone.last["los_share"] == 0.0
 

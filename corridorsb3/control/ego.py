@@ -1,4 +1,5 @@
-"""What an observation tells an aircraft of its own situation, decoded once for the baseline controllers."""
+"""What an observation tells an aircraft of its own situation in its corridor's frame, decoded once (through the
+observation codec) for the baseline controllers."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.config import EnvConfig
-from ..sim.observation import AGENT, ObservationLayout
+from ..sim.codec import ObservationCodec
+from ..sim.observation import ObservationLayout
 
 
 @dataclass
@@ -23,6 +25,8 @@ class CorridorView:
     :param nodes: ``(B, K, F)`` the graph nodes; ``rel``: ``(B, K, 2)`` their positions, body frame, m.
     :param aircraft: ``(B, K)`` the node is a sensed aircraft.
     :param s_j: ``(B, K)`` the nodes' along-axis coordinates in this aircraft's corridor frame; ``lat_j`` offsets.
+    :param rel_vel: ``(B, K, 2)`` the nodes' velocities, body frame, m/s.
+    :param route_ahead: ``(B, K)`` how far ahead on the route each node is, m (``None`` in layout 1).
     """
 
     length: np.ndarray
@@ -39,27 +43,17 @@ class CorridorView:
     aircraft: np.ndarray
     s_j: np.ndarray
     lat_j: np.ndarray
+    rel_vel: np.ndarray
+    route_ahead: np.ndarray | None
 
     @classmethod
     def of(cls, obs: np.ndarray, config: EnvConfig, layout: ObservationLayout) -> "CorridorView":
-        obs = np.atleast_2d(np.asarray(obs, dtype=float))
-        es, ns = layout.ego_slices, layout.node_slices
-        scale = config.observation.position_scale_m
-        ac = config.aircraft
-        ego, nodes, mask = layout.split(obs)
-        length = ego[:, es["corridor_size"]][:, 0] * scale
-        width = ego[:, es["corridor_size"]][:, 1] * scale
-        s = ego[:, es["d_entrance"]][:, 0] * length
-        lat = ego[:, es["d_center"]][:, 0] * width
-        cos_e, sin_e = ego[:, es["heading_error"]].T
-        psi = np.arctan2(sin_e, cos_e)
-        speed = (ego[:, es["speed"]][:, 0] + 1.0) / 2.0
-        rel = nodes[..., ns["rel_pos"]] * scale
+        d = ObservationCodec(config, layout).decode(obs)
+        s, lat, psi, rel = d.s_m, d.lat_m, d.heading_error_rad, d.rel_pos_m
         c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
         return cls(
-            length=length, width=width, s=s, lat=lat, psi=psi,
-            phase=np.argmax(ego[:, es["phase"]], axis=1) + 1, final=ego[:, es["final_leg"]][:, 0] > 0.5,
-            v=ac.v_min_mps + speed * (ac.v_max_mps - ac.v_min_mps), goal=ego[:, es["goal"]], nodes=nodes, rel=rel,
-            aircraft=(mask > 0.5) & (nodes[..., ns["entity_type"]][..., AGENT] > 0.5),
+            length=d.length_m, width=d.width_m, s=s, lat=lat, psi=psi, phase=d.phase, final=d.final, v=d.speed_mps,
+            goal=d.goal, nodes=d.nodes, rel=rel, aircraft=d.aircraft,
             s_j=s[:, None] + rel[..., 0] * c - rel[..., 1] * sn, lat_j=lat[:, None] + rel[..., 0] * sn + rel[..., 1] * c,
+            rel_vel=d.rel_vel_mps, route_ahead=d.route_ahead_m,
         )

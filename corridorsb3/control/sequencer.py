@@ -96,22 +96,20 @@ class SequencerController:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         cfg, ac = self.config, self.config.aircraft
-        ns = self.layout.node_slices
-        scale = cfg.observation.position_scale_m
         view = CorridorView.of(obs, cfg, self.layout)
         length, width, s, lat, psi = view.length, view.width, view.s, view.lat, view.psi
-        phase, final, v, nodes = view.phase, view.final, view.v, view.nodes
+        phase, final, v = view.phase, view.final, view.v
         approach = phase == Phase.APPROACH
         to_goal = (phase == Phase.DEPARTED) & final
 
         # Others in this corridor's frame: positions, velocities, lanes.
         c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
-        rvel = nodes[..., ns["rel_vel"]] * ac.v_max_mps
+        rvel = view.rel_vel
         s_j, lat_j = view.s_j, view.lat_j
         vx_b, vy_b = v[:, None] + rvel[..., 0], rvel[..., 1]             # their velocity, my body frame
         vs_j = vx_b * c - vy_b * sn
         speed_j = np.maximum(np.hypot(vx_b, vy_b), ac.v_min_mps)
-        ahead = nodes[..., ns["route_ahead"]][..., 0] * scale
+        ahead = view.route_ahead
         is_air = view.aircraft & (ahead > -self.slot_horizon_m)
 
         lane = (0.5 * width - self.lane_inset_m) if self.lane_half_width_m is None else np.full_like(width, self.lane_half_width_m)

@@ -101,14 +101,13 @@ class RolloutSignal(BaseCallback):
     TensorBoard (beside SB3's ``rollout/ep_rew_mean`` over 100 episodes); :attr:`last` holds the latest for the
     progress bar (a rollout in which no episode ended keeps the previous reward and arrival rate).
 
-    :param layout: the observation layout (``done``, ``neighbours``, ``neighbour_present`` slices).
-    :param position_scale_m: the observation's position scale.
+    :param codec: the observations' codec (the done flag, the nearest sensed aircraft).
     :param separation_m: the separation minimum.
     """
 
-    def __init__(self, layout, position_scale_m: float, separation_m: float) -> None:
+    def __init__(self, codec, separation_m: float) -> None:
         super().__init__(verbose=0)
-        self.layout, self.scale, self.sep = layout, float(position_scale_m), float(separation_m)
+        self.codec, self.sep = codec, float(separation_m)
         self.last: dict[str, float] | None = None
         self._rewards: list[float] = []
         self._arrived = 0
@@ -127,11 +126,9 @@ class RolloutSignal(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        es = self.layout.ego_slices
         obs = self.model.rollout_buffer.observations.reshape(-1, self.model.observation_space.shape[0])
-        flying = obs[:, es["done"].start] < 0.5
-        near = obs[:, es["neighbours"].start:es["neighbours"].start + 2] * self.scale
-        present = obs[:, es["neighbour_present"].start] > 0.5
+        flying = self.codec.flying(obs)
+        near, present = self.codec.neighbours_m(obs)
         los = flying & present & (np.hypot(near[:, 0], near[:, 1]) < self.sep)
         # A rollout in which no episode ended (300 s episodes, 256-step rollouts) keeps the last R and arr.
         self.last = dict(self.last or {}, los_share=float(los.sum() / max(flying.sum(), 1)))

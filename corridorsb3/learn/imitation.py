@@ -22,7 +22,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 
-from ..sim.observation import ObservationLayout
+from ..sim.codec import ObservationCodec
 from .train_config import TEACHERS, WarmStartConfig  # noqa: F401  (re-exported)
 
 def actor_mean(policy, obs: th.Tensor) -> th.Tensor:
@@ -54,11 +54,6 @@ class Demonstrations:
 
     def __len__(self) -> int:
         return self.obs.shape[0]
-
-
-def flying(obs: np.ndarray, layout: ObservationLayout) -> np.ndarray:
-    """Rows of aircraft still flying (the vector's finished ones carry the done flag)."""
-    return obs[:, layout.ego_slices["done"].start] < 0.5
 
 
 #: Every HELD_OUT_EVERY-th episode copy of the vector (copy index ``k % HELD_OUT_EVERY == HELD_OUT_EVERY - 1``,
@@ -122,11 +117,12 @@ def discounted_returns(rewards: np.ndarray, terminated: np.ndarray, truncated: n
     return out
 
 
-def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: ObservationLayout, steps: int,
+def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], codec: ObservationCodec, steps: int,
             learner=None, stop: Callable[[], bool] = lambda: False,
             held_out: np.ndarray | None = None) -> tuple[Demonstrations, Demonstrations, Flight]:
     """Fly ``steps`` agent-steps on ``venv`` and label every flying aircraft's state with the teacher's action.
 
+    :param codec: the observations' codec: the teacher reads the local part of each row.
     :param learner: the SB3 policy that flies (DAgger, or the value fit); ``None``: the teacher flies.
     :param stop: polled every step; when it turns true, what was flown so far is returned.
     :param held_out: ``(num_envs,)`` bool: sub-envs whose states go to the second data set, not the first
@@ -142,7 +138,7 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
     for _ in range(n_steps):
         if stop() and kept["obs"]:
             break
-        local = obs[:, :layout.size]
+        local = codec.local(obs)
         label = np.asarray(teacher(local), dtype=np.float32)
         if learner is None:
             action = label
@@ -151,7 +147,7 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
         new_obs, reward, done, infos = venv.step(np.clip(action, -1.0, 1.0))
         trunc = np.array([bool(d and info.get("TimeLimit.truncated", False)) for d, info in zip(done, infos)])
         terminal_obs += [infos[e]["terminal_observation"] for e in np.flatnonzero(trunc)]
-        for key, value in zip(kept, (obs, label, flying(local, layout), reward, done & ~trunc, trunc)):
+        for key, value in zip(kept, (obs, label, codec.flying(local), reward, done & ~trunc, trunc)):
             kept[key].append(value)
         obs = new_obs
     flight = Flight(np.stack(kept["obs"]), np.stack(kept["reward"]), np.stack(kept["term"]),
@@ -168,10 +164,10 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], layout: Observati
     return sets[0], sets[1], flight
 
 
-def value_targets(policy, flight: Flight, gamma: float, layout: ObservationLayout | None = None) -> np.ndarray:
+def value_targets(policy, flight: Flight, gamma: float, codec: ObservationCodec | None = None) -> np.ndarray:
     """The return targets of the flight's labelled rows, bootstrapped with ``policy``'s value estimates.
 
-    :param layout: where the ``done`` flag is; an aircraft that has arrived stays frozen with reward 0 until its
+    :param codec: reads the ``done`` flag; an aircraft that has arrived stays frozen with reward 0 until its
         episode ends, so its tail is worth exactly 0 (the critic is never fitted on such states).
     """
     with th.no_grad():
@@ -183,8 +179,8 @@ def value_targets(policy, flight: Flight, gamma: float, layout: ObservationLayou
         at_trunc = np.zeros(flight.rewards.shape)
         at_trunc[flight.truncated] = values(flight.terminal_obs)   # boolean indexing runs in (t, e) order
         tail = values(flight.tail_obs)
-    if layout is not None:
-        tail = np.where(flying(flight.tail_obs[:, :layout.size], layout), tail, 0.0)
+    if codec is not None:
+        tail = np.where(codec.flying(codec.local(flight.tail_obs)), tail, 0.0)
     ret = discounted_returns(flight.rewards, flight.terminated, flight.truncated, at_trunc, tail, gamma)
     return ret[flight.mask].astype(np.float32)
 
@@ -240,7 +236,7 @@ def action_error(policy, data: Demonstrations) -> float | None:
     return float(th.sqrt(th.mean((mean - th.as_tensor(data.actions)) ** 2)))
 
 
-def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.ndarray], layout: ObservationLayout,
+def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.ndarray], codec: ObservationCodec,
                gamma: float, seed: int, sizes: Sequence[int] | None = None, log: Callable[[str], None] = print,
                stop: Callable[[], bool] = lambda: False) -> dict[str, Any]:
     """Clone the teacher into ``model.policy`` (with DAgger), then fit the value head. The actor's log std is
@@ -257,7 +253,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
     th.manual_seed(seed)
     held_out = held_out_rows(sizes if sizes is not None else [venv.num_envs])
     log(f"warm start: the {cfg.teacher} flies {cfg.demo_steps} agent-steps")
-    data, test, _ = collect(venv, teacher, layout, cfg.demo_steps, stop=stop, held_out=held_out)
+    data, test, _ = collect(venv, teacher, codec, cfg.demo_steps, stop=stop, held_out=held_out)
     record: dict[str, Any] = {"teacher": cfg.teacher, "demo_steps": cfg.demo_steps,
                               "held_out_states": len(test)}
     record["rms_error_before"] = action_error(policy, data)
@@ -271,7 +267,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
         if stop():
             record["stopped"] = True
             return record
-        more, more_test, _ = collect(venv, teacher, layout, cfg.dagger_steps, learner=policy, stop=stop,
+        more, more_test, _ = collect(venv, teacher, codec, cfg.dagger_steps, learner=policy, stop=stop,
                                      held_out=held_out)
         before = action_error(policy, more)
         record[f"rms_error_dagger{k + 1}_before_held_out"] = action_error(policy, more_test)
@@ -284,7 +280,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
             f"{_fmt(record[f'rms_error_dagger{k + 1}_before_held_out'])} -> "
             f"{_fmt(record[f'rms_error_dagger{k + 1}_held_out'])})")
     if cfg.value_steps > 0 and not stop():
-        _, _, flight = collect(venv, teacher, layout, cfg.value_steps, learner=policy, stop=stop)
+        _, _, flight = collect(venv, teacher, codec, cfg.value_steps, learner=policy, stop=stop)
         obs = flight.obs[flight.mask]
         # The targets bootstrap from the critic at time-outs and at the tail; an unfitted critic's guesses
         # would stay in them, so the targets are recomputed after each round of fitting.
@@ -293,7 +289,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
             if stop():
                 record["stopped"] = True
                 break
-            returns = value_targets(policy, flight, gamma, layout)
+            returns = value_targets(policy, flight, gamma, codec)
             loss = fit_value(policy, obs, returns, cfg.value_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record["value_loss"] = loss
         log(f"warm start: value fit on {len(obs)} returns of the cloned policy, {cfg.value_rounds} rounds, "
@@ -321,9 +317,9 @@ class ImitationTerm(BaseCallback):
     """
 
     def __init__(self, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.ndarray],
-                 layout: ObservationLayout, batch_size: int, seed: int, meta: dict[str, Any] | None = None) -> None:
+                 codec: ObservationCodec, batch_size: int, seed: int, meta: dict[str, Any] | None = None) -> None:
         super().__init__()
-        self.cfg, self.teacher, self.layout = cfg, teacher, layout
+        self.cfg, self.teacher, self.codec = cfg, teacher, codec
         self.batch_size = int(batch_size)
         self.rng = np.random.default_rng(seed)
         self.meta = meta if meta is not None else {}
@@ -345,8 +341,8 @@ class ImitationTerm(BaseCallback):
             return
         policy = model.policy
         obs = model.rollout_buffer.observations.reshape(-1, policy.observation_space.shape[0])
-        local = obs[:, :self.layout.size]
-        rows = np.flatnonzero(flying(local, self.layout))
+        local = self.codec.local(obs)
+        rows = np.flatnonzero(self.codec.flying(local))
         if rows.size == 0:
             return
         label = th.as_tensor(np.asarray(self.teacher(local[rows]), dtype=np.float32))

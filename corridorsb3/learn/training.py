@@ -22,6 +22,7 @@ from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSign
                         StepLimit, StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
 from ..sim.config import resolved_env, setting_of
 from ..sim.observation import OBS_LAYOUT_VERSION
+from ..sim.codec import ObservationCodec
 from ..sim.registry import scenario_name
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
 from .imitation import ImitationPPO, ImitationTerm, warm_start
@@ -310,20 +311,20 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     cfg = plan.cfg
 
     warm = WarmStartConfig.from_dict(cfg.warm_start)
-    teacher = layout = None
+    teacher = codec = None
     if warm.enabled:
         from ..control import make_controller
         from ..envs.env import make_env
 
         probe = make_env(plan.scenario, **plan.env_kwargs)
-        teacher, layout = make_controller(warm.teacher, probe.config, probe.obs_layout), probe.obs_layout
+        teacher = make_controller(warm.teacher, probe.config, probe.obs_layout)
+        codec = ObservationCodec(probe.config, probe.obs_layout)
         if plan.resume is not None:
             meta["warm_start_record"] = read_meta(plan.resume).get("warm_start_record")
     from ..envs.env import make_env as _make_env
 
     probe = _make_env(plan.scenario, n_agents=cfg.fleet_sizes[0], **plan.env_kwargs)
-    rollout_signal = RolloutSignal(probe.obs_layout, probe.config.observation.position_scale_m,
-                                   probe.config.separation_m)
+    rollout_signal = RolloutSignal(ObservationCodec(probe.config, probe.obs_layout), probe.config.separation_m)
     bar = ProgressBar(f"train {scenario_name(scenario)}", plan.total, lambda: evaluation.last_metrics, rollout_signal, clock,
                       max_wall_s) if progress else None
     say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
@@ -335,7 +336,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
     step_limit = StepLimit(stop_at_timesteps) if stop_at_timesteps is not None else None
     imitation = None
     if warm.enabled and warm.imitation_weight > 0:
-        imitation = ImitationTerm(warm, teacher, layout, int(cfg.batch_size), plan.run_seed, meta)
+        imitation = ImitationTerm(warm, teacher, codec, int(cfg.batch_size), plan.run_seed, meta)
         model.imitation = imitation
     with StopFlag() as stop:
         jobs = [rollout_signal, bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
@@ -346,7 +347,7 @@ def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.P
             say(f"note: training {-(-to_go // rollout) * rollout:,} agent-steps: {to_go:,} rounded up to whole "
                 f"rollouts of {rollout:,} (n_steps {int(cfg.n_steps)} x {venv.num_envs} aircraft sub-envs)")
         if warm.enabled and plan.resume is None:
-            meta["warm_start_record"] = warm_start(model, warm, teacher, layout, float(cfg.gamma), plan.run_seed,
+            meta["warm_start_record"] = warm_start(model, warm, teacher, codec, float(cfg.gamma), plan.run_seed,
                                                    sizes=cfg.fleet_sizes, log=say,
                                                    stop=lambda: stop.signum is not None)
         model.learn(total_timesteps=plan.total - plan.done_before,

@@ -4,6 +4,7 @@ import torch as th
 from stable_baselines3 import PPO
 
 from conftest import one_line_exit_2, read_stderr_until, run_cli_here
+from corridorsb3.sim.codec import ObservationCodec
 from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_env
 from corridorsb3.envs.vec import make_vec_env
@@ -70,16 +71,17 @@ def _model(n_envs: int = 4):
     th.manual_seed(0)
     model = PPO(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=0, device="cpu", n_steps=64,
                 batch_size=192)
-    return model, make_controller("sequencer", probe.config, probe.obs_layout), probe.obs_layout
+    return (model, make_controller("sequencer", probe.config, probe.obs_layout),
+            ObservationCodec(probe.config, probe.obs_layout))
 
 
 @pytest.mark.slow
 def test_behaviour_cloning_reaches_a_stated_action_error():
     """12k states of the sequencer, 15 passes: the actor's mean action is within 0.30 RMS of the teacher's on
     held-out states of the teacher (the untrained actor is about 0.45 off)."""
-    model, teacher, layout = _model()
-    train_set, _, _ = collect(model.get_env(), teacher, layout, 12_000)
-    held_out, _, _ = collect(model.get_env(), teacher, layout, 3_000)
+    model, teacher, codec = _model()
+    train_set, _, _ = collect(model.get_env(), teacher, codec, 12_000)
+    held_out, _, _ = collect(model.get_env(), teacher, codec, 3_000)
     before = action_error(model.policy, held_out)
     clone(model.policy, train_set, epochs=15, batch_size=512, learning_rate=1e-3, rng=np.random.default_rng(0))
     after = action_error(model.policy, held_out)
@@ -182,7 +184,8 @@ def test_the_flight_marks_time_outs_and_the_value_fit_bootstraps_them():
                 policy_kwargs=policy_kwargs({"policy": "graph", "policy_kwargs": {"embed_dim": 16, "n_heads": 2},
                                              "obs_layout": probe.obs_layout.to_dict(), "critic_slots": 0}),
                 device="cpu", n_steps=16, batch_size=96)
-    _, _, flight = collect(venv, teacher, probe.obs_layout, 6 * 30, learner=model.policy)
+    _, _, flight = collect(venv, teacher, ObservationCodec(probe.config, probe.obs_layout), 6 * 30,
+                           learner=model.policy)
     # 20 s episodes of 1 s steps: every sub-env times out (no aircraft arrives that soon) at step 20.
     assert flight.truncated.sum() == 6 and flight.truncated[19].all() and not flight.terminated.any()
     assert flight.terminal_obs.shape == (6, venv.observation_space.shape[0])
@@ -201,9 +204,9 @@ def test_held_out_copies_never_reach_the_training_set():
     assert np.flatnonzero(held_out_rows([3] * 16)).tolist() == [21, 22, 23, 45, 46, 47]
     assert np.flatnonzero(held_out_rows([3, 3, 3, 5])).tolist() == [9, 10, 11, 12, 13]
     assert not held_out_rows([5]).any() and not held_out_rows([3, 5, 3]).any()   # too few copies
-    model, teacher, layout = _model(n_envs=4)
+    model, teacher, codec = _model(n_envs=4)
     held = held_out_rows([3] * 4)
-    train_set, test, flight = collect(model.get_env(), teacher, layout, 1200, held_out=held)
+    train_set, test, flight = collect(model.get_env(), teacher, codec, 1200, held_out=held)
     assert len(test) == flight.mask[:, held].sum() > 0 and len(train_set) == flight.mask[:, ~held].sum()
     rows = flight.obs[flight.mask & held[None, :]]
     np.testing.assert_array_equal(test.obs, rows)
@@ -222,8 +225,8 @@ def _imitation_model(weight: float, cls):
     if cls is ImitationPPO:
         cfg = WarmStartConfig.from_dict({"teacher": "sequencer", "imitation_weight": weight,
                                          "imitation_decay_steps": 10**6, "imitation_batches": 8})
-        term = ImitationTerm(cfg, make_controller("sequencer", probe.config, probe.obs_layout), probe.obs_layout, 128,
-                             seed=1)
+        term = ImitationTerm(cfg, make_controller("sequencer", probe.config, probe.obs_layout),
+                             ObservationCodec(probe.config, probe.obs_layout), 128, seed=1)
         model.imitation = term
     return model, term
 
@@ -286,7 +289,8 @@ def test_time_outs_at_different_steps_bootstrap_from_their_own_terminal_observat
     in (step, sub-env) order, and a frozen (arrived) aircraft's tail is worth 0, whatever the critic says."""
     from corridorsb3.learn.imitation import Flight, value_targets
 
-    layout = make_env("single").obs_layout
+    env = make_env("single")
+    layout = env.obs_layout
     dim = layout.size
     done = layout.ego_slices["done"].start
     obs = np.zeros((3, 2, dim), np.float32)
@@ -297,7 +301,8 @@ def test_time_outs_at_different_steps_bootstrap_from_their_own_terminal_observat
     tail[:, 0] = 100.0                              # the critic's guess for both tails
     tail[1, done] = 1.0                             # sub-env 1's aircraft has arrived and is frozen
     flight = Flight(obs, np.ones((3, 2)), np.zeros((3, 2), bool), truncated, terminal, tail, np.ones((3, 2), bool))
-    got = value_targets(_ValueOfFirstFeature(), flight, gamma=0.5, layout=layout).reshape(3, 2)
+    got = value_targets(_ValueOfFirstFeature(), flight, gamma=0.5,
+                        codec=ObservationCodec(env.config, layout)).reshape(3, 2)
     want = np.array([[1 + 0.5 * (1 + 0.5 * (1 + 0.5 * 3.0)), 1 + 0.5 * 7.0],
                      [1 + 0.5 * (1 + 0.5 * 3.0), 1 + 0.5 * (1 + 0.5 * 0.0)],
                      [1 + 0.5 * 3.0, 1 + 0.5 * 0.0]])
