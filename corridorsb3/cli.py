@@ -59,7 +59,7 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
         from .sim.registry import load_class
 
         from .envs.env import resolve
-        from .sim.network import plausibility_warnings
+        from .sim.network_lints import plausibility_warnings
 
         failed = 0
         for path in args.check:   # every file, even after a bad one
@@ -545,7 +545,7 @@ def cmd_networks_sample(args: argparse.Namespace) -> int:
     from .fileio import atomic_path
     from .learn.training import check_writable_dir
     from .sim.generator import RandomNetworks, sample_network
-    from .sim.network import network_scenario_class
+    from .sim.network_scenario import network_scenario_class
 
     out = Path(args.out)
     if not out.name.lower().endswith((".yaml", ".yml")):

@@ -175,7 +175,8 @@ def main() -> int:
     args = parser.parse_args()
     from corridorsb3.envs.env import resolve
     from corridorsb3.sim.generator import RandomNetworks, _check_clear
-    from corridorsb3.sim.network import network_scenario_class, parse_network
+    from corridorsb3.sim.network import parse_network
+    from corridorsb3.sim.network_scenario import network_scenario_class
 
     files = {OUT / f"{b.name}.yaml": b.text() for b in designed()}
     files.update({OUT / "drawn" / f"{name}.yaml": text for name, text in drawn().items()})

@@ -92,7 +92,7 @@ def setting_label(env_kwargs: Mapping[str, Any], scenario: str | type[Scenario] 
 def network_warnings(scenario: str | type[Scenario], env_kwargs: Mapping[str, Any]) -> tuple[str, ...]:
     """A network's plausibility warnings under ``env_kwargs`` (none for a plugin scenario)."""
     from ..envs.env import resolve
-    from ..sim.network import plausibility_warnings
+    from ..sim.network_lints import plausibility_warnings
     from ..sim.registry import load_class, scenario_name
 
     cls = load_class(scenario)

@@ -454,7 +454,7 @@ def setting_exception(scenario: str | type[Scenario], env_kwargs: dict[str, Any]
     """Why ``scenario`` does not fly the setting of ``env_kwargs`` as named, or ``None``: a network file's goals
     with their own metering intervals, a plugin with its own ``spawn()``."""
     from ..envs.env import resolve
-    from ..sim.network import NetworkScenario
+    from ..sim.network_scenario import NetworkScenario
     from ..sim.scenario import Scenario
 
     scn, _ = resolve(scenario, env_kwargs.get("scenario_params"),

@@ -29,8 +29,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .config import MAX_EPISODE_S, EnvConfig
-from .network import (Network, NetworkError, NetworkScenario, check_observable, network_from_mapping,
-                      network_scenario_class, parse_network)
+from .network import Network, NetworkError, network_from_mapping, parse_network
+from .network_lints import check_observable
+from .network_scenario import NetworkScenario, network_scenario_class
 from .scenario import Layout, Scenario, lattice_points
 
 #: Bumped whenever the same parameters and seed would draw another network; models record it.

@@ -66,7 +66,8 @@ def recorded_network(path: str, text: str) -> type[Scenario]:
 
     :raises NetworkError: a text that cannot be flown (a ``ValueError``, one line).
     """
-    from .network import network_scenario_class, parse_network
+    from .network import parse_network
+    from .network_scenario import network_scenario_class
 
     return network_scenario_class(parse_network(text, path), path)
 
@@ -83,7 +84,8 @@ def load_class(name: "str | type[Scenario]") -> type[Scenario]:
     :raises UnknownScenarioError: naming the available scenarios.
     :raises NetworkError: for a network file that cannot be flown (a ``ValueError``, one line).
     """
-    from .network import is_network_path, load_network, network_scenario_class
+    from .network import is_network_path, load_network
+    from .network_scenario import network_scenario_class
 
     if isinstance(name, type) and issubclass(name, Scenario):
         return name

@@ -12,7 +12,8 @@ from corridorsb3.envs.env import make_env, resolve
 from corridorsb3.sim.config import EnvConfig, merge_config
 from corridorsb3.sim.engine import Fleet
 from corridorsb3.sim.generator import RandomNetworks, _check_clear, sample_network
-from corridorsb3.sim.network import NetworkError, load_network, network_scenario_class, parse_network
+from corridorsb3.sim.network import NetworkError, load_network, parse_network
+from corridorsb3.sim.network_scenario import network_scenario_class
 
 SEEDS = range(40)
 

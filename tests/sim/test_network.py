@@ -173,7 +173,7 @@ def _overlapping() -> str:
 
 
 def test_overlapping_spawn_areas_that_cannot_hold_the_aircraft():
-    from corridorsb3.sim.network import network_scenario_class
+    from corridorsb3.sim.network_scenario import network_scenario_class
 
     net = parse_network(_overlapping(), "overlap.yaml")   # well formed, but crowded
     scenario = network_scenario_class(net, "overlap.yaml")()
