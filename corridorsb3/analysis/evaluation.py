@@ -111,7 +111,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     for t in range(1, t_max + 1):
         if mixed:
             over = fleet.step_count[:b] >= fleet.episode_steps[:b]
-            fleet.active[:rows].reshape(b, n)[over] = False
+            fleet.end_episodes(np.flatnonzero(over))
             envs = np.flatnonzero(~over)
         live = np.flatnonzero(fleet.active[:rows])
         if live.size:

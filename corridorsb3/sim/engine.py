@@ -173,9 +173,40 @@ class Fleet:
         self._sync_routes(self._rows_of(np.asarray(envs, dtype=int)))
         self.refresh()
 
+    def place(self, rows: np.ndarray, pos: np.ndarray, heading: np.ndarray, speed: np.ndarray,
+              phase: np.ndarray | None = None) -> None:
+        """Put aircraft ``rows`` at a given state (a test's situation, a scripted encounter) without stepping, and
+        refresh the snapshot.
+
+        :param pos: ``(R, 2)`` m; ``heading`` ``(R,)`` rad; ``speed`` ``(R,)`` m/s; ``phase`` ``(R,)`` in {1, 2, 3}
+            (default: kept).
+        :raises ValueError: a speed outside the aircraft's limits or a phase outside {1, 2, 3}.
+        """
+        rows = np.asarray(rows, dtype=int)
+        ac = self.config.aircraft
+        speed = np.asarray(speed, dtype=float)
+        if np.any(speed < ac.v_min_mps - 1e-9) or np.any(speed > ac.v_max_mps + 1e-9):
+            raise ValueError(f"speed must be in [{ac.v_min_mps}, {ac.v_max_mps}] m/s")
+        if phase is not None and not np.isin(phase, (_APPROACH, _INSIDE, _DEPARTED)).all():
+            raise ValueError("phase must be 1, 2 or 3")
+        self.pos[rows] = pos
+        self.heading[rows] = wrap_angle(np.asarray(heading, dtype=float))
+        self.speed[rows] = speed
+        if phase is not None:
+            self.phase[rows] = phase
+        self.refresh()
+
+    def end_episodes(self, envs: np.ndarray) -> None:
+        """End episodes ``envs`` now, their aircraft still flying frozen where they are (inactive, not arrived): a
+        batch whose episodes have other lengths stops each at its own (:attr:`episode_steps`)."""
+        rows = self._rows_of(envs)
+        if self.active[rows].any():
+            self.active[rows] = False
+            self.refresh()
+
     def refresh(self) -> None:
-        """Recompute :attr:`snapshot` from the state arrays. :meth:`reset` and :meth:`step` do it; call it after
-        changing ``pos``, ``phase``, ``active`` or the other state arrays by hand."""
+        """Recompute :attr:`snapshot` from the state arrays. :meth:`reset`, :meth:`step`, :meth:`place` and
+        :meth:`end_episodes` do it."""
         self._corridor_row = self._corridor_base + self.corridor
         self.snapshot = self._take_snapshot()
 

@@ -16,12 +16,9 @@ def _fleet(states, scenario="single", **params):
     fleet.reset([0], [0])
     x0, y0, h0 = fleet.corridors[0, :3]
     c, s = np.cos(h0), np.sin(h0)
-    for i, (s_m, lat_m, psi, v) in enumerate(states):
-        fleet.pos[i] = [x0 + s_m * c - lat_m * s, y0 + s_m * s + lat_m * c]
-        fleet.heading[i] = h0 + psi
-        fleet.speed[i] = v
-        fleet.phase[i] = 1 if s_m < 0 else 2
-    fleet.refresh()
+    s_m, lat_m, psi, v = np.asarray(states, dtype=float).T
+    fleet.place(np.arange(len(states)), np.stack([x0 + s_m * c - lat_m * s, y0 + s_m * s + lat_m * c], axis=1),
+                h0 + psi, v, np.where(s_m < 0, 1, 2))
     ctrl = SequencerController(fleet.config, fleet.obs_layout, **params)
     return fleet, ctrl(fleet.observations())
 

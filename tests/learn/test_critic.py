@@ -55,7 +55,10 @@ def test_critic_block_by_hand():
 
 def test_an_arrived_aircraft_leaves_every_block():
     fleet = _pair_fleet()
-    fleet.active[1] = False
+    # The other aircraft, out of its corridor, flies onto the goal: the engine takes its arrival.
+    fleet.place([1], [[0.0, -1790.0]], [-np.pi / 2], [40.0], phase=[3])
+    fleet.step(np.zeros((2, 2)))
+    assert fleet.active.tolist() == [True, False]
     block = fleet.critic_blocks(CriticLayout(2))
     lay = CriticLayout(2)
     np.testing.assert_array_equal(block[0, lay.mask], [1, 0])

@@ -38,3 +38,27 @@ def test_evaluation_does_not_depend_on_the_batch_size():
     b = run_episodes(ctrl, "consecutive", 5, 5, seed=3, batch_envs=4)
     for field in ("pos", "heading", "speed", "active", "arrival_step", "route", "goal", "corridors"):
         assert np.array_equal(getattr(a, field), getattr(b, field), equal_nan=field == "goal"), field
+
+
+def test_placing_aircraft_refreshes_what_they_sense_and_ending_episodes_freezes_them():
+    from corridorsb3.envs.env import make_fleet
+    from corridorsb3.sim.geometry import frame_of_rows
+
+    fleet = make_fleet("single", n_agents=2, n_envs=2)
+    fleet.reset([0, 1], [0, 1])
+    x0, y0, h0 = fleet.corridors[0, :3]
+    at = np.array([[x0 + 100 * np.cos(h0), y0 + 100 * np.sin(h0)]])
+    fleet.place([1], at, [h0], [fleet.config.aircraft.v_min_mps], phase=[2])
+    s, lat = frame_of_rows(fleet.corridors[fleet.corridor[[1]]], at)
+    assert fleet.snapshot.s[1] == pytest.approx(s[0]) and fleet.snapshot.lat[1] == pytest.approx(lat[0])
+    assert fleet.phase[1] == 2
+    with pytest.raises(ValueError, match="speed must be"):
+        fleet.place([0], at, [h0], [1e4])
+    with pytest.raises(ValueError, match="phase must be"):
+        fleet.place([0], at, [h0], [fleet.config.aircraft.v_min_mps], phase=[7])
+    fleet.end_episodes([1])
+    assert fleet.active.tolist() == [True, True, False, False]
+    assert (fleet.arrival_step[2:] < 0).all()   # frozen, not arrived
+    # The snapshot follows: in the ended episode no aircraft is sensed any more.
+    assert np.isinf(fleet.snapshot.geometry.live[2:, :2]).all()
+    assert not fleet.snapshot.geometry.sensed_aircraft(2)[2:].any()

@@ -86,10 +86,10 @@ def _placed(states, reward):
     fleet = make_fleet("single", n_agents=len(states), n_envs=1, reward=reward)
     fleet.reset([0], [0])
     x0, y0, h0 = fleet.corridors[0, :3]
-    for i, (s_m, lat_m, v) in enumerate(states):
-        fleet.pos[i] = [x0 + s_m * np.cos(h0) - lat_m * np.sin(h0), y0 + s_m * np.sin(h0) + lat_m * np.cos(h0)]
-        fleet.heading[i], fleet.speed[i], fleet.phase[i] = h0, v, 1 if s_m < 0 else 2
-    fleet.refresh()
+    s_m, lat_m, v = np.asarray(states, dtype=float).T
+    fleet.place(np.arange(len(states)), np.stack([x0 + s_m * np.cos(h0) - lat_m * np.sin(h0),
+                                                  y0 + s_m * np.sin(h0) + lat_m * np.cos(h0)], axis=1),
+                np.full(len(states), h0), v, np.where(s_m < 0, 1, 2))
     hold = np.tile([0.0, -1.0 / 3.0], (len(states), 1))   # no turn, no acceleration
     _, terms, _ = fleet.step(hold)
     return terms
