@@ -15,8 +15,6 @@ from .learn.flight import DEFAULT_CONTROLLER_SCENARIO, network_warnings, setting
 from .learn.train_config import TEACHERS
 
 
-
-
 class UsageError(Exception):
     """Bad input from the user: reported in one line, exit status 2."""
 
@@ -219,12 +217,11 @@ def cmd_train(args: argparse.Namespace) -> int:
                         [st.name for st in recipe.stages] if recipe is not None else [])
     out = args.out
     if out is None:   # runs/NAME.zip, or the next free runs/NAME-K.zip
-        stem = Path(scenario_name(args.scenario)).stem
-        found, moved = default_out(stem, stage_names, args.resume, args.force)
+        found, moved = default_out(scenario_name(args.scenario), stage_names, args.resume, args.force)
         out = str(found)
         if moved:
-            print(f"note: runs/{stem}.zip (or its .best/.ckpt) exists; writing {out} (--force overwrites)",
-                  file=sys.stderr)
+            print(f"note: runs/{Path(scenario_name(args.scenario)).stem}.zip (or its .best/.ckpt) exists; writing "
+                  f"{out} (--force overwrites)", file=sys.stderr)
     outputs = RunOutputs(Path(out), stage_names, None if args.resume is None else Path(args.resume))
     found = outputs.taken()
     if found and not args.force:
@@ -633,7 +630,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         if len(set(args.seeds)) != len(args.seeds):
             raise UsageError("--seeds must not repeat a seed")
         spec = dataclasses.replace(spec, seeds=tuple(args.seeds))
-    spec.check()   # every scenario and zip, and every output's folder, before anything is flown
+    spec.check(models=not args.tables_only)   # every scenario and zip, and every output's folder, before any flight
     from .learn.training import check_writable_dir
 
     if args.doc:   # a document whose markers are broken is refused before anything flies
@@ -645,7 +642,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if args.tables_only:   # the tables of the rows already flown, with the command and date that flew them
         from .learn.benchmark import read_outputs
 
-        rows, paired, command, date = read_outputs(Path(args.out), spec)
+        rows, paired, command, date, version = read_outputs(Path(args.out), spec)
         spec = dataclasses.replace(spec, episodes=rows[0]["episodes"] if rows else spec.episodes)
     else:
         rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr), worlds=_benchmark_worlds(spec, args))
@@ -653,7 +650,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
         command = "corridorsb3 " + shlex.join(args.argv)
         date = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    for path in write_outputs(Path(args.out), spec, rows, paired, command, date):
+        version = None
+    for path in write_outputs(Path(args.out), spec, rows, paired, command, date, version):
         print(f"wrote {path}")
     if args.doc:   # the spec's section of a generated document, replaced in place
         from .fileio import atomic_path
@@ -669,9 +667,15 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
 
 def _benchmark_worlds(spec, args: argparse.Namespace) -> dict:
-    """The worlds a spec flies in beyond the engine: the bridge sits above learn/, so the driver is handed them."""
+    """The worlds a spec flies in beyond the engine. BlueSky is an optional extra that only the CLI imports
+    (DEVELOPERS.md), so the driver is handed its world."""
     if "bluesky" not in spec.worlds:
+        if args.bluesky_dir:
+            raise UsageError(f"--bluesky-dir: benchmark {spec.name!r} does not fly in BlueSky (worlds: "
+                             f"{', '.join(spec.worlds)})")
         return {}
+    if os.path.exists(args.bluesky_dir or "") and not os.path.isdir(args.bluesky_dir):
+        raise UsageError(f"--bluesky-dir {args.bluesky_dir} is not a folder")
     from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig, BlueSkyWorld
 
     try:

@@ -135,7 +135,8 @@ def layers_table(rows: Sequence[Mapping[str, Any]]) -> str:
     of separation, the minimum separation and the share of steps the layer changed an action."""
     from .tables import COLUMNS, DECONFLICTION_TABLE, markdown_table, scenario_label
 
-    body = [[r["policy"], r["setting"], scenario_label(r["scenario"], 20), str(r["seed"]),
+    body = [[r["policy"] + ("" if _world(r) == "engine" else f" ({_world(r)})"), r["setting"],
+             scenario_label(r["scenario"], 20), str(r["seed"]),
              *(r["deconfliction"] if n == "layer" else COLUMNS[n].render(r) for n in DECONFLICTION_TABLE)]
             for r in rows]
     return markdown_table(body, ["policy", "setting", "scenario", "seed",
@@ -164,13 +165,14 @@ def matrix_table(rows: Sequence[Mapping[str, Any]]) -> str:
             row.append(" / ".join("–" if got.get(n) is None else f"{got[n]:.0f}" for n in sizes))
         body.append(row)
     seeds = sorted({v[0] for v in first.values()})
-    return (f"S % at {' / '.join(map(str, sizes))} aircraft, seed {', '.join(map(str, seeds))}; each model in "
-            "its own setting, each controller in paper's:\n\n"
+    asked = sorted({v[1] for v in first.values()})
+    return (f"S % at {' / '.join(map(str, sizes))} aircraft, seed {', '.join(map(str, seeds))}, setting "
+            f"{', '.join(asked)}" + (" (own: a model's own, a controller's paper)" if "own" in asked else "") + ":\n\n"
             + markdown_table(body, ["layout", *policies]) + "\n")
 
 
 #: The metrics a gap table differences, each world against the engine.
-GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "intervention_pct")
+WORLD_GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "intervention_pct")
 
 
 def gaps_table(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -189,7 +191,7 @@ def gaps_table(rows: Sequence[Mapping[str, Any]]) -> str:
         if _world(r) == "engine" or ref is None:
             continue
         gap = []
-        for k in GAP_KEYS:
+        for k in WORLD_GAP_KEYS:
             a, b = r.get(k), ref.get(k)
             gap.append("n/a" if a is None or b is None else f"{a - b:+.1f}")
         agree = r.get("los_only_ours") == 0 and r.get("los_only_simulator") == 0

@@ -107,7 +107,6 @@ class PairedSamples:
                                 sample_episodes=k, confidence=confidence)
 
 
-
 def paired_intervention(a: Trajectories, b: Trajectories, *, sample_episodes: int | None = None,
                         resamples: int = 4000, confidence: float = 0.95, seed: int = 0) -> PairedDifference:
     """Bootstrap the difference of I% between ``a`` and ``b``, resampling episodes with the same indices for both.

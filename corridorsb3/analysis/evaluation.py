@@ -80,6 +80,10 @@ class World:
         (``intervened`` ``(B, samples, N)`` is joined to the package's layer's with or)."""
         return {}
 
+    def describe(self) -> dict[str, object]:
+        """What flew the last batch, for a result's record (another simulator's version and settings)."""
+        return {}
+
 
 def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world: World | None = None
                ) -> Trajectories:

@@ -276,6 +276,14 @@ class BlueSkyWorld(World):
         self._resolved: list[np.ndarray] = []
         self._episodes = self._n = 0
 
+    def describe(self) -> dict[str, Any]:
+        """The simulator, its version and how it flew the last batch (type, bank, resolution, ...)."""
+        cfg = self.config
+        return {"simulator": "bluesky", "bluesky_version": bluesky_version(), "actype": self.actype,
+                "bank_deg": self.bank_deg, "type_vmax_mps": self.type_vmax_mps, "substeps": cfg.substeps,
+                "resolution": cfg.resolution, "altitude_m": cfg.altitude_m, "ref_lat_deg": cfg.ref_lat_deg,
+                "ref_lon_deg": cfg.ref_lon_deg, "episode_spacing_m": self.spacing_m}
+
     # --- the batch -----------------------------------------------------------------------------------------
     def begin(self, fleet: Fleet, rows: int) -> None:
         bs, cfg, ac = self.bs, self.config, fleet.config.aircraft

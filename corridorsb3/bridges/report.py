@@ -10,7 +10,7 @@ from ..analysis.crosscheck import gap_rows, los_agreement
 from ..analysis.evaluation import Policy, evaluate_rows
 from ..analysis.trajectories import Trajectories
 from ..sim.scenario import Scenario
-from .bluesky import BlueSkyConfig, BlueSkyWorld, bluesky_version
+from .bluesky import BlueSkyConfig, BlueSkyWorld
 
 #: The metrics whose BlueSky-minus-engine gap ``bluesky --compare`` reports.
 GAP_KEYS = ("conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct",
@@ -52,11 +52,7 @@ def fly_in_bluesky(policy: Policy, scenario: str | type[Scenario], env_kwargs: M
     flown = (f"BlueSky {world.actype}, bank {world.bank_deg:.1f} deg, resolution {config.resolution}"
              + (f", {config.substeps} substeps" if config.substeps > 1 else "")
              + (f", deconfliction {deconfliction}" if deconfliction != "none" else ""))
-    settings = {"simulator": "bluesky", "bluesky_version": bluesky_version(), "actype": world.actype,
-                "bank_deg": world.bank_deg, "type_vmax_mps": world.type_vmax_mps, "substeps": config.substeps,
-                "resolution": config.resolution, "altitude_m": config.altitude_m,
-                "ref_lat_deg": config.ref_lat_deg, "ref_lon_deg": config.ref_lon_deg,
-                "episode_spacing_m": world.spacing_m}
+    settings = world.describe()
     for row, tr in zip(rows, trajectories):
         row.update(settings, **los_agreement(tr))
     run = BlueSkyRun(rows, trajectories, flown, settings)

@@ -188,8 +188,8 @@ class BenchmarkSpec:
         return cls(doc["name"], tuple(policies), resolved, tuple(agents), tuple(seeds), episodes, tuple(settings),
                    tuple(layers), tuple(tables), paired, root, tuple(worlds), detail)
 
-    def check(self) -> None:
-        """Every scenario is known and every model zip readable, before anything is flown.
+    def check(self, models: bool = True) -> None:
+        """Every scenario is known and (with ``models``) every model zip readable, before anything is flown.
 
         :raises ValueError: one line.
         """
@@ -198,7 +198,7 @@ class BenchmarkSpec:
 
         for s in self.scenarios:
             load_class(s)
-        for p in self.policies:
+        for p in self.policies if models else ():
             for s in self.scenarios:
                 z = p.zip_for(s, self.root)
                 if z is not None:
@@ -211,18 +211,28 @@ class BenchmarkSpec:
 
 
 def _check_fields(label: str, controller: str, fields: Mapping[str, Any]) -> None:
-    """A controller's fields exist and are not the two its env supplies."""
+    """A controller's fields exist, are not the two its env supplies, and each value is of its default's kind: a
+    bool for a bool, a number for a number, and ``null`` only where the default is ``None`` (derived from the env)."""
     import dataclasses
 
     from ..control import controller_class
 
-    names = {f.name for f in dataclasses.fields(controller_class(controller))} - {"config", "layout"}
+    known = {f.name: f for f in dataclasses.fields(controller_class(controller))}
+    names = set(known) - {"config", "layout"}
     unknown = sorted(set(fields) - names)
     if unknown:
         raise ValueError(f"policy {label}: {controller} has no field {unknown[0]}; valid: {', '.join(sorted(names))}")
     for name, value in fields.items():
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise ValueError(f"policy {label}: field {name} must be a number or null, got {value!r}")
+        default = known[name].default
+        if isinstance(default, bool):
+            ok, kind = isinstance(value, bool), "true or false"
+        elif default is None:
+            ok, kind = value is None or (isinstance(value, (int, float)) and not isinstance(value, bool)), \
+                "a number or null"
+        else:
+            ok, kind = isinstance(value, (int, float)) and not isinstance(value, bool), "a number"
+        if not ok:
+            raise ValueError(f"policy {label}: field {name} must be {kind}, got {value!r}")
 
 
 def _list(value: Any, key: str, kind: type) -> list:
@@ -251,7 +261,8 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
     ``(rows, paired)`` with ``paired`` a list of ``(row key, PairedDifference)``.
 
     :param worlds: for each of ``spec.worlds`` but ``engine``, a function of the aircraft preset that returns the
-        :class:`~corridorsb3.sim.world.World` to fly in (the CLI supplies BlueSky's, which sits above this layer).
+        :class:`~corridorsb3.analysis.evaluation.World` to fly in (the CLI supplies BlueSky's: the optional extra
+        is imported by the CLI alone). Its rows carry what :meth:`World.describe` says of it.
     :raises ValueError: a world of the spec that ``worlds`` does not supply.
     """
     import torch as th
@@ -275,6 +286,8 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
                     actor, kwargs, flown, model = f.policy, dict(f.env_kwargs), f.setting, f.model
                     for line in f.notes:
                         log(f"note: {policy.label} on {Path(scenario).stem}: {line}")
+                    for line in f.warnings:
+                        log(f"warning: {policy.label} on {Path(scenario).stem}: {line}")
                     for name in spec.worlds:
                         world = None if name == "engine" else worlds[name](f.aircraft)
                         for seed in spec.seeds:
@@ -286,7 +299,7 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
                             for row, tr in zip(out, trs):
                                 rows.append({"policy": policy.label, "model": model, "setting": flown,
                                              "setting_asked": setting, "world": name, **row,
-                                             **({} if world is None else los_agreement(tr))})
+                                             **({} if world is None else {**world.describe(), **los_agreement(tr)})})
                                 if spec.paired and policy.label in spec.paired and name == spec.worlds[0]:
                                     kept[(policy.label, row["agents"], seed)] = tr
                 if spec.paired:   # both policies flew this scenario: compare, then let the trajectories go
@@ -315,13 +328,16 @@ def markdown(spec: BenchmarkSpec, rows, paired, command: str, date: str) -> str:
     return "\n".join(parts)
 
 
-def write_outputs(out: Path, spec: BenchmarkSpec, rows, paired, command: str, date: str) -> list[Path]:
-    """``OUT/rows.csv``, ``OUT/rows.json`` and ``OUT/tables.md``, each written atomically."""
+def write_outputs(out: Path, spec: BenchmarkSpec, rows, paired, command: str, date: str,
+                  package_version: str | None = None) -> list[Path]:
+    """``OUT/rows.csv``, ``OUT/rows.json`` and ``OUT/tables.md``, each written atomically; ``package_version``:
+    of the package that flew the rows (default: this one)."""
     from .. import __version__
     from ..fileio import atomic_paths
 
     out.mkdir(parents=True, exist_ok=True)
-    doc = {"name": spec.name, "command": command, "date": date, "package_version": __version__, "rows": rows,
+    doc = {"name": spec.name, "command": command, "date": date, "package_version": package_version or __version__,
+           "rows": rows,
            "paired": [{"key": list(k), **{f: (None if isinstance(v, float) and not math.isfinite(v) else v)
                                            for f, v in vars(d).items()}} for k, d in paired]}
     from ..analysis.benchmark_tables import tidy_csv
@@ -336,8 +352,8 @@ def write_outputs(out: Path, spec: BenchmarkSpec, rows, paired, command: str, da
 
 
 def read_outputs(out: Path, spec: BenchmarkSpec):
-    """``(rows, paired, command, date)`` from ``OUT/rows.json`` of an earlier run of ``spec``, to rebuild its
-    tables without flying again.
+    """``(rows, paired, command, date, package_version)`` from ``OUT/rows.json`` of an earlier run of ``spec``, to
+    rebuild its tables without flying again.
 
     :raises ValueError: one line: no such file, or it belongs to another spec.
     """
@@ -347,13 +363,15 @@ def read_outputs(out: Path, spec: BenchmarkSpec):
     try:
         doc = json.loads(path.read_text())
         rows, command, date, name = doc["rows"], doc["command"], doc["date"], doc["name"]
+        for r in rows:
+            r.setdefault("world", "engine")   # rows written before worlds were an axis flew the engine
         paired = [(tuple(p.pop("key")), PairedDifference(**{k: (float("nan") if v is None else v)
                                                               for k, v in p.items()})) for p in doc["paired"]]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(f"cannot read the rows of {path}: {type(exc).__name__}: {exc}") from None
     if name != spec.name:
         raise ValueError(f"{path} holds the rows of benchmark {name!r}, not of {spec.name!r}")
-    return rows, paired, command, date
+    return rows, paired, command, date, doc.get("package_version")
 
 
 def section_markers(name: str) -> tuple[str, str]:

@@ -144,7 +144,7 @@ def fly_controller(name: str, scenario: str | None = None, overrides: Mapping[st
     notes = ()
     if scenario is None:
         scenario = DEFAULT_CONTROLLER_SCENARIO
-        notes = (f"--policy {name} flies {scenario} (no --scenario given)",)
+        notes = (f"--policy {name} flies {scenario} (no --scenario given)",)   # the CLI's words: its option names it
     load_class(scenario)
     kwargs = dict(overrides or {})
     probe = make_env(scenario, **kwargs)

@@ -440,7 +440,7 @@ def env_config_of(env_kwargs: dict[str, Any]):
     return merge_config(EnvConfig(), {k: v for k, v in env_kwargs.items() if k != "scenario_params"})
 
 
-def setting_of_kwargs(env_kwargs: dict[str, Any], scenario: str | None = None) -> str:
+def setting_of_kwargs(env_kwargs: dict[str, Any], scenario: str | type[Scenario] | None = None) -> str:
     """The setting (``paper``, ``authors-code`` or ``custom``) that ``env_kwargs`` fly
     (:func:`corridorsb3.sim.config.setting_of`); on ``scenario``, ``custom`` as well where the scenario does not
     follow it (:func:`setting_exception`)."""

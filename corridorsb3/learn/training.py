@@ -24,6 +24,7 @@ from ..sim.config import resolved_env, setting_of
 from ..sim.observation import OBS_LAYOUT_VERSION
 from ..sim.codec import ObservationCodec
 from ..sim.registry import scenario_name
+from ..sim.scenario import Scenario
 from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
 from .imitation import ImitationPPO, ImitationTerm, warm_start
 from .train_config import TrainConfig, WarmStartConfig, _integer, _number, from_model_zip, schedule
@@ -53,7 +54,7 @@ class RunPlan:
     :param run_seed: the seed of this stage's vector and PPO (a resumed stage draws new episodes).
     """
 
-    scenario: str
+    scenario: str | type[Scenario]
     cfg: TrainConfig
     out: Path
     seed: int
@@ -91,7 +92,7 @@ def check_writable_dir(path: Path, what: str) -> None:
         raise ValueError(f"cannot write {what} {path}: it is not a writable file")
 
 
-def plan_run(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
+def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
              resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
              tensorboard: str | os.PathLike | None = None, max_wall_s: float | None = None) -> RunPlan:
     """Check everything about a run before anything is built or written (arguments as :func:`train`).
@@ -101,6 +102,8 @@ def plan_run(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | o
     from ..sim.registry import load_class
 
     load_class(scenario)  # unknown scenario: one-line error before anything else
+    if not scenario_name(scenario):   # a model records where it trained
+        raise ValueError(f"scenario {scenario!r} has no name: load it with corridorsb3.sim.registry.load_class")
     out = Path(out)
     if out.suffix != ".zip":
         raise ValueError(f"--out must end in .zip, got {out}")
@@ -185,10 +188,10 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         has = sorted(n for s, n in rows if s == plan.scenario)
         lacking = [n for n in (cfg.eval_agents or sorted(set(sizes))) if (plan.scenario, n) not in rows]
         if not has:
-            raise ValueError(f"eval_score paper-cells: Table 1 has no row for {plan.scenario!r} (only for "
+            raise ValueError(f"eval_score paper-cells: Table 1 has no row for {scenario_name(plan.scenario)!r} (only for "
                              f"{', '.join(sorted({s for s, _ in rows}))}); use success-conformance")
         if lacking:
-            raise ValueError(f"eval_score paper-cells: Table 1 has no row for {plan.scenario!r} at "
+            raise ValueError(f"eval_score paper-cells: Table 1 has no row for {scenario_name(plan.scenario)!r} at "
                              f"{', '.join(map(str, lacking))} aircraft; set eval_agents to sizes among "
                              f"{', '.join(map(str, has))}")
     slots = max(sizes) if cfg.central_critic else 0  # the critic block holds the stage's largest fleet
@@ -276,7 +279,7 @@ def _load_resumed(plan: RunPlan, model: PPO) -> None:
     model.num_timesteps = plan.done_before
 
 
-def train(scenario: str, hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
+def train(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
           resume: str | os.PathLike | None = None, total_timesteps: int | None = None,
           tensorboard: str | os.PathLike | None = None, progress: bool = True,
           log: Callable[[str], None] = print, max_wall_s: float | None = None,

@@ -206,7 +206,7 @@ class Fleet:
 
     def refresh(self) -> None:
         """Recompute :attr:`snapshot` from the state arrays. :meth:`reset`, :meth:`step`, :meth:`place` and
-        :meth:`end_episodes` do it."""
+        :meth:`end_episodes` do it; a change the engine has no method for (a test's routes) calls it after."""
         self._corridor_row = self._corridor_base + self.corridor
         self.snapshot = self._take_snapshot()
 

@@ -73,13 +73,14 @@ def recorded_network(path: str, text: str) -> type[Scenario]:
 
 
 def scenario_name(scenario: "str | type[Scenario] | Scenario") -> str:
-    """The name a scenario is recorded and shown under: the name itself, or a class's or instance's ``name``."""
-    return scenario if isinstance(scenario, str) else str(scenario.name)
+    """The name a scenario is recorded and shown under: the name itself, or a class's or instance's ``name`` (empty
+    for one that no registry lookup named)."""
+    return scenario if isinstance(scenario, str) else str(getattr(scenario, "name", ""))
 
 
 def load_class(name: "str | type[Scenario]") -> type[Scenario]:
     """The scenario class registered under ``name``, or, for a path ending in ``.yaml`` / ``.yml``, the class that
-    flies that network file (:mod:`corridorsb3.sim.network`), read and validated; a class is its own.
+    flies that network file (:mod:`corridorsb3.sim.network_scenario`), read and validated; a class is its own.
 
     :raises UnknownScenarioError: naming the available scenarios.
     :raises NetworkError: for a network file that cannot be flown (a ``ValueError``, one line).

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from corridorsb3.analysis.evaluation import World
 from corridorsb3.analysis.paper import cells_met, table1
 from corridorsb3.learn.benchmark import BenchmarkSpec
 from conftest import one_line_exit_2, run_cli_here as cli
@@ -137,9 +138,12 @@ def test_a_controllers_fields_are_what_flies():
     assert got["clear"]["intervention_pct"] != pytest.approx(got["sequencer"]["intervention_pct"], abs=1e-6)
 
 
-class _Halved:
+class _Halved(World):
     """A world that flies half of every action and counts no loss of separation: its rows differ from the
     engine's, and its count disagrees wherever the package's finds a pair."""
+
+    def describe(self):
+        return {"simulator": "halved"}
 
     def begin(self, fleet, rows):
         self.n, self.episodes = fleet.n_agents, rows // fleet.n_agents
@@ -165,6 +169,7 @@ def test_another_world_is_flown_beside_the_engine_and_differenced_against_it():
     rows, _ = run_benchmark(spec, log=lambda m: None, worlds={"bluesky": lambda preset: worlds.append(preset)
                                                                or _Halved()})
     assert worlds == ["paper"] and [r["world"] for r in rows] == ["engine", "bluesky"]
+    assert rows[1]["simulator"] == "halved" and "simulator" not in rows[0]   # what flew, on its rows
     engine, other = rows
     assert other["completion_s"] != pytest.approx(engine["completion_s"])
     assert other["simulator_los_pair_steps"] == 0 and other["los_only_ours"] == other["los_pair_steps"]
@@ -187,6 +192,12 @@ def test_tables_only_rebuilds_the_tables_from_the_rows_flown(tmp_path):
     assert again.splitlines()[2] == first.splitlines()[2]   # the command and date that flew the rows
     assert "| learned | paper | none | single | 3 | 0 |" in again and "paired bootstrap" in again
     assert "seed 0:" not in again   # no paper table asked for now
+    # detail limits the per-cell tables to the policies it names; every policy keeps its count line.
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({**spec, "tables": ["paper"], "detail": ["sequencer"]}))
+    assert cli("benchmark", "s.yaml", "--out", "out", "--tables-only", cwd=tmp_path).returncode == 0
+    detail = (tmp_path / "out" / "tables.md").read_text()
+    assert detail.count("each cell `value") == 1 and "**learned**" in detail and "**sequencer**" in detail
+    assert detail.index("**learned**") < detail.index("**sequencer**") < detail.index("each cell `value")
     (tmp_path / "t.yaml").write_text(yaml.safe_dump({**spec, "name": "other"}))
     assert "not of 'other'" in one_line_exit_2(cli("benchmark", "t.yaml", "--out", "out", "--tables-only",
                                                    cwd=tmp_path))

@@ -87,8 +87,8 @@ def test_behaviour_cloning_reaches_a_stated_action_error():
     after = action_error(model.policy, held_out)
     assert after < 0.30 and after < 0.7 * before, (before, after)
     # Only flying aircraft are labelled, and the labels are the teacher's own actions.
-    local = held_out.obs[:, :layout.size]
-    assert (local[:, layout.ego_slices["done"].start] < 0.5).all()
+    local = codec.local(held_out.obs)
+    assert codec.flying(local).all()
     assert np.allclose(held_out.actions, teacher(local))
     with th.no_grad():
         assert actor_mean(model.policy, th.as_tensor(held_out.obs)).shape == (len(held_out), 2)

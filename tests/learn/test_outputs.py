@@ -20,6 +20,9 @@ def test_another_runs_files_are_taken_unless_this_run_continues_them(tmp_path):
     old = tmp_path / "m.small.best.zip"
     os.utime(old, (started - 60, started - 60))
     out.write_bytes(b"new")
+    rewritten = tmp_path / "m.best.zip"   # this run's own, written after it started: kept
+    rewritten.write_bytes(b"new")
+    os.utime(rewritten, (started + 5, started + 5))
     assert staged.stale(started) == [old]
 
 

@@ -93,8 +93,7 @@ def test_each_goal_meters_at_its_own_interval():
     fleet._sync_routes()
     at = fleet.goals[[1, 1, 0, 0]]
     for _ in range(20):
-        fleet.pos[:] = at    # kept on the goal until accepted
-        fleet.refresh()
+        fleet.place(range(4), at, fleet.heading.copy(), fleet.speed.copy())    # kept on the goal until accepted
         fleet.step(np.zeros((4, 2)))
     north, east = np.sort(fleet.arrival_step[:2]), np.sort(fleet.arrival_step[2:])
     assert np.diff(north)[0] == 4 and np.diff(east)[0] == 6

@@ -124,7 +124,7 @@ def test_route_progress_continues_into_the_next_corridor():
     env = make_env(scen, n_agents=1)
     fleet = Fleet(scen, 1, env.config)
     fleet.reset([0], [0])
-    fleet.phase[:] = 2  # inside A (it spawned there)
+    fleet.place([0], fleet.pos, fleet.heading, fleet.speed, phase=[2])  # inside A (it spawned there)
     assert fleet.route_progress()[0] == pytest.approx(1590.0)
     fleet.step(np.zeros((1, 2)))
     assert fleet.leg[0] == 1 and fleet.corridor[0] == 1

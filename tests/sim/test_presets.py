@@ -27,7 +27,8 @@ def test_the_preset_limits_reach_the_dynamics(preset):
     for u_accel, bound in ((1.0, limits.a_max_mps2), (-1.0, limits.a_min_mps2)):
         env = make_env("single", n_agents=3, aircraft=preset)
         env.reset(seed=4)
-        env.fleet.speed[:] = 60.0  # mid-range, so neither bound saturates in one step
+        f = env.fleet   # mid-range speed, so neither bound saturates in one step
+        f.place(range(3), f.pos.copy(), f.heading.copy(), np.full(3, 60.0))
         h0 = env.heading.copy()
         env.step({a: np.array([1.0, u_accel]) for a in env.agents})
         assert np.allclose(env.heading - h0, limits.omega_max_radps * env.config.dt_s)

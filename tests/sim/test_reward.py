@@ -141,10 +141,7 @@ def test_the_time_cost_stops_at_the_arrival():
     fleet.reset([0], [0])
     # Aircraft 0 sits just short of the goal, heading for it; aircraft 1 far away.
     goal = fleet.episode_goals[0, 0]
-    fleet.phase[0] = int(Phase.DEPARTED)
-    fleet.pos[0] = goal - [0.0, 1.0]
-    fleet.heading[0], fleet.speed[0] = np.pi / 2, fleet.config.aircraft.v_min_mps
-    fleet.refresh()
+    fleet.place([0], [goal - [0.0, 1.0]], [np.pi / 2], [fleet.config.aircraft.v_min_mps], phase=[int(Phase.DEPARTED)])
     hold = np.tile([0.0, -1.0 / 3.0], (2, 1))
     paid = []
     for _ in range(3):
