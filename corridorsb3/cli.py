@@ -669,7 +669,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 def _benchmark_worlds(spec, args: argparse.Namespace) -> dict:
     """The worlds a spec flies in beyond the engine. BlueSky is an optional extra that only the CLI imports
     (DEVELOPERS.md), so the driver is handed its world."""
-    if "bluesky" not in spec.worlds:
+    if not {"bluesky", "bluesky-mvp"} & set(spec.worlds):
         if args.bluesky_dir:
             raise UsageError(f"--bluesky-dir: benchmark {spec.name!r} does not fly in BlueSky (worlds: "
                              f"{', '.join(spec.worlds)})")
@@ -682,7 +682,9 @@ def _benchmark_worlds(spec, args: argparse.Namespace) -> dict:
         import bluesky  # noqa: F401
     except ImportError:
         raise UsageError(f"benchmark {spec.name!r} flies in BlueSky: {INSTALL_HINT}") from None
-    return {"bluesky": lambda preset: BlueSkyWorld(BlueSkyConfig(workdir=args.bluesky_dir), preset=preset)}
+    return {name: (lambda preset, resolution=resolution: BlueSkyWorld(
+                BlueSkyConfig(workdir=args.bluesky_dir, resolution=resolution), preset=preset))
+            for name, resolution in (("bluesky", "off"), ("bluesky-mvp", "mvp"))}
 
 
 def cmd_select(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ A spec, validated once into :class:`BenchmarkSpec`::
     episodes: 100
     settings: [own]                   # own (a model's own, a controller's paper), paper or authors-code
     deconfliction: [none]
-    worlds: [engine]                  # engine, or bluesky (the extra; the CLI supplies its world)
+    worlds: [engine]                  # engine, bluesky or bluesky-mvp (the extra; the CLI supplies its world)
     tables: [paper, intervals]        # which Markdown tables (TABLES)
     detail: [learned]                 # optional: the policies whose per-cell tables ``paper`` prints (default all)
     paired: [learned, sequencer]      # optional: the paired bootstrap of I% between two policies
@@ -35,8 +35,10 @@ from typing import Any, Callable, Mapping
 
 #: The Markdown tables a spec may ask for (:mod:`corridorsb3.analysis.benchmark_tables`).
 TABLES = ("paper", "intervals", "rows", "matrix", "gaps", "layers")
-#: What ``worlds`` may name: the package's engine, or BlueSky through ``corridorsb3.bridges.bluesky``.
-WORLDS = ("engine", "bluesky")
+#: What ``worlds`` may name: the package's engine, or BlueSky through ``corridorsb3.bridges.bluesky``, flying
+#: the policy's commands as they are (``bluesky``) or with its own conflict resolution on (``bluesky-mvp``,
+#: ``RESO MVP``; a row that would stack it on a deconfliction layer of the package's is not flown).
+WORLDS = ("engine", "bluesky", "bluesky-mvp")
 #: What ``settings`` may name.
 SETTING_CHOICES = ("own", "paper", "authors-code")
 
@@ -289,6 +291,11 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
                     for line in f.warnings:
                         log(f"warning: {policy.label} on {Path(scenario).stem}: {line}")
                     for name in spec.worlds:
+                        if name == "bluesky-mvp" and layer != "none":
+                            k += len(spec.seeds)
+                            log(f"note: {policy.label} on {Path(scenario).stem} with layer {layer} is not flown in "
+                                f"{name}: two resolvers would stack")
+                            continue
                         world = None if name == "engine" else worlds[name](f.aircraft)
                         for seed in spec.seeds:
                             k += 1

@@ -203,3 +203,15 @@ def test_tables_only_rebuilds_the_tables_from_the_rows_flown(tmp_path):
                                                    cwd=tmp_path))
     assert "--tables-only flies nothing" in one_line_exit_2(
         cli("benchmark", "s.yaml", "--out", "out", "--tables-only", "--episodes", "3", cwd=tmp_path))
+
+
+def test_bluesky_s_own_resolution_is_never_stacked_on_a_layer():
+    from corridorsb3.learn.benchmark import run_benchmark
+
+    spec = _spec(policies={"sequencer": {"controller": "sequencer"}}, scenarios=["single"], agents=[3], seeds=[0],
+                 episodes=2, deconfliction=["none", "mvp"], worlds=["engine", "bluesky-mvp"], tables=["layers"])
+    said = []
+    rows, _ = run_benchmark(spec, log=said.append, worlds={"bluesky-mvp": lambda preset: _Halved()})
+    assert [(r["world"], r["deconfliction"]) for r in rows] == [("engine", "none"), ("bluesky-mvp", "none"),
+                                                                ("engine", "mvp")]
+    assert any("two resolvers would stack" in m for m in said)
