@@ -232,6 +232,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     started = time.time()
     run = dict(out=out, seed=args.seed, total_timesteps=args.timesteps, tensorboard=args.tensorboard,
                progress=not args.no_progress, log=lambda msg: print(msg, file=sys.stderr))
+    if args.stop_at_timesteps is not None and (staged is not None or (recipe is not None and recipe.stages)):
+        raise UsageError("--stop-at-timesteps stops a one-stage run; a staged recipe's stages end at their shares")
     if staged is not None or (recipe is not None and recipe.stages):
         results = run_recipe(args.scenario, recipe, flags=flags, resume=args.resume, max_minutes=args.max_minutes,
                              **run)
@@ -247,6 +249,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                                                            args.max_minutes)
         result = train(args.scenario, hyper, resume=args.resume, recipe_record=record,
                        header=None if recipe is None else f"recipe: {recipe.label}",
+                       stop_at_timesteps=args.stop_at_timesteps,
                        max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes, **run)
     for stale in outputs.stale(started):
         stale.unlink()
@@ -825,6 +828,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tensorboard", default=None, help="write TensorBoard logs to this folder")
     p.add_argument("--max-minutes", type=_positive_float, default=None,
                    help="stop and save once the run (all resumed stages included) has trained this long")
+    p.add_argument("--stop-at-timesteps", type=_positive_int, default=None, metavar="N",
+                   help="stop after the first whole rollouts that reach N agent-steps, the schedules still spanning "
+                        "--timesteps: the stop point of a --max-minutes run, on any machine")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
 
