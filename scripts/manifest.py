@@ -3,11 +3,12 @@
     python scripts/manifest.py SPEC.json
 
 SPEC.json maps each model name to ``{"zip": RUN_ZIP, "stages": [{"commit": SHA, "command": "..."}, ...],
-"selected_by": "..."}``: the stages are the commands, in order, that made the zip (a curriculum resumes the
-previous stage), each with the commit it ran from. Each shipped zip gets those stages, the seed, the timesteps,
-the training wall time of all its stages read from its own corridorsb3.json, the commit of its last stage and
-its sha256, and the aircraft preset and setting it flies. A name with a folder (``authors-code/single``) ships in that folder
-of models/. Models the spec does not name keep their entries.
+"selected_by": "...", "selection": [...], "reproduce": "..."}`` (the last two optional): the stages are the
+commands, in order, that made the zip (a curriculum resumes the previous stage), each with the commit it ran from.
+Each shipped zip gets those stages, the seed, the timesteps, the training wall time of all its stages read from its
+own corridorsb3.json, the commit of its last stage and its sha256, and the aircraft preset and setting it flies. A
+name with a folder (``authors-code/single``) ships in that folder of models/. Models the spec does not name keep
+their entries.
 """
 
 from __future__ import annotations
@@ -49,6 +50,9 @@ def main() -> int:
             "n_agents": meta["n_agents"], "aircraft": meta.get("aircraft_preset", "paper"),
             "setting": setting_of_kwargs(model_env_kwargs(meta)), "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
             "selected_by": entry["selected_by"],
+            # The select commands that picked the zip, and for a zip cut by --max-minutes the command that stops
+            # at the same agent-step on any machine (--stop-at-timesteps).
+            **{k: entry[k] for k in ("selection", "reproduce") if k in entry},
         }
     with atomic_path(manifest_path, suffix=".json") as tmp:
         tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")

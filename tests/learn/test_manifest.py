@@ -46,6 +46,16 @@ def test_each_shipped_model_is_made_by_corridorsb3_commands_that_resolve_to_its_
     for command in entry.get("selection", []):
         args = parser.parse_args(_argv(command))
         assert args.func.__name__ == "cmd_select" and args.candidates
+    if "reproduce" in entry:   # a zip cut by --max-minutes: its stop point in agent-steps, the same recipe
+        args = parser.parse_args(_argv(entry["reproduce"]))
+        assert args.func.__name__ == "cmd_train" and args.resume is None and args.max_minutes is None
+        assert resolve_recipe(args.scenario, args.recipe, args.setting).config(args.scenario,
+                                                                               train_flags(args)) == recorded
+        meta = read_meta(ROOT / entry["path"])
+        rollout = recorded.n_steps * recorded.n_envs * meta["n_agents"]
+        assert args.stop_at_timesteps <= meta["timesteps"] < args.stop_at_timesteps + rollout
+        first = parser.parse_args(_argv(entry["commands"][0]))
+        assert (args.timesteps, args.seed, args.recipe) == (first.timesteps, first.seed, first.recipe)
 
 
 def test_the_manifest_names_no_driver_script():
