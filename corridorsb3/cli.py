@@ -208,6 +208,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         if args.show_recipe:
             print(recipe.describe(args.scenario, flags, args.timesteps, args.max_minutes), end="")
             return 0
+    if args.stop_at_timesteps is not None and (staged is not None or (recipe is not None and recipe.stages)):
+        raise UsageError("--stop-at-timesteps stops a one-stage run; a staged recipe's stages end at their shares")
     from pathlib import Path
 
     from .learn.outputs import RunOutputs, default_out
@@ -232,8 +234,6 @@ def cmd_train(args: argparse.Namespace) -> int:
     started = time.time()
     run = dict(out=out, seed=args.seed, total_timesteps=args.timesteps, tensorboard=args.tensorboard,
                progress=not args.no_progress, log=lambda msg: print(msg, file=sys.stderr))
-    if args.stop_at_timesteps is not None and (staged is not None or (recipe is not None and recipe.stages)):
-        raise UsageError("--stop-at-timesteps stops a one-stage run; a staged recipe's stages end at their shares")
     if staged is not None or (recipe is not None and recipe.stages):
         results = run_recipe(args.scenario, recipe, flags=flags, resume=args.resume, max_minutes=args.max_minutes,
                              **run)
@@ -261,6 +261,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         best = f"; best evaluation {result.best_cells} Table 1 cells in {result.best_path}"
     if result.limit_reached:
         best += f" (stopped at --max-minutes {args.max_minutes:g})"
+    elif args.stop_at_timesteps is not None and result.timesteps < (args.timesteps or hyper.total_timesteps):
+        best += f" (stopped at --stop-at-timesteps {args.stop_at_timesteps})"
     print(f"saved {result.path} after {result.timesteps} timesteps, {result.wall_time_s:.0f} s{best}")
     return 0
 
@@ -641,6 +643,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
         check_writable_dir(Path(args.doc), "document")
         replace_section(Path(args.doc).read_text() if Path(args.doc).exists() else "", spec.name, "")
+    worlds = {} if args.tables_only else _benchmark_worlds(spec, args)   # before any folder is made
     check_writable_dir(Path(args.out) / "rows.json", "benchmark results")
     if args.tables_only:   # the tables of the rows already flown, with the command and date that flew them
         from .learn.benchmark import read_outputs
@@ -648,7 +651,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         rows, paired, command, date, version = read_outputs(Path(args.out), spec)
         spec = dataclasses.replace(spec, episodes=rows[0]["episodes"] if rows else spec.episodes)
     else:
-        rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr), worlds=_benchmark_worlds(spec, args))
+        rows, paired = run_benchmark(spec, log=lambda m: print(m, file=sys.stderr), worlds=worlds)
         import shlex
 
         command = "corridorsb3 " + shlex.join(args.argv)

@@ -14,8 +14,9 @@ ROW_TAGS = ("policy", "model", "setting", "scenario", "agents", "seed", "episode
 
 
 def tidy_csv(rows: Sequence[Mapping[str, Any]]) -> str:
-    """The rows as CSV: the tags first, then every metric, in the order of the first row."""
-    keys = list(ROW_TAGS) + [k for k in rows[0] if k not in ROW_TAGS] if rows else list(ROW_TAGS)
+    """The rows as CSV: the tags first, then every other column of any row, in the order first seen (a world's own
+    columns appear on its rows only)."""
+    keys = list(ROW_TAGS) + [k for k in dict.fromkeys(k for r in rows for k in r) if k not in ROW_TAGS]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=keys, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -39,6 +40,11 @@ def _interval(values: Sequence[float]) -> tuple[float, float]:
         return m, float("nan")   # one seed: no interval
     sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1))
     return m, T975[min(len(v) - 1, len(T975)) - 1] * sd / math.sqrt(len(v))
+
+
+def _layer(r: Mapping[str, Any]) -> str:
+    """The resolver that flew a row: the package's layer, or the world's own (BlueSky's MVP)."""
+    return "BlueSky's MVP" if _world(r) == "bluesky-mvp" else r["deconfliction"]
 
 
 def _world(r: Mapping[str, Any]) -> str:
@@ -137,7 +143,7 @@ def layers_table(rows: Sequence[Mapping[str, Any]]) -> str:
 
     body = [[r["policy"] + ("" if _world(r) == "engine" else f" ({_world(r)})"), r["setting"],
              scenario_label(r["scenario"], 20), str(r["seed"]),
-             *(r["deconfliction"] if n == "layer" else COLUMNS[n].render(r) for n in DECONFLICTION_TABLE)]
+             *(_layer(r) if n == "layer" else COLUMNS[n].render(r) for n in DECONFLICTION_TABLE)]
             for r in rows]
     return markdown_table(body, ["policy", "setting", "scenario", "seed",
                                  *("layer" if n == "layer" else COLUMNS[n].header for n in DECONFLICTION_TABLE)]) + "\n"
@@ -197,7 +203,8 @@ def gaps_table(rows: Sequence[Mapping[str, Any]]) -> str:
         agree = r.get("los_only_ours") == 0 and r.get("los_only_simulator") == 0
         los = f"{r.get('los_pair_steps')} = {r.get('simulator_los_pair_steps')}" if agree else \
             f"{r.get('los_pair_steps')} vs {r.get('simulator_los_pair_steps')}"
-        body.append([r["policy"], r["setting"], scenario_label(r["scenario"], 20), str(r["agents"]), str(r["seed"]),
+        label = r["policy"] + ("" if r["deconfliction"] == "none" else f", layer {r['deconfliction']}")
+        body.append([label, r["setting"], scenario_label(r["scenario"], 20), str(r["agents"]), str(r["seed"]),
                      _world(r), f"{ref.get('success_pct'):.1f}", *gap, los])
     return ("Each world minus the engine on the same episodes; LoS: the package's loss-of-separation pair-steps "
             "and the world's own count (`=` where they agree pair by pair and sample by sample):\n\n"

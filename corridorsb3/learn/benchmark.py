@@ -157,6 +157,9 @@ class BenchmarkSpec:
         worlds = _list(doc.get("worlds", ["engine"]), "worlds", str)
         if any(w not in WORLDS for w in worlds):
             raise ValueError(f"worlds must be among {', '.join(WORLDS)}")
+        if set(worlds) == {"bluesky-mvp"} and "none" not in layers:
+            raise ValueError("world bluesky-mvp flies no package layer (two resolvers would stack): add "
+                             "deconfliction none, or another world")
         if "gaps" in tables and worlds[0] != "engine" or "gaps" in tables and len(worlds) < 2:
             raise ValueError("the gaps table needs worlds: [engine, ...] (each other world against the engine)")
         detail = doc.get("detail")
@@ -208,8 +211,9 @@ class BenchmarkSpec:
 
     @property
     def runs(self) -> int:
+        stacked = ("bluesky-mvp" in self.worlds) * sum(layer != "none" for layer in self.deconfliction)
         return (len(self.policies) * len(self.scenarios) * len(self.seeds) * len(self.settings)
-                * len(self.deconfliction) * len(self.worlds))
+                * (len(self.deconfliction) * len(self.worlds) - stacked))   # BlueSky's MVP on a layer: not flown
 
 
 def _check_fields(label: str, controller: str, fields: Mapping[str, Any]) -> None:
@@ -292,7 +296,6 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
                         log(f"warning: {policy.label} on {Path(scenario).stem}: {line}")
                     for name in spec.worlds:
                         if name == "bluesky-mvp" and layer != "none":
-                            k += len(spec.seeds)
                             log(f"note: {policy.label} on {Path(scenario).stem} with layer {layer} is not flown in "
                                 f"{name}: two resolvers would stack")
                             continue

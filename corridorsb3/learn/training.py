@@ -303,8 +303,9 @@ def train(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any]
     plan = plan_run(scenario, hyper, out, seed=seed, resume=resume, total_timesteps=total_timesteps,
                     tensorboard=tensorboard, max_wall_s=max_wall_s)
     if stop_at_timesteps is not None and not plan.done_before < stop_at_timesteps <= plan.total:
-        raise ValueError(f"the stop at {stop_at_timesteps} agent-steps must lie after the resumed "
-                         f"{plan.done_before} and at most at the run's {plan.total}")
+        raise ValueError(f"the stop at {stop_at_timesteps} agent-steps must lie "
+                         + (f"after the resumed {plan.done_before} and " if plan.done_before else "")
+                         + f"at most at the run's {plan.total}")
     clock = RunClock(plan.wall_before_s)   # from here: building and compiling count against max_wall_s
     venv, model, meta = build(plan, log)
     if header:

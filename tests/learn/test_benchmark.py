@@ -66,6 +66,7 @@ def test_a_benchmark_writes_one_row_per_cell_and_counts_the_paper_cells_from_the
     ({"tables": ["gaps"]}, "gaps table needs"),
     ({"worlds": ["bluesky", "engine"], "tables": ["gaps"]}, "gaps table needs"),
     ({"detail": ["nobody"]}, "detail must name"),
+    ({"worlds": ["bluesky-mvp"], "deconfliction": ["mvp"]}, "flies no package layer"),
 ])
 def test_a_bad_spec_is_one_line_before_anything_flies(tmp_path, change, words):
     (tmp_path / "s.yaml").write_text(yaml.safe_dump({**SPEC, **change}))
@@ -215,3 +216,15 @@ def test_bluesky_s_own_resolution_is_never_stacked_on_a_layer():
     assert [(r["world"], r["deconfliction"]) for r in rows] == [("engine", "none"), ("bluesky-mvp", "none"),
                                                                 ("engine", "mvp")]
     assert any("two resolvers would stack" in m for m in said)
+
+
+def test_the_tidy_csv_has_every_rows_columns():
+    import csv as _csv
+    import io
+
+    from corridorsb3.analysis.benchmark_tables import tidy_csv
+
+    rows = [{"policy": "a", "world": "engine", "success_pct": 1.0},
+            {"policy": "a", "world": "bluesky", "success_pct": 2.0, "simulator": "bluesky", "los_pair_steps": 3}]
+    table = list(_csv.DictReader(io.StringIO(tidy_csv(rows))))
+    assert table[1]["simulator"] == "bluesky" and table[1]["los_pair_steps"] == "3" and table[0]["simulator"] == ""

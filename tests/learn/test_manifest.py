@@ -53,8 +53,12 @@ def test_each_shipped_model_is_made_by_corridorsb3_commands_that_resolve_to_its_
                                                                                train_flags(args)) == recorded
         meta = read_meta(ROOT / entry["path"])
         rollout = recorded.n_steps * recorded.n_envs * meta["n_agents"]
-        assert args.stop_at_timesteps <= meta["timesteps"] < args.stop_at_timesteps + rollout
+        # The wall clock cut the run one env-step or more into a rollout that SB3 then dropped: N is the whole
+        # rollouts learned from, so its own step limit stops there too.
+        n, t = args.stop_at_timesteps, meta["timesteps"]
+        assert n % rollout == 0 and 0 < t - n <= rollout, (n, t, rollout)
         first = parser.parse_args(_argv(entry["commands"][0]))
+        assert len(entry["commands"]) == 1 and first.max_minutes is not None
         assert (args.timesteps, args.seed, args.recipe) == (first.timesteps, first.seed, first.recipe)
 
 

@@ -4,6 +4,7 @@ import subprocess
 import sys
 import time
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -488,3 +489,38 @@ def test_a_resumed_stage_may_mix_layouts_into_the_random_networks(tmp_path):
         env.reset(seed=seed)
         flown.add(env.fleet.episode_scenarios[0].name)
     assert "consecutive" in flown and len(flown) > 1       # the model's own distribution: the mix
+
+
+def _weights(path):
+    import io
+    import zipfile
+
+    import torch as th
+
+    with zipfile.ZipFile(path) as z:
+        return th.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+
+
+def test_a_step_limit_stops_where_the_wall_clock_cut_a_run(tmp_path):
+    # The wall clock cuts a run inside a rollout, which SB3 then drops; a step limit at the whole rollouts before
+    # it gives the same weights on any machine (the manifest's reproduce commands), and one more step does not.
+    total = 10_000_000
+    cut = train("single", _hyper("single"), out=tmp_path / "cut.zip", seed=0, total_timesteps=total,
+                progress=False, log=lambda m: None, max_wall_s=4.0)
+    rollout = SMALL["n_envs"] * SMALL["n_steps"] * 3
+    t = read_meta(cut.path)["timesteps"]
+    n = (t - 1) // rollout * rollout
+    assert n >= rollout and 0 < t - n <= rollout
+    same = train("single", _hyper("single"), out=tmp_path / "same.zip", seed=0, total_timesteps=total,
+                 progress=False, log=lambda m: None, stop_at_timesteps=n - 7)   # any N in the last whole rollout
+    assert read_meta(same.path)["timesteps"] == n and not same.limit_reached
+    a, b = _weights(cut.path), _weights(same.path)
+    assert all((a[k] == b[k]).all() for k in a)
+    more = train("single", _hyper("single"), out=tmp_path / "more.zip", seed=0, total_timesteps=total,
+                 progress=False, log=lambda m: None, stop_at_timesteps=n + 1)
+    assert read_meta(more.path)["timesteps"] == n + rollout
+    assert any((a[k] != _weights(more.path)[k]).any() for k in a)
+    line = _one_line_exit_2(_cli("train", "--scenario", "single", "--recipe", "models/configs/ctde-curriculum.yaml",
+                                 "--stop-at-timesteps", "1000", "--out", str(tmp_path / "s.zip"),
+                                 cwd=Path(__file__).resolve().parents[2]))
+    assert "--stop-at-timesteps stops a one-stage run" in line
