@@ -76,8 +76,8 @@ def held_out_rows(sizes: Sequence[int]) -> np.ndarray:
 
 
 @dataclass
-class Flight:
-    """What :func:`collect` flew, per step ``t`` and sub-env ``e``, for value targets.
+class Rollout:
+    """What :func:`collect` flew (a rollout of the vector), per step ``t`` and sub-env ``e``, for value targets.
 
     :param obs: ``(T, E, obs_dim)`` the observations acted on.
     :param rewards: ``(T, E)``.
@@ -119,7 +119,7 @@ def discounted_returns(rewards: np.ndarray, terminated: np.ndarray, truncated: n
 
 def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], codec: ObservationCodec, steps: int,
             learner=None, stop: Callable[[], bool] = lambda: False,
-            held_out: np.ndarray | None = None) -> tuple[Demonstrations, Demonstrations, Flight]:
+            held_out: np.ndarray | None = None) -> tuple[Demonstrations, Demonstrations, Rollout]:
     """Fly ``steps`` agent-steps on ``venv`` and label every flying aircraft's state with the teacher's action.
 
     :param codec: the observations' codec: the teacher reads the local part of each row.
@@ -127,7 +127,7 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], codec: Observatio
     :param stop: polled every step; when it turns true, what was flown so far is returned.
     :param held_out: ``(num_envs,)`` bool: sub-envs whose states go to the second data set, not the first
         (:func:`held_out_rows`); ``None``: none.
-    :returns: the labelled states of the other sub-envs, those of the held-out ones, and the whole flight.
+    :returns: the labelled states of the other sub-envs, those of the held-out ones, and the whole rollout.
     """
     dim = venv.observation_space.shape[0]
     obs = venv.reset()
@@ -150,22 +150,22 @@ def collect(venv, teacher: Callable[[np.ndarray], np.ndarray], codec: Observatio
         for key, value in zip(kept, (obs, label, codec.flying(local), reward, done & ~trunc, trunc)):
             kept[key].append(value)
         obs = new_obs
-    flight = Flight(np.stack(kept["obs"]), np.stack(kept["reward"]), np.stack(kept["term"]),
+    rollout = Rollout(np.stack(kept["obs"]), np.stack(kept["reward"]), np.stack(kept["term"]),
                     np.stack(kept["trunc"]), np.array(terminal_obs, np.float32).reshape(-1, dim), obs,
                     np.stack(kept["mask"]))
     out = np.zeros(per_step, bool) if held_out is None else np.asarray(held_out, bool)
     labels = np.stack(kept["label"])
     sets = []
     for rows in (~out, out):
-        m = flight.mask & rows[None, :]
+        m = rollout.mask & rows[None, :]
         data = Demonstrations(dim)
-        data.add(flight.obs[m], labels[m])
+        data.add(rollout.obs[m], labels[m])
         sets.append(data)
-    return sets[0], sets[1], flight
+    return sets[0], sets[1], rollout
 
 
-def value_targets(policy, flight: Flight, gamma: float, codec: ObservationCodec | None = None) -> np.ndarray:
-    """The return targets of the flight's labelled rows, bootstrapped with ``policy``'s value estimates.
+def value_targets(policy, rollout: Rollout, gamma: float, codec: ObservationCodec | None = None) -> np.ndarray:
+    """The return targets of the rollout's labelled rows, bootstrapped with ``policy``'s value estimates.
 
     :param codec: reads the ``done`` flag; an aircraft that has arrived stays frozen with reward 0 until its
         episode ends, so its tail is worth exactly 0 (the critic is never fitted on such states).
@@ -176,13 +176,13 @@ def value_targets(policy, flight: Flight, gamma: float, codec: ObservationCodec 
                 return np.zeros(0)
             return policy.predict_values(th.as_tensor(o, dtype=th.float32)).cpu().numpy().reshape(-1)
 
-        at_trunc = np.zeros(flight.rewards.shape)
-        at_trunc[flight.truncated] = values(flight.terminal_obs)   # boolean indexing runs in (t, e) order
-        tail = values(flight.tail_obs)
+        at_trunc = np.zeros(rollout.rewards.shape)
+        at_trunc[rollout.truncated] = values(rollout.terminal_obs)   # boolean indexing runs in (t, e) order
+        tail = values(rollout.tail_obs)
     if codec is not None:
-        tail = np.where(codec.flying(codec.local(flight.tail_obs)), tail, 0.0)
-    ret = discounted_returns(flight.rewards, flight.terminated, flight.truncated, at_trunc, tail, gamma)
-    return ret[flight.mask].astype(np.float32)
+        tail = np.where(codec.flying(codec.local(rollout.tail_obs)), tail, 0.0)
+    ret = discounted_returns(rollout.rewards, rollout.terminated, rollout.truncated, at_trunc, tail, gamma)
+    return ret[rollout.mask].astype(np.float32)
 
 
 def _regress(params: list[th.nn.Parameter], loss_of: Callable[[th.Tensor], th.Tensor], n: int, epochs: int,
@@ -280,8 +280,8 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
             f"{_fmt(record[f'rms_error_dagger{k + 1}_before_held_out'])} -> "
             f"{_fmt(record[f'rms_error_dagger{k + 1}_held_out'])})")
     if cfg.value_steps > 0 and not stop():
-        _, _, flight = collect(venv, teacher, codec, cfg.value_steps, learner=policy, stop=stop)
-        obs = flight.obs[flight.mask]
+        _, _, rollout = collect(venv, teacher, codec, cfg.value_steps, learner=policy, stop=stop)
+        obs = rollout.obs[rollout.mask]
         # The targets bootstrap from the critic at time-outs and at the tail; an unfitted critic's guesses
         # would stay in them, so the targets are recomputed after each round of fitting.
         loss = float("nan")
@@ -289,7 +289,7 @@ def warm_start(model, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.n
             if stop():
                 record["stopped"] = True
                 break
-            returns = value_targets(policy, flight, gamma, codec)
+            returns = value_targets(policy, rollout, gamma, codec)
             loss = fit_value(policy, obs, returns, cfg.value_epochs, cfg.bc_batch_size, cfg.bc_learning_rate, rng)
         record["value_loss"] = loss
         log(f"warm start: value fit on {len(obs)} returns of the cloned policy, {cfg.value_rounds} rounds, "

@@ -287,7 +287,7 @@ class _ValueOfFirstFeature:
 def test_time_outs_at_different_steps_bootstrap_from_their_own_terminal_observation():
     """Sub-env 1 times out at step 0 and sub-env 0 at step 2: each time-out reads its own terminal observation,
     in (step, sub-env) order, and a frozen (arrived) aircraft's tail is worth 0, whatever the critic says."""
-    from corridorsb3.learn.imitation import Flight, value_targets
+    from corridorsb3.learn.imitation import Rollout, value_targets
 
     env = make_env("single")
     layout = env.obs_layout
@@ -300,7 +300,7 @@ def test_time_outs_at_different_steps_bootstrap_from_their_own_terminal_observat
     tail = np.zeros((2, dim), np.float32)
     tail[:, 0] = 100.0                              # the critic's guess for both tails
     tail[1, done] = 1.0                             # sub-env 1's aircraft has arrived and is frozen
-    flight = Flight(obs, np.ones((3, 2)), np.zeros((3, 2), bool), truncated, terminal, tail, np.ones((3, 2), bool))
+    flight = Rollout(obs, np.ones((3, 2)), np.zeros((3, 2), bool), truncated, terminal, tail, np.ones((3, 2), bool))
     got = value_targets(_ValueOfFirstFeature(), flight, gamma=0.5,
                         codec=ObservationCodec(env.config, layout)).reshape(3, 2)
     want = np.array([[1 + 0.5 * (1 + 0.5 * (1 + 0.5 * 3.0)), 1 + 0.5 * 7.0],
