@@ -386,12 +386,9 @@ def _write_outputs(args: argparse.Namespace, rows: list[dict], trajectories, fli
 
 
 def cmd_bluesky(args: argparse.Namespace) -> int:
-    from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig
+    _require_bluesky()
+    from .bridges.bluesky import BlueSkyConfig
 
-    try:
-        import bluesky  # noqa: F401  (the extra; checked before anything is loaded or flown)
-    except ImportError:
-        raise UsageError(INSTALL_HINT) from None
     bconfig = BlueSkyConfig(actype=args.actype, bank_deg=args.bank_deg, ref_lat_deg=args.ref_lat,
                             ref_lon_deg=args.ref_lon, resolution=args.resolution, workdir=args.bluesky_dir,
                             substeps=args.substeps)
@@ -672,6 +669,16 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     return 0
 
 
+def _require_bluesky(why: str = "") -> None:
+    """The ``[bluesky]`` extra, checked before anything is loaded or flown: a usage error naming how to install it."""
+    from .bridges.bluesky import INSTALL_HINT
+
+    try:
+        import bluesky  # noqa: F401
+    except ImportError:
+        raise UsageError(why + INSTALL_HINT) from None
+
+
 def _benchmark_worlds(spec, args: argparse.Namespace) -> dict:
     """The worlds a spec flies in beyond the engine. BlueSky is an optional extra that only the CLI imports
     (DEVELOPERS.md), so the driver is handed its world."""
@@ -682,12 +689,9 @@ def _benchmark_worlds(spec, args: argparse.Namespace) -> dict:
         return {}
     if os.path.exists(args.bluesky_dir or "") and not os.path.isdir(args.bluesky_dir):
         raise UsageError(f"--bluesky-dir {args.bluesky_dir} is not a folder")
-    from .bridges.bluesky import INSTALL_HINT, BlueSkyConfig, BlueSkyWorld
+    _require_bluesky(f"benchmark {spec.name!r} flies in BlueSky: ")
+    from .bridges.bluesky import BlueSkyConfig, BlueSkyWorld
 
-    try:
-        import bluesky  # noqa: F401
-    except ImportError:
-        raise UsageError(f"benchmark {spec.name!r} flies in BlueSky: {INSTALL_HINT}") from None
     return {name: (lambda preset, resolution=resolution: BlueSkyWorld(
                 BlueSkyConfig(workdir=args.bluesky_dir, resolution=resolution), preset=preset))
             for name, resolution in (("bluesky", "off"), ("bluesky-mvp", "mvp"))}

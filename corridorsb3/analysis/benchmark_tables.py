@@ -185,6 +185,7 @@ def gaps_table(rows: Sequence[Mapping[str, Any]]) -> str:
     """Per policy, setting, scenario and fleet size: S in the engine, then each other world's gap (world minus
     engine, on the same seeds and episodes) in C, S, T and I, and whether its loss-of-separation pair-steps agree
     with the package's count, pair by pair and sample by sample (:func:`~corridorsb3.analysis.crosscheck.los_agreement`)."""
+    from .crosscheck import gap_rows
     from .tables import markdown_table, scenario_label
 
     def key(r):
@@ -196,10 +197,8 @@ def gaps_table(rows: Sequence[Mapping[str, Any]]) -> str:
         ref = engine.get(key(r))
         if _world(r) == "engine" or ref is None:
             continue
-        gap = []
-        for k in WORLD_GAP_KEYS:
-            a, b = r.get(k), ref.get(k)
-            gap.append("n/a" if a is None or b is None else f"{a - b:+.1f}")
+        diff = gap_rows([r], [ref], WORLD_GAP_KEYS)[0]
+        gap = ["n/a" if diff[k] is None else f"{diff[k]:+.1f}" for k in WORLD_GAP_KEYS]
         agree = r.get("los_only_ours") == 0 and r.get("los_only_simulator") == 0
         los = f"{r.get('los_pair_steps')} = {r.get('simulator_los_pair_steps')}" if agree else \
             f"{r.get('los_pair_steps')} vs {r.get('simulator_los_pair_steps')}"
