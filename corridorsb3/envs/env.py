@@ -11,6 +11,7 @@ from pettingzoo import ParallelEnv
 from ..sim.config import MAX_AGENTS, EnvConfig, merge_config
 from ..sim.engine import Fleet
 from ..sim.scenario import Phase, Scenario
+from .spaces import action_box, observation_box
 
 
 class CorridorEnv(ParallelEnv):
@@ -56,14 +57,13 @@ class CorridorEnv(ParallelEnv):
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         clip = config.observation.clip
-        obs_space = gymnasium.spaces.Box(-clip, clip, shape=(self.obs_layout.size,), dtype=np.float32)
-        act_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        obs_space, act_space = observation_box(self.obs_layout.size, clip), action_box()
         # One object per agent, returned on every call, as PettingZoo's API test requires.
         self._obs_spaces = {a: obs_space for a in self.possible_agents}
         self._act_spaces = {a: act_space for a in self.possible_agents}
         self.state_layout = self.fleet.state_layout
         #: The global state's space (:meth:`state`; layout in :mod:`corridorsb3.sim.state`).
-        self.state_space = gymnasium.spaces.Box(-clip, clip, shape=(self.state_layout.size,), dtype=np.float32)
+        self.state_space = observation_box(self.state_layout.size, clip)
 
     # --- state, read from the engine ----------------------------------------------------------------------
     @property

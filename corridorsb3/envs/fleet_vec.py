@@ -23,6 +23,7 @@ from ..control.deconfliction import filter_fleet, make_layer
 from ..sim.engine import Fleet
 from ..sim.scenario import Scenario
 from ..sim.state import CriticLayout
+from .spaces import action_box, observation_box
 
 #: Copies of one vector are seeded ``seed * SEED_STRIDE + copy index`` (both backends), so vectors of
 #: different seeds never share a copy's episodes (for fewer than SEED_STRIDE copies).
@@ -80,8 +81,7 @@ class FleetVecEnv(VecEnv):
         self.critic_layout = CriticLayout(int(critic_slots)) if critic_slots else None
         self.size = layout.size + (self.critic_layout.size if self.critic_layout else 0)
         clip = config.observation.clip
-        obs_space = gymnasium.spaces.Box(-clip, clip, shape=(self.size,), dtype=np.float32)
-        act_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        obs_space, act_space = observation_box(self.size, clip), action_box()
         self.obs_layout = layout
         self._pending_seed = seed
         self._actions: np.ndarray | None = None

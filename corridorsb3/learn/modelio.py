@@ -340,17 +340,13 @@ def check_weights_fit(path: Path, state: dict[str, Any], expected: dict[str, Any
 
 
 def _policy_spaces(meta: dict[str, Any]):
-    import gymnasium
-    import numpy as np
-
+    from ..envs.spaces import action_box, observation_box
     from ..sim.state import CriticLayout
 
     clip = float(meta.get("obs_clip", 10.0))
     slots = critic_slots(meta)
     size = int(meta["obs_layout"]["size"]) + (CriticLayout(slots).size if slots else 0)
-    obs_space = gymnasium.spaces.Box(-clip, clip, shape=(size,), dtype=np.float32)
-    act_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-    return obs_space, act_space
+    return observation_box(size, clip), action_box()
 
 
 def described_shapes(meta: dict[str, Any]) -> dict[str, Any]:
