@@ -113,11 +113,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     record(0)
     u = np.zeros((fleet.n_envs * n, 2))
     for t in range(1, t_max + 1):
-        if mixed:
-            over = fleet.step_count[:b] >= fleet.episode_steps[:b]
-            fleet.end_episodes(np.flatnonzero(over))
-            envs = np.flatnonzero(~over)
-        live = np.flatnonzero(fleet.active[:rows])
+        live = np.flatnonzero(fleet.flying[:rows])
         if live.size:
             obs = fleet.observations()
             u[:] = 0.0

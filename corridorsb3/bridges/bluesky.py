@@ -343,6 +343,7 @@ class BlueSkyWorld(World):
         self._resolved = [np.zeros(rows, dtype=bool)]
 
     def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
+        self._drop(fleet.flying)   # the aircraft of episodes at their length stop here
         bs, rows = self.bs, self._flying
         # BlueSky keeps its aircraft in creation order and a deletion closes the gap, so its k-th aircraft is
         # the k-th of ours still flying.
@@ -369,11 +370,15 @@ class BlueSkyWorld(World):
             resolved[rows] = np.asarray(bs.traf.cr.active, dtype=bool)   # BlueSky's resolution steered it
         self._resolved.append(resolved)
         self.aircraft_steps += rows.size
-        gone = ~fleet.active[rows]
-        if gone.any():
-            bs.traf.delete(np.flatnonzero(gone))
-            self._flying = rows[~gone]
+        self._drop(fleet.active)
         self._los.append(self._loss_of_separation())
+
+    def _drop(self, keep: np.ndarray) -> None:
+        """Delete from BlueSky the aircraft that ``keep`` ``(M,)`` no longer flies."""
+        gone = ~keep[self._flying]
+        if gone.any():
+            self.bs.traf.delete(np.flatnonzero(gone))
+            self._flying = self._flying[~gone]
 
     def end(self, samples: int) -> dict[str, np.ndarray]:
         los = np.zeros((self._episodes, samples, self._n, self._n), dtype=bool)

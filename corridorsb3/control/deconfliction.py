@@ -203,8 +203,9 @@ def make_layer(name: str) -> Layer:
 
 
 def filter_fleet(layer: Layer, fleet, proposed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Apply ``layer`` to a :class:`~corridorsb3.sim.engine.Fleet`'s aircraft: ``(M, 2)`` -> flown, intervened."""
+    """Apply ``layer`` to the aircraft that a :class:`~corridorsb3.sim.engine.Fleet`'s next step moves
+    (:attr:`~corridorsb3.sim.engine.Fleet.flying`): ``(M, 2)`` -> flown, intervened."""
     if type(layer) is Layer:  # the identity: nothing to sense
-        return Layer.__call__(layer, fleet.config, None, proposed, fleet.active)
+        return Layer.__call__(layer, fleet.config, None, proposed, fleet.flying)
     sensed = sensed_of(fleet.snapshot.geometry, fleet.n_agents, fleet.heading, fleet.speed)
-    return layer(fleet.config, sensed, proposed, fleet.active)
+    return layer(fleet.config, sensed, proposed, fleet.flying)

@@ -51,7 +51,7 @@ class CorridorEnv(ParallelEnv):
 
             self._window = HumanWindow(fps=self.metadata["render_fps"])  # fails fast on a headless machine
         self.fleet = Fleet(scenario, self.n_agents, config, n_envs=1)
-        self.fleet.rngs[0] = np.random.default_rng(seed)
+        self.fleet.seed_slot(0, seed)
         self.obs_layout = self.fleet.obs_layout
         self.possible_agents = [f"aircraft_{i}" for i in range(self.n_agents)]
         self.agents: list[str] = []
@@ -114,8 +114,8 @@ class CorridorEnv(ParallelEnv):
         fleet, cfg = self.fleet, self.config
         u = np.zeros((self.n_agents, 2))
         u[self._active_index()] = self._check_actions(actions)
-        reward, terms, arrived = fleet.step(u)
-        timeout = self.step_count >= int(fleet.episode_steps[0])
+        result = fleet.step(u)
+        reward, terms, arrived = result.reward, result.terms, result.arrived
         snap = fleet.snapshot
         obs_all = fleet.observations()
         hold = (fleet.phase == int(Phase.DEPARTED)) & ~arrived & (snap.wait > 0.0) & \
@@ -128,7 +128,7 @@ class CorridorEnv(ParallelEnv):
             observations[agent] = obs_all[i]
             rewards[agent] = float(reward[i])
             terms_out[agent] = bool(arrived[i])
-            truncs[agent] = bool(timeout and not arrived[i])
+            truncs[agent] = bool(result.timed_out[i])
             infos[agent] = {
                 "reward_terms": dict(zip(keys, term_rows[i])),
                 "phase": int(fleet.phase[i]),

@@ -124,11 +124,12 @@ class FleetVecEnv(VecEnv):
                 flown, _ = filter_fleet(self.layer, fleet, u)
                 cost = self.penalty * ((flown - np.clip(u, -1.0, 1.0)) ** 2).sum(axis=1) * acting
                 u = flown
-            reward, _, _ = fleet.step(u)
+            result = fleet.step(u)
+            reward = result.reward
             if self.layer.name != "none" and self.penalty > 0:
                 reward = reward - cost
             ob = self._with_critic(fleet, fleet.observations())
-            over = (fleet.step_count >= fleet.episode_steps) | ~fleet.active.reshape(-1, n).any(axis=1)
+            over = result.ended
             if len(self.groups) == 1 and g.contiguous:
                 obs[:] = ob
                 rewards[:] = reward
@@ -139,7 +140,7 @@ class FleetVecEnv(VecEnv):
                 continue
             ended = np.flatnonzero(over)
             # Aircraft still flying at the end were cut by the time limit; those that arrived terminated.
-            flying = fleet.active.reshape(-1, n)[ended].reshape(-1)
+            flying = result.timed_out.reshape(-1, n)[ended].reshape(-1)
             ended_rows = (ended[:, None] * n + np.arange(n)).reshape(-1)
             terminal = ob[ended_rows]
             fleet.reset(ended, [None] * ended.size)

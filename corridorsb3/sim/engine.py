@@ -3,7 +3,7 @@
 All per-aircraft state is flat over the ``B * N`` aircraft (aircraft ``i`` of episode ``b`` is row
 ``b * N + i``); interactions (neighbours, separation) are masked to aircraft of the same episode. Each episode has
 its own copy of the layout's tables (:attr:`Fleet.episode_corridors`, :attr:`Fleet.episode_goals`), so that a
-scenario may give every episode a layout of its own (:meth:`~corridorsb3.sim.scenario.Scenario.episode_scenario`)
+scenario may give every episode a layout of its own (:meth:`~corridorsb3.sim.scenario.Scenario.draw_episode`)
 and the episodes still step together. The PettingZoo
 env :class:`corridorsb3.CorridorEnv` is this engine with ``B = 1``; the evaluation runs it with many episodes at
 once, so one policy call serves every aircraft of a batch.
@@ -15,6 +15,7 @@ then frozen and invisible to the others.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -24,7 +25,7 @@ from .dynamics import integrate, scale_action
 from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, corridor_frame, gate_crossed, wrap_angle
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
-from .scenario import Layout, Phase, Route, Scenario, check_routes
+from .scenario import Episode, Layout, Phase, Route, Scenario, check_routes
 from .snapshot import Snapshot
 from .state import CriticLayout, StateLayout, build_critic_block, build_state
 
@@ -35,10 +36,37 @@ _APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, 
 PADDED_GOAL_M = 1.0e9
 
 
+@dataclass(frozen=True)
+class StepResult:
+    """What one :meth:`Fleet.step` (or :meth:`Fleet.move`) did: per aircraft over all ``M`` rows, per episode over
+    all ``B``; zero or ``False`` outside the stepped episodes.
+
+    :param reward: ``(M,)`` each aircraft's reward of the step (zero for one not flying).
+    :param terms: the reward's named terms, each ``(M,)`` (:func:`~corridorsb3.sim.reward.step_reward`).
+    :param arrived: ``(M,)`` aircraft that arrived in this step (they terminate).
+    :param terminated: ``(B,)`` episodes that this step ended with every aircraft arrived.
+    :param truncated: ``(B,)`` episodes that this step brought to their length (:attr:`Fleet.episode_steps`) with
+        aircraft still flying: a time limit, where a learner bootstraps.
+    :param timed_out: ``(M,)`` the aircraft still flying in a truncated episode.
+    """
+
+    reward: np.ndarray
+    terms: dict[str, np.ndarray]
+    arrived: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    timed_out: np.ndarray
+
+    @property
+    def ended(self) -> np.ndarray:
+        """``(B,)`` episodes that this step ended, one way or the other."""
+        return self.terminated | self.truncated
+
+
 class Fleet:
     """``n_envs`` episodes of ``n_agents`` aircraft each.
 
-    :param scenario: the layout and its hooks (or, through its ``episode_scenario`` hook, each episode's).
+    :param scenario: the layout and its hooks (or, through its ``draw_episode`` hook, each episode's).
     :param n_agents: aircraft per episode.
     :param config: environment configuration.
     :param n_envs: episodes stepped together.
@@ -65,7 +93,9 @@ class Fleet:
         self._corridor_table = self.episode_corridors.reshape(-1, 5)
         self._exit_table = self._episode_exits.reshape(-1, 2)
         self._goal_table = self.episode_goals.reshape(-1, 2)
-        self.episode_scenarios: list[Scenario] = [scenario] * n_envs
+        #: What each episode slot flies (:meth:`Scenario.draw_episode`); ``None`` before its first reset.
+        self.episodes: list[Episode | None] = [None] * n_envs
+        self._flown_scenarios: list[Scenario] = [scenario] * n_envs
         self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
         self.state_layout = StateLayout(n_agents, c_max, g_max)
         m = n_envs * n_agents
@@ -88,7 +118,7 @@ class Fleet:
         self.routes: list[Route] = [Route((0,), 0)] * m
         self.last_arrival_s = np.full((n_envs, g_max), -np.inf)
         self.step_count = np.zeros(n_envs, dtype=int)
-        #: ``(B,)`` decision steps of each episode (:meth:`Scenario.episode_steps`): the env's ``n_steps`` unless
+        #: ``(B,)`` decision steps of each episode (:attr:`Episode.steps`): the env's ``n_steps`` unless
         #: the scenario mixes layouts of other lengths.
         self.episode_steps = np.full(n_envs, config.n_steps, dtype=int)
         self._goal_idx = np.zeros(m, dtype=int)
@@ -97,9 +127,14 @@ class Fleet:
         self.snapshot: Snapshot = self._take_snapshot()
 
     @property
+    def episode_scenarios(self) -> list[Scenario]:
+        """Each episode slot's scenario: the one it flies, or the fleet's before its first reset."""
+        return list(self._flown_scenarios)
+
+    @property
     def layout(self) -> Layout:
         """Episode 0's layout: every episode's where the scenario has one."""
-        return self.episode_scenarios[0].layout()
+        return self._flown_scenarios[0].layout()
 
     @property
     def corridors(self) -> np.ndarray:
@@ -115,7 +150,7 @@ class Fleet:
 
     def _fly(self, b: int, scenario: Scenario) -> None:
         """Episode ``b`` flies ``scenario``'s layout from its next reset: its rows of the tables are rewritten."""
-        self.episode_scenarios[b] = scenario
+        self._flown_scenarios[b] = scenario
         lay = scenario.layout()
         c, g = len(lay.corridors), len(lay.goals)
         c_max, g_max = self.episode_corridors.shape[1], self.episode_goals.shape[1]
@@ -136,9 +171,14 @@ class Fleet:
     @property
     def per_episode_layouts(self) -> bool:
         """Whether episodes may fly different layouts (the scenario draws one per episode)."""
-        return type(self.scenario).episode_scenario is not Scenario.episode_scenario
+        return type(self.scenario).draw_episode is not Scenario.draw_episode
 
     # --- episodes ------------------------------------------------------------------------------------------
+    def seed_slot(self, b: int, seed: int | None) -> None:
+        """Episode slot ``b``'s generator starts from ``seed`` (``None``: OS entropy), for its next resets without a
+        seed: an env built with a seed, reset without one."""
+        self.rngs[int(b)] = np.random.default_rng(seed)
+
     def reset(self, envs: Sequence[int], seeds: Sequence[int | None]) -> None:
         """Start new episodes ``envs``; a seed of ``None`` continues that episode slot's generator."""
         n = self.n_agents
@@ -147,10 +187,12 @@ class Fleet:
             if seed is not None:
                 self.rngs[b] = np.random.default_rng(seed)
             rng = self.rngs[b]
-            scn = self.scenario.episode_scenario(rng, self.episode_scenarios[b], seed is not None, self.config)
-            if scn is not self.episode_scenarios[b]:
+            episode = self.episodes[b] = self.scenario.draw_episode(rng, self.episodes[b], seed is not None,
+                                                                     self.config)
+            scn = episode.scenario
+            if scn is not self._flown_scenarios[b]:
                 self._fly(b, scn)
-            self.episode_steps[b] = self.scenario.episode_steps(scn, self.config)
+            self.episode_steps[b] = episode.steps
             routes = list(scn.routes(rng, n))
             if len(routes) != n:
                 raise ValueError(f"scenario {scn.name!r} returned {len(routes)} routes for {n} aircraft")
@@ -196,17 +238,45 @@ class Fleet:
             self.phase[rows] = phase
         self.refresh()
 
-    def end_episodes(self, envs: np.ndarray) -> None:
-        """End episodes ``envs`` now, their aircraft still flying frozen where they are (inactive, not arrived): a
-        batch whose episodes have other lengths stops each at its own (:attr:`episode_steps`)."""
-        rows = self._rows_of(envs)
-        if self.active[rows].any():
-            self.active[rows] = False
+    def assign_routes(self, rows: Sequence[int], routes: Sequence[Route], leg: Sequence[int]) -> None:
+        """Give aircraft ``rows`` these routes, each at corridor ``leg`` of it (its length: past the last exit, bound
+        for the goal), without stepping (a test's situation, a scripted encounter); then :meth:`place` their state.
+
+        :raises ValueError: a route its episode's layout does not have, or a leg outside ``0..len(corridors)``.
+        """
+        rows = [int(i) for i in rows]
+        for i, route, k in zip(rows, routes, leg, strict=True):
+            b = int(self.env_of[i])
+            check_routes(self._flown_scenarios[b].layout(), [route])
+            if not 0 <= int(k) <= len(route.corridors):
+                raise ValueError(f"leg {k} of a route of {len(route.corridors)} corridors")
+            self.routes[i] = route
+            self.leg[i] = int(k)
+            self.corridor[i] = route.corridors[min(int(k), len(route.corridors) - 1)]
+        self._sync_routes(np.asarray(rows, dtype=int))
+        self.refresh()
+
+    @property
+    def running(self) -> np.ndarray:
+        """``(B,)`` episodes that the next step advances: those short of their length (:attr:`episode_steps`) with
+        an aircraft still flying."""
+        return (self.step_count < self.episode_steps) & self.active.reshape(self.n_envs, -1).any(axis=1)
+
+    @property
+    def flying(self) -> np.ndarray:
+        """``(M,)`` aircraft that the next step moves: active, in a running episode."""
+        return self.active & self.running[self.env_of]
+
+    def _freeze_ended(self) -> None:
+        """Aircraft of episodes at their length stop flying where they are (inactive, not arrived), so that a batch
+        whose episodes have other lengths stops each at its own while the others go on."""
+        over = (self.step_count >= self.episode_steps)[self.env_of] & self.active
+        if over.any():
+            self.active &= ~over
             self.refresh()
 
     def refresh(self) -> None:
-        """Recompute :attr:`snapshot` from the state arrays. :meth:`reset`, :meth:`step`, :meth:`place` and
-        :meth:`end_episodes` do it; a change the engine has no method for (a test's routes) calls it after."""
+        """Recompute :attr:`snapshot` from the state arrays; every method that changes the state does it."""
         self._corridor_row = self._corridor_base + self.corridor
         self.snapshot = self._take_snapshot()
 
@@ -231,11 +301,11 @@ class Fleet:
         return self.step_count[self.env_of] * self.config.dt_s
 
     # --- one step ------------------------------------------------------------------------------------------
-    def step(self, u: np.ndarray, envs: np.ndarray | None = None):
+    def step(self, u: np.ndarray, envs: np.ndarray | None = None) -> StepResult:
         """Advance episodes ``envs`` (default: all) by one step under normalised actions ``u`` ``(M, 2)``.
 
-        Rows of other episodes and of inactive aircraft are ignored. Returns ``(reward, terms, arrived)``,
-        each over all ``M`` aircraft (zero / False outside the stepped, active ones).
+        Rows of other episodes and of inactive aircraft are ignored. An episode at its length is not advanced: its
+        aircraft still flying stop where they are (inactive, not arrived), and the others fly on.
         """
         cfg = self.config
         omega, accel = scale_action(u, cfg.aircraft)
@@ -244,7 +314,7 @@ class Fleet:
         return self.move(new_pos, new_hdg, new_spd, envs)
 
     def move(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None
-             ) -> tuple[np.ndarray, dict, np.ndarray]:
+             ) -> StepResult:
         """Advance episodes ``envs`` (default: all) by one step to states flown by some other model of the
         aircraft (another simulator: :mod:`corridorsb3.bridges.bluesky`), then apply the rules as :meth:`step`
         does: gates, routes, metering and arrivals, the snapshot and the reward.
@@ -253,7 +323,9 @@ class Fleet:
             other episodes and of inactive aircraft are ignored. Returns what :meth:`step` returns.
         """
         cfg = self.config
+        self._freeze_ended()
         stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
+        stepped &= self.step_count < self.episode_steps
         counted = self.active & stepped[self.env_of]
         s0, lat0 = self.snapshot.s, self.snapshot.lat
         pos_before = self.pos
@@ -291,7 +363,12 @@ class Fleet:
             events.progress, events.speed = snap.progress, self.speed
             events.speed_range_mps = (cfg.aircraft.v_min_mps, cfg.aircraft.v_max_mps)
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
-        return reward, terms, arrived
+        had = counted.reshape(self.n_envs, -1).any(axis=1)
+        flying = self.active.reshape(self.n_envs, -1).any(axis=1)
+        ended = had & (~flying | (self.step_count >= self.episode_steps))
+        truncated = ended & flying
+        return StepResult(reward=reward, terms=terms, arrived=arrived, terminated=ended & ~flying,
+                          truncated=truncated, timed_out=self.active & truncated[self.env_of])
 
     def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray
                         ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
@@ -307,7 +384,7 @@ class Fleet:
                                                                        half)
         for i in np.flatnonzero(exited):
             b = int(self.env_of[i])
-            scn = self.episode_scenarios[b]
+            scn = self._flown_scenarios[b]
             route = scn.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i], int(self.corridor[i]))
             check_routes(scn.layout(), [route])
             self.routes[i] = route

@@ -20,7 +20,7 @@ areas overlap, that cannot hold
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field, fields
@@ -32,7 +32,7 @@ from .config import MAX_EPISODE_S, EnvConfig
 from .network import Network, NetworkError, network_from_mapping, parse_network
 from .network_lints import check_observable
 from .network_scenario import NetworkScenario, network_scenario_class
-from .scenario import Layout, Scenario, lattice_points
+from .scenario import Episode, Layout, Scenario, lattice_points
 
 #: Bumped whenever the same parameters and seed would draw another network; models record it.
 GENERATOR_VERSION = 1
@@ -185,7 +185,7 @@ class RandomNetworks(Scenario):
             if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 < share <= 1.0:
                 raise ValueError(f"scenario random: the share of layout {name!r} must be in (0, 1], got {share!r}")
             scn = built[str(name)] = make_scenario(str(name))  # an unknown name: the registry's one line
-            if type(scn).episode_scenario is not Scenario.episode_scenario:
+            if type(scn).draw_episode is not Scenario.draw_episode:
                 raise ValueError(f"scenario random: layout {name!r} draws its own layouts; mix fixed layouts only")
         total = sum(float(v) for v in self.layouts.values())
         if total > 1.0 + 1e-9:
@@ -233,32 +233,20 @@ class RandomNetworks(Scenario):
     def corridor_labels(self) -> tuple[str, ...]:
         return tuple(f"C{k + 1}" for k in range(self.layout_capacity()[0]))
 
-    def episode_scenario(self, rng: np.random.Generator, previous: Scenario | None, seeded: bool,
-                         config: EnvConfig) -> Scenario:
-        if not seeded and getattr(previous, "_drawn_by", None) is self and getattr(previous, "_flown", 0) < \
-                self.redraw_every:
-            previous._flown += 1
-            return previous
+    def draw_episode(self, rng: np.random.Generator, previous: Episode | None, seeded: bool,
+                     config: EnvConfig) -> Episode:
+        """A drawn network for the env's ``episode_s``, or a layout of ``layouts`` for :attr:`layout_episode_s`;
+        an unseeded reset keeps the slot's draw for ``redraw_every`` episodes."""
+        if not seeded and previous is not None and previous.flown < self.redraw_every:
+            return dataclasses.replace(previous, flown=previous.flown + 1)
         if self.layouts:
             # Drawn only when layouts are mixed in: without, an episode draws exactly what it drew before.
             pick = float(rng.random())
             for _, share, fixed in self._mixed_layouts():
                 if pick < share:
-                    # An instance per draw, ``_flown`` counting this slot's episodes, not every slot's; a shallow
-                    # copy shares the built layout.
-                    scn = copy.copy(fixed)
-                    scn._flown, scn._drawn_by, scn._mixed_in = 1, self, True
-                    return scn
+                    return Episode(fixed, int(round(self.layout_episode_s / config.dt_s)))
                 pick -= share
-        scn = self.network_scenario(int(rng.integers(2**31 - 1)), config)
-        scn._flown, scn._drawn_by = 1, self
-        return scn
-
-    def episode_steps(self, episode: Scenario, config: EnvConfig) -> int:
-        """A layout of ``layouts`` flies :attr:`layout_episode_s`; a drawn network, the env's ``episode_s``."""
-        if getattr(episode, "_mixed_in", False) and getattr(episode, "_drawn_by", None) is self:
-            return int(round(self.layout_episode_s / config.dt_s))
-        return config.n_steps
+        return Episode(self.network_scenario(int(rng.integers(2**31 - 1)), config), config.n_steps)
 
     def network_scenario(self, seed: int, config: EnvConfig) -> NetworkScenario:
         """The scenario that flies the network of ``seed`` (:func:`sample_network`)."""

@@ -145,22 +145,17 @@ class Scenario(ABC):
         corridor or goal that may follow it. Default: none (the plugins' routes are code)."""
         return np.zeros((0, 4))
 
-    def episode_scenario(self, rng: np.random.Generator, previous: "Scenario | None", seeded: bool,
-                         config: EnvConfig) -> "Scenario":
-        """The scenario that an episode about to start flies: its layout and its hooks. Default: ``self``, every
-        episode the same layout, and ``rng`` is not drawn from. A scenario that draws a layout per episode (random
-        networks) returns another one; it is told the one the episode slot flew before, whether the reset was
-        seeded (a seeded episode must depend on its seed alone) and the env's configuration (its aircraft)."""
-        return self
-
-    def episode_steps(self, episode: "Scenario", config: EnvConfig) -> int:
-        """Decision steps of an episode that flies ``episode`` (what :meth:`episode_scenario` returned for it).
-        Default: ``config.n_steps``, every episode as long as the env's ``episode_s``. A scenario that mixes
-        layouts of other lengths (random networks with the paper's layouts among them) says so here."""
-        return config.n_steps
+    def draw_episode(self, rng: np.random.Generator, previous: "Episode | None", seeded: bool,
+                     config: EnvConfig) -> "Episode":
+        """What an episode about to start flies: a scenario (its layout and hooks) and its length. Default: ``self``
+        for the env's ``episode_s``, every episode alike, and ``rng`` is not drawn from. A scenario that draws a
+        layout per episode (random networks) returns another; it is told what the episode slot flew before
+        (``None`` at its first reset), whether the reset was seeded (a seeded episode must depend on its seed
+        alone) and the env's configuration (its aircraft)."""
+        return Episode(self, config.n_steps)
 
     def layout_capacity(self) -> tuple[int, int]:
-        """The most corridors and goals that any episode's layout has (:meth:`episode_scenario`): the size of the
+        """The most corridors and goals that any episode's layout has (:meth:`draw_episode`): the size of the
         engine's per-episode tables. Default: this layout's."""
         lay = self.layout()
         return len(lay.corridors), len(lay.goals)
@@ -399,3 +394,18 @@ def check_routes(layout: Layout, routes: Sequence[Route]) -> None:
             raise ValueError(f"route {r} names a corridor outside 0..{n_c - 1}")
         if r.goal is not None and not 0 <= r.goal < n_g:
             raise ValueError(f"route {r} names a goal outside 0..{n_g - 1}")
+
+
+@dataclass(frozen=True)
+class Episode:
+    """What one episode slot flies, as :meth:`Scenario.draw_episode` drew it.
+
+    :param scenario: the episode's scenario: its layout, spawn and routes.
+    :param steps: its decision steps (the env's ``n_steps`` unless the scenario mixes layouts of other lengths).
+    :param flown: episodes the slot has flown with this draw, this one included (a scenario that redraws every
+        ``k`` episodes counts with it).
+    """
+
+    scenario: Scenario
+    steps: int
+    flown: int = 1

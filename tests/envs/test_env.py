@@ -14,7 +14,7 @@ SCENARIOS = available()          # every installed scenario, from the registry
 # Those with one layout for every episode: a scenario that draws one per episode (random) spawns at its draw's
 # inflows and flies its draw's layout, not a wrapper's (tests/sim/test_generator.py covers it).
 ONE_LAYOUT = [s for s in SCENARIOS
-              if corridorsb3.sim.registry.load_class(s).episode_scenario is corridorsb3.Scenario.episode_scenario]
+              if corridorsb3.sim.registry.load_class(s).draw_episode is corridorsb3.Scenario.draw_episode]
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

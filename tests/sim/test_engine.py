@@ -40,7 +40,7 @@ def test_evaluation_does_not_depend_on_the_batch_size():
         assert np.array_equal(getattr(a, field), getattr(b, field), equal_nan=field == "goal"), field
 
 
-def test_placing_aircraft_refreshes_what_they_sense_and_ending_episodes_freezes_them():
+def test_placing_aircraft_refreshes_what_they_sense():
     from corridorsb3.envs.env import make_fleet
     from corridorsb3.sim.geometry import frame_of_rows
 
@@ -56,9 +56,51 @@ def test_placing_aircraft_refreshes_what_they_sense_and_ending_episodes_freezes_
         fleet.place([0], at, [h0], [1e4])
     with pytest.raises(ValueError, match="phase must be"):
         fleet.place([0], at, [h0], [fleet.config.aircraft.v_min_mps], phase=[7])
-    fleet.end_episodes([1])
+
+
+class _ShortSecond:
+    """A mixin: an episode whose draw is odd flies a 1 m longer corridor for 3 steps, the others the env's length."""
+
+    def draw_episode(self, rng, previous, seeded, config):
+        from dataclasses import replace
+
+        from corridorsb3.sim.scenario import Episode
+
+        odd = bool(rng.integers(2))
+        return Episode(replace(self, length_m=self.length_m + 1.0) if odd else self, 3 if odd else config.n_steps)
+
+
+def test_the_engine_stops_each_episode_at_its_own_length():
+    """An episode at its length is not advanced: the step that ends it reports it truncated with its aircraft
+    timed out, and the next step freezes them (inactive, not arrived) while the other episode flies on."""
+    from corridorsb3.sim.registry import load_class
+
+    base = load_class("single")
+    cls = type("ShortSecond", (_ShortSecond, base), {})
+    from dataclasses import dataclass
+
+    scenario = dataclass(cls)()
+    fleet = make_fleet(scenario, n_agents=2, n_envs=2)
+    seeds = next((a, b) for a in range(50) for b in range(50)
+                 if np.random.default_rng(a).integers(2) == 0 and np.random.default_rng(b).integers(2) == 1)
+    fleet.reset([0, 1], list(seeds))
+    assert fleet.episode_steps.tolist() == [fleet.config.n_steps, 3]
+    u = np.zeros((4, 2))
+    for _ in range(2):
+        result = fleet.step(u)
+        assert not result.ended.any() and not result.timed_out.any()
+    result = fleet.step(u)
+    assert result.truncated.tolist() == [False, True] and not result.terminated.any()
+    assert result.timed_out.tolist() == [False, False, True, True]
+    assert fleet.running.tolist() == [True, False]
+    assert fleet.flying.tolist() == [True, True, False, False]
+    before = fleet.pos[2:].copy()
+    result = fleet.step(u)
+    assert fleet.step_count.tolist() == [4, 3]
     assert fleet.active.tolist() == [True, True, False, False]
     assert (fleet.arrival_step[2:] < 0).all()   # frozen, not arrived
+    assert np.array_equal(fleet.pos[2:], before)
+    assert not result.ended.any()   # an episode ends once
     # The snapshot follows: in the ended episode no aircraft is sensed any more.
     assert np.isinf(fleet.snapshot.geometry.live[2:, :2]).all()
     assert not fleet.snapshot.geometry.sensed_aircraft(2)[2:].any()

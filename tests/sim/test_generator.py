@@ -134,11 +134,12 @@ def test_episodes_of_different_networks_step_together_as_they_would_alone():
         obs = together.observations()
         np.testing.assert_allclose(obs, np.concatenate([f.observations() for f in alone]), atol=1e-6)
         u = np.asarray(ctl(obs), dtype=float)
-        r_all, _, arr_all = together.step(u)
+        both = together.step(u)
         for k, f in enumerate(alone):
-            r, _, arr = f.step(u[3 * k:3 * k + 3])
-            np.testing.assert_allclose(r_all[3 * k:3 * k + 3], r, atol=1e-9)
-            np.testing.assert_array_equal(arr_all[3 * k:3 * k + 3], arr)
+            one = f.step(u[3 * k:3 * k + 3])
+            np.testing.assert_allclose(both.reward[3 * k:3 * k + 3], one.reward, atol=1e-9)
+            np.testing.assert_array_equal(both.arrived[3 * k:3 * k + 3], one.arrived)
+            assert both.truncated[k] == one.truncated[0] and both.terminated[k] == one.terminated[0]
     np.testing.assert_allclose(together.pos, np.concatenate([f.pos for f in alone]), atol=1e-6)
     assert (together.arrival_step >= 0).sum() > 0
 
@@ -298,7 +299,7 @@ def test_without_layouts_an_episode_draws_only_its_network():
     # (and every model's evaluation episodes) stay what they were.
     space = _space()
     config = resolve(space)[1]
-    scn = space.episode_scenario(np.random.default_rng(7), None, True, config)
+    scn = space.draw_episode(np.random.default_rng(7), None, True, config).scenario
     assert scn.name == f"random-{int(np.random.default_rng(7).integers(2**31 - 1))}"
 
 
@@ -318,7 +319,7 @@ def test_mixed_layouts_fly_their_own_layout_and_episode_length():
         lay = scn.layout()
         np.testing.assert_allclose(fleet.episode_corridors[b, :len(lay.corridors)], lay.corridor_array(), atol=1e-9)
         if mixed:
-            assert all(scn is not f for _, _, f in space._mixed_layouts())
+            assert fleet.episodes[b].flown == 1 and fleet.episodes[b].steps == 90
             assert scn.layout().corridors == resolve(scn.name)[0].layout().corridors
     # A seed decides which kind, and its spawn, in any slot.
     again = Fleet(space, 5, config, n_envs=2)
@@ -433,5 +434,6 @@ def test_the_order_layouts_are_written_in_does_not_change_the_draws():
     a = _space(layouts={"split": 0.2, "consecutive": 0.3})
     b = _space(layouts={"consecutive": 0.3, "split": 0.2})
     config = resolve(a)[1]
-    names = [[s.episode_scenario(np.random.default_rng(k), None, True, config).name for k in range(30)] for s in (a, b)]
+    names = [[s.draw_episode(np.random.default_rng(k), None, True, config).scenario.name for k in range(30)]
+             for s in (a, b)]
     assert names[0] == names[1] and {"split", "consecutive"} <= set(names[0])

@@ -30,7 +30,7 @@ def test_each_builtin_as_a_file_flies_like_its_plugin(name):
         rng = np.random.default_rng(n)
         for _ in range(150):
             u = rng.uniform(-1, 1, (3 * n, 2))
-            (ra, *_), (rb, *_) = plugin.step(u), file.step(u)
+            ra, rb = plugin.step(u).reward, file.step(u).reward
             assert np.array_equal(plugin.pos, file.pos) and np.array_equal(ra, rb)
             assert np.array_equal(plugin.observations(), file.observations())
             assert plugin.routes == file.routes and np.array_equal(plugin.phase, file.phase)
@@ -87,13 +87,10 @@ def test_each_goal_meters_at_its_own_interval():
 
     fleet = make_fleet(EXAMPLE, n_agents=4)
     fleet.reset([0], [0])
-    fleet.routes[:] = [Route((3,), 1), Route((3,), 1), Route((6,), 0), Route((6,), 0)]
-    fleet.leg[:] = 1
-    fleet.phase[:] = 3
-    fleet._sync_routes()
+    fleet.assign_routes(range(4), [Route((3,), 1), Route((3,), 1), Route((6,), 0), Route((6,), 0)], [1] * 4)
     at = fleet.goals[[1, 1, 0, 0]]
-    for _ in range(20):
-        fleet.place(range(4), at, fleet.heading.copy(), fleet.speed.copy())    # kept on the goal until accepted
+    for _ in range(20):   # kept on the goal, past the last exit, until accepted
+        fleet.place(range(4), at, fleet.heading.copy(), fleet.speed.copy(), phase=[3] * 4)
         fleet.step(np.zeros((4, 2)))
     north, east = np.sort(fleet.arrival_step[:2]), np.sort(fleet.arrival_step[2:])
     assert np.diff(north)[0] == 4 and np.diff(east)[0] == 6

@@ -91,8 +91,7 @@ def _placed(states, reward):
                                                   y0 + s_m * np.sin(h0) + lat_m * np.cos(h0)], axis=1),
                 np.full(len(states), h0), v, np.where(s_m < 0, 1, 2))
     hold = np.tile([0.0, -1.0 / 3.0], (len(states), 1))   # no turn, no acceleration
-    _, terms, _ = fleet.step(hold)
-    return terms
+    return fleet.step(hold).terms
 
 
 def test_gate_segments_measure_to_the_gate_not_its_centre():
@@ -145,7 +144,8 @@ def test_the_time_cost_stops_at_the_arrival():
     hold = np.tile([0.0, -1.0 / 3.0], (2, 1))
     paid = []
     for _ in range(3):
-        reward, terms, arrived = fleet.step(hold)
+        step = fleet.step(hold)
+        reward, terms, arrived = step.reward, step.terms, step.arrived
         paid.append((terms["time"].tolist(), reward.tolist(), arrived.tolist()))
         total = sum(terms.values())
         clip = fleet.config.reward.clip
