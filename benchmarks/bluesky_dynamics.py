@@ -28,12 +28,11 @@ def main() -> int:
 
     from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
     from corridorsb3.bridges.bluesky import BlueSkyConfig, BlueSkyWorld
-    from corridorsb3.learn.modelio import load_policy, model_env_kwargs, read_meta
+    from corridorsb3.learn.modelio import load_policy, model_env
     from corridorsb3.sim.dynamics import integrate, scale_action
 
     th.set_num_threads(1)
-    meta = read_meta(args.model)
-    policy, _ = load_policy(args.model)
+    policy, card = load_policy(args.model)
     log: list[tuple[np.ndarray, ...]] = []
 
     class Logged(BlueSkyWorld):
@@ -50,9 +49,9 @@ def main() -> int:
                         wanted_v[rows] - fleet.speed[rows]))
 
     world = Logged(BlueSkyConfig(bank_deg=args.bank_deg, workdir=args.bluesky_dir),
-                   preset=meta.get("aircraft_preset") or "paper")
-    run_episodes(SB3Policy(policy), meta["scenario"], args.agents, args.episodes, seed=0,
-                 env_kwargs=model_env_kwargs(meta, meta["scenario"]), world=world)
+                   preset=card.aircraft_preset or "paper")
+    run_episodes(SB3Policy(policy), card.scenario, args.agents, args.episodes, seed=0,
+                 env=model_env(card, card.scenario), world=world)
     dp, dh, dv, short = (np.concatenate([x[k] for x in log]) for k in range(4))
     print(f"{args.model}, {args.agents} aircraft, {args.episodes} episodes, BlueSky {world.actype}, bank "
           f"{world.bank_deg:.1f} deg: {dp.size} aircraft-steps")

@@ -31,13 +31,12 @@ def main() -> int:
 
     from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
     from corridorsb3.bridges import bluesky as bridge
-    from corridorsb3.learn.modelio import load_policy, model_env_kwargs, read_meta
+    from corridorsb3.learn.modelio import load_policy, model_env
 
     th.set_num_threads(1)
-    meta = read_meta(args.model)
-    scenario = meta["scenario"]
-    env_kwargs = model_env_kwargs(meta, scenario)
-    sb3, _ = load_policy(args.model)
+    sb3, card = load_policy(args.model)
+    scenario = card.scenario
+    env = model_env(card, scenario)
     policy_s = [0.0]
     inner = SB3Policy(sb3)
 
@@ -64,7 +63,7 @@ def main() -> int:
     try:
         t0 = time.perf_counter()
         run_episodes(policy, scenario, args.agents, args.episodes, seed=0, batch_envs=args.batch,
-                     env_kwargs=env_kwargs, world=world)
+                     env=env, world=world)
         wall = time.perf_counter() - t0
     finally:
         bs.sim.step = step
@@ -72,7 +71,7 @@ def main() -> int:
     bluesky_policy_s = policy_s[0]
     policy_s[0] = 0.0
     t0 = time.perf_counter()
-    run_episodes(policy, scenario, args.agents, args.episodes, seed=0, batch_envs=args.batch, env_kwargs=env_kwargs)
+    run_episodes(policy, scenario, args.agents, args.episodes, seed=0, batch_envs=args.batch, env=env)
     engine_wall = time.perf_counter() - t0
     doc = {
         "model": args.model, "scenario": scenario, "agents": args.agents, "episodes": args.episodes,

@@ -30,6 +30,7 @@ def main() -> int:
     from corridorsb3.control.scripted import ScriptedController
     from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
     from corridorsb3.analysis.metrics import compute_metrics
+    from corridorsb3.envs.spec import EnvSpec
     from corridorsb3.learn.modelio import load_policy
 
     th.set_num_threads(1)
@@ -41,14 +42,14 @@ def main() -> int:
             if not path.is_file():
                 print(f"missing {path}; train it or use --policy scripted", file=sys.stderr)
                 return 2
-            policy, meta = load_policy(path)
-            policy, env_kwargs = SB3Policy(policy), dict(meta.get("env") or {})
+            policy, card = load_policy(path)
+            policy, env = SB3Policy(policy), EnvSpec({}, card.env)
         else:
             probe = make_env(scenario)
-            policy, env_kwargs = ScriptedController(probe.config, probe.obs_layout), {}
+            policy, env = ScriptedController(probe.config, probe.obs_layout), None
         for n in (3, 5, 10):
             t0 = time.perf_counter()
-            tr = run_episodes(policy, scenario, n, args.episodes, seed=0, env_kwargs=env_kwargs)
+            tr = run_episodes(policy, scenario, n, args.episodes, seed=0, env=env)
             compute_metrics(tr)
             rows.append({"scenario": scenario, "agents": n, "episodes": args.episodes,
                          "wall_s": round(time.perf_counter() - t0, 2)})

@@ -38,15 +38,15 @@ def main() -> int:
     from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
     from corridorsb3.analysis.plotting import animate_episode, plot_episode
     from corridorsb3.control import make_controller
-    from corridorsb3.learn.modelio import load_policy, model_env_kwargs
+    from corridorsb3.learn.modelio import load_policy, model_env
 
     th.set_num_threads(1)
     t0 = time.perf_counter()
     if args.policy == "model":
-        policy, meta = load_policy(args.model)
-        policy, scenario, env_kwargs = SB3Policy(policy), args.scenario or meta["scenario"], model_env_kwargs(meta)
+        policy, card = load_policy(args.model)
+        policy, scenario, env = SB3Policy(policy), args.scenario or card.scenario, model_env(card)
     else:
-        scenario, env_kwargs = args.scenario or "consecutive", {}
+        scenario, env = args.scenario or "consecutive", None
         probe = make_env(scenario)
         policy = make_controller(args.policy, probe.config, probe.obs_layout)
     load_s = time.perf_counter() - t0
@@ -56,7 +56,7 @@ def main() -> int:
             fly, draw, gif = [], [], []
             for r in range(args.repeats):
                 t = time.perf_counter()
-                tr = run_episodes(policy, scenario, n, 1, seed=0, env_kwargs=env_kwargs)
+                tr = run_episodes(policy, scenario, n, 1, seed=0, env=env)
                 fly.append(time.perf_counter() - t)
                 t = time.perf_counter()
                 plot_episode(tr, Path(tmp) / f"{n}_{r}.png", title=f"{scenario}, {n} aircraft")

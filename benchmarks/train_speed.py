@@ -69,9 +69,11 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     import torch as th
     from stable_baselines3 import PPO
 
+    from corridorsb3.learn.architecture import Architecture
     from corridorsb3.learn.modelio import policy_class, policy_kwargs
     from corridorsb3.learn.train_config import load_hyperparams, schedule
     from corridorsb3.envs.vec import make_vec_env
+    from corridorsb3.sim.observation import ObservationLayout
 
     th.set_num_threads(threads)
     h = load_hyperparams("consecutive")
@@ -82,10 +84,11 @@ def measure(policy: str, threads: int, timesteps: int, backend: str, n_envs: int
     if backend == "null":
         vec = NullVec(vec)
     pk = dict(h["policy_kwargs"], critic=critic) if policy == "graph" else h["policy_kwargs"]
-    meta = {"policy": policy, "policy_kwargs": pk, "critic_slots": slots, "obs_layout": {"max_nodes": 8}}
+    arch = Architecture.from_json({"policy": policy, "policy_kwargs": pk, "critic_slots": slots,
+                                   "obs_layout": ObservationLayout(max_nodes=8).to_dict()})
     n_epochs = int(n_epochs or h["n_epochs"])
     batch_size = int(batch_size or h["batch_size"])
-    model = PPO(policy_class(meta), vec, policy_kwargs=policy_kwargs(meta), n_steps=n_steps,
+    model = PPO(policy_class(arch), vec, policy_kwargs=policy_kwargs(arch), n_steps=n_steps,
                 batch_size=batch_size, n_epochs=n_epochs, learning_rate=schedule(h["learning_rate"]),
                 seed=0, device="cpu")
     params = sum(p.numel() for p in model.policy.parameters())

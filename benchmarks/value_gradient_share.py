@@ -24,8 +24,8 @@ from stable_baselines3 import PPO
 
 from corridorsb3.envs.vec import make_vec_env
 from corridorsb3.learn.imitation import actor_mean
-from corridorsb3.learn.modelio import (critic_slots, load_policy, model_env_kwargs, policy_class, policy_kwargs,
-                                      read_meta)
+from corridorsb3.learn.card import ModelCard
+from corridorsb3.learn.modelio import load_policy, model_env, policy_class, policy_kwargs, read_card
 from corridorsb3.learn.train_config import schedule
 
 
@@ -44,22 +44,21 @@ def _norm(grads: list[th.Tensor]) -> float:
     return float(th.sqrt(sum((g ** 2).sum() for g in grads)))
 
 
-def _learning_rate(meta: dict) -> float:
+def _learning_rate(card: ModelCard) -> float:
     """The run's learning rate where the zip was saved (its schedule at the progress remaining then)."""
-    lr = schedule(meta["hyperparams"]["learning_rate"])
-    left = 1.0 - float(meta.get("timesteps", 0)) / float(meta.get("total_timesteps") or 1)
+    lr = schedule(card.hyperparams.learning_rate)
+    left = 1.0 - float(card.timesteps) / float(card.total_timesteps or 1)
     return float(lr(max(left, 0.0))) if callable(lr) else float(lr)
 
 
 def measure(path: str, n_envs: int, n_agents: int, n_steps: int, seed: int) -> dict[str, float]:
-    meta = read_meta(path)
-    hp = meta["hyperparams"]
-    lr, vf_coef, max_grad_norm = _learning_rate(meta), float(hp["vf_coef"]), float(hp["max_grad_norm"])
-    trained, _ = load_policy(path)
-    venv = make_vec_env(meta["scenario"], n_agents=n_agents, n_envs=n_envs, seed=seed,
-                        critic_slots=critic_slots(meta), **model_env_kwargs(meta))
-    model = PPO(policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), n_steps=n_steps, seed=seed,
-                gamma=float(hp["gamma"]), gae_lambda=float(hp["gae_lambda"]), device="cpu", verbose=0)
+    trained, card = load_policy(path)
+    hp = card.hyperparams
+    lr, vf_coef, max_grad_norm = _learning_rate(card), float(hp.vf_coef), float(hp.max_grad_norm)
+    venv = make_vec_env(card.scenario, n_agents=n_agents, n_envs=n_envs, seed=seed,
+                        critic_slots=card.slots, **model_env(card).kwargs())
+    model = PPO(policy_class(card), venv, policy_kwargs=policy_kwargs(card), n_steps=n_steps, seed=seed,
+                gamma=float(hp.gamma), gae_lambda=float(hp.gae_lambda), device="cpu", verbose=0)
     model.policy.load_state_dict(trained.state_dict())
     _, callback = model._setup_learn(n_steps * venv.num_envs, callback=None)  # SB3's empty callback, initialised
     model.collect_rollouts(venv, callback, model.rollout_buffer, n_rollout_steps=n_steps)
@@ -104,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     print("model | critic | value loss | actor |g|: policy, value | value share | clip scale | mean action move: "
           "policy, value (one SGD step at the run's learning rate, clipped)")
     for path in args.models:
-        critic = (read_meta(path).get("policy_kwargs") or {}).get("critic", "local")
+        critic = read_card(path).policy_kwargs.critic
         r = measure(path, args.n_envs, args.n_agents, args.n_steps, args.seed)
         print(f"{path} | {critic} | {r['value_loss']:.2f} | {r['policy_grad']:.3g}, {r['value_grad']:.3g} | "
               f"{100 * r['value_share']:.0f} % | {r['clip_scale']:.3f} | {r['move_policy']:.2e}, "

@@ -22,6 +22,7 @@ __version__ = "0.1.0"
 
 from .sim.config import AIRCRAFT_PRESETS, AircraftConfig, EnvConfig, ObservationConfig, RewardConfig, merge_config
 from .envs.env import CorridorEnv, make_env
+from .envs.spec import EnvSpec
 from .sim.geometry import Corridor
 from .sim.observation import OBS_LAYOUT_VERSION, ObservationLayout
 from .sim.registry import UnknownScenarioError, available, make_scenario
@@ -34,14 +35,19 @@ _LAZY = {
     "CentralCriticPolicy": "learn.features",
     "TrainConfig": "learn.train_config",
     "load_config": "learn.train_config",
+    "ModelCard": "learn.card",
     "load_policy": "learn.modelio",
-    "model_env_kwargs": "learn.modelio",
+    "model_env": "learn.modelio",
+    "read_card": "learn.modelio",
+    "make_torchrl_env": "envs.torchrl_env",   # the [benchmarl] extra: torchrl and tensordict
 }
 
 __all__ = [
-    "AIRCRAFT_PRESETS", "AircraftConfig", "Corridor", "CorridorEnv", "EnvConfig", "Goal", "Layout", "OBS_LAYOUT_VERSION",
+    "AIRCRAFT_PRESETS", "AircraftConfig", "Corridor", "CorridorEnv", "EnvConfig", "EnvSpec", "Goal", "Layout",
+    "OBS_LAYOUT_VERSION",
     "ObservationConfig", "ObservationLayout", "Phase", "RewardConfig", "Route", "Scenario", "Spawn",
-    "UnknownScenarioError", "available", "make_env", "make_scenario", "merge_config", *_LAZY,
+    "UnknownScenarioError", "available", "make_env", "make_scenario", "merge_config",
+    *(name for name in _LAZY if name != "make_torchrl_env"),   # a star import needs no optional extra
 ]
 
 

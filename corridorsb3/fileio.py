@@ -1,4 +1,5 @@
-"""Atomic file writes: a temp file in the target's folder, then ``os.replace``; never a half-written file."""
+"""Files written whole or not at all (a temp file in the target's folder, then ``os.replace``), and the check that a
+file can be written before anything is computed for it."""
 
 from __future__ import annotations
 
@@ -52,3 +53,24 @@ def atomic_paths(paths: Sequence[str | os.PathLike], suffix: str = "") -> Iterat
         for tmp in tmps:
             tmp.unlink(missing_ok=True)
         raise
+
+
+def check_writable_dir(path: Path, what: str) -> None:
+    """Whether ``path`` can be written: its folder is created if missing (where its nearest existing ancestor is
+    writable), so ``--out runs/x.zip`` works on a fresh checkout.
+
+    :raises ValueError: one line.
+    """
+    folder = path.parent if path.parent != Path("") else Path(".")
+    if not folder.is_dir():
+        ancestor = folder
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+            raise ValueError(f"cannot write {what} {path}: folder {folder} does not exist and cannot be created "
+                             f"({ancestor} is not a writable folder)")
+        folder.mkdir(parents=True, exist_ok=True)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write {what} {path}: folder {folder} is not writable")
+    if path.exists() and (path.is_dir() or not os.access(path, os.W_OK)):
+        raise ValueError(f"cannot write {what} {path}: it is not a writable file")

@@ -29,7 +29,7 @@ def main() -> int:
     args = parser.parse_args()
     sys.path.insert(0, str(ROOT))
     from corridorsb3.fileio import atomic_path
-    from corridorsb3.learn.modelio import model_env_kwargs, read_meta, setting_of_kwargs
+    from corridorsb3.learn.modelio import model_env, read_card
 
     spec = json.loads(Path(args.spec).read_text())
     manifest_path = ROOT / "models" / "MANIFEST.json"
@@ -38,17 +38,17 @@ def main() -> int:
         src, stages = entry["zip"], entry["stages"]
         if not stages or not all({"commit", "command"} <= set(s) for s in stages):
             raise SystemExit(f"{name}: every stage needs a commit and a command")
-        meta = read_meta(src)
+        card = read_card(src)
         dst = ROOT / "models" / f"{name}.zip"   # a name like authors-code/single goes in a subfolder
         dst.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(dst, suffix=".zip") as tmp:
             shutil.copyfile(src, tmp)
         manifest[name] = {
-            "path": f"models/{name}.zip", "scenario": meta["scenario"], "stages": stages,
+            "path": f"models/{name}.zip", "scenario": card.scenario, "stages": stages,
             "commands": [s["command"] for s in stages], "commit": stages[-1]["commit"],
-            "seed": meta["seed"], "timesteps": meta["timesteps"], "wall_time_s": meta["wall_time_s"],
-            "n_agents": meta["n_agents"], "aircraft": meta.get("aircraft_preset", "paper"),
-            "setting": setting_of_kwargs(model_env_kwargs(meta)), "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
+            "seed": card.seed, "timesteps": card.timesteps, "wall_time_s": card.wall_time_s,
+            "n_agents": card.n_agents, "aircraft": card.aircraft_preset or "paper",
+            "setting": model_env(card).setting(), "sha256": hashlib.sha256(dst.read_bytes()).hexdigest(),
             "selected_by": entry["selected_by"],
             # The select commands that picked the zip, and for a zip cut by --max-minutes the command that stops
             # at the same agent-step on any machine (--stop-at-timesteps).

@@ -194,10 +194,11 @@ def eval_rollout(scenario: str, layer: str, **overrides) -> dict[str, np.ndarray
     from corridorsb3.analysis.evaluation import run_episodes
     from corridorsb3.analysis.metrics import compute_metrics
     from corridorsb3.control.scripted import ScriptedController
+    from corridorsb3.envs.spec import EnvSpec
 
     probe = make_env(scenario)
     ctrl = ScriptedController(probe.config, probe.obs_layout)
-    tr = run_episodes(ctrl, scenario, 5, 6, seed=2, batch_envs=3, deconfliction=layer, env_kwargs=overrides or None)
+    tr = run_episodes(ctrl, scenario, 5, 6, seed=2, batch_envs=3, deconfliction=layer, env=EnvSpec(overrides=overrides))
     out = {name: v for name, v in sorted(vars(tr).items())
            if isinstance(v, np.ndarray) and name not in ("corridor_labels",)}
     # The metrics are a function of the trajectories; recording them guards the counts exactly.

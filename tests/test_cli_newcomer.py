@@ -113,11 +113,11 @@ def test_a_network_model_flies_from_another_folder(tmp_path):
 
 
 def test_plot_creates_its_folder_and_titles_the_file_not_its_path(tmp_path, monkeypatch):
-    import corridorsb3.analysis.plotting as plotting
+    import corridorsb3.analysis.figures as figures
 
     titles = []
-    draw = plotting.plot_episode
-    monkeypatch.setattr(plotting, "plot_episode", lambda tr, path, title="", **kw: (titles.append(title),
+    draw = figures.plot_episode
+    monkeypatch.setattr(figures, "plot_episode", lambda tr, path, title="", **kw: (titles.append(title),
                                                                                     draw(tr, path, title=title, **kw)))
     r = run_cli_here("plot", "--model", str(NETWORK_MODEL), "--agents", "4", "--out", "runs/s.png", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -143,9 +143,9 @@ def test_train_with_paper_cells_names_the_best_evaluations_cells(tmp_path):
     r = run_cli_here("train", "--scenario", "single", "--config", str(cfg), "--timesteps", "700", "--no-progress",
                      cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    from corridorsb3.learn.modelio import read_meta
+    from corridorsb3.learn.modelio import read_card
 
-    score = read_meta(tmp_path / "runs" / "single.best.zip")["eval_score"]
+    score = read_card(tmp_path / "runs" / "single.best.zip").eval_score
     assert f"best evaluation {int(score)} Table 1 cells in runs/single.best.zip" in r.stdout
     one_line_exit_2(run_cli_here("train", "--scenario", "single", "--config", str(cfg), "--agents", "4",
                                  "--timesteps", "700", "--out", "runs/four.zip", cwd=tmp_path),

@@ -6,7 +6,8 @@ from pathlib import Path
 import corridorsb3
 
 PKG = Path(corridorsb3.__file__).resolve().parent
-FLOORS = {"fileio": 0, "sim": 1, "control": 2, "envs": 3, "analysis": 4, "bridges": 5, "learn": 6, "cli": 7}
+FLOORS = {"fileio": 0, "sim": 1, "control": 2, "envs": 3, "analysis": 4, "bridges": 5, "benchmarl": 5, "learn": 6,
+          "cli": 7, "cli_parser": 7}
 
 
 def _floor(dotted: str) -> int | None:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from typing import Callable
 
 import numpy as np
 
 from ..sim.engine import Fleet
 from ..envs.env import make_fleet
+from ..envs.spec import EnvSpec
 from ..sim.scenario import Scenario
 from ..sim.registry import scenario_name
 from .trajectories import Trajectories, concatenate
@@ -31,13 +32,14 @@ def episode_seed(seed: int, episode: int, stream: int = EVAL_STREAM) -> int:
 
 
 def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episodes: int, seed: int = 0,
-                 batch_envs: int = 20, env_kwargs: Mapping[str, Any] | None = None,
+                 batch_envs: int = 20, env: EnvSpec | None = None,
                  stream: int = EVAL_STREAM, on_batch: Callable[[int], None] | None = None,
                  deconfliction: str = "none", world: World | None = None) -> Trajectories:
     """Fly ``episodes`` episodes with ``policy`` and record them.
 
     :param policy: maps observations ``(B, size)`` to actions ``(B, 2)``; called once per step for all active
         aircraft of all episodes of a batch.
+    :param env: the settings flown: the scenario's parameters and the env overrides (default: none).
     :param batch_envs: episodes stepped together by one :class:`~corridorsb3.sim.engine.Fleet` (the policy sees up
         to ``batch_envs * n_agents`` rows). The results do not depend on it.
     :param on_batch: called with the number of episodes finished after each batch (for progress bars).
@@ -50,7 +52,8 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     layer = make_layer(deconfliction)
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=min(batch_envs, episodes), **dict(env_kwargs or {}))
+    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=min(batch_envs, episodes),
+                       **(env or EnvSpec()).kwargs())
     parts = []
     done = 0
     while done < episodes:
@@ -66,7 +69,7 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
 class World:
     """What flies a batch's actions: by default the package's engine (:meth:`Fleet.step`). A bridge to another
     simulator overrides the three hooks, flies the commands there and hands the flown states back to
-    :meth:`Fleet.move`, so that the rules, observations and recording stay the package's own."""
+    :meth:`Fleet.step_to`, so that the rules, observations and recording stay the package's own."""
 
     def begin(self, fleet: Fleet, rows: int) -> None:
         """The batch's episodes were just reset; ``rows`` aircraft of ``fleet`` are flown."""
@@ -113,6 +116,7 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     record(0)
     u = np.zeros((fleet.n_envs * n, 2))
     for t in range(1, t_max + 1):
+        fleet.freeze_ended()   # an episode past its length records frozen even when no aircraft is left to step
         live = np.flatnonzero(fleet.flying[:rows])
         if live.size:
             obs = fleet.observations()
@@ -165,18 +169,19 @@ class SB3Policy:
 
 
 def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], episodes: int, seed: int = 0,
-                  env_kwargs: Mapping[str, Any] | None = None, on_batch: Callable[[int], None] | None = None,
+                  env: EnvSpec | None = None, on_batch: Callable[[int], None] | None = None,
                   deconfliction: str = "none", world: World | None = None, batch_envs: int = 20
                   ) -> tuple[list[dict], list[Trajectories]]:
-    """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of :func:`~corridorsb3.analysis.metrics.compute_metrics`)
-    and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes; ``world`` and
-    ``batch_envs`` are :func:`run_episodes`'s."""
+    """The rows of ``corridorsb3 eval`` (one per fleet size, metrics of
+    :func:`~corridorsb3.analysis.metrics.compute_metrics`)
+    and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes; ``env``,
+    ``world`` and ``batch_envs`` are :func:`run_episodes`'s."""
     from .metrics import compute_metrics
 
     name = scenario_name(scenario)
     rows, trajectories = [], []
     for k, n in enumerate(sizes):
-        tr = run_episodes(policy, scenario, n, episodes, seed=seed, env_kwargs=env_kwargs,
+        tr = run_episodes(policy, scenario, n, episodes, seed=seed, env=env,
                           on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)),
                           deconfliction=deconfliction, world=world, batch_envs=batch_envs)
         trajectories.append(tr)

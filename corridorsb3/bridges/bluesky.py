@@ -6,7 +6,7 @@ The package keeps everything but the motion. Each episode is spawned by the pack
 step the observation is the package's own, built from BlueSky's state; the policy's turn rate and acceleration
 become a heading and a speed target one step ahead (the autopilot's HDG and SPD); BlueSky's autopilot and
 performance model fly them (a bank-limited turn, the type's acceleration and speed envelope); the flown state
-comes back to :meth:`~corridorsb3.sim.engine.Fleet.move`, which applies the package's gates, metering and
+comes back to :meth:`~corridorsb3.sim.engine.Fleet.step_to`, which applies the package's gates, metering and
 arrivals. An aircraft that arrives is deleted from BlueSky (arrived aircraft are invisible in the package too).
 
 Geometry: the layout's metres lie on an equirectangular tangent plane at ``ref_lat_deg, ref_lon_deg``, x east
@@ -32,11 +32,12 @@ from __future__ import annotations
 import atexit
 import contextlib
 import io
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -343,7 +344,6 @@ class BlueSkyWorld(World):
         self._resolved = [np.zeros(rows, dtype=bool)]
 
     def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
-        self._drop(fleet.flying)   # the aircraft of episodes at their length stop here
         bs, rows = self.bs, self._flying
         # BlueSky keeps its aircraft in creation order and a deletion closes the gap, so its k-th aircraft is
         # the k-th of ours still flying.
@@ -364,21 +364,17 @@ class BlueSkyWorld(World):
         pos[rows] = self.plane.to_xy(bs.traf.lat, bs.traf.lon) - self._offset[rows]
         hdg[rows] = heading_rad(bs.traf.hdg)
         spd[rows] = bs.traf.tas
-        fleet.move(pos, hdg, spd, envs)
+        fleet.step_to(pos, hdg, spd, envs)
         resolved = np.zeros(self._n * self._episodes, dtype=bool)
         if self.config.resolution != "off":
             resolved[rows] = np.asarray(bs.traf.cr.active, dtype=bool)   # BlueSky's resolution steered it
         self._resolved.append(resolved)
         self.aircraft_steps += rows.size
-        self._drop(fleet.active)
-        self._los.append(self._loss_of_separation())
-
-    def _drop(self, keep: np.ndarray) -> None:
-        """Delete from BlueSky the aircraft that ``keep`` ``(M,)`` no longer flies."""
-        gone = ~keep[self._flying]
+        gone = ~fleet.active[rows]
         if gone.any():
-            self.bs.traf.delete(np.flatnonzero(gone))
-            self._flying = self._flying[~gone]
+            bs.traf.delete(np.flatnonzero(gone))
+            self._flying = rows[~gone]
+        self._los.append(self._loss_of_separation())
 
     def end(self, samples: int) -> dict[str, np.ndarray]:
         los = np.zeros((self._episodes, samples, self._n, self._n), dtype=bool)
@@ -403,3 +399,40 @@ class BlueSkyWorld(World):
                 raise RuntimeError(f"BlueSky found {a} and {b} of two episodes in loss of separation")
             out[ea, ia, ib] = True
         return out
+
+
+def require_bluesky(why: str = "") -> None:
+    """The ``[bluesky]`` extra is installed, checked before anything is loaded or flown.
+
+    :raises ValueError: one line naming how to install it, after ``why``.
+    """
+    try:
+        import bluesky  # noqa: F401
+    except ImportError:
+        raise ValueError(why + INSTALL_HINT) from None
+
+
+def check_workdir(workdir: str | os.PathLike | None) -> None:
+    """``--bluesky-dir``: a folder, or a path where one can be made.
+
+    :raises ValueError: one line.
+    """
+    if workdir and os.path.exists(workdir) and not os.path.isdir(workdir):
+        raise ValueError(f"--bluesky-dir {workdir} is not a folder")
+
+
+def benchmark_worlds(name: str, worlds: Sequence[str], workdir: str | None) -> dict[str, Callable[[str], World]]:
+    """The BlueSky worlds a benchmark spec ``name`` flies in (``bluesky``: no resolution; ``bluesky-mvp``: BlueSky's
+    RESO MVP), each a factory of an aircraft preset; none where the spec flies only the engine.
+
+    :raises ValueError: one line: a ``workdir`` for a spec that does not fly in BlueSky, or BlueSky missing.
+    """
+    if not {"bluesky", "bluesky-mvp"} & set(worlds):
+        if workdir:
+            raise ValueError(f"--bluesky-dir: benchmark {name!r} does not fly in BlueSky (worlds: {', '.join(worlds)})")
+        return {}
+    check_workdir(workdir)
+    require_bluesky(f"benchmark {name!r} flies in BlueSky: ")
+    return {world: (lambda preset, resolution=resolution: BlueSkyWorld(
+                BlueSkyConfig(workdir=workdir, resolution=resolution), preset=preset))
+            for world, resolution in (("bluesky", "off"), ("bluesky-mvp", "mvp"))}

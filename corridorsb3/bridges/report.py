@@ -9,6 +9,7 @@ from typing import Any, Callable, Mapping, Sequence
 from ..analysis.crosscheck import gap_rows, los_agreement
 from ..analysis.evaluation import Policy, evaluate_rows
 from ..analysis.trajectories import Trajectories
+from ..envs.spec import EnvSpec
 from ..sim.scenario import Scenario
 from .bluesky import BlueSkyConfig, BlueSkyWorld
 
@@ -36,18 +37,19 @@ class BlueSkyRun:
     gaps: list[dict] | None = None
 
 
-def fly_in_bluesky(policy: Policy, scenario: str | type[Scenario], env_kwargs: Mapping[str, Any], preset: str,
+def fly_in_bluesky(policy: Policy, scenario: str | type[Scenario], env: EnvSpec, preset: str,
                    config: BlueSkyConfig, sizes: Sequence[int], episodes: int, seed: int = 0,
                    deconfliction: str = "none", compare: bool = False,
                    on_batch: Callable[[int], None] | None = None) -> BlueSkyRun:
-    """Fly ``policy`` on ``scenario`` under ``env_kwargs`` (a flight's: :class:`~corridorsb3.learn.flight.Flight`)
-    in BlueSky, whose type defaults to that of aircraft ``preset``, at each of ``sizes``, ``episodes`` each from
-    ``seed``; with ``compare``, in the engine as well, on the same episodes."""
+    """Fly ``policy`` on ``scenario`` under the settings ``env`` (a flight's: :class:`~corridorsb3.learn.flight.Flight`)
+    in BlueSky, whose type defaults to that of
+    aircraft ``preset``, at each of ``sizes``, ``episodes`` each from ``seed``; with ``compare``, in the engine as
+    well, on the same episodes."""
     import torch as th
 
     th.set_num_threads(1)
     world = BlueSkyWorld(config, preset=preset)
-    rows, trajectories = evaluate_rows(policy, scenario, list(sizes), episodes, seed=seed, env_kwargs=env_kwargs,
+    rows, trajectories = evaluate_rows(policy, scenario, list(sizes), episodes, seed=seed, env=env,
                                        on_batch=on_batch, deconfliction=deconfliction, world=world)
     flown = (f"BlueSky {world.actype}, bank {world.bank_deg:.1f} deg, resolution {config.resolution}"
              + (f", {config.substeps} substeps" if config.substeps > 1 else "")
@@ -57,7 +59,7 @@ def fly_in_bluesky(policy: Policy, scenario: str | type[Scenario], env_kwargs: M
         row.update(settings, **los_agreement(tr))
     run = BlueSkyRun(rows, trajectories, flown, settings)
     if compare:
-        run.engine_rows, _ = evaluate_rows(policy, scenario, list(sizes), episodes, seed=seed, env_kwargs=env_kwargs,
+        run.engine_rows, _ = evaluate_rows(policy, scenario, list(sizes), episodes, seed=seed, env=env,
                                            deconfliction=deconfliction)
         run.gaps = gap_rows(rows, run.engine_rows, GAP_KEYS)
     return run
@@ -84,3 +86,22 @@ def gap_line(gaps: Sequence[dict]) -> str:
     """BlueSky minus engine, per row, on one line."""
     return "BlueSky minus engine, per row: " + "; ".join(
         f"{g['agents']} aircraft: " + ", ".join(f"{k} {_signed(g[k])}" for k in GAP_KEYS) for g in gaps)
+
+
+def bluesky_tables(run: BlueSkyRun, label: str, tags: Mapping[str, Any], wide: bool = False
+                   ) -> tuple[str, dict[str, Any]]:
+    """What ``bluesky`` prints of ``run`` (its table, the loss-of-separation agreement and, compared, the engine's
+    table and the gap), and what its JSON document holds beyond the rows.
+
+    :param label: what flew, for the tables' titles; ``tags``: what flew where, put on the engine's rows.
+    """
+    from ..analysis.report import format_table
+
+    text = [format_table(run.rows, f"{label}, flown in {run.flown}", wide=wide), "\n".join(los_lines(run.rows))]
+    extra: dict[str, Any] = {"bluesky": run.settings}
+    if run.engine_rows is not None:
+        text.append(format_table(run.engine_rows, f"{label}, flown in corridorsb3's engine (same seeds)", wide=wide))
+        text.append(gap_line(run.gaps))
+        extra.update(engine_rows=[{**tags, "simulator": "corridorsb3", **r} for r in run.engine_rows],
+                     gap_rows=run.gaps)
+    return "\n".join(text), extra

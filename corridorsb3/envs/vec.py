@@ -19,7 +19,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -31,7 +31,7 @@ from supersuit.vector.multiproc_vec import ProcConcatVec, decompress_info, numpy
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
 from supersuit.vector.vector_constructors import vec_env_args
 
-from .env import CorridorEnv, fleet_sizes, make_env, resolve  # noqa: F401 (fleet_sizes: its old home)
+from .env import CorridorEnv, fleet_sizes, make_env, resolve
 from .fleet_vec import SEED_STRIDE, FleetVecEnv
 
 #: The vector backends of :func:`make_vec_env`.
@@ -151,8 +151,10 @@ def _reset_copies(venv, base: int):
 
 def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, seed: int | None = 0,
                  num_cpus: int = 1, monitor: bool = True, backend: str = "batched", deconfliction: str = "none",
-                 deconfliction_penalty: float = 0.0, critic_slots: int = 0, **env_kwargs: Any):
-    """A stable-baselines3 VecEnv of ``n_envs`` copies of ``make_env(scenario, n_agents, **env_kwargs)``.
+                 deconfliction_penalty: float = 0.0, critic_slots: int = 0,
+                 scenario_params: Mapping[str, Any] | None = None, **overrides: Any):
+    """A stable-baselines3 VecEnv of ``n_envs`` copies of ``make_env(scenario, n_agents, scenario_params,
+    **overrides)`` (an :class:`~corridorsb3.envs.spec.EnvSpec`'s ``kwargs()``).
 
     :param scenario: a registered scenario name or a :class:`Scenario` (picklable, for ``num_cpus > 1``).
     :param n_agents: aircraft per copy; each is one sub-env, so ``num_envs = n_envs * n_agents``. A list
@@ -168,7 +170,8 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
         :class:`~corridorsb3.envs.fleet_vec.FleetVecEnv`; ``deconfliction_penalty`` its correction cost.
     :param critic_slots: append a centralised critic's block to each observation (``"batched"`` only), see
         :class:`~corridorsb3.envs.fleet_vec.FleetVecEnv`.
-    :param env_kwargs: passed to :func:`corridorsb3.make_env` (``scenario_params`` and config overrides).
+    :param scenario_params: the scenario's parameters; ``overrides``: :class:`~corridorsb3.sim.config.EnvConfig`
+        fields, both as :func:`corridorsb3.make_env` takes them.
     """
     if deconfliction != "none" and backend != "batched":
         raise ValueError("training with a deconfliction layer needs the batched vector (vec: batched)")
@@ -184,12 +187,12 @@ def make_vec_env(scenario, n_agents: int | Sequence[int] = 3, n_envs: int = 8, s
         if num_cpus > 1:
             raise ValueError("the batched backend steps every copy in one process: num_cpus must be 0 or 1 "
                              "(num_cpus applies to backend='supersuit')")
-        scen, config = resolve(scenario, env_kwargs.pop("scenario_params", None), **env_kwargs)
+        scen, config = resolve(scenario, scenario_params, **overrides)
         vec = FleetVecEnv(scen, sizes, config, seed=seed, deconfliction=deconfliction,
                           deconfliction_penalty=deconfliction_penalty, critic_slots=critic_slots)
         return VecMonitor(vec) if monitor else vec
-    markov = {n: ss.pettingzoo_env_to_vec_env_v1(FrozenAgentsAdapter(make_env(scenario, n_agents=n, **env_kwargs)))
-              for n in sorted(set(sizes))}
+    markov = {n: ss.pettingzoo_env_to_vec_env_v1(FrozenAgentsAdapter(
+        make_env(scenario, n_agents=n, scenario_params=scenario_params, **overrides))) for n in sorted(set(sizes))}
     if len(markov) == 1:
         n_agents = sizes[0]
         inner = ss.concat_vec_envs_v1(markov[n_agents], n_envs, num_cpus=num_cpus,

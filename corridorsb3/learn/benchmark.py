@@ -199,7 +199,7 @@ class BenchmarkSpec:
         :raises ValueError: one line.
         """
         from ..sim.registry import load_class
-        from .modelio import read_meta
+        from .modelio import read_card
 
         for s in self.scenarios:
             load_class(s)
@@ -207,7 +207,7 @@ class BenchmarkSpec:
             for s in self.scenarios:
                 z = p.zip_for(s, self.root)
                 if z is not None:
-                    read_meta(z)
+                    read_card(z)
 
     @property
     def runs(self) -> int:
@@ -289,7 +289,7 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
             for scenario in spec.scenarios:
                 for policy in spec.policies:
                     f = flight(policy, scenario, setting, spec.root)
-                    actor, kwargs, flown, model = f.policy, dict(f.env_kwargs), f.setting, f.model
+                    actor, env, flown, model = f.policy, f.env, f.setting, f.model
                     for line in f.notes:
                         log(f"note: {policy.label} on {Path(scenario).stem}: {line}")
                     for line in f.warnings:
@@ -305,7 +305,7 @@ def run_benchmark(spec: BenchmarkSpec, log: Callable[[str], None] = print,
                             log(f"[{k}/{spec.runs}] {policy.label} on {Path(scenario).stem}, seed {seed}, {flown}"
                                 + (f", {layer}" if layer != "none" else "") + (f", in {name}" if world else ""))
                             out, trs = evaluate_rows(actor, scenario, list(spec.agents), spec.episodes, seed=seed,
-                                                     env_kwargs=kwargs, deconfliction=layer, world=world)
+                                                     env=env, deconfliction=layer, world=world)
                             for row, tr in zip(out, trs):
                                 rows.append({"policy": policy.label, "model": model, "setting": flown,
                                              "setting_asked": setting, "world": name, **row,

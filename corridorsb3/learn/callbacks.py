@@ -17,6 +17,9 @@ from typing import Any, Callable
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from ..envs.spec import EnvSpec
+
+from .card import ModelCard
 from .modelio import save_model
 
 
@@ -55,23 +58,30 @@ class RunClock:
 
 
 class ModelSaver:
-    """Writes the model with its ``corridorsb3.json`` (``meta`` plus the timesteps, wall time, save time and the
-    best evaluation score so far), atomically (:func:`corridorsb3.learn.modelio.save_model`).
+    """Writes the model with its ``corridorsb3.json``, its :class:`~corridorsb3.learn.card.ModelCard` with the
+    timesteps, wall time, save time and the best evaluation score so far, atomically
+    (:func:`corridorsb3.learn.modelio.save_model`).
 
+    :param card: the run's card; what the run learns later (the warm start's record, the imitation weight) is set on
+        :attr:`card` before the next save.
     :param log: where a failed save mid-run is reported (training goes on).
     """
 
-    def __init__(self, meta: dict[str, Any], out: Path, clock: RunClock, log: Callable[[str], None]) -> None:
-        self.meta, self.out, self.clock, self.log = meta, out, clock, log
+    def __init__(self, card: ModelCard, out: Path, clock: RunClock, log: Callable[[str], None]) -> None:
+        self.card, self.out, self.clock, self.log = card, out, clock, log
         self.best_score: float | None = None
         self.best_path: Path | None = None
 
+    def record_imitation_weight(self, weight: float) -> None:
+        """The imitation term's weight now, which the next save records."""
+        self.card = self.card.with_imitation_weight(weight)
+
     def save(self, model, path: Path, extra: dict | None = None) -> None:
-        meta = dict(self.meta, timesteps=int(model.num_timesteps), wall_time_s=round(self.clock.wall_time_s(), 1),
-                    saved=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), **(extra or {}))
-        if self.best_score is not None and not math.isnan(self.best_score):
-            meta.setdefault("best_eval_score", self.best_score)
-        save_model(model, path, meta)
+        """:param extra: a ``.best.zip``'s evaluation: ``eval``, ``eval_score`` and ``eval_by_size``."""
+        best = self.best_score if self.best_score is not None and not math.isnan(self.best_score) else None
+        save_model(model, path, self.card.saved_at(
+            int(model.num_timesteps), round(self.clock.wall_time_s(), 1),
+            _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), best_eval_score=best, evaluation=extra))
 
     def try_save(self, model, path: Path, extra: dict | None = None) -> None:
         """:meth:`save`, reporting an ``OSError`` instead of raising: a folder that became unwritable must not
@@ -222,18 +232,18 @@ class PeriodicEvaluation(BaseCallback):
     :param sizes: fleet sizes to evaluate (the training sizes, or the run's ``eval_agents``).
     :param eval_score: ``success-conformance``, the mean :func:`score` over the sizes, or ``paper-cells``,
         :func:`corridorsb3.analysis.paper.selection_key` (cells met, then S + C - I) folded into one number.
-    :param env_kwargs: the run's scenario parameters and env overrides.
-    :param say: where the evaluation line goes.
+    :param env: the run's scenario parameters and env overrides (:class:`~corridorsb3.envs.spec.EnvSpec`).
+    :param report: where the evaluation line goes.
     """
 
     def __init__(self, scenario: str, sizes: list[int], eval_freq: int, eval_episodes: int, seed: int,
-                 env_kwargs: dict, deconfliction: str, saver: ModelSaver, say: Callable[[str], None],
+                 env: EnvSpec, deconfliction: str, saver: ModelSaver, report: Callable[[str], None],
                  eval_score: str = "success-conformance") -> None:
         super().__init__(verbose=0)
         self.eval_score = eval_score
         self.scenario, self.sizes, self.eval_freq, self.eval_episodes = scenario, sizes, eval_freq, eval_episodes
-        self.seed, self.env_kwargs, self.deconfliction = seed, env_kwargs, deconfliction
-        self.saver, self.say = saver, say
+        self.seed, self.env, self.deconfliction = seed, env, deconfliction
+        self.saver, self.report = saver, report
         self.last_metrics = None
 
     def _on_training_start(self) -> None:
@@ -254,7 +264,7 @@ class PeriodicEvaluation(BaseCallback):
         results, parts = [], []
         for n in self.sizes:
             m = compute_metrics(run_episodes(SB3Policy(policy), self.scenario, n, self.eval_episodes,
-                                             seed=self.seed, env_kwargs=self.env_kwargs, stream=TRAINING_EVAL_STREAM,
+                                             seed=self.seed, env=self.env, stream=TRAINING_EVAL_STREAM,
                                              deconfliction=self.deconfliction))
             results.append(m)
             parts.append((f"N={n} " if len(self.sizes) > 1 else "") +
@@ -272,7 +282,7 @@ class PeriodicEvaluation(BaseCallback):
             parts.append(f"{cells} Table 1 cells")
         else:
             s = float(np.mean([score(r) for r in results]))
-        self.say(f"eval at {self.num_timesteps} steps ({self.saver.clock.wall_time_s():.0f} s): " + "; ".join(parts))
+        self.report(f"eval at {self.num_timesteps} steps ({self.saver.clock.wall_time_s():.0f} s): " + "; ".join(parts))
         saver = self.saver
         if saver.best_score is None or s > saver.best_score:
             saver.best_score = s

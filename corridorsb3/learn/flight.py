@@ -7,11 +7,15 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 
+from ..envs.spec import EnvSpec
 from ..sim.scenario import Scenario
+
+if TYPE_CHECKING:
+    from .card import ModelCard
 
 #: The scenario a controller flies when none is named.
 DEFAULT_CONTROLLER_SCENARIO = "consecutive"
@@ -24,8 +28,8 @@ class Flight:
     :param policy: maps observations ``(B, size)`` to actions ``(B, 2)`` in ``[-1, 1]``.
     :param scenario: what :func:`~corridorsb3.envs.env.make_env` takes: a scenario's name or a network file's path,
         or, for a network known only by a model's record, the class that flies it.
-    :param env_kwargs: the env's settings: :class:`~corridorsb3.sim.config.EnvConfig` overrides and, on a model's
-        own scenario, its ``scenario_params``.
+    :param env: the env's settings: :class:`~corridorsb3.sim.config.EnvConfig` overrides and, on a model's own
+        scenario, its ``scenario_params``.
     :param label: ``MODEL, setting NAME`` or ``CONTROLLER, setting NAME``.
     :param model: the zip's path; ``None`` for a controller.
     :param controller: the controller's name; ``None`` for a model.
@@ -36,7 +40,7 @@ class Flight:
 
     policy: Callable[[np.ndarray], np.ndarray]
     scenario: str | type[Scenario]
-    env_kwargs: Mapping[str, Any]
+    env: EnvSpec
     label: str
     model: str | None = None
     controller: str | None = None
@@ -51,16 +55,12 @@ class Flight:
 
     @property
     def setting(self) -> str:
-        """``paper``, ``authors-code`` or ``custom`` (:func:`~corridorsb3.learn.modelio.setting_of_kwargs`)."""
-        from .modelio import setting_of_kwargs
-
-        return setting_of_kwargs(dict(self.env_kwargs), self.scenario)
+        """``paper``, ``authors-code`` or ``custom`` (:meth:`~corridorsb3.envs.spec.EnvSpec.setting`)."""
+        return self.env.setting(self.scenario)
 
     @property
     def aircraft(self) -> str:
-        from .modelio import aircraft_preset_of
-
-        return aircraft_preset_of(dict(self.env_kwargs))
+        return self.env.aircraft
 
     def check_size(self, n_agents: int) -> None:
         """``n_agents`` aircraft can be flown here (bounds, spawn area), before any episode runs.
@@ -69,18 +69,17 @@ class Flight:
         """
         from ..envs.env import make_fleet
 
-        make_fleet(self.scenario, n_agents=n_agents, n_envs=1, **self.env_kwargs).reset([0], [0])
+        make_fleet(self.scenario, n_agents=n_agents, n_envs=1, **self.env.kwargs()).reset([0], [0])
 
 
-def setting_label(env_kwargs: Mapping[str, Any], scenario: str | type[Scenario] | None = None) -> str:
+def setting_label(env: EnvSpec, scenario: str | type[Scenario] | None = None) -> str:
     """``setting NAME``, or for a mix, what it is made of (``setting custom: aircraft ..., metering ..., spawn ...``);
     on ``scenario``, why it does not fly the setting as named (a network's own metering, a plugin's own spawn)."""
     from ..sim.config import setting_of
-    from .modelio import env_config_of, setting_exception
 
-    c = env_config_of(dict(env_kwargs))
+    c = env.config()
     name = setting_of(c)
-    why = setting_exception(scenario, dict(env_kwargs)) if scenario and name != "custom" else None
+    why = env.setting_exception(scenario) if scenario and name != "custom" else None
     if why:
         return f"setting custom: {name}, but {why}"
     if name != "custom":
@@ -89,8 +88,8 @@ def setting_label(env_kwargs: Mapping[str, Any], scenario: str | type[Scenario] 
             f"spawn {c.spawn}")
 
 
-def network_warnings(scenario: str | type[Scenario], env_kwargs: Mapping[str, Any]) -> tuple[str, ...]:
-    """A network's plausibility warnings under ``env_kwargs`` (none for a plugin scenario)."""
+def network_warnings(scenario: str | type[Scenario], env: EnvSpec) -> tuple[str, ...]:
+    """A network's plausibility warnings under the settings ``env``; none for a plugin scenario."""
     from ..envs.env import resolve
     from ..sim.network_lints import plausibility_warnings
     from ..sim.registry import load_class, scenario_name
@@ -98,35 +97,34 @@ def network_warnings(scenario: str | type[Scenario], env_kwargs: Mapping[str, An
     cls = load_class(scenario)
     if getattr(cls, "network", None) is None:
         return ()
-    _, config = resolve(cls(), **{k: v for k, v in env_kwargs.items() if k != "scenario_params"})
+    _, config = resolve(cls(), **env.overrides)
     return tuple(plausibility_warnings(cls.network, config, scenario_name(scenario)))
 
 
-def recorded_scenario(meta: Mapping[str, Any]) -> tuple[str | type[Scenario], str]:
+def recorded_scenario(card: "ModelCard") -> tuple[str | type[Scenario], str]:
     """For a model whose network file is not where it was trained: the installed file with the same content, or
     else the scenario that flies the text the zip recorded; and a note that says which."""
     from ..sim.network import load_network
     from ..sim.registry import installed_networks, recorded_network
 
-    path, sha = meta["scenario"], meta["network"]["sha256"]
+    path, sha = card.scenario, card.network.sha256
     for name, installed in installed_networks().items():
         if load_network(installed).sha256 == sha:
             # The path: a plugin of the same name (single, ...) is not this network.
             return installed, (f"the model's network file {path} is not here; flying the installed {name} "
                                f"({installed}), the same file (sha256 {sha[:12]})")
-    return recorded_network(path, meta["network"]["text"]), (
+    return recorded_network(path, card.network.text), (
         f"the model's network file {path} is not here; flying the copy recorded in the model (sha256 {sha[:12]})")
 
 
-def own_scenario(meta: Mapping[str, Any]) -> tuple[str | type[Scenario], tuple[str, ...]]:
+def own_scenario(card: "ModelCard") -> tuple[str | type[Scenario], tuple[str, ...]]:
     """The scenario a model flies when none is named: its own, or its recorded network where the file is gone."""
     from ..sim.network import is_network_path
 
-    scenario = meta["scenario"]
-    if meta.get("network") and is_network_path(scenario) and not os.path.exists(scenario):
-        found, note = recorded_scenario(meta)
+    if card.network is not None and is_network_path(card.scenario) and not os.path.exists(card.scenario):
+        found, note = recorded_scenario(card)
         return found, (note,)
-    return scenario, ()
+    return card.scenario, ()
 
 
 def fly_controller(name: str, scenario: str | None = None, overrides: Mapping[str, Any] | None = None,
@@ -138,7 +136,7 @@ def fly_controller(name: str, scenario: str | None = None, overrides: Mapping[st
     :raises ValueError: one line: an unknown controller, scenario or field.
     """
     from ..control import make_controller
-    from ..envs.env import make_env
+    from ..sim.observation import ObservationLayout
     from ..sim.registry import load_class
 
     notes = ()
@@ -146,50 +144,49 @@ def fly_controller(name: str, scenario: str | None = None, overrides: Mapping[st
         scenario = DEFAULT_CONTROLLER_SCENARIO
         notes = (f"--policy {name} flies {scenario} (no --scenario given)",)   # the CLI's words: its option names it
     load_class(scenario)
-    kwargs = dict(overrides or {})
-    probe = make_env(scenario, **kwargs)
+    env = EnvSpec(overrides=overrides or {})
+    _, config = env.resolve(scenario)
     try:
-        actor = make_controller(name, probe.config, probe.obs_layout, **dict(fields or {}))
+        actor = make_controller(name, config, ObservationLayout(max_nodes=config.observation.max_nodes),
+                                **dict(fields or {}))
     except TypeError as exc:   # a field the controller does not have
         raise ValueError(f"controller {name}: {exc}") from None
-    return Flight(actor, scenario, kwargs, f"{name}, {setting_label(kwargs, scenario)}", controller=name,
-                  notes=notes, warnings=network_warnings(scenario, kwargs))
+    return Flight(actor, scenario, env, f"{name}, {setting_label(env, scenario)}", controller=name,
+                  notes=notes, warnings=network_warnings(scenario, env))
 
 
 def fly_model(path: str | os.PathLike, scenario: str | None = None,
               overrides: Mapping[str, Any] | None = None) -> Flight:
     """The model zip at ``path`` (loaded without unpickling) on ``scenario`` (default: its own), in its own settings
-    (:func:`~corridorsb3.learn.modelio.model_env_kwargs`) with ``overrides`` on top: a ``setting`` replaces its
-    aircraft, metering and spawn; its other recorded options (reward, observation, ...) stay.
+    (:func:`~corridorsb3.learn.modelio.model_env`) with ``overrides`` on top: a ``setting`` replaces its aircraft,
+    metering and spawn; its other recorded options (reward, observation, ...) stay.
 
     :raises ValueError: one line: an unreadable zip, an unknown scenario, settings this package refuses.
     """
     from ..analysis.evaluation import SB3Policy
-    from ..envs.env import make_env
-    from ..sim.config import expand_setting
     from ..sim.registry import load_class
-    from .modelio import load_policy, model_env_kwargs, network_note, read_meta
+    from .modelio import load_policy, model_env, network_note, read_card
 
     path = str(path)
-    meta = read_meta(path)  # checks the file before torch is imported
+    card = read_card(path)  # checks the file before torch is imported
     notes: list[str] = []
     if scenario is None:
-        flown, found = own_scenario(meta)
+        flown, found = own_scenario(card)
         notes += found
     else:
         flown = scenario
     load_class(flown)
-    differs = network_note(meta, flown)
+    differs = network_note(card, flown)
     if differs:
         notes.append(differs)
-    kwargs = model_env_kwargs(meta, flown, note=notes.append)
+    env = model_env(card, flown, note=notes.append)
     if overrides:
-        trained = setting_label(kwargs, flown)
-        kwargs = {**kwargs, **expand_setting(dict(overrides))}
-        if setting_label(kwargs, flown) != trained:
-            notes.append(f"the model was trained in {trained}, flown here in {setting_label(kwargs, flown)}")
-    make_env(flown, **kwargs)  # a model's env or scenario parameters this package refuses: one line
-    warnings = network_warnings(flown, kwargs)
+        trained = setting_label(env, flown)
+        env = env.with_overrides(overrides)
+        if setting_label(env, flown) != trained:
+            notes.append(f"the model was trained in {trained}, flown here in {setting_label(env, flown)}")
+    env.resolve(flown)  # a model's env or scenario parameters this package refuses: one line
+    warnings = network_warnings(flown, env)
     policy, _ = load_policy(path)
-    return Flight(SB3Policy(policy), flown, kwargs, f"{path}, {setting_label(kwargs, flown)}", model=path,
+    return Flight(SB3Policy(policy), flown, env, f"{path}, {setting_label(env, flown)}", model=path,
                   notes=tuple(notes), warnings=warnings)

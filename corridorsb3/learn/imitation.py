@@ -23,7 +23,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 
 from ..sim.codec import ObservationCodec
-from .train_config import TEACHERS, WarmStartConfig  # noqa: F401  (re-exported)
+from .train_config import WarmStartConfig
 
 def actor_mean(policy, obs: th.Tensor) -> th.Tensor:
     """The actor's mean action ``(B, 2)`` (what ``predict(..., deterministic=True)`` flies, before clipping)."""
@@ -312,31 +312,38 @@ class ImitationTerm(BaseCallback):
     ratios start at 1 and its ``approx_kl`` and ``clip_fraction`` measure PPO alone; the next rollout is flown
     (and its values estimated) by the policy the term left. :class:`ImitationPPO` calls :meth:`after_update`.
 
-    :param meta: the run's model description; ``imitation_weight`` in it follows the schedule (what a zip saved
-        now records).
+    :param on_weight: told the weight of the schedule at each change of the run's agent-steps (what a zip saved then
+        records: :meth:`~corridorsb3.learn.callbacks.ModelSaver.record_imitation_weight`).
     """
 
     def __init__(self, cfg: WarmStartConfig, teacher: Callable[[np.ndarray], np.ndarray],
-                 codec: ObservationCodec, batch_size: int, seed: int, meta: dict[str, Any] | None = None) -> None:
+                 codec: ObservationCodec, batch_size: int, seed: int,
+                 on_weight: Callable[[float], None] | None = None) -> None:
         super().__init__()
         self.cfg, self.teacher, self.codec = cfg, teacher, codec
         self.batch_size = int(batch_size)
         self.rng = np.random.default_rng(seed)
-        self.meta = meta if meta is not None else {}
+        self.on_weight = on_weight
+
+    def weight(self, timesteps: int) -> float:
+        """The schedule's weight at ``timesteps``, told to ``on_weight``."""
+        weight = self.cfg.weight_at(int(timesteps))
+        if self.on_weight is not None:
+            self.on_weight(weight)
+        return weight
 
     def _on_training_start(self) -> None:
-        self.meta["imitation_weight"] = self.cfg.weight_at(int(self.model.num_timesteps))
+        self.weight(self.model.num_timesteps)
 
     def _on_step(self) -> bool:
         return True
 
     def _on_rollout_end(self) -> None:
-        self.meta["imitation_weight"] = self.cfg.weight_at(int(self.model.num_timesteps))
+        self.weight(self.model.num_timesteps)
 
     def after_update(self, model) -> None:
         """The term's gradient steps on ``model``'s policy, from the rollout the update just used."""
-        weight = self.cfg.weight_at(int(model.num_timesteps))
-        self.meta["imitation_weight"] = weight
+        weight = self.weight(model.num_timesteps)
         if weight <= 0.0:
             return
         policy = model.policy
@@ -367,7 +374,7 @@ class ImitationPPO(PPO):
     imitation: ImitationTerm | None = None
 
     def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + ["imitation"]  # the teacher and the run's meta: not the zip's
+        return super()._excluded_save_params() + ["imitation"]  # the teacher and the saver's card: not the zip's
 
     def train(self) -> None:
         super().train()

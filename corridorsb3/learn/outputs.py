@@ -31,7 +31,7 @@ class RunOutputs:
         stages = [sibling(self.out, name) for name in self.stage_names[:-1]]
         return tuple(q for z in [self.out, *stages] for q in (z, sibling(z, "best"), sibling(z, "ckpt")))
 
-    def taken(self) -> list[Path]:
+    def existing(self) -> list[Path]:
         """The files of another run that exist already; none when this run resumes one of them (it continues that
         run: an interrupted run's ``--resume X.ckpt.zip --out X.zip``)."""
         if self.resume is not None and self.resume.resolve() in {q.resolve() for q in self.family}:
@@ -41,7 +41,7 @@ class RunOutputs:
     def stale(self, started_s: float) -> list[Path]:
         """Files another run left that this one did not rewrite (older than ``started_s``, a ``time.time()``):
         a forced run's .best or .ckpt would otherwise pass for its own."""
-        return [q for q in self.taken() if q != self.out and q.stat().st_mtime < started_s]
+        return [q for q in self.existing() if q != self.out and q.stat().st_mtime < started_s]
 
 
 def default_out(scenario_name: str, stage_names: Sequence[str] = (), resume: str | os.PathLike | None = None,
@@ -52,6 +52,6 @@ def default_out(scenario_name: str, stage_names: Sequence[str] = (), resume: str
     k = 1
     while True:
         out = Path(f"runs/{stem}.zip" if k == 1 else f"runs/{stem}-{k}.zip")
-        if force or not RunOutputs(out, tuple(stage_names), None if resume is None else Path(resume)).taken():
+        if force or not RunOutputs(out, tuple(stage_names), None if resume is None else Path(resume)).existing():
             return out, k > 1
         k += 1

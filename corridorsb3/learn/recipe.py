@@ -22,7 +22,7 @@ from typing import Any, Callable, Mapping
 
 import yaml
 
-from .train_config import STAGED_KEYS, TrainConfig, check_hyperparams, load_config, read_with_bases
+from .train_config import STAGED_KEYS, TrainConfig, load_config, read_with_bases
 
 #: ``--recipe`` names that are not files: no recipe (the packaged defaults alone, no warm start), or the scenario's.
 BARE, DEFAULT = "none", "default"
@@ -63,7 +63,7 @@ class Recipe:
         doc = read_with_bases(path)
         raw_stages = doc.pop("stages", None)
         try:
-            check_hyperparams(doc, partial=True)
+            TrainConfig.check_overrides(doc)
         except ValueError as exc:
             raise ValueError(f"recipe {path}: {exc}") from None
         return cls(label or str(path), Path(path), doc, _stages(raw_stages, path))
@@ -95,16 +95,15 @@ class Recipe:
 
         :raises ValueError: one line naming the stage.
         """
-        from ..envs.env import make_env
+        from ..envs.env import make_fleet
 
         ends = self.bounds(total, max_minutes)
         for k, (stage, cfg) in enumerate(zip(self.stages, self.stage_configs(scenario, flags))):
             where = f"recipe {self.label}: stage {k + 1} ({stage.name})"
             try:
-                check_hyperparams(cfg.to_dict())
-                env_kwargs = {"scenario_params": cfg.scenario_params or {}, **(cfg.env or {})}
+                cfg.validate()
                 for n in sorted(set(cfg.fleet_sizes) | set(cfg.eval_agents or [])):
-                    make_env(scenario, n_agents=n, **env_kwargs)
+                    make_fleet(scenario, n_agents=n, n_envs=1, **cfg.env_spec.kwargs())
             except ValueError as exc:
                 raise ValueError(f"{where}: {exc}") from None
             before = ends[k - 1][0] if k else 0
@@ -178,7 +177,7 @@ def _stages(raw: Any, path: Any) -> tuple[Stage, ...]:
             raise ValueError(f"{where} sets {', '.join(map(str, fixed))}; a stage may set only "
                              f"{', '.join(STAGED_KEYS)} (and share, name)")
         try:
-            check_hyperparams(item, partial=True)
+            TrainConfig.check_overrides(item)
         except ValueError as exc:
             raise ValueError(f"{where}: {exc}") from None
         out.append(Stage(name, float(share), item))
@@ -235,7 +234,7 @@ def run_recipe(scenario: str, recipe: Recipe, out: str | os.PathLike, seed: int 
     import shutil
 
     from ..fileio import atomic_path
-    from .modelio import read_meta
+    from .modelio import read_card
     from .training import train
 
     out = Path(out)
@@ -260,7 +259,7 @@ def run_recipe(scenario: str, recipe: Recipe, out: str | os.PathLike, seed: int 
         target = stage_path(out, recipe, k)
         where = (f"stage {k + 1}/{len(recipe.stages)} ({stage.name}): to {steps:,} agent-steps"
                  + (f" or {minutes:.1f} min" if minutes is not None else ""))
-        if source is not None and minutes is not None and float(read_meta(source).get("wall_time_s", 0.0)) >= 60 * minutes:
+        if source is not None and minutes is not None and read_card(source).wall_time_s >= 60 * minutes:
             log(f"{where}: skipped, the stages before it spent its minutes")
             if k == len(recipe.stages) - 1:
                 with atomic_path(out, suffix=".zip") as tmp:
@@ -288,9 +287,9 @@ def staged_record(resume: str | os.PathLike) -> dict[str, Any] | None:
 
     :raises ~corridorsb3.learn.modelio.ModelFileError: a record that no recipe wrote (one line).
     """
-    from .modelio import ModelFileError, read_meta
+    from .modelio import ModelFileError, read_card
 
-    rec = read_meta(resume).get("recipe")
+    rec = read_card(resume).recipe
     if not isinstance(rec, dict) or not rec.get("stages"):
         return None
     try:
@@ -319,9 +318,9 @@ def resume_point(resume: str | os.PathLike, total_timesteps: int | None,
 
     :raises ValueError: a zip that no staged recipe wrote.
     """
-    from .modelio import read_meta
+    from .modelio import read_card
 
-    meta = read_meta(resume)
+    card = read_card(resume)
     rec = staged_record(resume)
     if rec is None:
         raise ValueError(f"--resume {resume} was not trained by a staged recipe")
@@ -330,8 +329,7 @@ def resume_point(resume: str | os.PathLike, total_timesteps: int | None,
     total = int(total_timesteps or rec["total_timesteps"])
     max_minutes = max_minutes if max_minutes is not None else rec.get("max_minutes")
     steps, minutes = recipe.bounds(total, max_minutes)[stage]
-    finished = (int(meta.get("timesteps", 0)) >= steps
-                or (minutes is not None and float(meta.get("wall_time_s", 0.0)) >= 60.0 * minutes))
+    finished = card.timesteps >= steps or (minutes is not None and card.wall_time_s >= 60.0 * minutes)
     if finished and stage < len(recipe.stages) - 1:
         stage += 1
     return recipe, stage, total, max_minutes

@@ -13,7 +13,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
+
+if TYPE_CHECKING:
+    from ..envs.spec import EnvSpec
+    from .card import ModelCard
 
 #: The fleet sizes of Table 1.
 SIZES = (3, 5, 10)
@@ -37,16 +41,15 @@ class Candidate:
     lines: list[str] = field(default_factory=list)
 
 
-def flown_kwargs(meta: dict[str, Any], scenario: str, setting: str | None = None) -> dict[str, Any]:
+def flown_env(card: ModelCard, scenario: str, setting: str | None = None) -> EnvSpec:
     """The env settings a candidate flies on ``scenario``: its own, or ``setting`` on top (it replaces the aircraft,
     metering and spawn, as ``corridorsb3 eval --setting`` does)."""
-    from ..sim.config import expand_setting
-    from .modelio import model_env_kwargs
+    from .modelio import model_env
 
-    return {**model_env_kwargs(meta, scenario), **expand_setting({"setting": setting} if setting else {})}
+    return model_env(card, scenario).with_overrides({"setting": setting} if setting else None)
 
 
-def cells_on(policy, meta: dict[str, Any], scenario: str, episodes: int,
+def cells_on(policy, card: ModelCard, scenario: str, episodes: int,
              setting: str | None = None) -> tuple[int, float, list[str]]:
     """Table 1 cells met on ``scenario``'s validation episodes at 3, 5 and 10 aircraft, the tie-break (S + C - I
     summed) and a line per size."""
@@ -57,7 +60,7 @@ def cells_on(policy, meta: dict[str, Any], scenario: str, episodes: int,
     rows, lines = {}, []
     for n in SIZES:
         m = compute_metrics(run_episodes(SB3Policy(policy), scenario, n, episodes, seed=0,
-                                         env_kwargs=flown_kwargs(meta, scenario, setting), stream=VALIDATION_STREAM))
+                                         env=flown_env(card, scenario, setting), stream=VALIDATION_STREAM))
         rows[n] = m.to_dict()
         lines.append(f"{scenario} N={n}: C {m.conformance_pct:.1f} S {m.success_pct:.1f} T {m.completion_s:.1f} "
                      f"dd {m.delta_d_episode_median_m:.0f} (pooled {m.delta_d_mean_m:.0f}) I {m.intervention_pct:.1f}")
@@ -69,8 +72,8 @@ def score_specialist(path: str | os.PathLike, scenario: str, episodes: int, sett
     """:raises ~corridorsb3.learn.modelio.ModelFileError: a zip that cannot be loaded."""
     from .modelio import load_policy
 
-    policy, meta = load_policy(path)
-    met, tie, lines = cells_on(policy, meta, scenario, episodes, setting)
+    policy, card = load_policy(path)
+    met, tie, lines = cells_on(policy, card, scenario, episodes, setting)
     return Candidate(str(path), met, (met, tie), lines)
 
 
@@ -80,24 +83,24 @@ def score_generalist(path: str | os.PathLike, episodes: int, setting: str | None
     from ..analysis.metrics import compute_metrics
     from .modelio import load_policy
 
-    policy, meta = load_policy(path)
-    if meta["scenario"] != "random":
-        raise ValueError(f"{path} was trained on {meta['scenario']!r}, not random networks: a generalist's rule "
+    policy, card = load_policy(path)
+    if card.scenario != "random":
+        raise ValueError(f"{path} was trained on {card.scenario!r}, not random networks: a generalist's rule "
                          "needs its random networks (select it with --scenario of its own)")
     met, tie, lines = 0, 0.0, []
     for scenario in PAPER_SCENARIOS:
-        m, t, own = cells_on(policy, meta, scenario, episodes, setting)
+        m, t, own = cells_on(policy, card, scenario, episodes, setting)
         met, tie = met + m, tie + t
         lines += own
-    kwargs = flown_kwargs(meta, meta["scenario"], setting)
-    if "layouts" in kwargs.get("scenario_params", {}):
-        kwargs["scenario_params"] = {**kwargs["scenario_params"], "layouts": {}}
+    env = flown_env(card, card.scenario, setting)
+    if "layouts" in env.scenario_params:   # drawn networks only
+        env = env.with_params({**env.scenario_params, "layouts": {}})
     s_random = 0.0
     for n in (5, 10):
-        r = compute_metrics(run_episodes(SB3Policy(policy), meta["scenario"], n, episodes, seed=0, env_kwargs=kwargs,
+        r = compute_metrics(run_episodes(SB3Policy(policy), card.scenario, n, episodes, seed=0, env=env,
                                          stream=VALIDATION_STREAM))
         s_random += r.success_pct
-        lines.append(f"{meta['scenario']} N={n}: S {r.success_pct:.1f} C {r.conformance_pct:.1f} "
+        lines.append(f"{card.scenario} N={n}: S {r.success_pct:.1f} C {r.conformance_pct:.1f} "
                      f"I {r.intervention_pct:.1f}")
     return Candidate(str(path), met, (met, s_random, tie), lines)
 

@@ -124,12 +124,11 @@ def load_spec(path: str | os.PathLike) -> Spec:
             for key, value in config.items():
                 if key not in ("scenario", "seed"):
                     _set_dotted(extra, str(key), value)
-            hyper = load_config(scenario).merged(extra).to_dict()
-            from ..envs.env import make_env
+            cfg = load_config(scenario).merged(extra)
+            from ..envs.env import make_fleet
 
-            sizes = hyper["n_agents"] if isinstance(hyper["n_agents"], list) else [hyper["n_agents"]]
-            make_env(scenario, n_agents=sizes[0], scenario_params=hyper.get("scenario_params") or {},
-                     **(hyper.get("env") or {}))
+            make_fleet(scenario, n_agents=cfg.fleet_sizes[0], n_envs=1, **cfg.env_spec.kwargs())
+            hyper = cfg.to_dict()
         except ValueError as exc:
             raise ValueError(f"{where}: {exc}") from None
         digest = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode()).hexdigest()[:8]
@@ -144,7 +143,7 @@ def run_trial(trial: dict[str, Any], trial_dir: str, eval_agents: list[int], eva
     import torch as th
 
     from ..analysis.evaluation import SB3Policy, evaluate_rows
-    from .modelio import aircraft_preset_of, load_policy, model_env_kwargs, setting_of_kwargs
+    from .modelio import load_policy, model_env
     from .training import train
 
     folder = Path(trial_dir)
@@ -157,12 +156,12 @@ def run_trial(trial: dict[str, Any], trial_dir: str, eval_agents: list[int], eva
         train(trial["scenario"], trial["hyper"], out=model, seed=int(trial["seed"]), progress=False,
               log=lambda m: None)
         th.set_num_threads(1)
-        policy, meta = load_policy(model)
-        env_kwargs = model_env_kwargs(meta)   # the model flies with its own limits and geometry
-        record["aircraft"] = aircraft_preset_of(env_kwargs)
-        record["setting"] = setting_of_kwargs(env_kwargs, trial["scenario"])
+        policy, card = load_policy(model)
+        env = model_env(card)   # the model flies with its own limits and geometry
+        record["aircraft"] = env.aircraft
+        record["setting"] = env.setting(trial["scenario"])
         record["rows"], _ = evaluate_rows(SB3Policy(policy), trial["scenario"], eval_agents, eval_episodes,
-                                          seed=eval_seed, env_kwargs=env_kwargs)
+                                          seed=eval_seed, env=env)
     except Exception as exc:  # recorded, and the sweep goes on
         text = str(exc).strip().splitlines()
         record.update(status="error", error=f"{type(exc).__name__}: {text[0] if text else ''}")

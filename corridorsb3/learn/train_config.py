@@ -1,36 +1,173 @@
-"""The training configuration: one typed :class:`TrainConfig`, its validation, and reading it from YAML.
+"""The training configuration: one typed :class:`TrainConfig` (with its :class:`WarmStartConfig` and
+:class:`~corridorsb3.learn.architecture.PolicyKwargs`), and reading it from YAML.
 
 Values live in one place, ``corridorsb3/learn/hyperparams/defaults.yml``; a scenario changes some of them through its
-``default_hyperparams()`` hook and a user's ``--config`` file comes on top, each merged with the same
-:func:`~corridorsb3.sim.config.merge_config` as the environment's configuration.
+``default_hyperparams()`` hook and a user's ``--config`` file comes on top. Every key's type and bounds sit beside
+its field, checked by the one validator (:mod:`corridorsb3.sim.fields`) that also merges the environment's
+configuration (:func:`~corridorsb3.sim.config.merge_config`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, ClassVar, Mapping
 
 import yaml
 
-from ..sim.config import deep_merge, merge_config
+from ..sim import fields
+from ..sim.config import merge_config
+from ..sim.fields import deep_merge, field
+from .architecture import POLICIES, PolicyKwargs
+
+#: Teachers by name (``train --warm-start NAME``); ``none`` is no warm start.
+TEACHERS = ("none", "scripted", "sequencer")
+#: What the periodic evaluation may keep ``.best.zip`` on (:class:`TrainConfig`'s ``eval_score``).
+EVAL_SCORES = ("success-conformance", "paper-cells")
+#: The training vectors (:data:`corridorsb3.envs.vec.BACKENDS`, named here so that reading a config imports no
+#: SuperSuit).
+VEC_BACKENDS = ("batched", "supersuit")
+#: An agent-step count no run reaches.
+MAX_STEPS = 10**11
+
+
+@dataclass(frozen=True)
+class WarmStartConfig:
+    """The ``warm_start`` mapping of a training config. Step counts are agent-steps.
+
+    :param teacher: the controller imitated (:data:`TEACHERS`); ``none``: PPO from scratch.
+    :param demo_steps: agent-steps flown by the teacher for behaviour cloning.
+    :param dagger_rounds: rounds of DAgger after it: the learner flies, the teacher labels its states.
+    :param dagger_steps: agent-steps flown by the learner per round.
+    :param bc_epochs: passes over the (growing) data set after each collection.
+    :param bc_batch_size: minibatch of the cloning loss.
+    :param bc_learning_rate: Adam's step size for cloning and the value fit.
+    :param value_steps: agent-steps flown by the cloned policy to fit the value function to their returns.
+    :param value_epochs: passes over those returns, per round.
+    :param value_rounds: rounds of the value fit; each recomputes the return targets, which bootstrap from the
+        critic at time-outs, with the critic the previous round fitted.
+    :param imitation_weight: weight of the imitation term in PPO at the start of the run.
+    :param imitation_decay_steps: agent-steps over which that weight decays linearly to
+        ``imitation_final_weight`` (counted from the run's start, resumed stages included).
+    :param imitation_final_weight: the weight the decay ends at, and then keeps: an anchor to the teacher for the
+        rest of the run (0: pure PPO after the decay).
+    :param imitation_batches: gradient steps of the imitation term per rollout, on the rollout's own states.
+    """
+
+    NOUN: ClassVar[str] = "hyperparameter"
+    RETIRED: ClassVar[dict[str, str]] = {
+        "log_std": "the actor's initial log std has one home, policy_kwargs.log_std_init, which the warm start "
+                   "keeps (set that instead)"}
+
+    teacher: str = field("none", choices=TEACHERS)
+    demo_steps: int = field(200_000, lo=0, hi=10**10)
+    dagger_rounds: int = field(1, lo=0, hi=10**10)
+    dagger_steps: int = field(100_000, lo=0, hi=10**10)
+    bc_epochs: int = field(8, lo=0, hi=10**10)
+    bc_batch_size: int = field(2048, lo=1, hi=10**10)
+    bc_learning_rate: float = field(1e-3, lo=0.0)
+    value_steps: int = field(100_000, lo=0, hi=10**10)
+    value_epochs: int = field(8, lo=0, hi=10**10)
+    value_rounds: int = field(3, lo=1, hi=10**10)
+    imitation_weight: float = field(1.0, lo=0.0)
+    imitation_decay_steps: int = field(2_000_000, lo=0, hi=10**10)
+    imitation_batches: int = field(4, lo=0, hi=10**10)
+    imitation_final_weight: float = field(0.0, lo=0.0)
+
+    @classmethod
+    def from_dict(cls, value: Mapping[str, Any] | None) -> "WarmStartConfig":
+        """:raises ValueError: one line naming the key ``warm_start.X``."""
+        return fields.parse(cls, dict(value or {}), "warm_start.")
+
+    def validate(self) -> None:
+        fields.check_bounds(self, "warm_start.")
+        if self.imitation_final_weight > self.imitation_weight:
+            raise ValueError(f"hyperparameter warm_start.imitation_final_weight ({self.imitation_final_weight:g}) "
+                             f"exceeds warm_start.imitation_weight ({self.imitation_weight:g}): the weight decays")
+
+    @property
+    def enabled(self) -> bool:
+        return self.teacher != "none"
+
+    def weight_at(self, timesteps: int) -> float:
+        """The imitation term's weight after ``timesteps`` agent-steps of the run: linear from
+        ``imitation_weight`` to ``imitation_final_weight`` at ``imitation_decay_steps``, then that."""
+        if not self.enabled:
+            return 0.0
+        if self.imitation_decay_steps <= 0:
+            return self.imitation_final_weight
+        left = max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
+        return self.imitation_final_weight + (self.imitation_weight - self.imitation_final_weight) * left
+
+
+def check_fleet_sizes(value: Any, name: str) -> Any:
+    """A field check: ``n_agents`` is a fleet size or a list of them."""
+    from ..envs.env import fleet_sizes
+
+    fleet_sizes(value, len(value) if isinstance(value, list) else 1)
+    return [int(n) for n in value] if isinstance(value, list) else int(value)
+
+
+def _sizes(value: Any, name: str) -> list[int]:
+    from ..envs.env import check_n_agents
+
+    bad = ValueError(f"{name} must be a list of distinct fleet sizes, got {value!r}")
+    if not value or len(set(value)) != len(value):
+        raise bad
+    for n in value:
+        try:
+            check_n_agents(n)
+        except ValueError:
+            raise bad from None
+    return [int(n) for n in value]
+
+
+def _schedule(hi: float) -> Callable[[Any, str], Any]:
+    """A number in ``(0, hi]``, or ``"lin_X"`` with X in it (:func:`schedule`)."""
+    def check(value: Any, name: str) -> Any:
+        start = value
+        if isinstance(value, str):
+            if not value.startswith("lin_"):
+                raise ValueError(f"{name} must be a number or 'lin_<start>', got {value!r}")
+            try:
+                start = float(value[4:])
+            except ValueError:
+                raise ValueError(f"{name}: cannot read the start of {value!r}") from None
+        if not 0.0 < start <= hi:   # NaN fails too
+            raise ValueError(f"{name} must be in (0, {hi:g}], got {value!r}")
+        return value
+    return check
+
+
+def check_env_overrides(value: Any, name: str) -> Any:
+    """A field check: ``env`` is a mapping of :class:`~corridorsb3.sim.config.EnvConfig` overrides that validates."""
+    from ..sim.config import EnvConfig
+
+    merge_config(EnvConfig(), value).validate()
+    return value
+
+
+def _layers() -> tuple[str, ...]:
+    from ..control.deconfliction import LAYERS
+
+    return LAYERS
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Every hyperparameter of a training run (CleanRL's ``Args`` is the model); the values are in
-    ``defaults.yml``. Timestep counts are agent-steps (one aircraft, one step).
+    """Every hyperparameter of a training run (CleanRL's ``Args`` is the model), each with its bounds; the values
+    are in ``defaults.yml``. Timestep counts are agent-steps (one aircraft, one step).
 
     :param n_agents: aircraft per episode, or a list of sizes taken by the copies in turn (mixed densities).
     :param n_envs: episode copies; the vector has ``sum of sizes`` sub-envs, one per aircraft.
     :param total_timesteps: agent-steps of the run.
     :param policy: ``graph`` (:class:`~corridorsb3.learn.features.GraphAttentionExtractor`) or ``mlp``.
-    :param policy_kwargs: ``embed_dim``, ``n_heads``, ``net_arch``, ``log_std_init``, ``critic`` (``local`` or
-        ``central``: :class:`~corridorsb3.learn.features.CentralCriticPolicy`).
+    :param policy_kwargs: :class:`~corridorsb3.learn.architecture.PolicyKwargs`: ``embed_dim``, ``n_heads``,
+        ``net_arch``, ``log_std_init``, ``critic`` (``local``, ``separate`` or ``central``:
+        :class:`~corridorsb3.learn.features.CentralCriticPolicy`).
     :param learning_rate: a number, or ``"lin_X"``: linear from X to 0 over the run.
     :param n_steps: steps per sub-env and rollout.
     :param batch_size: minibatch of the PPO update, in agent-steps.
@@ -65,69 +202,76 @@ class TrainConfig:
         size needs a Table 1 row of the scenario).
     """
 
-    n_agents: int | list[int]
-    n_envs: int
-    total_timesteps: int
-    policy: str
-    policy_kwargs: dict[str, Any]
-    learning_rate: float | str
-    n_steps: int
-    batch_size: int
-    n_epochs: int
-    gamma: float
-    gae_lambda: float
-    clip_range: float | str
-    ent_coef: float
-    vf_coef: float
-    max_grad_norm: float
-    eval_freq: int
-    eval_episodes: int
-    checkpoint_minutes: float
-    torch_threads: int
-    env: dict[str, Any]
-    scenario_params: dict[str, Any]
-    # Absent from the zips of older versions, so they have defaults.
-    vec: str = "batched"
-    deconfliction: str = "none"
-    deconfliction_penalty: float = 0.0
-    warm_start: dict[str, Any] = dataclasses.field(default_factory=dict)
-    compile: bool = False
-    target_kl: float | None = None
-    eval_agents: list[int] | None = None
-    eval_score: str = "success-conformance"
+    NOUN: ClassVar[str] = "hyperparameter"
+
+    n_agents: int | list[int] = field(check=check_fleet_sizes)
+    n_envs: int = field(lo=1, hi=4096)
+    total_timesteps: int = field(lo=1, hi=MAX_STEPS)
+    policy: str = field(choices=POLICIES)
+    policy_kwargs: PolicyKwargs = field()
+    learning_rate: float | str = field(check=_schedule(1.0))
+    n_steps: int = field(lo=1, hi=1_000_000)
+    batch_size: int = field(lo=2, hi=10_000_000)
+    n_epochs: int = field(lo=1, hi=1000)
+    gamma: float = field(lo=0.0, lo_open=True, hi=1.0)
+    gae_lambda: float = field(lo=0.0, hi=1.0)
+    clip_range: float | str = field(check=_schedule(10.0))
+    ent_coef: float = field(lo=0.0, hi=100.0)
+    vf_coef: float = field(lo=0.0, hi=100.0)
+    max_grad_norm: float = field(lo=0.0, lo_open=True, hi=1e6)
+    eval_freq: int = field(lo=1, hi=MAX_STEPS)
+    eval_episodes: int = field(lo=1, hi=10_000)
+    checkpoint_minutes: float = field(lo=0.0, lo_open=True, hi=1e6)
+    torch_threads: int = field(lo=1, hi=256)
+    env: dict[str, Any] = field(check=check_env_overrides)
+    scenario_params: dict[str, Any] = field()
+    # The keys from here on are absent from the zips of older versions: their defaults stand in.
+    vec: str = field("batched", choices=VEC_BACKENDS)
+    deconfliction: str = field("none", choices=_layers)
+    deconfliction_penalty: float = field(0.0, lo=0.0, hi=1e6)
+    warm_start: WarmStartConfig = field(default_factory=WarmStartConfig)
+    compile: bool = field(False)
+    target_kl: float | None = field(None, lo=0.0, lo_open=True, hi=100.0)
+    eval_agents: list[int] | None = field(None, check=_sizes)
+    eval_score: str = field("success-conformance", choices=EVAL_SCORES)
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":
         """A complete mapping (``defaults.yml``, or a model zip's ``hyperparams``), validated.
 
-        :raises ValueError: one line naming the key (:func:`check_hyperparams`).
+        :raises ValueError: one line naming the key.
         """
-        hyper = dict(hyper)
-        check_hyperparams(hyper)
-        values = {}
-        for f in dataclasses.fields(cls):
-            if f.name not in hyper:
-                continue
-            v = hyper[f.name]
-            if f.type == "int":
-                v = int(v)  # YAML's 1e6
-            elif f.type == "float":
-                v = float(v)
-            elif f.type == "dict[str, Any]":
-                v = dict(v or {})
-            elif f.name == "eval_agents" and v is not None:
-                v = [int(n) for n in v]  # YAML's 5.0
-            values[f.name] = v
-        return cls(**values)
+        return fields.parse(cls, hyper)
+
+    @classmethod
+    def check_overrides(cls, overrides: Mapping[str, Any]) -> None:
+        """The keys a partial mapping sets (a config file's, a stage's) are hyperparameters, of their types and in
+        range; nothing is required.
+
+        :raises ValueError: one line naming the key.
+        """
+        fields.check(cls, overrides)
+
+    def validate(self) -> None:
+        """What no single key decides: the fleet sizes fit the copies, a minibatch fits the rollout, the warm
+        start's weights decay, the attention's heads divide its width.
+
+        :raises ValueError: one line naming the keys.
+        """
+        fields.check_bounds(self)
+        rollout = sum(self.fleet_sizes) * self.n_steps
+        if self.batch_size > rollout:
+            raise ValueError(f"hyperparameter batch_size ({self.batch_size}) exceeds the rollout of {rollout} "
+                             "agent-steps (n_envs x n_agents x n_steps)")
+        self.warm_start.validate()
+        self.policy_kwargs.validate()
 
     def merged(self, overrides: Mapping[str, Any] | None) -> "TrainConfig":
         """A copy with ``overrides`` (a partial mapping) on top, validated; mappings merge key by key."""
         if not overrides:
             return self
-        _check_keys(overrides)
-        check_hyperparams(dict(overrides), partial=True)
-        cfg = merge_config(self, overrides)
-        check_hyperparams(cfg.to_dict())
+        cfg = fields.merge(self, overrides)
+        cfg.validate()
         return cfg
 
     def staged(self, stage: Mapping[str, Any]) -> "TrainConfig":
@@ -142,7 +286,7 @@ class TrainConfig:
         return base.merged(keep)
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        return fields.to_json(self)
 
     @property
     def fleet_sizes(self) -> list[int]:
@@ -153,124 +297,18 @@ class TrainConfig:
 
     @property
     def central_critic(self) -> bool:
-        return self.policy == "graph" and (self.policy_kwargs or {}).get("critic") == "central"
-
-
-#: Teachers by name (``train --warm-start NAME``); ``none`` is no warm start.
-TEACHERS = ("none", "scripted", "sequencer")
-
-
-@dataclass(frozen=True)
-class WarmStartConfig:
-    """The ``warm_start`` mapping of a training config. Step counts are agent-steps.
-
-    :param teacher: the controller imitated (:data:`TEACHERS`); ``none``: PPO from scratch.
-    :param demo_steps: agent-steps flown by the teacher for behaviour cloning.
-    :param dagger_rounds: rounds of DAgger after it: the learner flies, the teacher labels its states.
-    :param dagger_steps: agent-steps flown by the learner per round.
-    :param bc_epochs: passes over the (growing) data set after each collection.
-    :param bc_batch_size: minibatch of the cloning loss.
-    :param bc_learning_rate: Adam's step size for cloning and the value fit.
-    :param value_steps: agent-steps flown by the cloned policy to fit the value function to their returns.
-    :param value_epochs: passes over those returns, per round.
-    :param value_rounds: rounds of the value fit; each recomputes the return targets, which bootstrap from the
-        critic at time-outs, with the critic the previous round fitted.
-    :param imitation_weight: weight of the imitation term in PPO at the start of the run.
-    :param imitation_decay_steps: agent-steps over which that weight decays linearly to
-        ``imitation_final_weight`` (counted from the run's start, resumed stages included).
-    :param imitation_final_weight: the weight the decay ends at, and then keeps: an anchor to the teacher for the
-        rest of the run (0: pure PPO after the decay).
-    :param imitation_batches: gradient steps of the imitation term per rollout, on the rollout's own states.
-    """
-
-    teacher: str = "none"
-    demo_steps: int = 200_000
-    dagger_rounds: int = 1
-    dagger_steps: int = 100_000
-    bc_epochs: int = 8
-    bc_batch_size: int = 2048
-    bc_learning_rate: float = 1e-3
-    value_steps: int = 100_000
-    value_epochs: int = 8
-    value_rounds: int = 3
-    imitation_weight: float = 1.0
-    imitation_decay_steps: int = 2_000_000
-    imitation_batches: int = 4
-    imitation_final_weight: float = 0.0
-
-    @classmethod
-    def from_dict(cls, value: Mapping[str, Any] | None) -> "WarmStartConfig":
-        """:raises ValueError: one line naming the key ``warm_start.X``."""
-        value = dict(value or {})
-        if "log_std" in value:
-            raise ValueError("warm_start.log_std is gone: the actor's initial log std has one home, "
-                             "policy_kwargs.log_std_init, which the warm start keeps (set that instead)")
-        names = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(str(k) for k in value if k not in names)
-        if unknown:
-            raise ValueError(f"unknown hyperparameter warm_start.{unknown[0]}; valid: {', '.join(names)}")
-        out = {}
-        for key, v in value.items():
-            kind = names[key].type
-            where = f"warm_start.{key}"
-            if kind == "str":
-                if v not in TEACHERS:
-                    raise ValueError(f"hyperparameter {where} must be one of {', '.join(TEACHERS)}, got {v!r}")
-            elif kind == "int":
-                if isinstance(v, float) and v.is_integer():
-                    v = int(v)
-                if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 10**10:
-                    raise ValueError(f"hyperparameter {where} must be an integer >= 0, got {v!r}")
-            else:
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                    raise ValueError(f"hyperparameter {where} must be a finite number, got {v!r}")
-                v = float(v)
-                if v < 0:
-                    raise ValueError(f"hyperparameter {where} must be >= 0, got {v!r}")
-            out[key] = v
-        cfg = cls(**out)
-        if cfg.bc_batch_size < 1:
-            raise ValueError("hyperparameter warm_start.bc_batch_size must be >= 1")
-        if cfg.value_rounds < 1:
-            raise ValueError("hyperparameter warm_start.value_rounds must be >= 1")
-        if cfg.imitation_final_weight > cfg.imitation_weight:
-            raise ValueError(f"hyperparameter warm_start.imitation_final_weight ({cfg.imitation_final_weight:g}) "
-                             f"exceeds warm_start.imitation_weight ({cfg.imitation_weight:g}): the weight decays")
-        return cfg
+        return self.policy == "graph" and self.policy_kwargs.critic == "central"
 
     @property
-    def enabled(self) -> bool:
-        return self.teacher != "none"
+    def env_spec(self):
+        """The run's :class:`~corridorsb3.envs.spec.EnvSpec`: its scenario parameters and env overrides."""
+        from ..envs.spec import EnvSpec
 
-    def weight_at(self, timesteps: int) -> float:
-        """The imitation term's weight after ``timesteps`` agent-steps of the run: linear from
-        ``imitation_weight`` to ``imitation_final_weight`` at ``imitation_decay_steps``, then that."""
-        if not self.enabled:
-            return 0.0
-        if self.imitation_decay_steps <= 0:
-            return self.imitation_final_weight
-        left = max(0.0, 1.0 - timesteps / self.imitation_decay_steps)
-        return self.imitation_final_weight + (self.imitation_weight - self.imitation_final_weight) * left
-
-
-
-def from_model_zip(hyper: Mapping[str, Any]) -> dict[str, Any]:
-    """A model zip's recorded ``hyperparams``, in today's keys. Zips before the one home of the initial std
-    recorded ``warm_start.log_std``; it was applied when they were trained, and their weights carry it."""
-    hyper = dict(hyper)
-    if isinstance(hyper.get("warm_start"), dict) and "log_std" in hyper["warm_start"]:
-        hyper["warm_start"] = {k: v for k, v in hyper["warm_start"].items() if k != "log_std"}
-    return hyper
+        return EnvSpec(self.scenario_params, self.env)
 
 
 #: Keys of a hyperparameter file; anything else is rejected, so a typo cannot pass silently.
 HYPERPARAM_KEYS = frozenset(f.name for f in dataclasses.fields(TrainConfig))
-#: Keys a complete configuration may lack (older model zips).
-OPTIONAL_KEYS = ("vec", "deconfliction", "deconfliction_penalty", "warm_start", "compile", "target_kl",
-                 "eval_agents", "eval_score")
-
-#: What the periodic evaluation may keep ``.best.zip`` on (:class:`TrainConfig`'s ``eval_score``).
-EVAL_SCORES = ("success-conformance", "paper-cells")
 
 
 #: Keys that may change when a run is resumed (stages of a curriculum); the rest is the resumed run's.
@@ -298,133 +336,6 @@ def _count_nodes(obj: Any, limit: int) -> int:
         elif isinstance(item, (list, tuple)):
             stack.extend(item)
     return count
-
-
-def _number(value: Any, key: str, lo: float, hi: float, lo_open: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"hyperparameter {key} must be a finite number, got {value!r}")
-    if value < lo or value > hi or (lo_open and value == lo):
-        raise ValueError(f"hyperparameter {key} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], got {value!r}")
-    return float(value)
-
-
-def _integer(value: Any, key: str, lo: int, hi: int) -> int:
-    if isinstance(value, float) and value.is_integer():
-        value = int(value)  # YAML's 1e6
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"hyperparameter {key} must be an integer in {lo}..{hi:,}, got {value!r}")
-    return value
-
-
-def _schedule_value(value: Any, key: str, hi: float) -> None:
-    if isinstance(value, str):
-        if not value.startswith("lin_"):
-            raise ValueError(f"hyperparameter {key} must be a number or 'lin_<start>', got {value!r}")
-        try:
-            start = float(value[4:])
-        except ValueError:
-            raise ValueError(f"hyperparameter {key}: cannot read the start of {value!r}") from None
-        _number(start, key, 0.0, hi, lo_open=True)
-    else:
-        _number(value, key, 0.0, hi, lo_open=True)
-
-
-def _one_of(value: Any, key: str, choices: tuple[str, ...]) -> None:
-    if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
-
-
-def _sizes(value: Any, key: str) -> None:
-    from ..sim.config import MAX_AGENTS
-
-    if not isinstance(value, list) or not value:
-        raise ValueError(f"hyperparameter {key} must be a list of distinct fleet sizes, got {value!r}")
-    sizes = [_integer(n, key, 1, MAX_AGENTS) for n in value]
-    if len(set(sizes)) != len(sizes):
-        raise ValueError(f"hyperparameter {key} must be a list of distinct fleet sizes, got {value!r}")
-
-
-def _boolean(value: Any, key: str) -> None:
-    if not isinstance(value, bool):
-        raise ValueError(f"hyperparameter {key} must be true or false, got {value!r}")
-
-
-def _mapping(value: Any, key: str) -> None:
-    if not isinstance(value or {}, dict):
-        raise ValueError(f"{key} must be a mapping, got {value!r}")
-
-
-def _warm_start(value: Any) -> None:
-    if not isinstance(value or {}, dict):
-        raise ValueError(f"hyperparameter warm_start must be a mapping, got {value!r}")
-    WarmStartConfig.from_dict(value)
-
-
-def _env_overrides(value: Any) -> None:
-    from ..sim.config import EnvConfig
-
-    if not isinstance(value or {}, dict):
-        raise ValueError(f"hyperparameter env must be a mapping of EnvConfig options, got {value!r}")
-    merge_config(EnvConfig(), value or {}).validate()
-
-
-def check_hyperparams(hyper: dict[str, Any], partial: bool = False) -> None:
-    """Every key of a training config is known, of the right type and in range, before anything runs.
-
-    :param partial: check only the keys present (a ``--resume`` stage's config); otherwise all are required.
-    :raises ValueError: one line naming the key.
-    """
-    from ..control.deconfliction import LAYERS
-    from .modelio import check_policy_kwargs
-    from ..envs.env import fleet_sizes
-    from ..envs.vec import BACKENDS
-
-    _check_keys(hyper)
-    if not partial:
-        missing = sorted(HYPERPARAM_KEYS - set(hyper) - set(OPTIONAL_KEYS))
-        if missing:
-            raise ValueError(f"missing hyperparameter(s) {', '.join(missing)}")
-    h = hyper.get
-    checks = {
-        "n_envs": lambda v: _integer(v, "n_envs", 1, 4096),
-        "total_timesteps": lambda v: _integer(v, "total_timesteps", 1, 10**11),
-        "n_steps": lambda v: _integer(v, "n_steps", 1, 1_000_000),
-        "batch_size": lambda v: _integer(v, "batch_size", 2, 10_000_000),
-        "n_epochs": lambda v: _integer(v, "n_epochs", 1, 1000),
-        "eval_freq": lambda v: _integer(v, "eval_freq", 1, 10**11),
-        "eval_episodes": lambda v: _integer(v, "eval_episodes", 1, 10_000),
-        "torch_threads": lambda v: _integer(v, "torch_threads", 1, 256),
-        "gamma": lambda v: _number(v, "gamma", 0.0, 1.0, lo_open=True),
-        "gae_lambda": lambda v: _number(v, "gae_lambda", 0.0, 1.0),
-        "ent_coef": lambda v: _number(v, "ent_coef", 0.0, 100.0),
-        "vf_coef": lambda v: _number(v, "vf_coef", 0.0, 100.0),
-        "max_grad_norm": lambda v: _number(v, "max_grad_norm", 0.0, 1e6, lo_open=True),
-        "checkpoint_minutes": lambda v: _number(v, "checkpoint_minutes", 0.0, 1e6, lo_open=True),
-        "learning_rate": lambda v: _schedule_value(v, "learning_rate", 1.0),
-        "clip_range": lambda v: _schedule_value(v, "clip_range", 10.0),
-        "n_agents": lambda v: fleet_sizes(v, len(v) if isinstance(v, list) else 1),
-        "vec": lambda v: _one_of(v, "vec", BACKENDS),
-        "deconfliction": lambda v: _one_of(v, "deconfliction", LAYERS),
-        "deconfliction_penalty": lambda v: _number(v, "deconfliction_penalty", 0.0, 1e6),
-        "env": lambda v: _env_overrides(v),
-        "scenario_params": lambda v: _mapping(v, "scenario_params"),
-        "warm_start": lambda v: _warm_start(v),
-        "compile": lambda v: _boolean(v, "compile"),
-        "target_kl": lambda v: None if v is None else _number(v, "target_kl", 0.0, 100.0, lo_open=True),
-        "eval_agents": lambda v: None if v is None else _sizes(v, "eval_agents"),
-        "eval_score": lambda v: _one_of(v, "eval_score", EVAL_SCORES),
-    }
-    for key, check in checks.items():
-        if key in hyper:
-            check(hyper[key])
-    if "policy" in hyper or "policy_kwargs" in hyper:
-        check_policy_kwargs(h("policy", "graph"), h("policy_kwargs"))
-    if not partial:
-        sizes = fleet_sizes(hyper["n_agents"], _integer(hyper["n_envs"], "n_envs", 1, 4096))
-        rollout = sum(sizes) * int(hyper["n_steps"])
-        if int(hyper["batch_size"]) > rollout:
-            raise ValueError(f"hyperparameter batch_size ({hyper['batch_size']}) exceeds the rollout of "
-                             f"{rollout} agent-steps (n_envs x n_agents x n_steps)")
 
 
 def read_yaml_mapping(path: str | os.PathLike, what: str) -> tuple[dict[str, Any], str]:
@@ -483,17 +394,10 @@ def read_config(config_path: str | os.PathLike) -> dict[str, Any]:
         raise ValueError(f"config {config_path}: stages belong to a new run's recipe (train --recipe), not to "
                          "a resumed run's staged keys")
     try:
-        check_hyperparams(extra, partial=True)
+        TrainConfig.check_overrides(extra)
     except ValueError as exc:
         raise ValueError(f"config {config_path}: {exc}") from None
     return extra
-
-
-def _check_keys(hyper: dict) -> None:
-    unknown = {str(k) for k in hyper} - HYPERPARAM_KEYS
-    if unknown:
-        raise ValueError(f"unknown hyperparameter(s) {', '.join(sorted(unknown))}; "
-                         f"valid: {', '.join(sorted(HYPERPARAM_KEYS))}")
 
 
 def load_config(scenario: str, config_path: str | os.PathLike | None = None) -> "TrainConfig":

@@ -18,16 +18,19 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList
 
 from .. import __version__
+from ..fileio import check_writable_dir
 from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSignal, RunClock, StopFlag,
                         StepLimit, StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
-from ..sim.config import resolved_env, setting_of
-from ..sim.observation import OBS_LAYOUT_VERSION
+from ..envs.spec import EnvSpec
+from ..sim.config import EnvConfig, resolved_env, setting_of
+from ..sim.observation import OBS_LAYOUT_VERSION, ObservationLayout
 from ..sim.codec import ObservationCodec
 from ..sim.registry import scenario_name
 from ..sim.scenario import Scenario
-from .modelio import ModelFileError, older_layout, policy_class, policy_kwargs, read_meta
+from .card import META_FORMAT, GeneratorRecord, ModelCard
+from .modelio import ModelFileError, network_record, policy_class, policy_kwargs, read_card
 from .imitation import ImitationPPO, ImitationTerm, warm_start
-from .train_config import TrainConfig, WarmStartConfig, _integer, _number, from_model_zip, schedule
+from .train_config import TrainConfig, schedule
 
 
 @dataclass
@@ -67,29 +70,14 @@ class RunPlan:
     tensorboard: Path | None
 
     @property
-    def env_kwargs(self) -> dict[str, Any]:
-        return {"scenario_params": self.cfg.scenario_params or {}, **(self.cfg.env or {})}
+    def env(self) -> EnvSpec:
+        """The run's scenario parameters and env overrides."""
+        return self.cfg.env_spec
 
-
-def check_writable_dir(path: Path, what: str) -> None:
-    """Whether ``path`` can be written: its folder is created if missing (where its nearest existing ancestor is
-    writable), so ``--out runs/x.zip`` works on a fresh checkout.
-
-    :raises ValueError: one line.
-    """
-    folder = path.parent if path.parent != Path("") else Path(".")
-    if not folder.is_dir():
-        ancestor = folder
-        while not ancestor.exists() and ancestor != ancestor.parent:
-            ancestor = ancestor.parent
-        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
-            raise ValueError(f"cannot write {what} {path}: folder {folder} does not exist and cannot be created "
-                             f"({ancestor} is not a writable folder)")
-        folder.mkdir(parents=True, exist_ok=True)
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ValueError(f"cannot write {what} {path}: folder {folder} is not writable")
-    if path.exists() and (path.is_dir() or not os.access(path, os.W_OK)):
-        raise ValueError(f"cannot write {what} {path}: it is not a writable file")
+    def flown_config(self) -> tuple[EnvConfig, ObservationLayout]:
+        """The validated config the run's envs fly and the observation layout it gives, without building an env."""
+        _, config = self.env.resolve(self.scenario)
+        return config, ObservationLayout(max_nodes=config.observation.max_nodes)
 
 
 def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
@@ -108,30 +96,25 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
     if out.suffix != ".zip":
         raise ValueError(f"--out must end in .zip, got {out}")
     check_writable_dir(out, "model")
-    given = hyper.to_dict() if isinstance(hyper, TrainConfig) else dict(hyper)
     if resume is None:
-        cfg = TrainConfig.from_dict(given)
+        cfg = hyper if isinstance(hyper, TrainConfig) else TrainConfig.from_dict(hyper)
+        cfg.validate()   # a TrainConfig built or replaced in code is checked as a parsed one is
         done_before, resumed_total, wall_before = 0, None, 0.0
     else:
-        resume_meta = read_meta(resume)
-        if resume_meta["scenario"] != scenario_name(scenario):
-            raise ModelFileError(f"--resume model {resume} was trained on scenario {resume_meta['scenario']!r}, "
+        resumed = read_card(resume)
+        if resumed.scenario != scenario_name(scenario):
+            raise ModelFileError(f"--resume model {resume} was trained on scenario {resumed.scenario!r}, "
                                  f"not {scenario_name(scenario)!r}")
-        if older_layout(resume_meta):
+        if resumed.older_layout:
             raise ModelFileError(f"--resume model {resume} reads observation layout version "
-                                 f"{resume_meta['obs_layout']['version']}; it still flies (eval, plot), but training "
+                                 f"{resumed.obs_layout.version}; it still flies (eval, plot), but training "
                                  f"continues only on the layout this corridorsb3 builds ({OBS_LAYOUT_VERSION})")
+        if resumed.hyperparams is None or resumed.total_timesteps is None:
+            raise ModelFileError(f"--resume model {resume} records no training config to continue")
         # The resumed run's settings, except what may change between stages of a curriculum.
-        cfg = TrainConfig.from_dict(from_model_zip(resume_meta["hyperparams"])).staged(given)
-        try:
-            done_before = _integer(resume_meta.get("timesteps"), "timesteps of the resumed model", 0, 10**11)
-            resumed_total = _integer(resume_meta.get("total_timesteps"), "total_timesteps of the resumed model",
-                                     1, 10**11)
-            wall_before = _number(resume_meta.get("wall_time_s", 0.0), "wall_time_s of the resumed model", 0.0,
-                                  1e9)
-        except ValueError as exc:
-            raise ModelFileError(f"--resume model {resume}: {exc}") from None
-        if (resume_meta["policy"], resume_meta["policy_kwargs"]) != (cfg.policy, cfg.policy_kwargs or {}):
+        cfg = resumed.hyperparams.staged(hyper.to_dict() if isinstance(hyper, TrainConfig) else dict(hyper))
+        done_before, resumed_total, wall_before = resumed.timesteps, resumed.total_timesteps, resumed.wall_time_s
+        if (resumed.policy, resumed.policy_kwargs) != (cfg.policy, cfg.policy_kwargs):
             raise ModelFileError(f"--resume model {resume} has another policy architecture")
     total = int(total_timesteps if total_timesteps is not None else
                 (resumed_total if resume is not None else cfg.total_timesteps))
@@ -145,10 +128,10 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
                          "pass a larger --timesteps")
     tb = None
     if tensorboard is not None:
-        try:
-            import tensorboard as _tb  # noqa: F401
-        except ImportError:
-            raise ValueError("--tensorboard needs TensorBoard: pip install 'corridorsb3[tensorboard]'") from None
+        import importlib.util
+
+        if importlib.util.find_spec("tensorboard") is None:
+            raise ValueError("--tensorboard needs TensorBoard: pip install 'corridorsb3[tensorboard]'")
         tb = Path(tensorboard)
         if tb.exists() and not tb.is_dir():
             raise ValueError(f"--tensorboard {tb} is not a folder")
@@ -166,19 +149,20 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
 
 
 def build(plan: RunPlan, log: Callable[[str], None] = print):
-    """The vector env, the PPO model (with the resumed weights and optimizer, if any) and the description
-    saved with the model. Returns ``(venv, model, meta)``."""
-    from ..envs.env import make_env
+    """The vector env, the PPO model (with the resumed weights and optimizer, if any) and the card saved with the
+    model. Returns ``(venv, model, card)``."""
+    from ..envs.env import make_fleet
     from ..envs.vec import make_vec_env
+    from ..sim.generator import GENERATOR_VERSION, RandomNetworks
 
-    cfg = plan.cfg
+    cfg, env = plan.cfg, plan.env
     th.set_num_threads(int(cfg.torch_threads))
     sizes = cfg.fleet_sizes
     n_agents = sizes[0] if len(set(sizes)) == 1 else sorted(set(sizes))
-    probe = make_env(plan.scenario, n_agents=sizes[0], **plan.env_kwargs)  # validates, gives the layout
+    flown, config = env.resolve(plan.scenario)   # validates the settings; the card's layout and setting
     for n in sorted(set(cfg.eval_agents or []) - set(sizes)):
         try:  # now, not at the first evaluation an hour in
-            make_env(plan.scenario, n_agents=n, **plan.env_kwargs)
+            make_fleet(plan.scenario, n_agents=n, n_envs=1, **env.kwargs())
         except ValueError as exc:
             raise ValueError(f"eval_agents: {exc}") from None
     if cfg.eval_score == "paper-cells":
@@ -197,29 +181,19 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     slots = max(sizes) if cfg.central_critic else 0  # the critic block holds the stage's largest fleet
     venv = make_vec_env(plan.scenario, n_agents=n_agents, n_envs=cfg.n_envs, seed=plan.run_seed, backend=cfg.vec,
                         deconfliction=cfg.deconfliction, deconfliction_penalty=float(cfg.deconfliction_penalty),
-                        critic_slots=slots, **plan.env_kwargs)
-    meta = {
-        "format": 1, "scenario": scenario_name(plan.scenario), "n_agents": n_agents, "obs_layout": probe.obs_layout.to_dict(),
-        "obs_clip": float(probe.config.observation.clip),
-        "policy": cfg.policy, "policy_kwargs": cfg.policy_kwargs or {}, "critic_slots": slots,
-        "env": resolved_env(cfg.env), "aircraft_preset": probe.config.aircraft.preset,
-        "setting": setting_of(probe.config),
-        "scenario_params": cfg.scenario_params or {},
-        "package_version": __version__, "seed": plan.seed, "hyperparams": cfg.to_dict(),
-        "total_timesteps": plan.total,
-    }
-    from .modelio import network_record
-
-    from ..sim.generator import GENERATOR_VERSION, RandomNetworks
-
-    if isinstance(probe.scenario, RandomNetworks):
+                        critic_slots=slots, **env.kwargs())
+    card = ModelCard(
+        format=META_FORMAT, scenario=scenario_name(plan.scenario), n_agents=n_agents,
+        obs_layout=ObservationLayout(max_nodes=config.observation.max_nodes),
+        obs_clip=float(config.observation.clip), policy=cfg.policy, policy_kwargs=cfg.policy_kwargs,
+        critic_slots=slots, env=resolved_env(cfg.env), aircraft_preset=config.aircraft.preset,
+        setting=setting_of(config), scenario_params=dict(cfg.scenario_params), package_version=__version__,
+        seed=plan.seed, hyperparams=cfg, total_timesteps=plan.total,
         # Every parameter, defaults included: a later version's other defaults must not change what it flies.
-        meta["generator"] = {"version": GENERATOR_VERSION, "params": probe.scenario.params()}
-    net = network_record(plan.scenario)
-    if net is not None:
-        meta["network"] = net  # the file's content and sha256: what the model was trained on, byte for byte
+        generator=GeneratorRecord(GENERATOR_VERSION, flown.params()) if isinstance(flown, RandomNetworks) else None,
+        network=network_record(plan.scenario))   # the file's content and sha256: what it trained on, byte for byte
     model = ImitationPPO(
-        policy_class(meta), venv, policy_kwargs=policy_kwargs(meta), seed=plan.run_seed, device="cpu", verbose=0,
+        policy_class(card), venv, policy_kwargs=policy_kwargs(card), seed=plan.run_seed, device="cpu", verbose=0,
         learning_rate=schedule(cfg.learning_rate), n_steps=int(cfg.n_steps), batch_size=int(cfg.batch_size),
         n_epochs=int(cfg.n_epochs), gamma=float(cfg.gamma), gae_lambda=float(cfg.gae_lambda),
         clip_range=schedule(cfg.clip_range), ent_coef=float(cfg.ent_coef), vf_coef=float(cfg.vf_coef),
@@ -234,7 +208,7 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
         # A probe of zeros, not venv.reset(): a reset would use up the vector's pending seed, and a compiled run
         # would then fly other episodes than an eager run of the same seed.
         compile_policy(model.policy, np.zeros((venv.num_envs,) + venv.observation_space.shape, np.float32))
-    return venv, model, meta
+    return venv, model, card
 
 
 #: The networks of an SB3 actor-critic that :func:`compile_policy` compiles (the two linear heads are left out:
@@ -307,40 +281,37 @@ def train(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any]
                          + (f"after the resumed {plan.done_before} and " if plan.done_before else "")
                          + f"at most at the run's {plan.total}")
     clock = RunClock(plan.wall_before_s)   # from here: building and compiling count against max_wall_s
-    venv, model, meta = build(plan, log)
+    venv, model, card = build(plan, log)
     if header:
         log(header)
     if recipe_record is not None:
-        meta["recipe"] = dict(recipe_record)
+        card = card.with_recipe(recipe_record)
     cfg = plan.cfg
+    config, layout = plan.flown_config()
 
-    warm = WarmStartConfig.from_dict(cfg.warm_start)
+    warm = cfg.warm_start
     teacher = codec = None
     if warm.enabled:
         from ..control import make_controller
-        from ..envs.env import make_env
 
-        probe = make_env(plan.scenario, **plan.env_kwargs)
-        teacher = make_controller(warm.teacher, probe.config, probe.obs_layout)
-        codec = ObservationCodec(probe.config, probe.obs_layout)
+        teacher = make_controller(warm.teacher, config, layout)
+        codec = ObservationCodec(config, layout)
         if plan.resume is not None:
-            meta["warm_start_record"] = read_meta(plan.resume).get("warm_start_record")
-    from ..envs.env import make_env as _make_env
-
-    probe = _make_env(plan.scenario, n_agents=cfg.fleet_sizes[0], **plan.env_kwargs)
-    rollout_signal = RolloutSignal(ObservationCodec(probe.config, probe.obs_layout), probe.config.separation_m)
-    bar = ProgressBar(f"train {scenario_name(scenario)}", plan.total, lambda: evaluation.last_metrics, rollout_signal, clock,
-                      max_wall_s) if progress else None
-    say = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
-    saver = ModelSaver(meta, plan.out, clock, say)
-    sizes = cfg.eval_agents or (meta["n_agents"] if isinstance(meta["n_agents"], list) else [meta["n_agents"]])
+            card = card.with_warm_start_record(read_card(plan.resume).warm_start_record)
+    rollout_signal = RolloutSignal(ObservationCodec(config, layout), config.separation_m)
+    bar = ProgressBar(f"train {scenario_name(scenario)}", plan.total, lambda: evaluation.last_metrics, rollout_signal,
+                      clock, max_wall_s) if progress else None
+    report = (lambda line: bar.write(line)) if bar is not None else log  # above the bar, or to the log
+    saver = ModelSaver(card, plan.out, clock, report)
+    sizes = cfg.eval_agents or (card.n_agents if isinstance(card.n_agents, list) else [card.n_agents])
     evaluation = PeriodicEvaluation(scenario, sizes, int(cfg.eval_freq), int(cfg.eval_episodes), seed,
-                                    plan.env_kwargs, cfg.deconfliction, saver, say, eval_score=cfg.eval_score)
+                                    plan.env, cfg.deconfliction, saver, report, eval_score=cfg.eval_score)
     limit = WallTimeLimit(clock, max_wall_s) if max_wall_s is not None else None
     step_limit = StepLimit(stop_at_timesteps) if stop_at_timesteps is not None else None
     imitation = None
     if warm.enabled and warm.imitation_weight > 0:
-        imitation = ImitationTerm(warm, teacher, codec, int(cfg.batch_size), plan.run_seed, meta)
+        imitation = ImitationTerm(warm, teacher, codec, int(cfg.batch_size), plan.run_seed,
+                                  on_weight=saver.record_imitation_weight)
         model.imitation = imitation
     with StopFlag() as stop:
         jobs = [rollout_signal, bar, evaluation, TimedCheckpoint(saver, 60.0 * float(cfg.checkpoint_minutes)), limit,
@@ -348,12 +319,12 @@ def train(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any]
         rollout = int(cfg.n_steps) * int(venv.num_envs)
         to_go = (plan.total if stop_at_timesteps is None else stop_at_timesteps) - plan.done_before
         if to_go % rollout:
-            say(f"note: training {-(-to_go // rollout) * rollout:,} agent-steps: {to_go:,} rounded up to whole "
+            report(f"note: training {-(-to_go // rollout) * rollout:,} agent-steps: {to_go:,} rounded up to whole "
                 f"rollouts of {rollout:,} (n_steps {int(cfg.n_steps)} x {venv.num_envs} aircraft sub-envs)")
         if warm.enabled and plan.resume is None:
-            meta["warm_start_record"] = warm_start(model, warm, teacher, codec, float(cfg.gamma), plan.run_seed,
-                                                   sizes=cfg.fleet_sizes, log=say,
-                                                   stop=lambda: stop.signum is not None)
+            saver.card = saver.card.with_warm_start_record(
+                warm_start(model, warm, teacher, codec, float(cfg.gamma), plan.run_seed, sizes=cfg.fleet_sizes,
+                           log=report, stop=lambda: stop.signum is not None))
         model.learn(total_timesteps=plan.total - plan.done_before,
                     callback=CallbackList([j for j in jobs if j is not None]),
                     reset_num_timesteps=plan.resume is None, tb_log_name=f"{scenario_name(scenario)}_seed{seed}")

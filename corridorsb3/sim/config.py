@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import functools
 import math
-import types
-import typing
 from dataclasses import dataclass, field
 from typing import Any, Mapping
+
+from . import fields
 
 #: Bounds on what any config (a user's, a YAML's or a model zip's) may ask for; far above any real use.
 MAX_EPISODE_S = 3600.0
@@ -49,16 +48,15 @@ class AircraftConfig:
     v_max_mps: float = 324.0 * KMH_TO_MPS
     a_min_mps2: float = -1.0
     a_max_mps2: float = 2.0
-    omega_max_radps: float = 0.075
+    omega_max_radps: float = fields.field(0.075, lo=0.0, lo_open=True)
 
     def validate(self) -> None:
+        fields.check_bounds(self)
         check_finite(self)
         if not 0.0 < self.v_min_mps < self.v_max_mps <= 1000.0:
             raise ValueError("aircraft speeds need 0 < v_min_mps < v_max_mps <= 1000")
         if not self.a_min_mps2 < 0.0 < self.a_max_mps2:
             raise ValueError("aircraft accelerations need a_min_mps2 < 0 < a_max_mps2")
-        if self.omega_max_radps <= 0.0:
-            raise ValueError("omega_max_radps must be positive")
 
     @classmethod
     def from_preset(cls, name: Any) -> "AircraftConfig":
@@ -103,27 +101,17 @@ class ObservationConfig:
     :param cpa_horizon_s: the time to closest approach is clipped to ``[0, cpa_horizon_s]``.
     """
 
-    max_nodes: int = 8
-    sensing_radius_m: float = 2500.0
-    position_scale_m: float = 2000.0
-    heading_frame: str = "corridor"
-    clip: float = 10.0
+    max_nodes: int = fields.field(8, lo=1, hi=MAX_NODES)
+    sensing_radius_m: float = fields.field(2500.0, lo=0.0, lo_open=True)
+    position_scale_m: float = fields.field(2000.0, lo=0.0, lo_open=True)
+    heading_frame: str = fields.field("corridor", choices=("corridor", "global"))
+    clip: float = fields.field(10.0, lo=0.0, lo_open=True)
     sequencing: bool = True
-    cpa_horizon_s: float = 60.0
+    cpa_horizon_s: float = fields.field(60.0, lo=0.0, lo_open=True, hi=3600.0)
 
     def validate(self) -> None:
+        fields.check_bounds(self)
         check_finite(self)
-        if isinstance(self.max_nodes, bool) or not isinstance(self.max_nodes, int) or \
-                not 1 <= self.max_nodes <= MAX_NODES:
-            raise ValueError(f"max_nodes must be an integer in 1..{MAX_NODES}, got {self.max_nodes!r}")
-        if self.sensing_radius_m <= 0 or self.position_scale_m <= 0 or self.clip <= 0:
-            raise ValueError("sensing_radius_m, position_scale_m and clip must be positive")
-        if self.heading_frame not in ("corridor", "global"):
-            raise ValueError("heading_frame must be 'corridor' or 'global'")
-        if not isinstance(self.sequencing, bool):
-            raise ValueError(f"sequencing must be true or false, got {self.sequencing!r}")
-        if not 0 < self.cpa_horizon_s <= 3600:
-            raise ValueError(f"cpa_horizon_s must be in (0, 3600] s, got {self.cpa_horizon_s!r}")
 
 
 @dataclass(frozen=True)
@@ -163,35 +151,26 @@ class RewardConfig:
     """
 
     separation: float = 1.0
-    separation_margin_m: float = 0.0
+    separation_margin_m: float = fields.field(0.0, lo=0.0)
     distance_per_km: float = 0.1
     progress_per_km: float = 5.0
     transition: float = 2.0
     alignment: float = 0.05
-    alignment_radius_m: float = 600.0
+    alignment_radius_m: float = fields.field(600.0, lo=0.0)
     wrong_phase: float = 1.0
     conflict: float = 1.0
     boundary: float = 0.5
     goal: float = 10.0
-    clip: float = 20.0
+    clip: float = fields.field(20.0, lo=0.0, lo_open=True)
     gate_segments: bool = False
     headway: float = 0.0
-    headway_s: float = 3.0
+    headway_s: float = fields.field(3.0, lo=0.0, lo_open=True)
     leader_speed: float = 0.0
-    time: float = 0.0
+    time: float = fields.field(0.0, lo=0.0)   # a cost per step
 
     def validate(self) -> None:
+        fields.check_bounds(self)
         check_finite(self)
-        if self.clip <= 0:
-            raise ValueError("RewardConfig.clip must be > 0")
-        if self.separation_margin_m < 0 or self.alignment_radius_m < 0:
-            raise ValueError("RewardConfig.separation_margin_m and alignment_radius_m must be >= 0")
-        if self.headway_s <= 0:
-            raise ValueError("RewardConfig.headway_s must be > 0")
-        if self.time < 0:
-            raise ValueError(f"RewardConfig.time is a cost per step and must be >= 0, got {self.time!r}")
-        if not isinstance(self.gate_segments, bool):
-            raise ValueError(f"RewardConfig.gate_segments must be true or false, got {self.gate_segments!r}")
 
 
 #: The spawn rules :attr:`EnvConfig.spawn` names.
@@ -228,9 +207,9 @@ def expand_setting(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
 
 def setting_of(config: "EnvConfig") -> str:
     """The name of the setting ``config`` flies exactly (its aircraft limits, metering and spawn), or ``custom``."""
-    for name, fields in SETTINGS.items():
-        if (config.aircraft == AircraftConfig.from_preset(fields["aircraft"])
-                and config.metering_per_min == fields["metering_per_min"] and config.spawn == fields["spawn"]):
+    for name, values in SETTINGS.items():
+        if (config.aircraft == AircraftConfig.from_preset(values["aircraft"])
+                and config.metering_per_min == values["metering_per_min"] and config.spawn == values["spawn"]):
             return name
     return "custom"
 
@@ -252,12 +231,12 @@ class EnvConfig:
         uniformly random heading, the minimum speed). A plugin with its own ``spawn()`` hook decides for itself.
     """
 
-    dt_s: float = 1.0
+    dt_s: float = fields.field(1.0, lo=MIN_DT_S, hi=MAX_DT_S)
     episode_s: float = 150.0
-    separation_m: float = 300.0
-    goal_radius_m: float = 200.0
-    metering_per_min: float = 10.0
-    spawn: str = "corridor"
+    separation_m: float = fields.field(300.0, lo=0.0, lo_open=True)
+    goal_radius_m: float = fields.field(200.0, lo=0.0, lo_open=True)
+    metering_per_min: float = fields.field(10.0, lo=0.0, hi=600.0)   # 0 disables metering
+    spawn: str = fields.field("corridor", choices=SPAWNS)
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
@@ -273,87 +252,28 @@ class EnvConfig:
         return 60.0 / self.metering_per_min if self.metering_per_min > 0 else 0.0
 
     def validate(self) -> None:
+        fields.check_bounds(self)   # the nested configs' fields too, as observation.max_nodes
         check_finite(self)
-        if not MIN_DT_S <= self.dt_s <= MAX_DT_S:
-            raise ValueError(f"dt_s must be in [{MIN_DT_S:g}, {MAX_DT_S:g}] s, got {self.dt_s!r}")
         if not self.dt_s <= self.episode_s <= MAX_EPISODE_S:
             raise ValueError(f"episode_s must be in [dt_s, {MAX_EPISODE_S:g}] s, got {self.episode_s!r}")
-        if self.separation_m <= 0 or self.goal_radius_m <= 0:
-            raise ValueError("separation_m and goal_radius_m must be positive")
-        if not 0 <= self.metering_per_min <= 600:
-            raise ValueError("metering_per_min must be in [0, 600] (0 disables metering)")
-        if self.spawn not in SPAWNS:
-            raise ValueError(f"spawn must be one of {', '.join(SPAWNS)}, got {self.spawn!r}")
         self.aircraft.validate()
         self.observation.validate()
         self.reward.validate()
 
 
-def merge_config(base: Any, overrides: Mapping[str, Any] | None, _path: str = "") -> Any:
-    """Return a copy of dataclass ``base`` with ``overrides`` applied; nested dataclasses take dicts.
+def merge_config(base: Any, overrides: Mapping[str, Any] | None) -> Any:
+    """Return a copy of dataclass ``base`` with ``overrides`` applied (:func:`corridorsb3.sim.fields.merge`): nested
+    dataclasses take mappings (an aircraft also a preset's name), a field typed as a ``dict`` is merged key by key,
+    each value is coerced to its field's type. On an :class:`EnvConfig`, ``setting: NAME`` stands for that
+    setting's fields (:data:`SETTINGS`).
 
-    A field typed as a ``dict`` is merged key by key (:func:`deep_merge`); a field typed as a union
-    (``int | list[int]``) takes any of its member types. On an :class:`EnvConfig`, ``setting: NAME`` stands for
-    that setting's fields (:data:`SETTINGS`).
-
-    :raises ValueError: on a key that is not a field, naming the valid ones.
+    :raises ValueError: one line naming the key: not a field (with the valid ones), or of the wrong type.
     """
     if not overrides:
         return base
-    if not isinstance(overrides, Mapping):
-        raise ValueError(f"{_path.rstrip('.') or type(base).__name__} takes a mapping of options, got {overrides!r}")
-    if isinstance(base, EnvConfig) and "setting" in overrides:   # a named setting: its fields, then the rest
-        overrides = expand_setting(overrides)
-    fields = {f.name: f for f in dataclasses.fields(base)}
-    changes: dict[str, Any] = {}
-    for key, value in overrides.items():
-        name = f"{_path}{key}"
-        if key not in fields:
-            raise ValueError(
-                f"unknown {type(base).__name__} option {name!r}; valid: {', '.join(sorted(fields))}"
-            )
-        current = getattr(base, key)
-        hint = _hints(type(base)).get(key)
-        kinds = _union_types(hint)
-        if hint is dict or typing.get_origin(hint) is dict:  # a free-form mapping: merged key by key
-            if not isinstance(value, Mapping):
-                raise ValueError(f"option {name!r} takes a mapping, got {value!r}")
-            value = deep_merge(current or {}, value)
-        elif kinds is not None:  # e.g. ``int | list[int]``: any member type, checked by the owner's validate()
-            if float in kinds:
-                kinds += (int,)
-            if isinstance(value, bool) or not isinstance(value, kinds):
-                raise ValueError(f"option {name!r} takes a {' or '.join(k.__name__ for k in kinds)}, got {value!r}")
-        elif hasattr(current, "from_preset") and isinstance(value, str):  # a named preset, e.g. aircraft
-            value = _preset(current, value, name)
-        elif hasattr(current, "from_preset") and isinstance(value, Mapping) and "preset" in value:
-            # A preset with some fields changed on top: {preset: authors-code, v_max_mps: 80}.
-            rest = {k: v for k, v in value.items() if k != "preset"}
-            value = merge_config(_preset(current, value["preset"], f"{name}.preset"), rest, _path=f"{name}.")
-        elif dataclasses.is_dataclass(current) and isinstance(value, Mapping):
-            value = merge_config(current, value, _path=f"{name}.")
-        elif dataclasses.is_dataclass(current) and not dataclasses.is_dataclass(value):
-            raise ValueError(f"option {name!r} takes a mapping of {type(current).__name__} fields")
-        elif isinstance(current, (int, float)) and not isinstance(current, bool):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"option {name!r} takes a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"option {name!r} must be a finite number, got {value!r}")
-            if isinstance(current, int) and value != int(value):
-                raise ValueError(f"option {name!r} takes an integer, got {value!r}")
-            value = type(current)(value)
-        elif isinstance(current, str) and not isinstance(value, str):
-            raise ValueError(f"option {name!r} takes a string, got {value!r}")
-        changes[key] = value
-    return dataclasses.replace(base, **changes)
-
-
-
-def _preset(current: Any, value: Any, name: str) -> Any:
-    try:
-        return type(current).from_preset(value)
-    except ValueError as exc:
-        raise ValueError(f"option {name!r}: {exc}") from None
+    if isinstance(base, EnvConfig) and isinstance(overrides, Mapping) and "setting" in overrides:
+        overrides = expand_setting(overrides)   # a named setting: its fields, then the rest
+    return fields.merge(base, overrides)
 
 
 def resolved_env(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -364,22 +284,3 @@ def resolved_env(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
     if "aircraft" in out:
         out["aircraft"] = dataclasses.asdict(merge_config(EnvConfig(), {"aircraft": out["aircraft"]}).aircraft)
     return out
-
-
-def deep_merge(base: Mapping, extra: Mapping) -> dict:
-    """A copy of ``base`` with ``extra`` on top; nested mappings are merged, anything else replaced."""
-    out = copy.deepcopy(dict(base))
-    for k, v in extra.items():
-        out[k] = deep_merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else v
-    return out
-
-
-@functools.lru_cache(maxsize=None)
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
-
-
-def _union_types(hint: Any) -> tuple[type, ...] | None:
-    if typing.get_origin(hint) in (typing.Union, types.UnionType):
-        return tuple(typing.get_origin(a) or a for a in typing.get_args(hint))
-    return None

@@ -15,18 +15,19 @@ then frozen and invisible to the others.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
-from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, corridor_frame, gate_crossed, wrap_angle
+from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, wrap_angle
+from .metering import accept_arrivals, goal_clocks, metering_wait
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
 from .scenario import Episode, Layout, Phase, Route, Scenario, check_routes
 from .snapshot import Snapshot
+from .step_result import StepResult
 from .state import CriticLayout, StateLayout, build_critic_block, build_state
 
 # Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
@@ -34,33 +35,6 @@ _APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, 
 
 #: Where the goal rows that an episode's layout lacks sit, m: beyond any sensing radius, so never a graph node.
 PADDED_GOAL_M = 1.0e9
-
-
-@dataclass(frozen=True)
-class StepResult:
-    """What one :meth:`Fleet.step` (or :meth:`Fleet.move`) did: per aircraft over all ``M`` rows, per episode over
-    all ``B``; zero or ``False`` outside the stepped episodes.
-
-    :param reward: ``(M,)`` each aircraft's reward of the step (zero for one not flying).
-    :param terms: the reward's named terms, each ``(M,)`` (:func:`~corridorsb3.sim.reward.step_reward`).
-    :param arrived: ``(M,)`` aircraft that arrived in this step (they terminate).
-    :param terminated: ``(B,)`` episodes that this step ended with every aircraft arrived.
-    :param truncated: ``(B,)`` episodes that this step brought to their length (:attr:`Fleet.episode_steps`) with
-        aircraft still flying: a time limit, where a learner bootstraps.
-    :param timed_out: ``(M,)`` the aircraft still flying in a truncated episode.
-    """
-
-    reward: np.ndarray
-    terms: dict[str, np.ndarray]
-    arrived: np.ndarray
-    terminated: np.ndarray
-    truncated: np.ndarray
-    timed_out: np.ndarray
-
-    @property
-    def ended(self) -> np.ndarray:
-        """``(B,)`` episodes that this step ended, one way or the other."""
-        return self.terminated | self.truncated
 
 
 class Fleet:
@@ -93,9 +67,9 @@ class Fleet:
         self._corridor_table = self.episode_corridors.reshape(-1, 5)
         self._exit_table = self._episode_exits.reshape(-1, 2)
         self._goal_table = self.episode_goals.reshape(-1, 2)
-        #: What each episode slot flies (:meth:`Scenario.draw_episode`); ``None`` before its first reset.
-        self.episodes: list[Episode | None] = [None] * n_envs
-        self._flown_scenarios: list[Scenario] = [scenario] * n_envs
+        #: What each episode slot flies (:meth:`Scenario.draw_episode`); before its first reset, the fleet's
+        #: scenario, flown 0 times.
+        self.episodes: list[Episode] = [Episode(scenario, config.n_steps, flown=0)] * n_envs
         self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
         self.state_layout = StateLayout(n_agents, c_max, g_max)
         m = n_envs * n_agents
@@ -104,7 +78,7 @@ class Fleet:
         self._goal_base = self.env_of * g_max
         self._route_starts: list[dict[tuple[int, ...], np.ndarray]] = [{} for _ in range(n_envs)]
         for b in range(n_envs):
-            self._fly(b, scenario)
+            self._load_layout(b, scenario)
         self.rngs = [np.random.default_rng() for _ in range(n_envs)]
         self.pos = np.zeros((m, 2))
         self.heading = np.zeros(m)
@@ -129,12 +103,12 @@ class Fleet:
     @property
     def episode_scenarios(self) -> list[Scenario]:
         """Each episode slot's scenario: the one it flies, or the fleet's before its first reset."""
-        return list(self._flown_scenarios)
+        return [e.scenario for e in self.episodes]
 
     @property
     def layout(self) -> Layout:
         """Episode 0's layout: every episode's where the scenario has one."""
-        return self._flown_scenarios[0].layout()
+        return self.episodes[0].scenario.layout()
 
     @property
     def corridors(self) -> np.ndarray:
@@ -148,9 +122,8 @@ class Fleet:
         layout."""
         return self.episode_goals[0, :len(self.layout.goals)]
 
-    def _fly(self, b: int, scenario: Scenario) -> None:
+    def _load_layout(self, b: int, scenario: Scenario) -> None:
         """Episode ``b`` flies ``scenario``'s layout from its next reset: its rows of the tables are rewritten."""
-        self._flown_scenarios[b] = scenario
         lay = scenario.layout()
         c, g = len(lay.corridors), len(lay.goals)
         c_max, g_max = self.episode_corridors.shape[1], self.episode_goals.shape[1]
@@ -187,11 +160,14 @@ class Fleet:
             if seed is not None:
                 self.rngs[b] = np.random.default_rng(seed)
             rng = self.rngs[b]
-            episode = self.episodes[b] = self.scenario.draw_episode(rng, self.episodes[b], seed is not None,
-                                                                     self.config)
+            previous = self.episodes[b]
+            episode = self.scenario.draw_episode(rng, previous if previous.flown else None, seed is not None,
+                                                 self.config)
+            scn = self.episodes[b].scenario
+            self.episodes[b] = episode
+            if episode.scenario is not scn:
+                self._load_layout(b, episode.scenario)
             scn = episode.scenario
-            if scn is not self._flown_scenarios[b]:
-                self._fly(b, scn)
             self.episode_steps[b] = episode.steps
             routes = list(scn.routes(rng, n))
             if len(routes) != n:
@@ -247,7 +223,7 @@ class Fleet:
         rows = [int(i) for i in rows]
         for i, route, k in zip(rows, routes, leg, strict=True):
             b = int(self.env_of[i])
-            check_routes(self._flown_scenarios[b].layout(), [route])
+            check_routes(self.episodes[b].scenario.layout(), [route])
             if not 0 <= int(k) <= len(route.corridors):
                 raise ValueError(f"leg {k} of a route of {len(route.corridors)} corridors")
             self.routes[i] = route
@@ -267,9 +243,10 @@ class Fleet:
         """``(M,)`` aircraft that the next step moves: active, in a running episode."""
         return self.active & self.running[self.env_of]
 
-    def _freeze_ended(self) -> None:
+    def freeze_ended(self) -> None:
         """Aircraft of episodes at their length stop flying where they are (inactive, not arrived), so that a batch
-        whose episodes have other lengths stops each at its own while the others go on."""
+        whose episodes have other lengths stops each at its own while the others go on. Every step does it first;
+        a reader of the state between steps (a recorder that may not step at all) calls it itself."""
         over = (self.step_count >= self.episode_steps)[self.env_of] & self.active
         if over.any():
             self.active &= ~over
@@ -311,9 +288,9 @@ class Fleet:
         omega, accel = scale_action(u, cfg.aircraft)
         new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
                                               cfg.aircraft)
-        return self.move(new_pos, new_hdg, new_spd, envs)
+        return self.step_to(new_pos, new_hdg, new_spd, envs)
 
-    def move(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None
+    def step_to(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None
              ) -> StepResult:
         """Advance episodes ``envs`` (default: all) by one step to states flown by some other model of the
         aircraft (another simulator: :mod:`corridorsb3.bridges.bluesky`), then apply the rules as :meth:`step`
@@ -323,7 +300,7 @@ class Fleet:
             other episodes and of inactive aircraft are ignored. Returns what :meth:`step` returns.
         """
         cfg = self.config
-        self._freeze_ended()
+        self.freeze_ended()
         stepped = np.ones(self.n_envs, dtype=bool) if envs is None else np.isin(np.arange(self.n_envs), envs)
         stepped &= self.step_count < self.episode_steps
         counted = self.active & stepped[self.env_of]
@@ -384,7 +361,7 @@ class Fleet:
                                                                        half)
         for i in np.flatnonzero(exited):
             b = int(self.env_of[i])
-            scn = self._flown_scenarios[b]
+            scn = self.episodes[b].scenario
             route = scn.on_exit(self.rngs[b], int(i - b * self.n_agents), self.routes[i], int(self.corridor[i]))
             check_routes(scn.layout(), [route])
             self.routes[i] = route
@@ -442,46 +419,21 @@ class Fleet:
         return np.where(g >= 0, d, np.inf)
 
     def _accept_arrivals(self, counted: np.ndarray, dist: np.ndarray) -> np.ndarray:
-        """Metering rule: of the aircraft in phase 3 within the goal radius, a goal accepts the nearest one,
-        and only if its metering interval (:attr:`goal_interval_s`) has passed since its last accepted arrival in
-        that episode. A goal without metering (interval 0) accepts every one of them, as the authors' ``done()``
-        does."""
-        arrived = np.zeros(counted.shape[0], dtype=bool)
+        """The aircraft that arrive in this step (:func:`~corridorsb3.sim.metering.accept_arrivals`); their goals'
+        last arrival times and their arrival steps are recorded."""
         ready = counted & (self.phase == _DEPARTED) & (dist <= self.config.goal_radius_m)
-        if not ready.any():
-            return arrived
-        key = self._goal_base + self._goal_idx
-        intervals = self.goal_interval_s
-        for k in np.unique(key[ready]):
-            b, g = divmod(int(k), self.episode_goals.shape[1])
-            now = self.step_count[b] * self.config.dt_s
-            if now - self.last_arrival_s[b, g] < intervals[b, g] - 1e-9:
-                continue
-            cands = np.flatnonzero(ready & (key == k))
-            first = cands if intervals[b, g] <= 0.0 else cands[np.argmin(dist[cands])]
-            arrived[first] = True
-            self.last_arrival_s[b, g] = now
-            self.arrival_step[first] = self.step_count[b]
+        arrived = accept_arrivals(ready, self._goal_base + self._goal_idx, dist, self.step_count * self.config.dt_s,
+                                  self.last_arrival_s, self.goal_interval_s)
+        self.arrival_step[arrived] = self.step_count[self.env_of[arrived]]
         return arrived
 
     def metering_wait(self) -> np.ndarray:
         """Per aircraft, the time until its goal accepts the next arrival, over the metering interval."""
-        goal = self._goal_idx
-        interval = self.goal_interval_s[self.env_of, np.maximum(goal, 0)]
-        metered = (goal >= 0) & (interval > 0)
-        if not metered.any():
-            return np.zeros(goal.shape[0])
-        free_at = self.last_arrival_s[self.env_of, np.maximum(goal, 0)] + interval
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(metered, clamp((free_at - self.time_s()) / interval, 0.0, 1.0), 0.0)
+        return metering_wait(self._goal_idx, self.env_of, self.goal_interval_s, self.last_arrival_s, self.time_s())
 
     def goal_clocks(self) -> np.ndarray:
         """``(B, G)``: per episode and goal, the time until it accepts the next arrival, over the interval."""
-        interval = self.goal_interval_s
-        now = (self.step_count * self.config.dt_s)[:, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            clock = clamp((self.last_arrival_s + interval - now) / interval, 0.0, 1.0)
-        return np.where(interval > 0, clock, 0.0)
+        return goal_clocks(self.goal_interval_s, self.last_arrival_s, self.step_count * self.config.dt_s)
 
     def state(self) -> np.ndarray:
         """Global states ``(B, state_layout.size)`` float32, one per episode (:mod:`corridorsb3.sim.state`).

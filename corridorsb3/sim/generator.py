@@ -248,6 +248,10 @@ class RandomNetworks(Scenario):
                 pick -= share
         return Episode(self.network_scenario(int(rng.integers(2**31 - 1)), config), config.n_steps)
 
+    def longest_episode_steps(self, config: EnvConfig) -> int:
+        mixed = int(round(self.layout_episode_s / config.dt_s)) if self.layouts else 0
+        return max(config.n_steps, mixed)
+
     def network_scenario(self, seed: int, config: EnvConfig) -> NetworkScenario:
         """The scenario that flies the network of ``seed`` (:func:`sample_network`)."""
         net = sample_network(self, seed, config)

@@ -91,7 +91,7 @@ class NetworkScenario(Scenario):
             local = lattice_points(a.s_range, a.lat_range, config.separation_m)
             lattices.append(c.entrance + rotate(local, c.heading_rad) if len(local) else local)
         chosen: list[list[np.ndarray]] = [[] for _ in lattices]
-        taken = np.zeros((0, 2))
+        placed = np.zeros((0, 2))
         next_point = [0] * len(lattices)
         while any(len(chosen[j]) < counts[j] for j in range(len(lattices))):
             for j, grid in enumerate(lattices):
@@ -100,9 +100,9 @@ class NetworkScenario(Scenario):
                 while next_point[j] < len(grid):
                     p = grid[next_point[j]]
                     next_point[j] += 1
-                    if len(taken) == 0 or np.hypot(*(taken - p).T).min() >= config.separation_m:
+                    if len(placed) == 0 or np.hypot(*(placed - p).T).min() >= config.separation_m:
                         chosen[j].append(p)
-                        taken = np.concatenate([taken, p[None]])
+                        placed = np.concatenate([placed, p[None]])
                         break
                 else:
                     raise NetworkError(self._full_message(j, len(chosen[j]), int(counts[j]), n_agents, config))

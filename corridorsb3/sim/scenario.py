@@ -154,6 +154,11 @@ class Scenario(ABC):
         alone) and the env's configuration (its aircraft)."""
         return Episode(self, config.n_steps)
 
+    def longest_episode_steps(self, config: EnvConfig) -> int:
+        """The most decision steps any episode that :meth:`draw_episode` draws may last (a learner's horizon).
+        Default: ``config.n_steps``."""
+        return config.n_steps
+
     def layout_capacity(self) -> tuple[int, int]:
         """The most corridors and goals that any episode's layout has (:meth:`draw_episode`): the size of the
         engine's per-episode tables. Default: this layout's."""

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import Placed, run_cli, run_cli_here
-from corridorsb3 import Corridor, Goal, make_env
+from corridorsb3 import Corridor, EnvSpec, Goal, make_env
 from corridorsb3.analysis.crosscheck import los_agreement, los_pairs
 from corridorsb3.analysis.evaluation import run_episodes
 from corridorsb3.analysis.metrics import compute_metrics
@@ -113,8 +113,8 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
     env = make_env("single", **SHORT)
     policy = make_controller("sequencer", env.config, env.obs_layout)
     world = BlueSkyWorld(BlueSkyConfig(workdir=workdir, ref_lat_deg=52.0, ref_lon_deg=4.37))
-    flown = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT, world=world)
-    engine = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT)
+    flown = run_episodes(policy, "single", 3, 3, seed=4, env=EnvSpec.from_kwargs(SHORT), world=world)
+    engine = run_episodes(policy, "single", 3, 3, seed=4, env=EnvSpec.from_kwargs(SHORT))
     # Spawned as eval spawns them, seed for seed; then flown by BlueSky (the paths differ).
     np.testing.assert_allclose(flown.pos[:, 0], engine.pos[:, 0], atol=1e-6)
     assert not np.allclose(flown.pos[:, -1], engine.pos[:, -1])
@@ -132,7 +132,7 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
     assert agreement["simulator_los_pair_steps"] > 0          # the check is on real losses, not on none
     np.testing.assert_array_equal(flown.simulator_los, los_pairs(flown))
     # Episodes flown side by side in one simulation (the default), or two then one: the same flights.
-    alone = run_episodes(policy, "single", 3, 3, seed=4, env_kwargs=SHORT, world=world, batch_envs=2)
+    alone = run_episodes(policy, "single", 3, 3, seed=4, env=EnvSpec.from_kwargs(SHORT), world=world, batch_envs=2)
     np.testing.assert_array_equal(alone.arrival_step, flown.arrival_step)
     np.testing.assert_array_equal(alone.simulator_los, flown.simulator_los)
     np.testing.assert_allclose(alone.pos, flown.pos, atol=1e-6)
@@ -145,10 +145,10 @@ def test_an_episode_in_bluesky_follows_our_rules_and_counts(workdir, tmp_path):
 def test_bluesky_resolution_steers_and_is_marked(workdir):
     env = make_env("single", **SHORT)
     policy = make_controller("scripted", env.config, env.obs_layout)
-    plain = run_episodes(policy, "single", 5, 2, seed=1, env_kwargs=SHORT,
+    plain = run_episodes(policy, "single", 5, 2, seed=1, env=EnvSpec.from_kwargs(SHORT),
                          world=BlueSkyWorld(BlueSkyConfig(workdir=workdir)))
     world = BlueSkyWorld(BlueSkyConfig(workdir=workdir, resolution="mvp"))
-    resolved = run_episodes(policy, "single", 5, 2, seed=1, env_kwargs=SHORT, world=world)
+    resolved = run_episodes(policy, "single", 5, 2, seed=1, env=EnvSpec.from_kwargs(SHORT), world=world)
     assert not plain.intervened.any()
     assert resolved.intervened.any()                       # MVP steered someone, and the steps say so
     assert not np.allclose(resolved.pos[:, -1], plain.pos[:, -1])

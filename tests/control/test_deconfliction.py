@@ -147,7 +147,7 @@ def test_training_vector_with_the_layer_and_its_penalty():
 
 @pytest.mark.slow  # trains PPO or runs the CLI in fresh processes
 def test_training_with_the_layer_in_the_loop(tmp_path):
-    from corridorsb3.learn.modelio import read_meta
+    from corridorsb3.learn.modelio import read_card
     from corridorsb3.learn.train_config import load_hyperparams
     from corridorsb3.learn.training import train
 
@@ -155,8 +155,8 @@ def test_training_with_the_layer_in_the_loop(tmp_path):
     h.update(n_envs=2, n_steps=64, batch_size=128, n_epochs=1, eval_freq=10**9, deconfliction="cbf",
              deconfliction_penalty=0.5)
     train("single", h, out=tmp_path / "m.zip", total_timesteps=400, progress=False, log=lambda m: None)
-    hyper = read_meta(tmp_path / "m.zip")["hyperparams"]
-    assert hyper["deconfliction"] == "cbf" and hyper["deconfliction_penalty"] == 0.5
+    hyper = read_card(tmp_path / "m.zip").hyperparams
+    assert hyper.deconfliction == "cbf" and hyper.deconfliction_penalty == 0.5
     h.update(vec="supersuit")
     with pytest.raises(ValueError, match="batched"):
         train("single", h, out=tmp_path / "n.zip", total_timesteps=400, progress=False, log=lambda m: None)

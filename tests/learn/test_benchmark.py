@@ -125,6 +125,7 @@ def test_a_controllers_fields_are_what_flies():
     from corridorsb3.analysis.evaluation import evaluate_rows
     from corridorsb3.control.sequencer import SequencerController
     from corridorsb3.envs.env import make_env
+    from corridorsb3.envs.spec import EnvSpec
     from corridorsb3.learn.benchmark import run_benchmark
 
     spec = _spec(policies={"sequencer": {"controller": "sequencer"},
@@ -134,7 +135,7 @@ def test_a_controllers_fields_are_what_flies():
     got = {r["policy"]: r for r in rows}
     env = make_env("single", setting="paper")
     want, _ = evaluate_rows(SequencerController(env.config, env.obs_layout, lane_clearance_m=340), "single", [3], 6,
-                            seed=11, env_kwargs={"setting": "paper"})
+                            seed=11, env=EnvSpec(overrides={"setting": "paper"}))
     assert got["clear"]["intervention_pct"] == pytest.approx(want[0]["intervention_pct"], abs=1e-9)
     assert got["clear"]["intervention_pct"] != pytest.approx(got["sequencer"]["intervention_pct"], abs=1e-6)
 

@@ -9,7 +9,7 @@ import torch as th
 from corridorsb3 import Goal, make_env
 from corridorsb3.sim.engine import Fleet
 from corridorsb3.learn.features import CentralCriticPolicy
-from corridorsb3.learn.modelio import ModelFileError, check_meta, policy_class, policy_kwargs
+from corridorsb3.learn.modelio import ModelFileError, parse_card, policy_class, policy_kwargs
 from corridorsb3.sim.observation import ObservationLayout
 from corridorsb3.sim.state import CRITIC_DIM, CRITIC_SLICES, CriticLayout
 from corridorsb3.envs.vec import make_vec_env
@@ -170,7 +170,7 @@ def test_a_bad_critic_description_is_one_line(tmp_path, change, words):
             "policy_kwargs": {"critic": "central"}, "critic_slots": 3}
     meta.update(change)
     with pytest.raises(ModelFileError, match=words) as info:
-        check_meta(meta, tmp_path / "m.zip")
+        parse_card(meta, tmp_path / "m.zip")
     assert "\n" not in str(info.value)
 
 
@@ -223,8 +223,8 @@ def test_a_separate_critic_saves_and_reloads_with_its_own_extractor(tmp_path):
     hyper = {**load_hyperparams("single"), **h}
     out = tmp_path / "m.zip"
     train("single", hyper, out=out, seed=0, total_timesteps=800, progress=False, log=lambda m: None)
-    policy, meta = load_policy(out)
-    assert meta["policy_kwargs"]["critic"] == "separate" and not policy.share_features_extractor
+    policy, card = load_policy(out)
+    assert card.policy_kwargs.critic == "separate" and not policy.share_features_extractor
     pi = dict(policy.pi_features_extractor.named_parameters())
     vf = dict(policy.vf_features_extractor.named_parameters())
     assert pi.keys() == vf.keys() and any(not th.equal(pi[k], vf[k]) for k in pi)

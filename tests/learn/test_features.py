@@ -106,12 +106,14 @@ def test_policy_trained_with_3_runs_with_10():
     from stable_baselines3 import PPO
 
     from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
+    from corridorsb3.learn.architecture import Architecture, PolicyKwargs
     from corridorsb3.learn.modelio import policy_kwargs
     from corridorsb3.envs.vec import make_vec_env
 
     vec = make_vec_env("consecutive", n_agents=3, n_envs=2, seed=0)
-    meta = {"policy": "graph", "policy_kwargs": {"embed_dim": 16, "n_heads": 2}, "obs_layout": {"max_nodes": 8}}
-    model = PPO("MlpPolicy", vec, n_steps=64, batch_size=128, n_epochs=1, policy_kwargs=policy_kwargs(meta),
+    arch = Architecture(policy="graph", policy_kwargs=PolicyKwargs(embed_dim=16, n_heads=2),
+                        obs_layout=ObservationLayout(8))
+    model = PPO("MlpPolicy", vec, n_steps=64, batch_size=128, n_epochs=1, policy_kwargs=policy_kwargs(arch),
                 seed=0, device="cpu")
     model.learn(64 * 6)
     tr = run_episodes(SB3Policy(model.policy), "consecutive", 10, episodes=2, seed=0)

@@ -27,8 +27,10 @@ def test_a_model_in_another_setting_is_noted_and_keeps_its_other_options():
     moved = fly_model(ROOT / "models" / "consecutive.zip", overrides={"setting": "authors-code"})
     assert moved.setting == "authors-code" and moved.aircraft == "authors-code"
     assert moved.notes == ("the model was trained in setting paper, flown here in setting authors-code",)
-    assert {k: v for k, v in moved.env_kwargs.items() if k not in ("aircraft", "metering_per_min", "spawn")} == \
-        {k: v for k, v in own.env_kwargs.items() if k not in ("aircraft", "metering_per_min", "spawn")}
+    setting = ("aircraft", "metering_per_min", "spawn")
+    assert {k: v for k, v in moved.env.overrides.items() if k not in setting} == \
+        {k: v for k, v in own.env.overrides.items() if k not in setting}
+    assert moved.env.scenario_params == own.env.scenario_params
     moved.check_size(10)
     with pytest.raises(ValueError):
         moved.check_size(1000)

@@ -97,7 +97,7 @@ def test_oversized_entries_are_refused_before_reading(tmp_path):
     ({"policy_kwargs__n_heads": 0}, ["n_heads"]),
     ({"policy_kwargs__embed_dim": 4000}, ["embed_dim"]),
     ({"policy_kwargs__net_arch": {"pi": [-3], "vf": [64]}}, ["layer size"]),
-    ({"policy_kwargs__embed_dims": 16}, ["unknown policy_kwargs", "embed_dims"]),
+    ({"policy_kwargs__embed_dims": 16}, ["unknown hyperparameter", "policy_kwargs.embed_dims"]),
     ({"env__n_agents": 5}, ["unknown EnvConfig option", "n_agents"]),
     ({"n_agents": 10_000}, ["n_agents"]),
     ({"obs_clip": float("inf")}, ["obs_clip"]),
@@ -151,7 +151,7 @@ def test_corrupt_unknown_and_encrypted_entries(tmp_path):
 @pytest.mark.parametrize("payload, words", [
     (b"[1, 2, 3]", ["JSON object"]),
     (b'"a string"', ["JSON object"]),
-    (b'{"format": 1}', ["lacks", "scenario"]),
+    (b'{"format": 1}', ["missing", "scenario"]),
     (b"{not json", ["cannot read"]),
 ])
 def test_json_entries_that_are_not_a_description(tmp_path, payload, words):
@@ -303,15 +303,15 @@ def test_eval_outputs_are_all_or_nothing_and_keep_their_mode(tmp_path):
 def test_a_failing_final_save_keeps_the_model(tmp_path, monkeypatch):
     import corridorsb3.learn.callbacks as callbacks
     import corridorsb3.learn.training as training
-    from corridorsb3.learn.modelio import read_meta
+    from corridorsb3.learn.modelio import read_card
     from corridorsb3.learn.train_config import load_hyperparams
 
     real = callbacks.save_model
 
-    def refuse_out(model, path, meta):
+    def refuse_out(model, path, card):
         if Path(path) == tmp_path / "o.zip":
             raise PermissionError(13, "Permission denied")
-        return real(model, path, meta)
+        return real(model, path, card)
 
     monkeypatch.setattr(callbacks, "save_model", refuse_out)
     h = load_hyperparams("single")
@@ -320,12 +320,12 @@ def test_a_failing_final_save_keeps_the_model(tmp_path, monkeypatch):
         training.train("single", h, out=tmp_path / "o.zip", total_timesteps=300, progress=False,
                        log=lambda m: None)
     kept = Path(str(exc.value).rsplit("kept in ", 1)[1])
-    assert kept == tmp_path / "o.ckpt.zip" and read_meta(kept)["timesteps"] >= 300
+    assert kept == tmp_path / "o.ckpt.zip" and read_card(kept).timesteps >= 300
 
 
 def test_reading_a_description_imports_no_torch():
-    # The CLI checks a zip's description before it pays for torch: read_meta must stay light.
-    code = ("import sys\nfrom corridorsb3.learn.modelio import read_meta\nread_meta(sys.argv[1])\n"
+    # The CLI checks a zip's description before it pays for torch: read_card must stay light.
+    code = ("import sys\nfrom corridorsb3.learn.modelio import read_card\nread_card(sys.argv[1])\n"
             "print(sorted(m for m in ('torch', 'stable_baselines3', 'supersuit') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code, str(SHIPPED)], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr

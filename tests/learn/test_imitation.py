@@ -9,8 +9,8 @@ from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_env
 from corridorsb3.envs.vec import make_vec_env
 from corridorsb3.learn.imitation import action_error, actor_mean, clone, collect
-from corridorsb3.learn.modelio import load_policy, policy_class, policy_kwargs, read_meta
-from corridorsb3.learn.train_config import WarmStartConfig, check_hyperparams, load_hyperparams
+from corridorsb3.learn.modelio import load_policy, policy_class, policy_kwargs, read_card
+from corridorsb3.learn.train_config import TrainConfig, WarmStartConfig, load_hyperparams
 from corridorsb3.learn.training import train
 
 
@@ -34,14 +34,18 @@ def test_the_imitation_weight_may_decay_to_a_floor_it_then_keeps():
 
 def test_the_initial_std_has_one_home():
     with pytest.raises(ValueError, match=r"^warm_start.log_std is gone: .*policy_kwargs.log_std_init"):
-        check_hyperparams({"warm_start": {"teacher": "sequencer", "log_std": -1.0}}, partial=True)
-    # A zip of before keeps resuming: its recorded key was applied when it trained.
-    from corridorsb3.learn.train_config import TrainConfig, from_model_zip
+        TrainConfig.check_overrides({"warm_start": {"teacher": "sequencer", "log_std": -1.0}})
+    # A zip of before keeps loading and resuming: its recorded key was applied when it trained.
+    import json
+    import zipfile
+    from pathlib import Path
 
-    old = load_hyperparams("single")
-    old["warm_start"] = {"teacher": "sequencer", "log_std": -1.0}
-    cfg = TrainConfig.from_dict(from_model_zip(old))
-    assert cfg.warm_start == {"teacher": "sequencer"}
+    from corridorsb3.learn.card import ModelCard
+
+    with zipfile.ZipFile(Path(__file__).resolve().parents[2] / "models" / "single.zip") as zf:
+        data = json.loads(zf.read("corridorsb3.json"))
+    data["hyperparams"] = dict(load_hyperparams("single"), warm_start={"teacher": "sequencer", "log_std": -1.0})
+    assert ModelCard.from_json(data).hyperparams.warm_start == WarmStartConfig(teacher="sequencer")
 
 
 @pytest.mark.parametrize("value, words", [
@@ -50,7 +54,7 @@ def test_the_initial_std_has_one_home():
     ("sequencer", "warm_start must be a mapping")])
 def test_bad_warm_start_keys_are_refused(value, words):
     with pytest.raises(ValueError, match=words.replace(".", r"\.")):
-        check_hyperparams({"warm_start": value}, partial=True)
+        TrainConfig.check_overrides({"warm_start": value})
 
 
 def test_cli_refusals(tmp_path):
@@ -106,8 +110,8 @@ def test_warm_start_then_resume_keeps_the_schedule(tmp_path):
     lines = []
     out = tmp_path / "a.zip"
     r1 = train("single", h, out=out, seed=2, total_timesteps=1500, progress=False, log=lines.append)
-    meta = read_meta(out)
-    rec = meta["warm_start_record"]
+    card = read_card(out)
+    rec = card.warm_start_record
     assert rec["teacher"] == "sequencer" and rec["rms_error_bc"] < rec["rms_error_before"]
     # Two copies are too few to hold one out: the held-out figures are null, not NaN, in the zip's JSON.
     assert rec["held_out_states"] == 0 and rec["rms_error_bc_held_out"] is None
@@ -116,20 +120,20 @@ def test_warm_start_then_resume_keeps_the_schedule(tmp_path):
     policy, _ = load_policy(out)
     assert float(policy.log_std.detach().mean()) == pytest.approx(-1.3, abs=0.01)   # PPO moved it a little
     assert any("DAgger round 1" in line for line in lines)
-    cfg = WarmStartConfig.from_dict(meta["hyperparams"]["warm_start"])
+    cfg = card.hyperparams.warm_start
     # The weight used by the last rollout: the schedule at that rollout's end.
     per_rollout = 2 * 3 * 128
-    assert meta["imitation_weight"] == pytest.approx(cfg.weight_at(r1.timesteps))
-    assert 0 < meta["imitation_weight"] < 1.0
+    assert card.imitation_weight == pytest.approx(cfg.weight_at(r1.timesteps))
+    assert 0 < card.imitation_weight < 1.0
     lines2 = []
     out2 = tmp_path / "b.zip"
     r2 = train("single", h, out=out2, seed=2, resume=out, total_timesteps=r1.timesteps + 3 * per_rollout,
                progress=False, log=lines2.append)
-    meta2 = read_meta(out2)
+    card2 = read_card(out2)
     assert not any("warm start" in line for line in lines2)          # no second cloning
-    assert meta2["warm_start_record"] == rec
-    assert meta2["imitation_weight"] == pytest.approx(cfg.weight_at(r2.timesteps))   # not restarted from 1.0
-    assert meta2["imitation_weight"] < meta["imitation_weight"]
+    assert card2.warm_start_record == rec
+    assert card2.imitation_weight == pytest.approx(cfg.weight_at(r2.timesteps))   # not restarted from 1.0
+    assert card2.imitation_weight < card.imitation_weight
 
 
 @pytest.mark.slow
@@ -149,8 +153,8 @@ def test_ctrl_c_during_the_warm_start_saves_a_checkpoint(tmp_path):
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and "Traceback" not in err, err[-3000:]
-    meta = read_meta(tmp_path / "m.ckpt.zip")
-    assert meta["warm_start_record"]["stopped"] and not (tmp_path / "m.zip").exists()
+    card = read_card(tmp_path / "m.ckpt.zip")
+    assert card.warm_start_record["stopped"] and not (tmp_path / "m.zip").exists()
 
 
 def test_value_targets_bootstrap_a_time_out_and_stop_at_an_arrival():
@@ -248,7 +252,8 @@ def test_with_weight_above_0_ppo_ratios_start_at_1():
     from corridorsb3.learn.imitation import ImitationPPO
 
     model, term = _imitation_model(1.0, ImitationPPO)
-    gaps, moved, fresh = [], [], [False]
+    gaps, moved, fresh, recorded = [], [], [False], []
+    term.on_weight = recorded.append   # what a save would record
     buf = model.rollout_buffer
     minibatches = buf.get
 
@@ -274,7 +279,7 @@ def test_with_weight_above_0_ppo_ratios_start_at_1():
     model.train = update_then_check_the_term_moved_the_actor
     model.learn(3 * 6 * 64, callback=term)
     assert len(gaps) == 3 and max(gaps) < 1e-4, gaps
-    assert all(moved) and term.meta["imitation_weight"] > 0.99
+    assert all(moved) and recorded and recorded[-1] > 0.99
 
 
 class _ValueOfFirstFeature:

@@ -9,7 +9,7 @@ import pytest
 
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
-from corridorsb3.learn.modelio import ModelFileError, load_policy, model_env_kwargs, read_meta
+from corridorsb3.learn.modelio import ModelFileError, load_policy, model_env, read_card
 from corridorsb3.sim.observation import NODE_SLICES, OBS_LAYOUT_VERSION, ObservationLayout
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -38,10 +38,10 @@ def test_unknown_layouts_are_one_line_errors():
 
 def test_a_layout_1_zip_flies_as_the_code_that_trained_it():
     recorded = json.loads((DATA / "layout1_split_eval.json").read_text())   # commit 7bad997's own eval
-    meta = read_meta(LAYOUT1_ZIP)
-    assert meta["obs_layout"]["version"] == 1 and OBS_LAYOUT_VERSION == 2
-    policy, meta = load_policy(LAYOUT1_ZIP)
-    rows, _ = evaluate_rows(SB3Policy(policy), "split", [3, 5], 10, seed=0, env_kwargs=model_env_kwargs(meta))
+    card = read_card(LAYOUT1_ZIP)
+    assert card.obs_layout.version == 1 and card.older_layout and OBS_LAYOUT_VERSION == 2
+    policy, card = load_policy(LAYOUT1_ZIP)
+    rows, _ = evaluate_rows(SB3Policy(policy), "split", [3, 5], 10, seed=0, env=model_env(card))
     # The same flights: every count and rate exactly; distances up to the float rounding of the attention,
     # which since #22 sums its products directly instead of through einsum's batched matmuls (about 1e-6).
     for got, want in zip(rows, recorded["rows"]):

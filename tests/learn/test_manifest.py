@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 
 from corridorsb3.cli import build_parser, train_flags
-from corridorsb3.learn.modelio import read_meta
+from corridorsb3.learn.modelio import read_card
 from corridorsb3.learn.recipe import resolve_recipe
-from corridorsb3.learn.train_config import TrainConfig, from_model_zip, read_config
+from corridorsb3.learn.train_config import read_config
 
 ROOT = Path(__file__).resolve().parents[2]
 MANIFEST = json.loads((ROOT / "models" / "MANIFEST.json").read_text())
@@ -41,7 +41,8 @@ def test_each_shipped_model_is_made_by_corridorsb3_commands_that_resolve_to_its_
         else:   # a later stage: the staged keys of its file on the stage before
             assert cfg is not None, f"{name}: a first stage resumes nothing"
             cfg = cfg.staged({**(read_config(args.recipe) if args.recipe else {}), **train_flags(args)})
-    recorded = TrainConfig.from_dict(from_model_zip(read_meta(ROOT / entry["path"])["hyperparams"]))
+    card = read_card(ROOT / entry["path"])
+    recorded = card.hyperparams
     assert cfg == recorded
     for command in entry.get("selection", []):
         args = parser.parse_args(_argv(command))
@@ -51,11 +52,10 @@ def test_each_shipped_model_is_made_by_corridorsb3_commands_that_resolve_to_its_
         assert args.func.__name__ == "cmd_train" and args.resume is None and args.max_minutes is None
         assert resolve_recipe(args.scenario, args.recipe, args.setting).config(args.scenario,
                                                                                train_flags(args)) == recorded
-        meta = read_meta(ROOT / entry["path"])
-        rollout = recorded.n_steps * recorded.n_envs * meta["n_agents"]
+        rollout = recorded.n_steps * recorded.n_envs * card.n_agents
         # The wall clock cut the run one env-step or more into a rollout that SB3 then dropped: N is the whole
         # rollouts learned from, so its own step limit stops there too.
-        n, t = args.stop_at_timesteps, meta["timesteps"]
+        n, t = args.stop_at_timesteps, card.timesteps
         assert n % rollout == 0 and 0 < t - n <= rollout, (n, t, rollout)
         first = parser.parse_args(_argv(entry["commands"][0]))
         assert len(entry["commands"]) == 1 and first.max_minutes is not None

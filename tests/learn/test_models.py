@@ -12,7 +12,7 @@ import torch as th
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import SB3Policy, run_episodes
 from corridorsb3.analysis.metrics import compute_metrics
-from corridorsb3.learn.modelio import aircraft_preset_of, load_policy, model_env_kwargs, setting_of_kwargs
+from corridorsb3.learn.modelio import load_policy, model_env
 
 ROOT = Path(__file__).resolve().parents[2]
 MANIFEST = json.loads((ROOT / "models" / "MANIFEST.json").read_text())
@@ -40,15 +40,14 @@ def test_shipped_model(key):
     assert 0 < entry["wall_time_s"] <= (3 * 3600 if entry["scenario"] == "random" else 3600)
     assert [s["command"] for s in entry["stages"]] == entry["commands"] and entry["stages"][-1]["commit"] == \
         entry["commit"]
-    policy, meta = load_policy(path)
-    assert meta["scenario"] == entry["scenario"] and meta["n_agents"] == entry["n_agents"]
-    assert meta["wall_time_s"] == entry["wall_time_s"] and meta["timesteps"] == entry["timesteps"]
-    kwargs = model_env_kwargs(meta)
-    assert aircraft_preset_of(kwargs) == entry.get("aircraft", "paper")
+    policy, card = load_policy(path)
+    assert card.scenario == entry["scenario"] and card.n_agents == entry["n_agents"]
+    assert card.wall_time_s == entry["wall_time_s"] and card.timesteps == entry["timesteps"]
+    env = model_env(card)
+    assert env.aircraft == entry.get("aircraft", "paper")
     # Entries from before the settings name none: their models flew the package's metering and spawn.
-    assert setting_of_kwargs(kwargs) == entry.get("setting", "paper" if entry.get("aircraft", "paper") == "paper"
-                                                    else "custom")
-    tr = run_episodes(SB3Policy(policy), _flown(entry), 3, episodes=4, seed=123, env_kwargs=kwargs)
+    assert env.setting() == entry.get("setting", "paper" if entry.get("aircraft", "paper") == "paper" else "custom")
+    tr = run_episodes(SB3Policy(policy), _flown(entry), 3, episodes=4, seed=123, env=env)
     m = compute_metrics(tr)
     # A trained model flies the route: a random or broken one arrives almost never.
     assert m.success_pct >= 50.0 and np.isfinite(m.conformance_pct)
@@ -57,8 +56,8 @@ def test_shipped_model(key):
 @pytest.mark.parametrize("key", sorted(MANIFEST))
 def test_shipped_model_flies_through_public_predict(key):
     entry = MANIFEST[key]
-    policy, meta = load_policy(ROOT / entry["path"])
-    env = make_env(_flown(entry), n_agents=6, seed=5, **model_env_kwargs(meta))
+    policy, card = load_policy(ROOT / entry["path"])
+    env = make_env(_flown(entry), n_agents=6, seed=5, **model_env(card).kwargs())
     obs, _ = env.reset(seed=5)
     full = policy.observation_space.shape[0]
     for _ in range(30):

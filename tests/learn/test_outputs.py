@@ -11,11 +11,11 @@ def test_another_runs_files_are_taken_unless_this_run_continues_them(tmp_path):
     staged = RunOutputs(out, ("small", "large"))
     assert [p.name for p in staged.family] == ["m.zip", "m.best.zip", "m.ckpt.zip", "m.small.zip",
                                                 "m.small.best.zip", "m.small.ckpt.zip"]
-    assert staged.taken() == []
+    assert staged.existing() == []
     (tmp_path / "m.small.best.zip").write_bytes(b"x")
-    assert staged.taken() == [tmp_path / "m.small.best.zip"]
-    assert RunOutputs(out, ("small", "large"), resume=tmp_path / "m.small.best.zip").taken() == []
-    assert RunOutputs(out, (), resume=tmp_path / "elsewhere.zip").taken() == []   # an unstaged run has no stage zips
+    assert staged.existing() == [tmp_path / "m.small.best.zip"]
+    assert RunOutputs(out, ("small", "large"), resume=tmp_path / "m.small.best.zip").existing() == []
+    assert RunOutputs(out, (), resume=tmp_path / "elsewhere.zip").existing() == []   # an unstaged run has no stage zips
     started = time.time()
     old = tmp_path / "m.small.best.zip"
     os.utime(old, (started - 60, started - 60))

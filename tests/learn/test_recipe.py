@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from corridorsb3.learn.modelio import read_meta
+from corridorsb3.learn.modelio import read_card
 from corridorsb3.learn.recipe import Recipe, default_recipe, resolve_recipe, resume_point
 from corridorsb3.learn.train_config import load_config
 from conftest import one_line_exit_2, run_cli_here as cli
@@ -21,7 +21,7 @@ def test_every_paper_scenario_has_a_default_recipe_that_warm_starts_in_its_setti
     recipe = default_recipe(scenario, setting)
     assert recipe.path is not None and recipe.path.is_file() and scenario in recipe.label and setting in recipe.label
     cfg = recipe.config(scenario)
-    assert cfg.warm_start["teacher"] == "sequencer" and cfg.compile
+    assert cfg.warm_start.teacher == "sequencer" and cfg.compile
     from corridorsb3.envs.env import make_env
 
     env = make_env(scenario, n_agents=3, **cfg.env)
@@ -33,12 +33,12 @@ def test_every_paper_scenario_has_a_default_recipe_that_warm_starts_in_its_setti
 def test_the_default_recipe_is_the_shipped_models_recipe_with_its_two_changes():
     # models/consecutive.zip's recorded hyperparameters are the default recipe's but for its budget (its run's
     # --timesteps 20000000 under --max-minutes 60) and the imitation term's release (3M agent-steps there, 1M here).
-    meta = read_meta(ROOT / "models" / "consecutive.zip")
-    shipped = meta["hyperparams"]
+    card = read_card(ROOT / "models" / "consecutive.zip")
+    shipped = card.hyperparams.to_dict()
     ours = default_recipe("consecutive").config("consecutive").to_dict()
-    differ = sorted(k for k in ours if shipped.get(k, ours[k]) != ours[k])
+    differ = sorted(k for k in ours if shipped[k] != ours[k])
     assert differ == ["total_timesteps", "warm_start"], differ
-    assert (meta["total_timesteps"], ours["total_timesteps"]) == (20_000_000, 6_000_000)
+    assert (card.total_timesteps, ours["total_timesteps"]) == (20_000_000, 6_000_000)
     assert {k: v for k, v in ours["warm_start"].items() if shipped["warm_start"].get(k) != v} == {
         "imitation_decay_steps": 1_000_000}
 
@@ -97,13 +97,13 @@ def test_a_staged_recipe_runs_its_stages_in_order_and_resume_continues_inside_th
     r = cli("train", "--scenario", "single", "--recipe", "r.yaml", "--out", "m.zip", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "stage 1/2 (small): to 1,000 agent-steps -> m.small.zip" in r.stderr
-    first, last = read_meta(tmp_path / "m.small.zip"), read_meta(tmp_path / "m.zip")
-    assert first["n_agents"] == 2 and last["n_agents"] == 4
+    first, last = read_card(tmp_path / "m.small.zip"), read_card(tmp_path / "m.zip")
+    assert first.n_agents == 2 and last.n_agents == 4
     # Stage ends fall on whole rollouts, every one learned from: 4 sub-envs x 64 steps, then 8 x 64.
-    assert (first["timesteps"], last["timesteps"]) == (1024, 2048)
+    assert (first.timesteps, last.timesteps) == (1024, 2048)
     # One schedule over the whole recipe: both stages record the recipe's total.
-    assert first["total_timesteps"] == last["total_timesteps"] == 2000
-    assert first["recipe"]["stage"] == 0 and last["recipe"]["stage"] == 1
+    assert first.total_timesteps == last.total_timesteps == 2000
+    assert first.recipe["stage"] == 0 and last.recipe["stage"] == 1
     # Resuming the finished first stage continues with the second, from the first's weights.
     again, stage, total, _ = resume_point(tmp_path / "m.small.zip", None, None)
     assert stage == 1 and total == 2000 and [s.name for s in again.stages] == ["small", "big"]
@@ -113,8 +113,8 @@ def test_a_staged_recipe_runs_its_stages_in_order_and_resume_continues_inside_th
     r = cli("train", "--resume", "m.small.zip", "--out", "n.zip", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "stage 2/2 (big)" in r.stderr and "stage 1/2" not in r.stderr
-    resumed = read_meta(tmp_path / "n.zip")
-    assert resumed["n_agents"] == 4 and resumed["timesteps"] >= 2000
+    resumed = read_card(tmp_path / "n.zip")
+    assert resumed.n_agents == 4 and resumed.timesteps >= 2000
     # --force of the same --out clears every stage's outputs; without it, any of them blocks the run.
     line = one_line_exit_2(cli("train", "--scenario", "single", "--recipe", "r.yaml", "--out", "m.zip",
                                cwd=tmp_path))
@@ -122,7 +122,7 @@ def test_a_staged_recipe_runs_its_stages_in_order_and_resume_continues_inside_th
     r = cli("train", "--scenario", "single", "--recipe", "r.yaml", "--out", "m.zip", "--force", "--timesteps", "600",
             "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert read_meta(tmp_path / "m.zip")["total_timesteps"] == 600
+    assert read_card(tmp_path / "m.zip").total_timesteps == 600
 
 
 def test_every_stage_is_checked_before_the_first_trains(tmp_path):
@@ -171,9 +171,7 @@ def test_each_default_recipe_ends_in_its_shipped_models_configuration_but_for_wh
     # The budget is a step count here where the shipped runs were cut by --max-minutes; the paper specialists
     # release the imitation term sooner. models/split.zip (v1, no warm start) is no default recipe's: the
     # warm-started split recipe is consecutive's.
-    from corridorsb3.learn.train_config import TrainConfig, from_model_zip
-
-    shipped = TrainConfig.from_dict(from_model_zip(read_meta(ROOT / "models" / zip_path)["hyperparams"])).to_dict()
+    shipped = read_card(ROOT / "models" / zip_path).hyperparams.to_dict()
     recipe = default_recipe(scenario, setting)
     last = (recipe.stage_configs(scenario) if recipe.stages else [recipe.config(scenario)])[-1].to_dict()
     assert sorted(k for k in last if shipped[k] != last[k]) == differ

@@ -5,7 +5,7 @@ from pathlib import Path
 from corridorsb3.analysis.evaluation import VALIDATION_STREAM, SB3Policy, run_episodes
 from corridorsb3.analysis.metrics import compute_metrics
 from corridorsb3.analysis.paper import selection_key
-from corridorsb3.learn.modelio import load_policy, model_env_kwargs
+from corridorsb3.learn.modelio import load_policy, model_env
 from conftest import one_line_exit_2, run_cli_here as cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -13,9 +13,9 @@ SINGLE, SPLIT = str(ROOT / "models" / "single.zip"), str(ROOT / "models" / "spli
 
 
 def _key(path: str, scenario: str, episodes: int):
-    policy, meta = load_policy(path)
+    policy, card = load_policy(path)
     rows = {n: compute_metrics(run_episodes(SB3Policy(policy), scenario, n, episodes, seed=0,
-                                            env_kwargs=model_env_kwargs(meta, scenario),
+                                            env=model_env(card, scenario),
                                             stream=VALIDATION_STREAM)).to_dict() for n in (3, 5, 10)}
     return selection_key(scenario, rows)
 

@@ -1,22 +1,43 @@
 """The typed training configuration: the defaults file, merging (unions, mappings), staging and validation."""
 
+import dataclasses
+import json
+import zipfile
 from importlib import resources
 from pathlib import Path
 
 import pytest
 import yaml
 
-from corridorsb3.learn.train_config import (HYPERPARAM_KEYS, STAGED_KEYS, TrainConfig, load_config, load_hyperparams,
-                                            read_config)
+from corridorsb3.learn.train_config import (HYPERPARAM_KEYS, STAGED_KEYS, VEC_BACKENDS, TrainConfig, load_config,
+                                            load_hyperparams, read_config)
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _defaults() -> dict:
     return yaml.safe_load((resources.files("corridorsb3.learn") / "hyperparams" / "defaults.yml").read_text())
 
 
+def _given(part, whole) -> bool:
+    """Every value ``part`` gives is the one ``whole`` has, mappings key by key."""
+    if isinstance(part, dict):
+        return isinstance(whole, dict) and all(k in whole and _given(v, whole[k]) for k, v in part.items())
+    return part == whole
+
+
 def test_the_defaults_file_sets_every_field_and_nothing_else():
     assert set(_defaults()) == set(HYPERPARAM_KEYS)
-    assert TrainConfig.from_dict(_defaults()).to_dict() == _defaults()
+    cfg = TrainConfig.from_dict(_defaults())
+    assert _given(_defaults(), cfg.to_dict())
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg                 # what a zip records reads back the same
+    assert json.loads(json.dumps(cfg.to_dict())) == cfg.to_dict()      # plain JSON values
+
+
+def test_the_vectors_a_config_names_are_the_ones_there_are():
+    from corridorsb3.envs.vec import BACKENDS
+
+    assert VEC_BACKENDS == BACKENDS
 
 
 def test_merging_takes_union_members_and_merges_mappings():
@@ -73,9 +94,9 @@ def test_a_stage_gives_scenario_params_whole():
 def test_layers_defaults_then_the_scenario_hook_then_the_users_file(tmp_path):
     user = tmp_path / "mine.yaml"
     user.write_text("n_steps: 64\nenv: {aircraft: authors-code}\n")
-    cfg = load_hyperparams("single", user)
+    cfg = load_config("single", user)
     expected = {**_defaults(), "total_timesteps": 1_500_000, "n_steps": 64, "env": {"aircraft": "authors-code"}}
-    assert cfg == expected                                 # the scenario's hook (1.5M), then the file, nothing else
+    assert cfg == TrainConfig.from_dict(expected)          # the scenario's hook (1.5M), then the file, nothing else
     assert load_hyperparams("split")["total_timesteps"] == _defaults()["total_timesteps"]   # no hook there
 
 
@@ -107,55 +128,110 @@ def test_bad_bases_are_one_line_errors(tmp_path, files, words):
 def test_a_shipped_recipe_on_a_base_still_builds_what_its_zip_recorded():
     # models/consecutive.zip was trained with ent-paper-cells.yaml when that file was a full copy; on its base now,
     # the recipe must still give the hyperparameters the zip recorded (but those of the run: budget, compile).
-    from corridorsb3.learn.modelio import read_meta
+    from corridorsb3.learn.modelio import read_card
 
-    root = Path(__file__).resolve().parents[2]
-    recorded = read_meta(root / "models" / "consecutive.zip")["hyperparams"]
-    built = load_config("consecutive", root / "models" / "configs" / "ent-paper-cells.yaml").to_dict()
-    for key in ("total_timesteps", "compile"):
-        recorded.pop(key), built.pop(key)
-    assert built == recorded
+    def run_free(cfg, **more):
+        return dataclasses.replace(cfg, total_timesteps=1, compile=False, **more)
+
+    recorded = read_card(ROOT / "models" / "consecutive.zip").hyperparams
+    built = load_config("consecutive", ROOT / "models" / "configs" / "ent-paper-cells.yaml")
+    assert run_free(built) == run_free(recorded)
     # models/authors-code/general.zip's later stage sets ent_coef and scenario_params: general-stage3-layouts.yaml's.
-    stage = read_config(root / "models" / "configs" / "general-stage3-layouts.yaml")
+    stage = read_config(ROOT / "models" / "configs" / "general-stage3-layouts.yaml")
     # general-authors.yaml on general.yaml: models/authors-code/general.zip's first stage.
-    recorded = read_meta(root / "models" / "authors-code" / "general.zip")["hyperparams"]
-    built = load_config("random", root / "models" / "configs" / "general-authors.yaml").to_dict()
-    assert (recorded.pop("ent_coef"), recorded.pop("scenario_params")) == (stage["ent_coef"], stage["scenario_params"])
-    for key in ("total_timesteps", "compile", "ent_coef", "scenario_params"):
-        built.pop(key), recorded.pop(key, None)
-    assert built == recorded
+    recorded = read_card(ROOT / "models" / "authors-code" / "general.zip").hyperparams
+    built = load_config("random", ROOT / "models" / "configs" / "general-authors.yaml")
+    assert (recorded.ent_coef, recorded.scenario_params) == (stage["ent_coef"], stage["scenario_params"])
+    assert run_free(built, ent_coef=0.0, scenario_params={}) == run_free(recorded, ent_coef=0.0, scenario_params={})
     # general-layouts.yaml, on general-separate.yaml on general.yaml: models/general.zip, one stage.
-    recorded = read_meta(root / "models" / "general.zip")["hyperparams"]
-    built = load_config("random", root / "models" / "configs" / "general-layouts.yaml").to_dict()
-    for key in ("total_timesteps", "compile"):
-        recorded.pop(key), built.pop(key)
-    assert built == recorded
+    recorded = read_card(ROOT / "models" / "general.zip").hyperparams
+    built = load_config("random", ROOT / "models" / "configs" / "general-layouts.yaml")
+    assert run_free(built) == run_free(recorded)
 
 
-def _recipes() -> list[Path]:
-    root = Path(__file__).resolve().parents[2] / "models" / "configs"
-    return [p for p in sorted(root.glob("*.yaml")) if "grid" not in yaml.safe_load(p.read_text())]   # not sweeps
+def test_a_config_of_staged_keys_refuses_a_recipes_stages(tmp_path):
+    (tmp_path / "r.yaml").write_text("n_steps: 64\nstages:\n  - {share: 1}\n")
+    with pytest.raises(ValueError, match="stages belong to a new run's recipe"):
+        read_config(tmp_path / "r.yaml")
 
 
-@pytest.mark.parametrize("path", _recipes(), ids=lambda p: p.name)
-def test_every_recipe_in_models_configs_resolves_and_checks_every_stage(path):
-    # A staged recipe is checked stage by stage, as before its first stage trains: each stage's whole
-    # configuration, its fleets and evaluation sizes flown on the generator's networks, and its end after the
-    # one before; a file of staged keys (for --resume) must not hold stages.
+@pytest.mark.parametrize("recipe, scenario", [
+    ("ws-local-gap-authors-separate.yaml", "consecutive"),   # a warm start, the authors' setting, its own critic
+    ("general-layouts.yaml", "random"),                      # mixed fleets, the paper's layouts mixed in
+    ("ctde-curriculum.yaml", "split"),                       # a staged recipe's last stage: the central critic
+])
+def test_a_recipes_resolved_values_reach_the_built_ppo_and_its_vector(tmp_path, recipe, scenario, monkeypatch):
     from corridorsb3.learn.recipe import Recipe
+    from corridorsb3.learn.training import build, plan_run
 
-    recipe = Recipe.read(path)
-    where = (str(path.parents[2] / "scenarios" / "networks" / "two-inflows.yaml") if path.name.startswith("network")
-             else "random")   # a network file's curriculum flies its 20 aircraft there
-    cfgs = recipe.stage_configs(where) if recipe.stages else [recipe.config(where)]
-    if recipe.stages:
-        recipe.check(where, None, cfgs[0].total_timesteps, 60.0)
-        assert len(cfgs) == len(recipe.stages) >= 2
-        with pytest.raises(ValueError, match="stages belong to a new run's recipe"):
-            read_config(path)
-    else:
-        read_config(path)
-    from corridorsb3 import make_env
+    monkeypatch.chdir(ROOT)
+    read = Recipe.read(ROOT / "models" / "configs" / recipe)
+    cfg = read.stage_configs(scenario)[-1] if read.stages else read.config(scenario)
+    venv, model, card = build(plan_run(scenario, cfg, tmp_path / "m.zip", seed=1, total_timesteps=10_000),
+                              log=lambda m: None)
+    try:
+        assert card.hyperparams == cfg and card.policy_kwargs == cfg.policy_kwargs
+        assert (model.n_steps, model.batch_size, model.n_epochs) == (cfg.n_steps, cfg.batch_size, cfg.n_epochs)
+        assert (model.gamma, model.gae_lambda, model.ent_coef, model.vf_coef, model.max_grad_norm, model.target_kl) == \
+            (cfg.gamma, cfg.gae_lambda, cfg.ent_coef, cfg.vf_coef, cfg.max_grad_norm, cfg.target_kl)
+        start = float(str(cfg.learning_rate).removeprefix("lin_"))
+        assert model.lr_schedule(1.0) == pytest.approx(start) and model.lr_schedule(0.0) == pytest.approx(0.0)
+        assert venv.num_envs == sum(cfg.fleet_sizes)
+        _, config = cfg.env_spec.resolve(scenario)
+        assert venv.venv.config == config and venv.venv.sizes == cfg.fleet_sizes
+        assert config.reward.headway == cfg.env.get("reward", {}).get("headway", 0.0)
+        assert config.aircraft.preset == ("authors-code" if "authors" in recipe else "paper")
+        policy = model.policy
+        assert float(policy.log_std.detach().mean()) == pytest.approx(cfg.policy_kwargs.log_std_init)
+        assert policy.share_features_extractor is (cfg.policy_kwargs.critic == "local")
+        assert policy.features_extractor_kwargs["embed_dim"] == cfg.policy_kwargs.embed_dim
+        assert card.slots == (max(cfg.fleet_sizes) if cfg.policy_kwargs.critic == "central" else 0)
+    finally:
+        venv.close()
 
-    for cfg in cfgs:
-        make_env(where, n_agents=max(cfg.fleet_sizes), scenario_params=cfg.scenario_params)
+
+def _tampered(path: str, value):
+    """A copy of a shipped zip's JSON entry with the field at the dotted ``path`` set to ``value``."""
+    src = ROOT / "models" / "consecutive.zip"
+    with zipfile.ZipFile(src) as zf:
+        data = json.loads(zf.read("corridorsb3.json"))
+    node = data
+    *parents, last = path.split(".")
+    for p in parents:
+        node = node[p]
+    node[last] = value
+    return data
+
+
+@pytest.mark.parametrize("override, path", [
+    ({"gamma": 0.0}, "gamma"),
+    ({"warm_start": {"bc_batch_size": 0}}, "warm_start.bc_batch_size"),
+    ({"warm_start": {"teacher": "oracle"}}, "warm_start.teacher"),
+    ({"policy_kwargs": {"n_heads": 65}}, "policy_kwargs.n_heads"),
+    ({"policy_kwargs": {"net_arch": {"pi": [0], "vf": [64]}}}, "policy_kwargs.net_arch"),
+    ({"env": {"reward": {"goal": "high"}}}, "reward.goal"),
+    ({"env": {"observation": {"max_nodes": 1000}}}, "max_nodes"),
+])
+def test_a_range_violation_in_each_section_of_a_config_is_refused_with_its_key_path(override, path):
+    for refuse in (lambda: load_config("single").merged(override), lambda: TrainConfig.check_overrides(override)):
+        with pytest.raises(ValueError, match=path.replace(".", r"\.")) as info:
+            refuse()
+        assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("path, value, words", [
+    ("hyperparams.gamma", 2.0, "hyperparams.gamma"),
+    ("hyperparams.warm_start.demo_steps", -1, "hyperparams.warm_start.demo_steps"),
+    ("hyperparams.policy_kwargs.critic", "global", "hyperparams.policy_kwargs.critic"),
+    ("policy_kwargs.embed_dim", 0, "policy_kwargs.embed_dim"),
+    ("env.reward.goal", "high", "reward.goal"),
+    ("obs_clip", 0.0, "obs_clip"),
+    ("timesteps", -5, "timesteps"),
+    ("generator", {"version": "one", "params": {}}, "generator.version"),
+])
+def test_a_range_violation_in_each_section_of_a_card_is_refused_with_its_key_path(path, value, words):
+    from corridorsb3.learn.card import ModelCard
+
+    with pytest.raises(ValueError, match=words.replace(".", r"\.")) as info:
+        ModelCard.from_json(_tampered(path, value))
+    assert "\n" not in str(info.value)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from corridorsb3.learn.modelio import load_policy, read_meta
+from corridorsb3.learn.modelio import load_policy, read_card
 from corridorsb3.sim.observation import OBS_LAYOUT_VERSION
 from corridorsb3.learn.train_config import load_hyperparams, schedule
 from corridorsb3.learn.training import train
@@ -36,22 +36,22 @@ def test_smoke_train_save_reload_continue(tmp_path, scenario):
                log=lines.append)
     evals = [line for line in lines if line.startswith("eval at ")]
     assert len(evals) == 1 and "eval at 1" in evals[0] and " S " in evals[0] and " I " in evals[0]
-    meta = read_meta(out)
-    assert meta["scenario"] == scenario and meta["timesteps"] == r1.timesteps >= 1500
-    assert meta["n_agents"] == 3 and meta["seed"] == 1 and meta["wall_time_s"] > 0
-    assert meta["obs_layout"]["version"] == OBS_LAYOUT_VERSION and meta["package_version"]
+    card = read_card(out)
+    assert card.scenario == scenario and card.timesteps == r1.timesteps >= 1500
+    assert card.n_agents == 3 and card.seed == 1 and card.wall_time_s > 0
+    assert card.obs_layout.version == OBS_LAYOUT_VERSION and card.package_version
     assert (tmp_path / f"{scenario}.best.zip").is_file()
     policy, _ = load_policy(out)
-    obs = np.zeros((5, meta["obs_layout"]["size"]), np.float32)
+    obs = np.zeros((5, card.obs_layout.size), np.float32)
     assert policy.predict(obs, deterministic=True)[0].shape == (5, 2)
     # Continue: the count goes on from where it stopped, towards the new total.
     out2 = tmp_path / f"{scenario}_more.zip"
     r2 = train(scenario, _hyper(scenario), out=out2, seed=1, resume=out, total_timesteps=r1.timesteps + 1500,
                progress=False, log=lambda m: None)
     assert r2.timesteps >= r1.timesteps + 1500
-    meta2 = read_meta(out2)
-    assert meta2["total_timesteps"] == r1.timesteps + 1500
-    assert meta2["wall_time_s"] > meta["wall_time_s"]
+    card2 = read_card(out2)
+    assert card2.total_timesteps == r1.timesteps + 1500
+    assert card2.wall_time_s > card.wall_time_s
     # The weights changed in training, so the zips differ.
     with zipfile.ZipFile(out) as a, zipfile.ZipFile(out2) as b:
         assert a.read("policy.pth") != b.read("policy.pth")
@@ -89,13 +89,13 @@ def test_interrupt_saves_a_checkpoint_and_resume_keeps_the_count(tmp_path, sig, 
     assert proc.returncode == code, err
     assert "Traceback" not in err
     ckpt = tmp_path / "m.ckpt.zip"
-    meta = read_meta(ckpt)
-    assert meta["timesteps"] > 0 and not (tmp_path / "m.zip").exists()
+    card = read_card(ckpt)
+    assert card.timesteps > 0 and not (tmp_path / "m.zip").exists()
     r = _cli("train", "--scenario", "single", "--resume", "m.ckpt.zip", "--timesteps",
-             str(meta["timesteps"] + 600), "--out", "m.zip", "--no-progress", cwd=tmp_path)
+             str(card.timesteps + 600), "--out", "m.zip", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert f"resuming m.ckpt.zip at {meta['timesteps']} timesteps" in r.stderr
-    assert read_meta(tmp_path / "m.zip")["timesteps"] >= meta["timesteps"] + 600
+    assert f"resuming m.ckpt.zip at {card.timesteps} timesteps" in r.stderr
+    assert read_card(tmp_path / "m.zip").timesteps >= card.timesteps + 600
 
 
 
@@ -158,8 +158,8 @@ def test_resume_stage_may_change_only_staged_keys(tmp_path):
     r = _cli("train", "--scenario", "single", "--resume", "a.zip", "--timesteps", "900", "--out", "b.zip",
              "--config", "stage2.yaml", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    meta = read_meta(tmp_path / "b.zip")
-    assert meta["env"] == {"reward": {"conflict": 4.0}} and meta["hyperparams"]["n_envs"] == SMALL["n_envs"]
+    card = read_card(tmp_path / "b.zip")
+    assert card.env == {"reward": {"conflict": 4.0}} and card.hyperparams.n_envs == SMALL["n_envs"]
     (tmp_path / "lr.yaml").write_text("learning_rate: 0.1\n")
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--resume", "a.zip", "--config", "lr.yaml",
                                  "--timesteps", "900", "--out", "c.zip", cwd=tmp_path))
@@ -186,7 +186,7 @@ def test_resumed_stage_draws_new_episodes(tmp_path, monkeypatch):
           total_timesteps=r1.timesteps + 700, progress=False, log=lambda m: None)
     assert seeds[0] == 3                      # a fresh run uses the seed as given
     assert seeds[1] != 3 and seeds[1] == seeds[2]  # a resumed stage: new episodes, still reproducible
-    assert read_meta(tmp_path / "b.zip")["seed"] == 3
+    assert read_card(tmp_path / "b.zip").seed == 3
 
 
 def test_mixed_fleet_training_evaluates_each_size(tmp_path):
@@ -194,12 +194,12 @@ def test_mixed_fleet_training_evaluates_each_size(tmp_path):
     out = tmp_path / "mixed.zip"
     train("single", _hyper("single", n_agents=[2, 3], n_envs=2), out=out, seed=0, total_timesteps=1200,
           progress=False, log=lines.append)
-    meta = read_meta(out)
-    assert meta["n_agents"] == [2, 3]
+    card = read_card(out)
+    assert card.n_agents == [2, 3]
     evals = [line for line in lines if line.startswith("eval at ")]
     assert evals and "N=2 S" in evals[0] and "N=3 S" in evals[0]
-    best = read_meta(tmp_path / "mixed.best.zip")
-    assert sorted(best["eval_by_size"]) == ["2", "3"]
+    best = read_card(tmp_path / "mixed.best.zip")
+    assert sorted(best.eval_by_size) == ["2", "3"]
     # Each entry is that size's evaluation of the saved policy, not one size's figures under two labels.
     from corridorsb3.analysis.evaluation import TRAINING_EVAL_STREAM, SB3Policy, run_episodes
     from corridorsb3.analysis.metrics import compute_metrics
@@ -208,8 +208,8 @@ def test_mixed_fleet_training_evaluates_each_size(tmp_path):
     for n in (2, 3):
         m = compute_metrics(run_episodes(SB3Policy(policy), "single", n, SMALL["eval_episodes"], seed=0,
                                          stream=TRAINING_EVAL_STREAM))
-        assert json.loads(json.dumps(m.to_dict())) == best["eval_by_size"][str(n)], n
-    assert best["eval_by_size"]["2"] != best["eval_by_size"]["3"]
+        assert json.loads(json.dumps(m.to_dict())) == best.eval_by_size[str(n)], n
+    assert best.eval_by_size["2"] != best.eval_by_size["3"]
 
 
 def test_eval_agents_sets_the_sizes_the_evaluation_and_best_fly(tmp_path):
@@ -220,13 +220,13 @@ def test_eval_agents_sets_the_sizes_the_evaluation_and_best_fly(tmp_path):
           progress=False, log=lines.append)
     evals = [line for line in lines if line.startswith("eval at ")]
     assert evals and "N=2 S" in evals[0] and "N=4 S" in evals[0]
-    best = read_meta(tmp_path / "m.best.zip")
-    assert read_meta(out)["n_agents"] == 2 and sorted(best["eval_by_size"]) == ["2", "4"]
-    by_size = best["eval_by_size"]
+    best = read_card(tmp_path / "m.best.zip")
+    assert read_card(out).n_agents == 2 and sorted(best.eval_by_size) == ["2", "4"]
+    by_size = best.eval_by_size
     assert by_size["2"] != by_size["4"]
     # .best is scored on both sizes: the mean of S + C over them, not the first size's alone.
     scores = [by_size[n]["success_pct"] + (by_size[n]["conformance_pct"] or 0.0) for n in ("2", "4")]
-    assert best["eval_score"] == pytest.approx(np.mean(scores), abs=1e-9)
+    assert best.eval_score == pytest.approx(np.mean(scores), abs=1e-9)
     assert scores[0] != pytest.approx(scores[1], abs=1e-9), "equal scores would not tell the mean from either"
 
 
@@ -239,12 +239,12 @@ def test_paper_cells_keeps_best_on_the_selection_rule(tmp_path):
     train("single", _hyper("single", eval_agents=[3, 5], eval_score="paper-cells"), out=tmp_path / "m.zip", seed=0,
           total_timesteps=1200, progress=False, log=lines.append)
     evals = [line for line in lines if line.startswith("eval at ")]
-    best = read_meta(tmp_path / "m.best.zip")
-    rows = {int(n): r for n, r in best["eval_by_size"].items()}
+    best = read_card(tmp_path / "m.best.zip")
+    rows = {int(n): r for n, r in best.eval_by_size.items()}
     met, _ = selection_key("single", rows)
     assert evals[0].endswith(f"; {met} Table 1 cells")
-    assert best["eval_score"] == pytest.approx(cells_score("single", rows)[0], abs=1e-9)
-    assert met <= best["eval_score"] < met + 1
+    assert best.eval_score == pytest.approx(cells_score("single", rows)[0], abs=1e-9)
+    assert met <= best.eval_score < met + 1
 
 
 def test_cells_score_orders_as_the_selection_rule():
@@ -288,8 +288,8 @@ def test_wall_time_limit_stops_and_saves(tmp_path):
     r = train("single", _hyper("single"), out=out, seed=0, total_timesteps=10_000_000, progress=False,
               log=lambda m: None, max_wall_s=3.0)
     assert r.limit_reached and not r.interrupted and r.path == out
-    meta = read_meta(out)
-    assert 0 < meta["timesteps"] < 10_000_000 and 3.0 <= meta["wall_time_s"] < 30.0
+    card = read_card(out)
+    assert 0 < card.timesteps < 10_000_000 and 3.0 <= card.wall_time_s < 30.0
     # A resumed stage counts the earlier stages' time: a limit already spent is an error, not a silent no-op.
     with pytest.raises(ValueError, match="wall-time limit"):
         train("single", _hyper("single"), out=tmp_path / "b.zip", seed=0, resume=out,
@@ -317,7 +317,7 @@ def test_vector_backend_is_chosen_by_the_config(tmp_path, monkeypatch):
           progress=False, log=lambda m: None)
     assert built[0] == ("batched", FleetVecEnv)                      # the packaged default
     assert built[1][0] == "supersuit" and built[1][1] is not FleetVecEnv
-    assert read_meta(tmp_path / "b.zip")["hyperparams"]["vec"] == "supersuit"
+    assert read_card(tmp_path / "b.zip").hyperparams.vec == "supersuit"
     with pytest.raises(ValueError, match="vec must be one of"):
         train("single", _hyper("single", vec="ray"), out=tmp_path / "c.zip", total_timesteps=600,
               progress=False, log=lambda m: None)
@@ -351,12 +351,12 @@ def test_central_critic_trains_through_the_stages_and_acts_from_local_observatio
     r = _cli("train", "--scenario", "split", "--config", "s1.yaml", "--timesteps", "800", "--out", "a.zip",
              "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert read_meta(tmp_path / "a.zip")["critic_slots"] == 3
+    assert read_card(tmp_path / "a.zip").critic_slots == 3
     r = _cli("train", "--scenario", "split", "--resume", "a.zip", "--config", "s2.yaml", "--timesteps", "3000",
              "--out", "b.zip", "--no-progress", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    meta = read_meta(tmp_path / "b.zip")
-    assert meta["critic_slots"] == 5 and meta["policy_kwargs"]["critic"] == "central"
+    card = read_card(tmp_path / "b.zip")
+    assert card.critic_slots == 5 and card.policy_kwargs.critic == "central"
     from corridorsb3.learn.features import CentralCriticPolicy
 
     policy, _ = load_policy(tmp_path / "b.zip")
@@ -383,7 +383,7 @@ def test_compile_trains_the_same_function_and_saves_weights_an_eager_policy_load
 
     hyper = _hyper("single", policy_kwargs=dict(SMALL["policy_kwargs"], critic="central"), compile=True)
     plan = plan_run("single", hyper, tmp_path / "p.zip", seed=3, total_timesteps=512)
-    venv, model, meta = build(plan, log=lambda m: None)
+    venv, model, card = build(plan, log=lambda m: None)
     try:
         policy = model.policy
         compiled = [n for n in COMPILED_MODULES if getattr(policy, n, None) is not None]
@@ -407,12 +407,12 @@ def test_compile_trains_the_same_function_and_saves_weights_an_eager_policy_load
     out, again = tmp_path / "c.zip", tmp_path / "again.zip"
     for path in (out, again):
         train("single", hyper, out=path, seed=3, total_timesteps=600, progress=False, log=lambda m: None)
-    assert read_meta(out)["hyperparams"]["compile"] is True
+    assert read_card(out).hyperparams.compile is True
     with zipfile.ZipFile(out) as a, zipfile.ZipFile(again) as b:   # the same seed, the same run
         assert a.read("policy.pth") == b.read("policy.pth")
     eager, _ = load_policy(out)
     assert not any(getattr(getattr(eager, n, None), "_compiled_call_impl", None) for n in COMPILED_MODULES)
-    assert eager.predict(np.zeros((2, meta["obs_layout"]["size"]), np.float32), deterministic=True)[0].shape == (2, 2)
+    assert eager.predict(np.zeros((2, card.obs_layout.size), np.float32), deterministic=True)[0].shape == (2, 2)
 
 
 def test_compile_failure_and_bad_value_are_one_line_errors(tmp_path, monkeypatch):
@@ -447,43 +447,43 @@ def test_target_kl_stops_an_updates_epochs_early(tmp_path):
         with zipfile.ZipFile(out) as z:
             data = json.loads(z.read("data"))
         passes[kl] = data["_n_updates"]
-        assert data["target_kl"] == kl and read_meta(out)["hyperparams"]["target_kl"] == kl
+        assert data["target_kl"] == kl and read_card(out).hyperparams.target_kl == kl
     assert passes[None] == 10 and 2 <= passes[1e-9] < 10
 
 
 def test_a_random_network_model_records_its_generator_and_flies_it(tmp_path):
-    from corridorsb3.learn.modelio import model_env_kwargs
+    from corridorsb3.learn.modelio import model_env
     from corridorsb3.sim.generator import GENERATOR_VERSION
 
     out = tmp_path / "general.zip"
     hyper = _hyper("random", n_agents=[3, 5], scenario_params={"chain": [1, 2], "branches": [1, 1]})
     train("random", hyper, out=out, seed=0, total_timesteps=1000, progress=False, log=lambda m: None)
-    meta = read_meta(out)
-    assert meta["generator"]["version"] == GENERATOR_VERSION
-    params = meta["generator"]["params"]
+    card = read_card(out)
+    assert card.generator.version == GENERATOR_VERSION
+    params = card.generator.params
     assert params["chain"] == [1, 2] and params["branches"] == [1, 1] and params["inflows"] == [1, 3]
-    flown = model_env_kwargs(meta)["scenario_params"]
+    flown = model_env(card).scenario_params
     assert flown["chain"] == [1, 2] and flown["inflows"] == [1, 3] and flown["spawn_width_m"] == 1500.0
-    assert "scenario_params" not in model_env_kwargs(meta, "single")
+    assert model_env(card, "single").scenario_params == {}
 
 
 def test_a_resumed_stage_may_mix_layouts_into_the_random_networks(tmp_path):
     from corridorsb3.envs.env import make_env
-    from corridorsb3.learn.modelio import model_env_kwargs
+    from corridorsb3.learn.modelio import model_env
 
     first = tmp_path / "general.zip"
     hyper = _hyper("random", n_agents=3, scenario_params={"chain": [1, 2], "branches": [1, 1]})
     r1 = train("random", hyper, out=first, seed=0, total_timesteps=600, progress=False, log=lambda m: None)
-    assert read_meta(first)["generator"]["params"]["layouts"] == {}
+    assert read_card(first).generator.params["layouts"] == {}
     # The stage gives scenario_params whole: its chain is the generator's default again, not the first stage's.
     stage = {"scenario_params": {"branches": [1, 1], "layouts": {"consecutive": 0.5}}, "learning_rate": 1.0}
     train("random", stage, out=tmp_path / "stage.zip", seed=0, resume=first, total_timesteps=r1.timesteps + 600,
           progress=False, log=lambda m: None)
-    meta = read_meta(tmp_path / "stage.zip")
-    assert meta["generator"]["params"]["layouts"] == {"consecutive": 0.5}
-    assert meta["generator"]["params"]["chain"] == [1, 3] and meta["generator"]["params"]["branches"] == [1, 1]
-    assert meta["hyperparams"]["learning_rate"] == read_meta(first)["hyperparams"]["learning_rate"]
-    env = make_env("random", n_agents=3, **model_env_kwargs(meta))
+    card = read_card(tmp_path / "stage.zip")
+    assert card.generator.params["layouts"] == {"consecutive": 0.5}
+    assert card.generator.params["chain"] == [1, 3] and card.generator.params["branches"] == [1, 1]
+    assert card.hyperparams.learning_rate == read_card(first).hyperparams.learning_rate
+    env = make_env("random", n_agents=3, **model_env(card).kwargs())
     flown = set()
     for seed in range(12):
         env.reset(seed=seed)
@@ -508,17 +508,17 @@ def test_a_step_limit_stops_where_the_wall_clock_cut_a_run(tmp_path):
     cut = train("single", _hyper("single"), out=tmp_path / "cut.zip", seed=0, total_timesteps=total,
                 progress=False, log=lambda m: None, max_wall_s=4.0)
     rollout = SMALL["n_envs"] * SMALL["n_steps"] * 3
-    t = read_meta(cut.path)["timesteps"]
+    t = read_card(cut.path).timesteps
     n = (t - 1) // rollout * rollout
     assert n >= rollout and 0 < t - n <= rollout
     same = train("single", _hyper("single"), out=tmp_path / "same.zip", seed=0, total_timesteps=total,
                  progress=False, log=lambda m: None, stop_at_timesteps=n - 7)   # any N in the last whole rollout
-    assert read_meta(same.path)["timesteps"] == n and not same.limit_reached
+    assert read_card(same.path).timesteps == n and not same.limit_reached
     a, b = _weights(cut.path), _weights(same.path)
     assert all((a[k] == b[k]).all() for k in a)
     more = train("single", _hyper("single"), out=tmp_path / "more.zip", seed=0, total_timesteps=total,
                  progress=False, log=lambda m: None, stop_at_timesteps=n + 1)
-    assert read_meta(more.path)["timesteps"] == n + rollout
+    assert read_card(more.path).timesteps == n + rollout
     assert any((a[k] != _weights(more.path)[k]).any() for k in a)
     line = _one_line_exit_2(_cli("train", "--scenario", "single", "--recipe", "models/configs/ctde-curriculum.yaml",
                                  "--stop-at-timesteps", "1000", "--out", str(tmp_path / "s.zip"),

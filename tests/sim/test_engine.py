@@ -101,6 +101,43 @@ def test_the_engine_stops_each_episode_at_its_own_length():
     assert (fleet.arrival_step[2:] < 0).all()   # frozen, not arrived
     assert np.array_equal(fleet.pos[2:], before)
     assert not result.ended.any()   # an episode ends once
+    assert fleet.episodes[1].steps == 3 and fleet.episodes[0].flown == 1
     # The snapshot follows: in the ended episode no aircraft is sensed any more.
     assert np.isinf(fleet.snapshot.geometry.live[2:, :2]).all()
     assert not fleet.snapshot.geometry.sensed_aircraft(2)[2:].any()
+
+
+def test_a_recorded_episode_past_its_length_is_frozen_even_when_nothing_else_flies():
+    """The short episodes' aircraft stop at their length although the long episodes' have all arrived, so that no
+    aircraft of the batch is left to step."""
+    from dataclasses import dataclass
+
+    from corridorsb3.analysis.evaluation import World, run_episodes
+    from corridorsb3.sim.registry import load_class
+
+    class OnTheGoal(World):
+        def begin(self, fleet, rows):   # the long episodes' aircraft wait at their goals, past their last exit
+            long = np.flatnonzero(fleet.episode_steps == fleet.config.n_steps)
+            for b in long:
+                fleet.place([b], fleet.episode_goals[b, :1] - [0.0, 1.0], [np.pi / 2],
+                            [fleet.config.aircraft.v_min_mps], phase=[3])
+
+    scenario = dataclass(type("ShortSecond", (_ShortSecond, load_class("single")), {}))()
+    tr = run_episodes(lambda obs: np.zeros((len(obs), 2)), scenario, 1, 8, seed=0, batch_envs=8, world=OnTheGoal())
+    short = tr.episode_lengths < tr.pos.shape[1] - 1
+    assert short.any() and (tr.arrival_step[~short] == 1).all()
+    for e in np.flatnonzero(short):
+        assert tr.active[e, tr.episode_lengths[e]].all()   # still flying at its last sample: timed out
+        assert not tr.active[e, tr.episode_lengths[e] + 1:].any()
+
+
+def test_an_episode_whose_aircraft_all_arrived_terminates():
+    fleet = make_fleet("single", n_agents=1, n_envs=2)
+    fleet.reset([0, 1], [0, 1])
+    goal = fleet.episode_goals[0, 0]
+    fleet.place([0], [goal - [0.0, 1.0]], [np.pi / 2], [fleet.config.aircraft.v_min_mps], phase=[3])
+    result = fleet.step(np.zeros((2, 2)))
+    assert result.arrived.tolist() == [True, False]
+    assert result.terminated.tolist() == [True, False] and not result.truncated.any()
+    assert result.ended.tolist() == [True, False] and fleet.running.tolist() == [False, True]
+    assert not fleet.step(np.zeros((2, 2))).ended.any()   # an episode ends once

@@ -9,6 +9,7 @@ import pytest
 from corridorsb3.analysis.evaluation import run_episodes
 from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_env, resolve
+from corridorsb3.envs.spec import EnvSpec
 from corridorsb3.sim.config import EnvConfig, merge_config
 from corridorsb3.sim.engine import Fleet
 from corridorsb3.sim.generator import RandomNetworks, _check_clear, sample_network
@@ -261,12 +262,14 @@ def test_a_sensing_radius_that_would_reach_the_padded_goals_is_refused():
 
 
 def test_a_model_of_another_generator_version_is_flown_with_a_note():
-    from corridorsb3.learn.modelio import model_env_kwargs
+    from corridorsb3.learn.card import META_FORMAT, GeneratorRecord, ModelCard
+    from corridorsb3.learn.modelio import model_env
+    from corridorsb3.sim.observation import ObservationLayout
 
-    meta = {"scenario": "random", "env": {}, "generator": {"version": 0, "params": {"chain": [1, 1]}}}
+    card = ModelCard(format=META_FORMAT, scenario="random", policy="graph", obs_layout=ObservationLayout(8),
+                     generator=GeneratorRecord(0, {"chain": [1, 1]}))
     notes = []
-    kwargs = model_env_kwargs(meta, note=notes.append)
-    assert kwargs["scenario_params"] == {"chain": [1, 1]}
+    assert model_env(card, note=notes.append).scenario_params == {"chain": [1, 1]}
     assert len(notes) == 1 and "generator version 0" in notes[0]
 
 
@@ -368,7 +371,7 @@ def test_an_evaluation_batch_of_mixed_lengths_stops_each_episode_at_its_end():
     probe = make_env("random", n_agents=3, scenario_params=params)
     ctl = make_controller("sequencer", probe.config, probe.obs_layout)
     # Batches of two: where both are single layouts, the batch lasts 40 steps, the others 400, and the join pads it.
-    tr = run_episodes(ctl, "random", 3, 12, seed=0, batch_envs=2, env_kwargs={"scenario_params": params})
+    tr = run_episodes(ctl, "random", 3, 12, seed=0, batch_envs=2, env=EnvSpec(scenario_params=params))
     single = _flies_single(tr)
     assert single.reshape(6, 2).all(axis=1).any() and (~single).sum() >= 2 and tr.n_steps == 400
     np.testing.assert_array_equal(tr.episode_steps, np.where(single, 40, 400))
@@ -392,7 +395,7 @@ def test_mixed_lengths_give_the_same_metrics_whatever_the_batches():
     probe = make_env("random", n_agents=3, scenario_params=params)
     ctl = make_controller("sequencer", probe.config, probe.obs_layout)
     trs = [run_episodes(ctl, "random", 3, 8, seed=1, batch_envs=k, deconfliction="mvp",
-                        env_kwargs={"scenario_params": params}) for k in (1, 8)]
+                        env=EnvSpec(scenario_params=params)) for k in (1, 8)]
     got = [compute_metrics(tr).to_dict() for tr in trs]
     # The share counts the steps each episode flew, its own length's, none of the padding after it.
     tr = trs[1]
@@ -410,7 +413,7 @@ def test_mixed_trajectories_keep_their_lengths_in_a_file(tmp_path):
     params = {"layouts": {"single": 0.5}, "layout_episode_s": 40.0}
     probe = make_env("random", n_agents=3, scenario_params=params)
     ctl = make_controller("sequencer", probe.config, probe.obs_layout)
-    tr = run_episodes(ctl, "random", 3, 4, seed=0, env_kwargs={"scenario_params": params})
+    tr = run_episodes(ctl, "random", 3, 4, seed=0, env=EnvSpec(scenario_params=params))
     tr.save_npz(tmp_path / "t.npz")
     back = Trajectories.load_npz(tmp_path / "t.npz")
     np.testing.assert_array_equal(back.episode_lengths, tr.episode_lengths)

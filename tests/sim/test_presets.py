@@ -7,7 +7,8 @@ from corridorsb3 import AIRCRAFT_PRESETS, AircraftConfig, make_env
 from corridorsb3.cli import main
 from corridorsb3.sim.config import resolved_env
 from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
-from corridorsb3.learn.modelio import load_policy, model_env_kwargs, read_meta
+from corridorsb3.envs.spec import EnvSpec
+from corridorsb3.learn.modelio import load_policy, model_env, read_card
 from corridorsb3.learn.train_config import load_hyperparams
 from corridorsb3.learn.training import train
 from conftest import one_line_exit_2, run_cli_here as run_cli, train_tiny
@@ -45,7 +46,7 @@ def test_preset_forms_and_the_label():
     assert resolved_env({"reward": {"goal": 1.0}}) == {"reward": {"goal": 1.0}}
 
 
-@pytest.mark.parametrize("value, path", [("fast", "'aircraft'"), ({"preset": "nope"}, "'aircraft.preset'")])
+@pytest.mark.parametrize("value, path", [("fast", "option aircraft:"), ({"preset": "nope"}, "aircraft.preset:")])
 def test_unknown_preset_is_one_line_with_the_known_names(value, path):
     with pytest.raises(ValueError) as exc:
         make_env("single", aircraft=value)
@@ -67,14 +68,13 @@ def test_unknown_preset_on_the_cli_exits_2(tmp_path):
 def test_a_model_records_and_replays_its_preset(tmp_path, capsys):
     out = tmp_path / "m.zip"
     train_tiny(out, env={"aircraft": "authors-code"})
-    meta = read_meta(out)
-    assert meta["aircraft_preset"] == "authors-code"
-    assert meta["env"]["aircraft"] == {"v_min_mps": AircraftConfig().v_min_mps, "v_max_mps": 90.0,
+    card = read_card(out)
+    assert card.aircraft_preset == "authors-code"
+    assert card.env["aircraft"] == {"v_min_mps": AircraftConfig().v_min_mps, "v_max_mps": 90.0,
                                        "a_min_mps2": -5.0, "a_max_mps2": 10.0, "omega_max_radps": 0.375}
     policy, _ = load_policy(out)
-    kwargs = model_env_kwargs(meta)
-    own, _ = evaluate_rows(SB3Policy(policy), "single", [3], 4, seed=2, env_kwargs=kwargs)
-    other, _ = evaluate_rows(SB3Policy(policy), "single", [3], 4, seed=2, env_kwargs={})
+    own, _ = evaluate_rows(SB3Policy(policy), "single", [3], 4, seed=2, env=model_env(card))
+    other, _ = evaluate_rows(SB3Policy(policy), "single", [3], 4, seed=2, env=EnvSpec())
     assert own != other   # the limits change the flight
     capsys.readouterr()
     assert main(["eval", "--model", str(out), "--agents", "3", "--episodes", "4", "--seed", "2", "--no-progress",

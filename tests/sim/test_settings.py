@@ -112,10 +112,11 @@ def test_changed_limits_stay_on_top_of_the_settings_aircraft():
 
 
 def test_labels_say_where_a_scenario_does_not_follow_the_setting(tmp_path):
-    from corridorsb3.learn.modelio import setting_of_kwargs
+    from corridorsb3.envs.spec import EnvSpec
 
-    assert setting_of_kwargs({"setting": "authors-code"}, "single") == "authors-code"
-    assert setting_of_kwargs({"setting": "authors-code"}, "two-inflows") == "custom"   # its goals: 6 s and 4 s
+    authors = EnvSpec(overrides={"setting": "authors-code"})
+    assert authors.setting("single") == "authors-code" and authors.setting() == "authors-code"
+    assert authors.setting("two-inflows") == "custom"   # its goals: 6 s and 4 s
     r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "two-inflows", "--setting", "authors-code",
                      "--agents", "4", "--episodes", "1", "--no-progress", "--json", "r.json", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -129,10 +130,11 @@ def test_unmetered_goals_have_no_metering_share():
     from corridorsb3.analysis.evaluation import run_episodes
     from corridorsb3.analysis.metrics import compute_metrics
     from corridorsb3.control import make_controller
+    from corridorsb3.envs.spec import EnvSpec
 
     env = make_env("single", setting="authors-code")
     tr = run_episodes(make_controller("scripted", env.config, env.obs_layout), "single", 3, 2,
-                      env_kwargs={"setting": "authors-code"})
+                      env=EnvSpec(overrides={"setting": "authors-code"}))
     assert (tr.arrival_step >= 0).sum() >= 2
     assert np.isnan(compute_metrics(tr).metering_pct)
 
@@ -167,12 +169,12 @@ def test_eval_flies_a_controller_in_a_setting_and_labels_it(tmp_path):
 @pytest.mark.slow
 def test_a_model_records_its_setting_and_is_flown_in_it(tmp_path, capsys):
     from corridorsb3.cli import main
-    from corridorsb3.learn.modelio import model_env_kwargs, read_meta, setting_of_kwargs
+    from corridorsb3.learn.modelio import model_env, read_card
     out = tmp_path / "m.zip"
     train_tiny(out, env={"setting": "authors-code"}, total_timesteps=200)
-    meta = read_meta(out)
-    assert (meta["env"]["metering_per_min"], meta["env"]["spawn"]) == (0.0, "authors")
-    assert setting_of_kwargs(model_env_kwargs(meta)) == "authors-code"
+    card = read_card(out)
+    assert (card.env["metering_per_min"], card.env["spawn"]) == (0.0, "authors")
+    assert model_env(card).setting() == "authors-code" and card.setting == "authors-code"
     capsys.readouterr()
     assert main(["eval", "--model", str(out), "--agents", "3", "--episodes", "2", "--no-progress"]) == 0
     assert "setting authors-code" in capsys.readouterr().out.splitlines()[0]
@@ -185,7 +187,7 @@ def test_a_model_records_its_setting_and_is_flown_in_it(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_train_setting_replaces_the_yamls_aircraft(tmp_path):
-    from corridorsb3.learn.modelio import read_meta
+    from corridorsb3.learn.modelio import read_card
 
     cfg = tmp_path / "ac.yaml"
     cfg.write_text("n_envs: 2\nn_steps: 64\nbatch_size: 128\nn_epochs: 1\neval_freq: 1000000\nenv: {aircraft: "
@@ -193,6 +195,6 @@ def test_train_setting_replaces_the_yamls_aircraft(tmp_path):
     r = run_cli_here("train", "--scenario", "single", "--config", str(cfg), "--setting", "paper", "--timesteps",
                      "100", "--no-progress", "--out", "m.zip", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    meta = read_meta(tmp_path / "m.zip")
-    assert meta["setting"] == "paper" and meta["aircraft_preset"] == "paper"
-    assert (meta["env"]["metering_per_min"], meta["env"]["spawn"]) == (10.0, "corridor")
+    card = read_card(tmp_path / "m.zip")
+    assert card.setting == "paper" and card.aircraft_preset == "paper"
+    assert (card.env["metering_per_min"], card.env["spawn"]) == (10.0, "corridor")
