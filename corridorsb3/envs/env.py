@@ -72,8 +72,7 @@ class CorridorEnv(ParallelEnv):
 
     @config.setter
     def config(self, config: EnvConfig) -> None:
-        config.validate()  # a replaced config is checked like a new one
-        self.fleet.config = config
+        self.fleet.reconfigure(config)
     layout = property(lambda self: self.fleet.episode_scenarios[0].layout(), doc="the episode's layout")
     corridors = property(lambda self: self.fleet.corridors, doc="(C, 5) the episode's corridors")
     goals = property(lambda self: self.fleet.goals, doc="(G, 2) the episode's goals in m")

@@ -21,7 +21,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
-from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, wrap_angle
+from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, route_starts, wrap_angle
 from .metering import accept_arrivals, goal_clocks, metering_wait
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
@@ -145,6 +145,11 @@ class Fleet:
     def per_episode_layouts(self) -> bool:
         """Whether episodes may fly different layouts (the scenario draws one per episode)."""
         return type(self.scenario).draw_episode is not Scenario.draw_episode
+
+    def reconfigure(self, config: EnvConfig) -> None:
+        """Fly on under ``config`` (validated like a new one) from the next step; the state is kept."""
+        config.validate()
+        self.config = config
 
     # --- episodes ------------------------------------------------------------------------------------------
     def seed_slot(self, b: int, seed: int | None) -> None:
@@ -394,17 +399,11 @@ class Fleet:
             self._leg_start_m[i] = self._starts_of(b, r.corridors)[min(leg, len(r.corridors) - 1)]
 
     def _starts_of(self, b: int, corridors: tuple[int, ...]) -> np.ndarray:
-        """Route distance (m) from the first entrance to each corridor's entrance in episode ``b``'s layout: the
-        corridors' lengths plus the straight gaps from one exit to the next entrance."""
+        """:func:`~corridorsb3.sim.geometry.route_starts` of a route in episode ``b``'s layout, kept per route."""
         starts = self._route_starts[b].get(corridors)
         if starts is None:
-            cors, exits = self.episode_corridors[b], self._episode_exits[b]
-            starts = np.zeros(len(corridors))
-            for k in range(1, len(corridors)):
-                prev, here = corridors[k - 1], corridors[k]
-                gap = np.hypot(*(cors[here, :2] - exits[prev]))
-                starts[k] = starts[k - 1] + cors[prev, CLENGTH] + gap
-            self._route_starts[b][corridors] = starts
+            starts = self._route_starts[b][corridors] = route_starts(self.episode_corridors[b],
+                                                                     self._episode_exits[b], corridors)
         return starts
 
     def route_progress(self) -> np.ndarray:

@@ -137,3 +137,16 @@ def gate_crossed(s_before: np.ndarray, s_after: np.ndarray, lat_before: np.ndarr
     frac = clamp((gate_s - s_before) / denom, 0.0, 1.0)
     lat_at = lat_before + frac * (lat_after - lat_before)
     return forward & (np.abs(lat_at) <= half_width)
+
+
+def route_starts(corridors: np.ndarray, exits: np.ndarray, route: tuple[int, ...]) -> np.ndarray:
+    """``(len(route),)`` route distance, m, from the first entrance to each corridor's entrance: the corridors'
+    lengths plus the straight gaps from one exit to the next entrance.
+
+    :param corridors: ``(C, 5)`` a layout's corridor array; ``exits`` ``(C, 2)`` their exits, m.
+    """
+    starts = np.zeros(len(route))
+    for k in range(1, len(route)):
+        prev, here = route[k - 1], route[k]
+        starts[k] = starts[k - 1] + corridors[prev, CLENGTH] + np.hypot(*(corridors[here, :2] - exits[prev]))
+    return starts
