@@ -101,7 +101,12 @@ def benchmarl_run(algorithm: str, agent_steps: int, episodes: int, folder: Path,
 
 
 def _brief(rows: list[dict]) -> list[dict]:
-    return [{k: r.get(k) for k in ("agents", "conformance_pct", "success_pct", "completion_s", "intervention_pct")}
+    from corridorsb3.analysis.paper import cells_met, table1
+
+    paper = table1()
+    keys = ("agents", "conformance_pct", "success_pct", "completion_s", "delta_d_episode_median_m", "intervention_pct")
+    return [{**{k: r.get(k) for k in keys},
+             "cells_met": sorted(k for k, v in cells_met(r, paper[("consecutive", r["agents"])]).items() if v)}
             for r in rows]
 
 

@@ -117,7 +117,7 @@ def recorded_scenario(card: "ModelCard") -> tuple[str | type[Scenario], str]:
         f"the model's network file {path} is not here; flying the copy recorded in the model (sha256 {sha[:12]})")
 
 
-def own_scenario(card: "ModelCard") -> tuple[str | type[Scenario], tuple[str, ...]]:
+def trained_scenario(card: "ModelCard") -> tuple[str | type[Scenario], tuple[str, ...]]:
     """The scenario a model flies when none is named: its own, or its recorded network where the file is gone."""
     from ..sim.network import is_network_path
 
@@ -171,7 +171,7 @@ def fly_model(path: str | os.PathLike, scenario: str | None = None,
     card = read_card(path)  # checks the file before torch is imported
     notes: list[str] = []
     if scenario is None:
-        flown, found = own_scenario(card)
+        flown, found = trained_scenario(card)
         notes += found
     else:
         flown = scenario

@@ -11,7 +11,7 @@ from typing import Any, Callable, Mapping
 from ..envs.spec import EnvSpec
 from ..sim.registry import load_class, scenario_name
 from ..sim.scenario import Scenario
-from .flight import network_warnings, own_scenario
+from .flight import network_warnings, trained_scenario
 from .outputs import RunOutputs, default_out
 
 
@@ -57,7 +57,7 @@ def launch(req: TrainRequest, report: Callable[[str], None], log: Callable[[str]
             raise ValueError("--scenario is required (or --resume a model, which names its own)")
         from .modelio import read_card
 
-        scenario, notes = own_scenario(read_card(req.resume))
+        scenario, notes = trained_scenario(read_card(req.resume))
         for note in notes:
             log(f"note: {note}")
     load_class(scenario)  # before importing torch: an unknown name fails fast
