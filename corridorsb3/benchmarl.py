@@ -184,10 +184,14 @@ class BenchmarlPolicy:
     """
 
     def __init__(self, experiment: Any) -> None:
-        if not experiment.config.share_policy_params:
-            raise ValueError("BenchmarlPolicy flies a shared policy (share_policy_params: true): the package's "
-                             "evaluation does not keep an aircraft's row in the same place from step to step")
+        from benchmarl.models.mlp import MlpConfig
+
+        if not experiment.config.share_policy_params or not isinstance(experiment.model_config, MlpConfig):
+            raise ValueError("BenchmarlPolicy flies a shared MLP actor (share_policy_params: true, MlpConfig): the "
+                             "package's evaluation does not keep an aircraft's row in the same place from step to "
+                             "step, nor its neighbours in its batch")
         self.policy = experiment.policy
+        self.device = next(experiment.policy.parameters()).device
         self.n_agents = len(experiment.group_map[GROUP])
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -196,8 +200,8 @@ class BenchmarlPolicy:
 
         rows, n = obs.shape[0], self.n_agents
         padded = np.concatenate([obs, np.zeros(((-rows) % n, obs.shape[1]), dtype=obs.dtype)]).astype(np.float32)
-        x = torch.as_tensor(padded.reshape(-1, n, obs.shape[1]))
+        x = torch.as_tensor(padded.reshape(-1, n, obs.shape[1]), device=self.device)
         td = TensorDict({GROUP: TensorDict({"observation": x}, batch_size=x.shape[:2])}, batch_size=x.shape[:1])
         with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
             out = self.policy(td)
-        return out[GROUP, "action"].reshape(-1, 2)[:rows].numpy()
+        return out[GROUP, "action"].reshape(-1, 2)[:rows].cpu().numpy()

@@ -12,6 +12,6 @@ want=$(cat setup.cfg constraints.txt pyproject.toml | sha256sum | cut -d' ' -f1)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]' 2>&1 \
     | grep -v "^WARNING: Location" || true
-  .venv/bin/python -c "import corridorsb3, torch, stable_baselines3, supersuit, pettingzoo" 
+  .venv/bin/python -c "import corridorsb3, torch, stable_baselines3, supersuit, pettingzoo, torchrl, tensordict, benchmarl"
   echo "$want" > "$stamp"
 fi

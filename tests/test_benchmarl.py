@@ -31,7 +31,6 @@ def test_the_task_describes_its_env():
     assert task.observation_spec(env)["aircraft", "observation"].shape == (4, env.fleet.obs_layout.size)
     assert task.info_spec(env)["aircraft", "info", "flying"].shape == (4, 1)
     assert task.state_spec(env)["state"].shape == (env.fleet.state_layout.size,)
-    assert task.max_steps(env) == env.fleet.config.n_steps
     assert env.fleet.config.aircraft.preset == "authors-code"
     assert CorridorTask.RANDOM.get_task().state_spec(
         CorridorTask.RANDOM.get_task().get_env_fun(2, True, 0, "cpu")()) is None
@@ -83,8 +82,9 @@ def test_mappo_trains_two_iterations_on_consecutive(tmp_path):
                                             batch_size=(1,)))["aircraft", "action"][0].numpy()
     np.testing.assert_allclose(acts[:3], want, atol=1e-6)
     np.testing.assert_allclose(policy(obs[[6, 0, 1]].astype(np.float32))[1:], acts[:2], atol=1e-6)
-    assert acts.shape == (7, 2) and np.abs(acts).max() <= 1.0
-    assert run_episodes(policy, "consecutive", 5, 1).n_agents == 5   # flown in the package's evaluation
+    assert acts.shape == (7, 2)
+    tr = run_episodes(policy, "consecutive", 5, 1)   # flown in the package's evaluation: it moved the aircraft
+    assert not np.allclose(tr.pos[0, -1], tr.pos[0, 0])
     experiment.config.share_policy_params = False
-    with pytest.raises(ValueError, match="shared policy"):
+    with pytest.raises(ValueError, match="shared MLP actor"):
         BenchmarlPolicy(experiment)

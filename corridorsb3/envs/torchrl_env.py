@@ -118,6 +118,8 @@ class CorridorTorchEnv(EnvBase):
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         mask = None if tensordict is None else tensordict.get("_reset", None)
+        if mask is None and tensordict is not None and (GROUP, "_reset") in tensordict.keys(True):
+            mask = tensordict.get((GROUP, "_reset")).any(dim=-2)   # a copy resets as a whole
         if mask is None or not self._started:
             envs = np.arange(self.num_envs)
         else:

@@ -21,7 +21,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
-from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, route_starts, wrap_angle
+from .geometry import CLENGTH, CWIDTH, corridor_frame, gate_crossed, route_starts, wrap_angle
 from .metering import accept_arrivals, goal_clocks, metering_wait
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
@@ -37,6 +37,18 @@ _APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, 
 PADDED_GOAL_M = 1.0e9
 
 
+def _check_fits(scenario: Scenario, n_agents: int, config: EnvConfig) -> None:
+    """``n_agents`` aircraft of ``scenario`` can be spawned on every seed, and sensing stops short of the padded goals.
+
+    :raises ValueError: one line.
+    """
+    scenario.check_fleet(n_agents, config)
+    if config.observation.sensing_radius_m >= 0.1 * PADDED_GOAL_M:
+        raise ValueError(f"observation.sensing_radius_m {config.observation.sensing_radius_m:g} would sense the "
+                         f"engine's padded goal rows ({PADDED_GOAL_M:g} m away); keep it below "
+                         f"{0.1 * PADDED_GOAL_M:g} m")
+
+
 class Fleet:
     """``n_envs`` episodes of ``n_agents`` aircraft each.
 
@@ -47,16 +59,12 @@ class Fleet:
     """
 
     def __init__(self, scenario: Scenario, n_agents: int, config: EnvConfig, n_envs: int = 1) -> None:
-        scenario.check_fleet(n_agents, config)  # a size that cannot be spawned on every seed: refused here
+        _check_fits(scenario, n_agents, config)
         self.scenario = scenario
         self.config = config
         self.n_agents = n_agents
         self.n_envs = n_envs
         c_max, g_max = scenario.layout_capacity()
-        if config.observation.sensing_radius_m >= 0.1 * PADDED_GOAL_M:
-            raise ValueError(f"observation.sensing_radius_m {config.observation.sensing_radius_m:g} would sense the "
-                             f"engine's padded goal rows ({PADDED_GOAL_M:g} m away); keep it below "
-                             f"{0.1 * PADDED_GOAL_M:g} m")
         #: ``(B, C, 5)`` each episode's corridors (:meth:`Layout.corridor_array`); rows its layout lacks are NaN.
         self.episode_corridors = np.full((n_envs, c_max, 5), np.nan)
         #: ``(B, G, 2)`` each episode's goal positions, m; rows its layout lacks at :data:`PADDED_GOAL_M`.
@@ -147,9 +155,19 @@ class Fleet:
         return type(self.scenario).draw_episode is not Scenario.draw_episode
 
     def reconfigure(self, config: EnvConfig) -> None:
-        """Fly on under ``config`` (validated like a new one) from the next step; the state is kept."""
+        """Fly on under ``config``, checked as a new fleet's is; the state is kept and the snapshot recomputed.
+
+        :raises ValueError: a config the fleet could not have been built with, or another observation size or clip
+            (the spaces were built from them).
+        """
         config.validate()
+        old = self.config.observation
+        if (config.observation.max_nodes, config.observation.clip) != (old.max_nodes, old.clip):
+            raise ValueError("a built env keeps its observation's max_nodes and clip (its spaces hold them); build "
+                             "a new env for others")
+        _check_fits(self.scenario, self.n_agents, config)
         self.config = config
+        self.refresh()
 
     # --- episodes ------------------------------------------------------------------------------------------
     def seed_slot(self, b: int, seed: int | None) -> None:
@@ -322,35 +340,10 @@ class Fleet:
         self.active &= ~arrived
         snap = self.snapshot = self._take_snapshot(frame, dist)
 
-        cor = self._corridor_table[self._corridor_row]
-        alongside = (snap.s >= 0) & (snap.s <= cor[:, CLENGTH])
-        inside = alongside & (np.abs(snap.lat) <= 0.5 * cor[:, CWIDTH])
-        to_entrance = np.hypot(*(cor[:, :2] - self.pos).T)
-        events = StepEvents(
-            counted=counted, pos=self.pos, pos_before=pos_before, heading=self.heading,
-            reference=snap.reference, gates_crossed=gates,
-            near_entrance=(self.phase == _APPROACH) & (to_entrance <= cfg.reward.alignment_radius_m),
-            heading_error=wrap_angle(self.heading - cor[:, CHEADING]),
-            wrong_phase=(self.phase == _APPROACH) & inside,
-            # Outside the walls while level with the corridor: what the conformance metric counts.
-            out_of_bounds=(self.phase == _INSIDE) & alongside & ~inside,
-            arrived=arrived,
-            aircraft_dx=snap.geometry.dx[:, :self.n_agents], aircraft_dy=snap.geometry.dy[:, :self.n_agents],
-            aircraft_dist=snap.geometry.dist[:, :self.n_agents],
-        )
-        if cfg.reward.gate_segments or cfg.reward.headway or cfg.reward.leader_speed:
-            h = cor[:, CHEADING]
-            events.reference_normal = np.stack([-np.sin(h), np.cos(h)], axis=1)
-            events.reference_half_width_m = np.where(self.phase == _DEPARTED, 0.0, 0.5 * cor[:, CWIDTH])
-            events.progress, events.speed = snap.progress, self.speed
-            events.speed_range_mps = (cfg.aircraft.v_min_mps, cfg.aircraft.v_max_mps)
+        events = StepEvents.of_step(cfg, self._corridor_table[self._corridor_row], self.phase, self.pos, pos_before,
+                                    self.heading, self.speed, counted, snap, gates, arrived, self.n_agents)
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
-        had = counted.reshape(self.n_envs, -1).any(axis=1)
-        flying = self.active.reshape(self.n_envs, -1).any(axis=1)
-        ended = had & (~flying | (self.step_count >= self.episode_steps))
-        truncated = ended & flying
-        return StepResult(reward=reward, terms=terms, arrived=arrived, terminated=ended & ~flying,
-                          truncated=truncated, timed_out=self.active & truncated[self.env_of])
+        return StepResult.of(reward, terms, arrived, counted, self.active, self.step_count >= self.episode_steps)
 
     def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray
                         ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:

@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .config import RewardConfig
-from .geometry import clamp, not_self, pairwise
+from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, not_self, pairwise, wrap_angle
+from .scenario import Phase
+
+if TYPE_CHECKING:
+    from .config import EnvConfig
+    from .snapshot import Snapshot
+
+# Plain ints: comparing arrays with IntEnum members costs an enum lookup each time.
+_APPROACH, _INSIDE, _DEPARTED = (int(p) for p in (Phase.APPROACH, Phase.INSIDE, Phase.DEPARTED))
 
 TERMS = ("separation", "phase", "progress", "transition", "alignment", "wrong_phase", "conflict", "boundary", "goal",
          "headway", "leader_speed", "time")
@@ -44,6 +53,35 @@ class StepEvents:
     progress: np.ndarray | None = None
     speed: np.ndarray | None = None
     speed_range_mps: tuple[float, float] = (0.0, 1.0)
+
+    @classmethod
+    def of_step(cls, config: "EnvConfig", cor: np.ndarray, phase: np.ndarray, pos: np.ndarray, pos_before: np.ndarray,
+                heading: np.ndarray, speed: np.ndarray, counted: np.ndarray, snap: "Snapshot", gates: np.ndarray,
+                arrived: np.ndarray, n_agents: int) -> "StepEvents":
+        """The events of a step the engine just took, from its post-step state.
+
+        :param cor: ``(N, 5)`` each aircraft's current corridor row; ``phase`` ``(N,)`` in {1, 2, 3}.
+        :param snap: the post-step :class:`~corridorsb3.sim.snapshot.Snapshot`; ``gates`` ``(N,)`` gates crossed.
+        """
+        alongside = (snap.s >= 0) & (snap.s <= cor[:, CLENGTH])
+        inside = alongside & (np.abs(snap.lat) <= 0.5 * cor[:, CWIDTH])
+        to_entrance = np.hypot(*(cor[:, :2] - pos).T)
+        events = cls(
+            counted=counted, pos=pos, pos_before=pos_before, heading=heading, reference=snap.reference,
+            gates_crossed=gates, near_entrance=(phase == _APPROACH) & (to_entrance <= config.reward.alignment_radius_m),
+            heading_error=wrap_angle(heading - cor[:, CHEADING]), wrong_phase=(phase == _APPROACH) & inside,
+            # Outside the walls while level with the corridor: what the conformance metric counts.
+            out_of_bounds=(phase == _INSIDE) & alongside & ~inside, arrived=arrived,
+            aircraft_dx=snap.geometry.dx[:, :n_agents], aircraft_dy=snap.geometry.dy[:, :n_agents],
+            aircraft_dist=snap.geometry.dist[:, :n_agents],
+        )
+        if config.reward.gate_segments or config.reward.headway or config.reward.leader_speed:
+            h = cor[:, CHEADING]
+            events.reference_normal = np.stack([-np.sin(h), np.cos(h)], axis=1)
+            events.reference_half_width_m = np.where(phase == _DEPARTED, 0.0, 0.5 * cor[:, CWIDTH])
+            events.progress, events.speed = snap.progress, speed
+            events.speed_range_mps = (config.aircraft.v_min_mps, config.aircraft.v_max_mps)
+        return events
 
 
 def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray, episodes: int = 1,

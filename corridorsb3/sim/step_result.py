@@ -28,6 +28,20 @@ class StepResult:
     truncated: np.ndarray
     timed_out: np.ndarray
 
+    @classmethod
+    def of(cls, reward: np.ndarray, terms: dict[str, np.ndarray], arrived: np.ndarray, counted: np.ndarray,
+           active: np.ndarray, at_length: np.ndarray) -> "StepResult":
+        """The result of a step that moved the aircraft ``counted`` ``(M,)``, after which ``active`` ``(M,)`` still fly
+        and the episodes ``at_length`` ``(B,)`` reached their length: an episode ends once, in the step that leaves it
+        no aircraft flying or brings it to its length."""
+        episodes = at_length.shape[0]
+        had = counted.reshape(episodes, -1).any(axis=1)
+        flying = active.reshape(episodes, -1).any(axis=1)
+        ended = had & (~flying | at_length)
+        truncated = ended & flying
+        return cls(reward=reward, terms=terms, arrived=arrived, terminated=ended & ~flying, truncated=truncated,
+                   timed_out=active & np.repeat(truncated, active.shape[0] // episodes))
+
     @property
     def ended(self) -> np.ndarray:
         """``(B,)`` episodes that this step ended, one way or the other."""

@@ -272,3 +272,14 @@ def test_render_rgb_array():
     assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 10
     assert make_env("split").render() is None
+
+
+def test_a_replaced_config_is_checked_as_a_new_fleets_is():
+    env = make_env("single", n_agents=3, seed=0)
+    env.reset()
+    with pytest.raises(ValueError, match="max_nodes and clip"):
+        env.config = corridorsb3.merge_config(env.config, {"observation": {"max_nodes": 4}})
+    with pytest.raises(ValueError, match="sensing_radius_m"):
+        env.config = corridorsb3.merge_config(env.config, {"observation": {"sensing_radius_m": 2e8}})
+    env.config = corridorsb3.merge_config(env.config, {"metering_per_min": 0})
+    assert env.config.metering_per_min == 0 and env.fleet.config is env.config

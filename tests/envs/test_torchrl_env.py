@@ -26,7 +26,7 @@ def _step(env, td):
     into the shared leaves) and the next root."""
     out = env.step(td)
     result = {key: out["next", *key].numpy().copy() for key in
-              (("done",), ("truncated",), (GROUP, "done"), (GROUP, "reward"), (GROUP, "observation"),
+              (("done",), ("terminated",), ("truncated",), (GROUP, "done"), (GROUP, "reward"), (GROUP, "observation"),
                (GROUP, "info", "flying"))}
     return result, env.maybe_reset(step_mdp(out))
 
@@ -88,6 +88,10 @@ def test_copy_k_is_the_pettingzoo_env_of_its_seed_and_arrived_aircraft_are_maske
         obs, rew, term, trunc, _ = pz.step({a: steer[k, pz.agent_index(a)] for a in pz.agents})
         flying = out[GROUP, "info", "flying"][k, :, 0]
         reward = out[GROUP, "reward"][k, :, 0]
+        ended_pz = not pz.agents
+        assert out["done",][k, 0] == ended_pz, t
+        assert out["terminated",][k, 0] == (ended_pz and not any(trunc.values())), t
+        assert out["truncated",][k, 0] == (ended_pz and any(trunc.values())), t
         for i, a in enumerate(pz.possible_agents):
             assert reward[i] == pytest.approx(rew.get(a, 0.0), abs=1e-6), (t, a)
             assert flying[i] == (a in pz.agents or (a in trunc and trunc[a])), (t, a)
@@ -110,3 +114,33 @@ def test_set_seed_restarts_every_copy_from_its_seed():
     np.testing.assert_array_equal(a.reset()[GROUP, "observation"].numpy(), b.reset()[GROUP, "observation"].numpy())
     c = make_torchrl_env("split", n_agents=3, num_envs=2, seed=10)
     assert not np.array_equal(c.reset()[GROUP, "observation"].numpy(), b.reset()[GROUP, "observation"].numpy())
+
+
+def test_a_partial_reset_restarts_only_the_masked_copy():
+    env = make_torchrl_env("consecutive", n_agents=3, num_envs=3, seed=2)
+    td = env.reset()
+    td[GROUP, "action"] = torch.zeros(3, 3, 2)
+    for _ in range(5):
+        td = step_mdp(env.step(td))
+    pos = env.fleet.pos.copy()
+    from tensordict import TensorDict
+
+    fresh = env.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
+    assert env.fleet.step_count.tolist() == [5, 0, 5]
+    np.testing.assert_array_equal(env.fleet.pos[[0, 1, 2, 6, 7, 8]], pos[[0, 1, 2, 6, 7, 8]])   # copies 0 and 2 fly on
+    np.testing.assert_array_equal(fresh[GROUP, "observation"][1].numpy(), env.fleet.observations()[3:6])
+    # Copy 1's generator continues: its second episode, not its first again.
+    first = make_torchrl_env("consecutive", n_agents=3, num_envs=3, seed=2).reset()[GROUP, "observation"][1]
+    assert not np.array_equal(fresh[GROUP, "observation"][1].numpy(), first.numpy())
+
+
+def test_a_star_import_needs_no_torchrl():
+    import subprocess
+    import sys
+
+    code = "import sys; sys.modules['torchrl'] = None; from corridorsb3 import *; print('ok')"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+    code = "import sys; sys.modules['torchrl'] = None; import corridorsb3; corridorsb3.make_torchrl_env('single')"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "[benchmarl] extra" in r.stderr
