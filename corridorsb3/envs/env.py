@@ -73,7 +73,7 @@ class CorridorEnv(ParallelEnv):
     @config.setter
     def config(self, config: EnvConfig) -> None:
         self.fleet.reconfigure(config)
-    layout = property(lambda self: self.fleet.episode_scenarios[0].layout(), doc="the episode's layout")
+    layout = property(lambda self: self.fleet.layout, doc="the episode's layout")
     corridors = property(lambda self: self.fleet.corridors, doc="(C, 5) the episode's corridors")
     goals = property(lambda self: self.fleet.goals, doc="(G, 2) the episode's goals in m")
     pos = property(lambda self: self.fleet.pos, doc="(N, 2) positions in m")

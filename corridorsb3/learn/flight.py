@@ -67,9 +67,11 @@ class Flight:
 
         :raises ValueError: one line.
         """
-        from ..envs.env import make_fleet
+        from ..envs.env import check_n_agents
 
-        make_fleet(self.scenario, n_agents=n_agents, n_envs=1, **self.env.kwargs()).reset([0], [0])
+        check_n_agents(n_agents)
+        scenario, config = self.env.resolve(self.scenario)
+        scenario.check_fleet(n_agents, config)   # what a Fleet checks, without building and resetting one
 
 
 def setting_label(env: EnvSpec, scenario: str | type[Scenario] | None = None) -> str:
@@ -180,13 +182,13 @@ def fly_model(path: str | os.PathLike, scenario: str | None = None,
     if differs:
         notes.append(differs)
     env = model_env(card, flown, note=notes.append)
-    if overrides:
-        trained = setting_label(env, flown)
-        env = env.with_overrides(overrides)
-        if setting_label(env, flown) != trained:
-            notes.append(f"the model was trained in {trained}, flown here in {setting_label(env, flown)}")
+    trained = setting_label(env, flown)
+    env = env.with_overrides(overrides)
+    label = setting_label(env, flown) if overrides else trained
+    if label != trained:
+        notes.append(f"the model was trained in {trained}, flown here in {label}")
     env.resolve(flown)  # a model's env or scenario parameters this package refuses: one line
     warnings = network_warnings(flown, env)
     policy, _ = load_policy(path)
-    return Flight(SB3Policy(policy), flown, env, f"{path}, {setting_label(env, flown)}", model=path,
+    return Flight(SB3Policy(policy), flown, env, f"{path}, {label}", model=path,
                   notes=tuple(notes), warnings=warnings)
