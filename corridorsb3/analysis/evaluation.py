@@ -9,7 +9,8 @@ import numpy as np
 from ..sim.engine import Fleet
 from ..envs.env import make_fleet
 from ..envs.spec import EnvSpec
-from ..sim.scenario import Scenario
+from ..sim.scenario import ALOFT, Scenario
+from ..sim.step_result import StepResult
 from ..sim.registry import scenario_name
 from .trajectories import Trajectories, concatenate
 
@@ -74,9 +75,9 @@ class World:
     def begin(self, fleet: Fleet, rows: int) -> None:
         """The batch's episodes were just reset; ``rows`` aircraft of ``fleet`` are flown."""
 
-    def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
-        """Fly one step of normalised actions ``u`` ``(M, 2)`` for episodes ``envs``."""
-        fleet.step(u, envs)
+    def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> StepResult:
+        """Fly one step of normalised actions ``u`` ``(M, 2)`` for episodes ``envs``; the engine's result."""
+        return fleet.step(u, envs)
 
     def end(self, samples: int) -> dict[str, np.ndarray]:
         """The batch is over after ``samples`` samples; extra :class:`Trajectories` fields it recorded
@@ -109,9 +110,13 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
     world.begin(fleet, rows)
     envs = np.arange(b)
 
+    flights = _FlightLog(fleet, b, t_max) if fleet.stream is not None else None
+
     def record(t: int) -> None:
         pos[t], heading[t], speed[t], active[t] = (fleet.pos[:rows], fleet.heading[:rows], fleet.speed[:rows],
                                                    fleet.active[:rows])
+        if flights is not None:
+            flights.slot_flight[t] = fleet.flight[:rows]
 
     record(0)
     u = np.zeros((fleet.n_envs * n, 2))
@@ -125,7 +130,12 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
             if layer is not None and layer.name != "none":
                 u, hit = filter_fleet(layer, fleet, u)
                 intervened[t] = hit[:rows]
-            world.step(fleet, u, envs)
+            result = world.step(fleet, u, envs)
+            if flights is not None:
+                flights.log_step(result, t)
+        elif flights is not None and fleet.running[:b].any():
+            # A stream's episode with every slot empty still runs: its requests and spawns go on.
+            flights.log_step(world.step(fleet, u, envs), t)
         record(t)
     r = max(len(rt.corridors) for rt in fleet.routes[:rows])
     route = np.full((rows, r), -1, dtype=int)
@@ -139,6 +149,8 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
             goal_interval[i] = intervals[i // n, rt.goal]
     cfg = fleet.config
     extra = world.end(t_max + 1)
+    if flights is not None:
+        extra.update(flights.fields(intervals))
 
     def per_episode(a: np.ndarray) -> np.ndarray:  # (T+1, B*N, ...) -> (B, T+1, N, ...)
         return np.moveaxis(a.reshape(t_max + 1, b, n, *a.shape[2:]), 0, 1)
@@ -177,6 +189,7 @@ def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], ep
     and the recorded trajectories. ``on_batch`` gets the episodes finished so far, over all sizes; ``env``,
     ``world`` and ``batch_envs`` are :func:`run_episodes`'s."""
     from .metrics import compute_metrics
+    from .traffic import stream_accounting
 
     name = scenario_name(scenario)
     rows, trajectories = [], []
@@ -185,6 +198,55 @@ def evaluate_rows(policy: Policy, scenario: str | Scenario, sizes: list[int], ep
                           on_batch=None if on_batch is None else (lambda d, s=k * episodes: on_batch(s + d)),
                           deconfliction=deconfliction, world=world, batch_envs=batch_envs)
         trajectories.append(tr)
-        rows.append({"scenario": name, "agents": n, "episodes": episodes, "seed": seed,
-                     "deconfliction": deconfliction, **compute_metrics(tr).to_dict()})
+        row = {"scenario": name, "agents": n, "episodes": episodes, "seed": seed, "deconfliction": deconfliction,
+               **compute_metrics(tr).to_dict()}
+        if tr.is_stream:
+            row.update(stream_accounting(tr).to_dict())
+        rows.append(row)
     return rows, trajectories
+
+
+class _FlightLog:
+    """A stream batch's aircraft, flight by flight: each one's slot, inflow, request, entry and exit, and route."""
+
+    def __init__(self, fleet: Fleet, episodes: int, t_max: int) -> None:
+        self.fleet, self.b = fleet, episodes
+        self.slot_flight = np.full((t_max + 1, episodes * fleet.n_agents), -1, dtype=int)
+        self.records: list[dict[int, dict]] = [{} for _ in range(episodes)]   # per episode: flight -> record
+
+    def log_step(self, result: StepResult, t: int) -> None:
+        fleet, n = self.fleet, self.fleet.n_agents
+        for ex in result.exits:
+            if ex.row < self.b * n:
+                rec = self.records[ex.row // n][ex.flight]
+                rec.update(exit_step=t, reason=ex.reason, route=ex.route)
+        for i in np.flatnonzero(result.spawned[:self.b * n]):
+            self.records[i // n][int(fleet.flight[i])] = dict(
+                slot=int(i % n), inflow=int(fleet.inflow[i]), request_s=float(fleet.request_s[i]), entry_step=t,
+                exit_step=-1, reason=ALOFT, route=fleet.routes[i], entry_pos=fleet.pos[i].copy())
+
+    def fields(self, intervals: np.ndarray) -> dict[str, np.ndarray]:
+        """The :class:`Trajectories` fields of the flights (padded to the batch's most with -1 / NaN)."""
+        fleet, n, b = self.fleet, self.fleet.n_agents, self.b
+        for i in np.flatnonzero(fleet.active[:b * n]):   # still aloft: their routes as flown so far
+            self.records[i // n][int(fleet.flight[i])]["route"] = fleet.routes[i]
+        f = max(1, max(len(r) for r in self.records))
+        r = max([len(rec["route"].corridors) for recs in self.records for rec in recs.values()] or [1])
+        out = {"flight_slot": np.full((b, f), -1), "flight_inflow": np.full((b, f), -1),
+               "flight_request_s": np.full((b, f), np.nan), "flight_entry_step": np.full((b, f), -1),
+               "flight_exit_step": np.full((b, f), -1), "flight_reason": np.full((b, f), -1),
+               "flight_route": np.full((b, f, r), -1), "flight_goal": np.full((b, f, 2), np.nan),
+               "flight_goal_interval_s": np.full((b, f), np.nan), "flight_entry_pos": np.full((b, f, 2), np.nan)}
+        for e, recs in enumerate(self.records):
+            for k, rec in recs.items():
+                route = rec["route"]
+                for key in ("slot", "inflow", "request_s", "entry_step", "exit_step", "reason", "entry_pos"):
+                    out[f"flight_{key}"][e, k] = rec[key]
+                out["flight_route"][e, k, :len(route.corridors)] = route.corridors
+                if route.goal is not None:
+                    out["flight_goal"][e, k] = fleet.episode_goals[e, route.goal]
+                    out["flight_goal_interval_s"][e, k] = intervals[e, route.goal]
+        out["flight"] = np.moveaxis(self.slot_flight.reshape(-1, b, n), 0, 1)
+        out["requested"] = fleet.requested[:b].copy()
+        out["offered_per_h"] = np.float64(fleet.stream.offered_per_h)
+        return out

@@ -37,6 +37,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..sim.geometry import CLENGTH, CWIDTH, frame_of_rows as _frame, gate_crossed, pairwise
+from ..sim.scenario import ALOFT, ARRIVED
 from .trajectories import Trajectories
 
 
@@ -74,12 +75,22 @@ class Metrics:
 def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     """Current corridor ``(E, T+1, N)`` at every sample, ``-1`` from the exit of the route's last corridor on
     (phase 3 has no current corridor), and ``(E, N)`` whether the whole route was flown through its gates
-    (every corridor entered through its entrance and left through its exit, in order)."""
+    (every corridor entered through its entrance and left through its exit, in order). For a stream, each slot's
+    flights are replayed in turn, and the second array is ``(E, T+1, N)``: whether the slot's flight at that sample
+    has flown its whole route by then (:func:`flight_completed` reduces it per flight)."""
     e, t1, n = tr.active.shape
     m = e * n
     pos = tr.pos.transpose(1, 0, 2, 3).reshape(t1, m, 2)
     active = tr.active.transpose(1, 0, 2).reshape(t1, m)
-    route = tr.route.reshape(m, -1)
+    if tr.is_stream:
+        # A slot's route is its current flight's, from the sample the flight appears: replayed afresh there.
+        flight = tr.flight.transpose(1, 0, 2).reshape(t1, m)
+        episode_of = np.repeat(np.arange(e), n)
+        routes = tr.flight_route.reshape(e * tr.flight_route.shape[1], -1)
+        stride = tr.flight_route.shape[1]
+        route = np.where(flight[0][:, None] >= 0, routes[episode_of * stride + np.maximum(flight[0], 0)], -1)
+    else:
+        route = tr.route.reshape(m, -1)
     n_legs = (route >= 0).sum(axis=1)
     cors = np.repeat(tr.corridors, n, axis=0)                                  # (M, C, 5)
     rows_of = np.arange(m)
@@ -89,11 +100,21 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     finished = np.zeros(m, dtype=bool)
     current = np.empty((t1, m), dtype=int)
     current[0] = cur
+    flown = np.zeros((t1, m), dtype=bool) if tr.is_stream else None
     for t in range(1, t1):
+        fresh = None
+        if tr.is_stream:
+            fresh = np.flatnonzero(flight[t] != flight[t - 1])
+            if fresh.size:
+                route[fresh] = routes[episode_of[fresh] * stride + flight[t, fresh]]
+                n_legs[fresh] = (route[fresh] >= 0).sum(axis=1)
+                leg[fresh], cur[fresh], inside[fresh], finished[fresh] = 0, route[fresh, 0], False, False
         rows = cors[rows_of, np.maximum(cur, 0)]
         s0, l0 = _frame(rows, pos[t - 1])
         s1, l1 = _frame(rows, pos[t])
         moving = active[t - 1] & ~finished & (cur >= 0)
+        if fresh is not None and fresh.size:
+            moving[fresh] = False   # the slot's sample before is another aircraft's (or none)
         half = 0.5 * rows[:, CWIDTH]
         entered = moving & ~inside & gate_crossed(s0, s1, l0, l1, np.zeros(m), half)
         inside |= entered
@@ -104,6 +125,10 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
         cur[advance] = route[advance, leg[advance]]
         inside[advance] = False
         current[t] = np.where(finished, -1, cur)
+        if flown is not None:
+            flown[t] = finished
+    if flown is not None:
+        return current.reshape(t1, e, n).transpose(1, 0, 2), flown.reshape(t1, e, n).transpose(1, 0, 2)
     return current.reshape(t1, e, n).transpose(1, 0, 2), finished.reshape(e, n)
 
 
@@ -118,7 +143,8 @@ def _mean_of_ratios(num: np.ndarray, den: np.ndarray) -> float:
 
 
 def _traversal(tr: Trajectories) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(E, T+1, N)`` traversal samples and in-bounds traversal samples, and ``(E, N)`` route completed."""
+    """``(E, T+1, N)`` traversal samples and in-bounds traversal samples, and :func:`replay_route`'s second array
+    (route completed)."""
     e, t1, n = tr.active.shape
     current, completed = replay_route(tr)
     rows = tr.corridors[np.arange(e)[:, None, None], np.maximum(current, 0)]     # (E, T+1, N, 5)
@@ -133,55 +159,102 @@ def intervention_samples(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     the separation, and its traversal samples. I% is the mean of their ratio over the aircraft that have any
     traversal sample (:func:`compute_metrics`)."""
     traversal, _, _ = _traversal(tr)
-    crowded = _crowded(traversal, pairwise_distances(tr), tr.sep_min_m)
-    return crowded.sum(axis=1), traversal.sum(axis=1)
+    crowded = traversal & (nearest_distance(tr) < tr.sep_min_m)
+    return per_aircraft(tr, crowded), per_aircraft(tr, traversal)
 
 
-def _crowded(traversal: np.ndarray, dist: np.ndarray, sep_min_m: float) -> np.ndarray:
-    """``(E, T+1, N)`` traversal samples with another active aircraft closer than ``sep_min_m`` (I%'s numerator)."""
-    return traversal & (dist.min(axis=3) < sep_min_m)
+def per_aircraft(tr: Trajectories, samples: np.ndarray) -> np.ndarray:
+    """``(E, A)`` counts of ``samples`` ``(E, T+1, N)`` (bool) per aircraft: per slot for a fixed fleet (``A = N``),
+    per flight for a stream (``A = F``, counting a slot's samples while that flight holds it)."""
+    if not tr.is_stream:
+        return samples.sum(axis=1)
+    e, f = tr.flight_slot.shape
+    key = np.arange(e)[:, None, None] * f + tr.flight
+    hit = samples & (tr.flight >= 0)
+    return np.bincount(key[hit], minlength=e * f).reshape(e, f)
+
+
+def flight_completed(tr: Trajectories, finished: np.ndarray) -> np.ndarray:
+    """``(E, F)`` whether each flight of a stream flew its whole route through its gates, from
+    :func:`replay_route`'s ``(E, T+1, N)`` second array."""
+    return per_aircraft(tr, finished) > 0
+
+
+def left_the_air(tr: Trajectories) -> np.ndarray:
+    """``(E, A)`` the aircraft that the per-aircraft metrics count: every one of a fixed fleet; a stream's that
+    left the air within the episode (arrived, or removed), not those aloft at its end or padding."""
+    if not tr.is_stream:
+        return np.ones(tr.arrival_step.shape, dtype=bool)
+    return tr.flight_reason > ALOFT
+
+
+def nearest_distance(tr: Trajectories) -> np.ndarray:
+    """``(E, T+1, N)`` each active aircraft's distance to the nearest other active aircraft of its sample, m
+    (``inf`` for none, and for an inactive one)."""
+    e, t1, n = tr.active.shape
+    return _nearest_distance(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n)).reshape(e, t1, n)
+
+
+def close_pairs(tr: Trajectories, radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every pair ``i < j`` of active aircraft of one sample closer than ``radius_m``: episode, sample, ``i``,
+    ``j`` and distance (m), each ``(P,)``, ordered by episode, sample, ``i``, ``j``."""
+    e, t1, n = tr.active.shape
+    k, i, j, d = _sample_pairs(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n), radius_m)
+    return k // t1, k % t1, i, j, d
 
 
 def compute_metrics(tr: Trajectories) -> Metrics:
-    """All metrics of one batch of episodes."""
-    n = tr.active.shape[2]
+    """All metrics of one batch of episodes (a fixed fleet's, or a stream's: module docstring)."""
     traversal, in_bounds, completed = _traversal(tr)
-    dist = pairwise_distances(tr)
-    crowded = _crowded(traversal, dist, tr.sep_min_m)
-    conformance = _mean_of_ratios(in_bounds.sum(axis=1).ravel(), traversal.sum(axis=1).ravel())
-    intervention = _mean_of_ratios(crowded.sum(axis=1).ravel(), traversal.sum(axis=1).ravel())
+    nearest = nearest_distance(tr)
+    crowded = traversal & (nearest < tr.sep_min_m)
+    counted = left_the_air(tr)
+    n_traversal = per_aircraft(tr, traversal)[counted]
+    conformance = _mean_of_ratios(per_aircraft(tr, in_bounds)[counted], n_traversal)
+    intervention = _mean_of_ratios(per_aircraft(tr, crowded)[counted], n_traversal)
 
-    arrived = tr.arrival_step >= 0
-    success = float(100.0 * np.mean(arrived & completed))
-    last = np.where(arrived.all(axis=1), tr.arrival_step.max(axis=1), tr.episode_lengths) * tr.dt
-    completion = float(np.mean(last))
+    if tr.is_stream:
+        completed = flight_completed(tr, completed)
+        arrived = tr.flight_reason == ARRIVED
+        left = arrived | (tr.flight_reason > ARRIVED)
+        success = float(100.0 * (arrived & completed).sum() / left.sum()) if left.any() else float("nan")
+        aloft_s = (tr.flight_exit_step - tr.flight_entry_step)[arrived] * tr.dt
+        completion = float(aloft_s.mean()) if aloft_s.size else float("nan")
+        authors_success = float(100.0 * completed[left].mean()) if left.any() else float("nan")
+        authors_t = float("nan")   # "the last-indexed aircraft" of a fixed fleet has no counterpart in a stream
+        free_flight = float(np.nanmean(flight_free_flight_s(tr)[arrived])) if arrived.any() else float("nan")
+    else:
+        arrived = tr.arrival_step >= 0
+        success = float(100.0 * np.mean(arrived & completed))
+        last = np.where(arrived.all(axis=1), tr.arrival_step.max(axis=1), tr.episode_lengths) * tr.dt
+        completion = float(np.mean(last))
+        authors_success, authors_t = float(100.0 * np.mean(completed)), authors_completion(tr)
+        free_flight = free_flight_time(tr)
 
-    iu = np.triu_indices(n, k=1)
-    pair_d = dist[:, :, iu[0], iu[1]]                                           # (E, T+1, P)
-    violating = pair_d < tr.sep_min_m
-    dd = tr.sep_min_m - pair_d[violating]
-    finite = pair_d[np.isfinite(pair_d)]
-    in_corridor = violating & (traversal[:, :, iu[0]] | traversal[:, :, iu[1]])  # V_e, episode by episode
-    per_episode = episode_delta_d(pair_d, in_corridor, tr.sep_min_m)
+    ep, t, i, j, pair_d = close_pairs(tr, tr.sep_min_m)   # the violating pair-samples, in (e, t, i, j) order
+    dd = tr.sep_min_m - pair_d
+    in_corridor = traversal[ep, t, i] | traversal[ep, t, j]   # V_e, episode by episode
+    per_episode = episode_delta_d(ep[in_corridor], dd[in_corridor], tr.n_episodes)
+    finite = nearest[np.isfinite(nearest)]
     return Metrics(
         conformance_pct=conformance,
         success_pct=success,
         completion_s=completion,
-        free_flight_s=free_flight_time(tr),
+        free_flight_s=free_flight,
         delta_d_mean_m=float(dd.mean()) if dd.size else 0.0,
         delta_d_std_m=float(dd.std()) if dd.size else 0.0,
         delta_d_count=int(dd.size),
         delta_d_episode_median_m=float(np.median(per_episode)),
         delta_d_episode_mean_m=float(per_episode.mean()),
         delta_d_episode_std_m=float(per_episode.std()),
-        clean_episodes_pct=float(100.0 * np.mean(~in_corridor.any(axis=(1, 2)))),
+        clean_episodes_pct=float(100.0 * np.mean(np.bincount(ep[in_corridor], minlength=tr.n_episodes) == 0)),
         intervention_pct=intervention,
         metering_pct=metering_conformance(tr),
         min_separation_m=float(finite.min()) if finite.size else float("nan"),
-        los_episodes_pct=float(100.0 * np.mean(violating.any(axis=(1, 2)))),
+        los_episodes_pct=float(100.0 * np.mean(np.bincount(ep, minlength=tr.n_episodes) > 0)),
         filter_active_pct=filter_active_share(tr),
-        success_authors_pct=float(100.0 * np.mean(completed)),
-        completion_authors_s=authors_completion(tr),
+        success_authors_pct=authors_success,
+        completion_authors_s=authors_t,
     )
 
 
@@ -208,34 +281,47 @@ def filter_active_share(tr: Trajectories) -> float:
     return float(100.0 * (tr.intervened[:, 1:] & acted).sum() / n) if n else 0.0
 
 
-def episode_delta_d(pair_d: np.ndarray, counted: np.ndarray, sep_min_m: float) -> np.ndarray:
-    """``(E,)`` per-episode shortfall: the mean of ``sep_min_m - d`` over the pair-steps ``counted``
-    ``(E, T+1, P)`` of each episode, 0 for an episode without any."""
-    shortfall = np.where(counted, sep_min_m - np.where(counted, pair_d, sep_min_m), 0.0)
-    k = counted.sum(axis=(1, 2))
-    return np.where(k > 0, shortfall.sum(axis=(1, 2)) / np.maximum(k, 1), 0.0)
+def episode_delta_d(episode: np.ndarray, shortfall_m: np.ndarray, n_episodes: int) -> np.ndarray:
+    """``(E,)`` per-episode shortfall: the mean of ``shortfall_m`` ``(P,)`` (``d_s - d`` of the counted pair-samples)
+    over the pair-samples of each ``episode`` ``(P,)``, 0 for an episode without any."""
+    k = np.bincount(episode, minlength=n_episodes)
+    total = np.bincount(episode, weights=shortfall_m, minlength=n_episodes)
+    return np.where(k > 0, total / np.maximum(k, 1), 0.0)
 
 
 def free_flight_time(tr: Trajectories) -> float:
     """Mean over episodes of the longest straight-leg route time at ``v_max``: start -> each corridor's
     entrance, through it, ... -> the goal. Aircraft whose goal was never assigned are left out."""
-    e, _, n = tr.active.shape
-    out = np.full((e, n), np.nan)
+    out = _route_times(tr, tr.route, tr.goal, tr.pos[:, 0])
+    per_episode = np.array([np.nanmax(r) if np.isfinite(r).any() else np.nan for r in out])
+    return float(np.nanmean(per_episode)) if np.isfinite(per_episode).any() else float("nan")
+
+
+def flight_free_flight_s(tr: Trajectories) -> np.ndarray:
+    """``(E, F)`` each flight of a stream's straight-leg route time at ``v_max``, s, from where it appeared (NaN
+    where no goal was assigned, and for padding): the reference of its delay."""
+    return _route_times(tr, tr.flight_route, tr.flight_goal, tr.flight_entry_pos)
+
+
+def _route_times(tr: Trajectories, route: np.ndarray, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """``(E, A)`` straight-leg route times at ``v_max``, s: from ``start`` ``(E, A, 2)`` to each corridor's entrance,
+    through it, ... -> the ``goal`` ``(E, A, 2)``, over ``route`` ``(E, A, R)``; NaN without a goal or a route."""
+    e, a = route.shape[:2]
+    out = np.full((e, a), np.nan)
     for ei in range(e):
-        for i in range(n):
-            legs = tr.route[ei, i][tr.route[ei, i] >= 0]
-            goal = tr.goal[ei, i]
-            if not np.all(np.isfinite(goal)) or legs.size == 0:
+        for i in range(a):
+            legs = route[ei, i][route[ei, i] >= 0]
+            g = goal[ei, i]
+            if not np.all(np.isfinite(g)) or legs.size == 0:
                 continue
-            p = tr.pos[ei, 0, i]
+            p = start[ei, i]
             length = 0.0
             for c in legs:
                 x, y, h, L, _ = tr.corridors[ei, c]
                 length += np.hypot(x - p[0], y - p[1]) + L
                 p = np.array([x + L * np.cos(h), y + L * np.sin(h)])
-            out[ei, i] = (length + np.hypot(*(goal - p))) / tr.v_max_mps
-    per_episode = np.array([np.nanmax(r) if np.isfinite(r).any() else np.nan for r in out])
-    return float(np.nanmean(per_episode)) if np.isfinite(per_episode).any() else float("nan")
+            out[ei, i] = (length + np.hypot(*(g - p))) / tr.v_max_mps
+    return out
 
 
 def metering_conformance(tr: Trajectories) -> float:
@@ -243,19 +329,39 @@ def metering_conformance(tr: Trajectories) -> float:
     metered goals; NaN where no goal is metered (nothing to conform to)."""
     if tr.goal_interval_s is None and tr.metering_interval_s <= 0:
         return float("nan")
+    if tr.is_stream:
+        steps = np.where(tr.flight_reason == ARRIVED, tr.flight_exit_step, -1)
+        goal, own = tr.flight_goal, tr.flight_goal_interval_s
+    else:
+        steps, goal, own = tr.arrival_step, tr.goal, tr.goal_interval_s
     ok = total = 0
     for ei in range(tr.n_episodes):
-        arrived = np.flatnonzero(tr.arrival_step[ei] >= 0)
+        arrived = np.flatnonzero(steps[ei] >= 0)
         if arrived.size < 2:
             continue
-        goals = np.round(tr.goal[ei, arrived], 3)
+        goals = np.round(goal[ei, arrived], 3)
         for g in np.unique(goals, axis=0):
             at_g = arrived[(goals == g).all(axis=1)]
-            times = np.sort(tr.arrival_step[ei, at_g]) * tr.dt
+            times = np.sort(steps[ei, at_g]) * tr.dt
             gaps = np.diff(times)
-            interval = tr.metering_interval_s if tr.goal_interval_s is None else tr.goal_interval_s[ei, at_g[0]]
+            interval = tr.metering_interval_s if own is None else own[ei, at_g[0]]
             if not interval > 0:
                 continue   # an unmetered goal
             ok += int((gaps >= interval - 1e-9).sum())
             total += gaps.size
     return float(100.0 * ok / total) if total else float("nan")
+
+
+def _sample_pairs(pos: np.ndarray, active: np.ndarray, radius_m: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs ``i < j`` of active aircraft of one sample closer than ``radius_m``: sample, i, j, distance."""
+    s_, n = active.shape
+    iu = np.triu_indices(n, k=1)
+    d = pairwise(pos, active)[2][:, iu[0], iu[1]]
+    k, p = np.nonzero(d < radius_m)
+    return k, iu[0][p], iu[1][p], d[k, p]
+
+
+def _nearest_distance(pos: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """``(S, N)`` the distance to the nearest other active aircraft of the sample (``inf``: none)."""
+    return pairwise(pos, active)[2].min(axis=2, initial=np.inf)

@@ -11,16 +11,22 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from ..fileio import atomic_paths, check_writable_dir
-from .tables import COLUMN_HELP, EVAL_TABLE, EVAL_TABLE_COMPACT, scenario_label, text_table
+from .tables import (COLUMN_HELP, EVAL_TABLE, EVAL_TABLE_COMPACT, STREAM_HELP, STREAM_TABLE, STREAM_TABLE_WIDE,
+                     scenario_label, text_table)
 from .trajectories import Trajectories
 
 
 def format_table(rows: Sequence[Mapping[str, Any]], label: str, wide: bool = False) -> str:
     """Rows laid out like the paper's Table 1 under a line naming the policy, then a line per column saying what
     it holds. By default Table 1's cells and the safety columns, within 100 characters (:data:`EVAL_TABLE_COMPACT`);
-    ``wide``: every column (:data:`EVAL_TABLE`: Δd in both forms, per episode and pooled)."""
-    names = EVAL_TABLE if wide else EVAL_TABLE_COMPACT
-    legend = "; ".join(COLUMN_HELP[n] for n in names if n in COLUMN_HELP)
+    ``wide``: every column (:data:`EVAL_TABLE`: Δd in both forms, per episode and pooled). A stream's rows (they
+    carry its accounting) get :data:`STREAM_TABLE` instead."""
+    stream = bool(rows) and all("offered_per_h" in r for r in rows)
+    if stream:
+        names, helps = (STREAM_TABLE_WIDE if wide else STREAM_TABLE), STREAM_HELP
+    else:
+        names, helps = (EVAL_TABLE if wide else EVAL_TABLE_COMPACT), COLUMN_HELP
+    legend = "; ".join(helps[n] for n in names if n in helps)
     return (f"policy: {label}\n" + text_table(list(rows), names) + "\n"
             + textwrap.fill(legend + ("" if wide else "; --wide: every column"), width=100))
 

@@ -80,6 +80,15 @@ COLUMNS: dict[str, Column] = {
     "min_sep": _col("min sep m", "min_separation_m", 0, 9),
     "los_episodes": _col("LoS ep%", "los_episodes_pct", 0, 7),
     "filter": _col("filter%", "filter_active_pct", 1, 7),
+    # A stream's accounting (corridorsb3.analysis.traffic):
+    "offered": _col("offer/h", "offered_per_h", 0, 7),
+    "spawned": _col("spawned", "spawned", 0, 7),
+    "arrived": _col("arrived", "arrived", 0, 7),
+    "aloft": _col("aloft", "aloft_at_end", 0, 5),
+    "removed": _col("removed", "removed", 0, 7),
+    "queued": _col("queued", "queued_at_end", 0, 6),
+    "throughput": _col("thru/h", "throughput_per_h", 1, 6),
+    "delay": _col("delay s", "delay_s", 1, 7),
 }
 
 #: ``corridorsb3 eval``: Table 1's columns, then the extra ones.
@@ -88,6 +97,10 @@ EVAL_TABLE = ("scenario", "N", "C", "S", "T", "S_authors", "T_authors",
               "I", "M", "min_sep", "los_episodes", "filter")
 #: ``corridorsb3 eval`` by default: Table 1's cells and the safety columns, within 100 characters.
 EVAL_TABLE_COMPACT = ("scenario", "N", "C", "S", "T", "dd_median", "I", "M", "min_sep", "los_episodes")
+#: ``corridorsb3 eval`` of a stream: the accounting, then the metrics per aircraft that left the air and per sample.
+STREAM_TABLE = ("scenario", "N", "offered", "spawned", "arrived", "aloft", "removed", "queued", "throughput", "delay",
+                "S", "T", "I", "min_sep")
+STREAM_TABLE_WIDE = STREAM_TABLE[:-1] + ("C", "dd_median", "dd_pooled", "M", "min_sep", "los_episodes", "filter")
 #: One line under a table per column, what it holds (docs/reference.md, *Metrics*, has the definitions).
 COLUMN_HELP = {
     "C": "C% conformance: traversal samples inside the corridor walls",
@@ -106,6 +119,19 @@ COLUMN_HELP = {
     "min_sep": "min sep m: the smallest distance between two flying aircraft",
     "los_episodes": "LoS ep%: episodes with a loss of separation",
     "filter": "filter%: steps where the deconfliction layer changed an action",
+}
+#: What a stream's columns hold, where they differ from a fixed fleet's (docs/reference.md, *Streams*).
+STREAM_HELP = {
+    **COLUMN_HELP,
+    "N": "N: slots (the most aircraft aloft at once)",
+    "offered": "offer/h: the inflows' rates together",
+    "spawned": "spawned = arrived + aloft (at the end) + removed (aloft max_flight_s)",
+    "queued": "queued: requests still waiting at the end",
+    "throughput": "thru/h: arrivals per hour over the episode",
+    "delay": "delay s: mean over arrivals of request-to-arrival time beyond the straight-leg time at v_max",
+    "S": "S%: of the aircraft that left the air, those that arrived through every gate",
+    "T": "T s: mean time aloft of an arrival",
+    "C": "C%, I%: per aircraft that left the air",
 }
 #: The sweep's summary: mean ± std over training seeds of each number.
 SWEEP_TABLE = ("C", "S", "T", "dd_median", "I", "M")

@@ -44,6 +44,22 @@ class Trajectories:
     :param episode_steps: ``(E,)`` int, each episode's own length in steps where they differ (a scenario that mixes
         layouts of other lengths); past its end an episode's samples repeat its last, with ``active`` False.
         ``None``: every episode lasts ``T``.
+
+    A stream (:class:`~corridorsb3.sim.scenario.Stream`) records its ``N`` slots, each flown by aircraft in turn,
+    and each aircraft (a *flight*, numbered within its episode from 0, padded to the batch's most ``F``) in the
+    ``flight_*`` tables; all of them are ``None`` for a fixed fleet, whose aircraft ``i`` is slot ``i``.
+
+    :param flight: ``(E, T+1, N)`` int, the flight in each slot at each sample (while ``active``; after it left,
+        until the next one takes the slot, the last one's number), -1 before the first.
+    :param flight_slot: ``(E, F)`` int, its slot (-1: padding); ``flight_inflow`` ``(E, F)`` its inflow.
+    :param flight_request_s: ``(E, F)`` when it was requested at its inflow, s (it may have queued after).
+    :param flight_entry_step: ``(E, F)`` the sample at which it appeared, at ``flight_entry_pos`` ``(E, F, 2)`` m.
+    :param flight_exit_step: ``(E, F)`` the step in which it left (arrived or was removed), -1 while aloft at the
+        end; ``flight_reason`` ``(E, F)``: 0 aloft, 1 arrived, 2 removed after ``max_flight_s``.
+    :param flight_route: ``(E, F, R)`` its corridors as flown, -1 padded; ``flight_goal`` ``(E, F, 2)`` m and
+        ``flight_goal_interval_s`` ``(E, F)``, NaN where none was assigned.
+    :param requested: ``(E,)`` aircraft requested at the inflows (those not spawned were queued at the end).
+    :param offered_per_h: the inflows' rates together, aircraft an hour.
     """
 
     dt: float
@@ -65,6 +81,24 @@ class Trajectories:
     route_arrows: np.ndarray | None = None
     simulator_los: np.ndarray | None = None
     episode_steps: np.ndarray | None = None
+    flight: np.ndarray | None = None
+    flight_slot: np.ndarray | None = None
+    flight_inflow: np.ndarray | None = None
+    flight_request_s: np.ndarray | None = None
+    flight_entry_step: np.ndarray | None = None
+    flight_exit_step: np.ndarray | None = None
+    flight_reason: np.ndarray | None = None
+    flight_route: np.ndarray | None = None
+    flight_goal: np.ndarray | None = None
+    flight_goal_interval_s: np.ndarray | None = None
+    flight_entry_pos: np.ndarray | None = None
+    requested: np.ndarray | None = None
+    offered_per_h: float | None = None
+
+    @property
+    def is_stream(self) -> bool:
+        """Whether the episodes are a stream's (slots flown by aircraft in turn, in the ``flight_*`` tables)."""
+        return self.flight is not None
 
     def __post_init__(self) -> None:
         if self.intervened is None:
@@ -136,6 +170,18 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
     lengths = None
     if any(p.pos.shape[1] != t1 or p.episode_steps is not None for p in parts):
         lengths = np.concatenate([p.episode_lengths for p in parts])
+    streams = {}
+    if first.is_stream:
+        f = max(p.flight_slot.shape[1] for p in parts)
+        rf = max(p.flight_route.shape[2] for p in parts)
+        for name in ("flight_slot", "flight_inflow", "flight_entry_step", "flight_exit_step", "flight_reason"):
+            streams[name] = np.concatenate([pad(getattr(p, name), 1, f, -1) for p in parts])
+        for name in ("flight_request_s", "flight_goal_interval_s", "flight_goal", "flight_entry_pos"):
+            streams[name] = np.concatenate([pad(getattr(p, name), 1, f, np.nan) for p in parts])
+        streams["flight_route"] = np.concatenate([pad(pad(p.flight_route, 2, rf, -1), 1, f, -1) for p in parts])
+        streams["flight"] = np.concatenate([pad_time(p.flight) for p in parts])
+        streams["requested"] = np.concatenate([p.requested for p in parts])
+        streams["offered_per_h"] = first.offered_per_h
 
     return Trajectories(
         dt=first.dt, sep_min_m=first.sep_min_m, goal_radius_m=first.goal_radius_m,
@@ -154,5 +200,5 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         corridor_labels=first.corridor_labels, route_arrows=first.route_arrows,
         simulator_los=(None if any(p.simulator_los is None for p in parts)
                        else np.concatenate([pad_time(p.simulator_los, False) for p in parts])),
-        episode_steps=lengths,
+        episode_steps=lengths, **streams,
     )

@@ -42,6 +42,11 @@ class CorridorEnv(ParallelEnv):
             raise ValueError(f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
         config = config if config is not None else EnvConfig()
         config.validate()
+        if scenario.stream() is not None:
+            # PettingZoo's agents may leave but not come back, and a stream's slots refill.
+            raise ValueError(f"scenario {scenario.name!r} is a stream (rate_per_hour): it flies in the batched engine "
+                             "(corridorsb3 eval, plot, demo, bluesky, and train's batched vector), not in the "
+                             "PettingZoo env, whose agents leave but never come back")
         self.scenario = scenario
         self.n_agents = int(n_agents)
         self.render_mode = render_mode

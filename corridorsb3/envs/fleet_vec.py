@@ -23,6 +23,7 @@ from ..control.deconfliction import filter_fleet, make_layer
 from ..sim.engine import Fleet
 from ..sim.scenario import Scenario
 from ..sim.state import CriticLayout
+from ..sim.step_result import StepResult
 from .spaces import action_box, observation_box
 
 #: Copies of one vector are seeded ``seed * SEED_STRIDE + copy index`` (both backends), so vectors of
@@ -136,6 +137,14 @@ class FleetVecEnv(VecEnv):
             else:
                 obs[g.rows] = ob
                 rewards[g.rows] = reward
+            if fleet.stream is not None:
+                self._stream_dones(g, result, dones, infos)
+                if over.any():
+                    ended = np.flatnonzero(over)
+                    fleet.reset(ended, [None] * ended.size)
+                    rows = (ended[:, None] * n + np.arange(n)).reshape(-1)
+                    obs[g.rows[rows]] = self._with_critic(fleet, fleet.observations())[rows]
+                continue
             if not over.any():
                 continue
             ended = np.flatnonzero(over)
@@ -152,6 +161,22 @@ class FleetVecEnv(VecEnv):
             obs[g.rows[ended_rows]] = fresh
             dones[g.rows[ended_rows]] = True
         return obs, rewards, dones, infos
+
+    def _stream_dones(self, g: _Group, result: StepResult, dones: np.ndarray, infos: list) -> None:
+        """A stream's sub-episodes: a slot's ends when its aircraft leaves it, by arriving (terminated), by removal
+        after ``max_flight_s`` or aloft at the episode's end (both ``TimeLimit.truncated``). The slot's next
+        sub-episode starts at once, empty (the ``done`` observation, zero reward) until an aircraft takes it, so an
+        empty slot never ends one. ``terminal_observation`` is the leaving aircraft's: the ``done`` observation."""
+        cut = result.removed | result.timed_out
+        left = np.flatnonzero(result.arrived | cut)
+        if not left.size:
+            return
+        terminal = np.zeros(self.size, dtype=np.float32)
+        terminal[self.obs_layout.ego_slices["done"]] = 1.0
+        for i in left:
+            r = int(g.rows[i])
+            infos[r] = {"terminal_observation": terminal.copy(), "TimeLimit.truncated": bool(cut[i])}
+            dones[r] = True
 
     def _with_critic(self, fleet: Fleet, local: np.ndarray) -> np.ndarray:
         if self.critic_layout is None:

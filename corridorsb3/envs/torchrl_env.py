@@ -78,6 +78,9 @@ class CorridorTorchEnv(EnvBase):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         params = env_kwargs.pop("scenario_params", None)
         scn, config = resolve(scenario, params, **env_kwargs)
+        if scn.stream() is not None:
+            raise ValueError(f"scenario {scn.name!r} is a stream (rate_per_hour); the TorchRL env flies fixed fleets "
+                             "(its episodes end when every aircraft has arrived); use corridorsb3 eval or train")
         self.fleet = Fleet(scn, int(n_agents), config, n_envs=int(num_envs))
         self.n_agents, self.num_envs = int(n_agents), int(num_envs)
         super().__init__(device=device, batch_size=torch.Size([self.num_envs]))

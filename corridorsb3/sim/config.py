@@ -18,7 +18,7 @@ from . import fields
 MAX_EPISODE_S = 3600.0
 MIN_DT_S, MAX_DT_S = 0.05, 10.0
 MAX_NODES = 256
-MAX_AGENTS = 100
+MAX_AGENTS = 2000
 
 
 def check_finite(obj: Any) -> None:

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .config import MAX_AGENTS
 from .geometry import Corridor
 from .scenario import Goal
 
@@ -64,12 +65,14 @@ class SpawnArea:
 
 @dataclass(frozen=True)
 class Inflow:
-    """A traffic source: ``share`` of the episode's aircraft spawn in ``spawn`` and start at ``corridor``."""
+    """A traffic source whose aircraft spawn in ``spawn`` and start at ``corridor``: ``share`` of a fixed fleet,
+    or a stream of ``rate_per_hour`` aircraft an hour (a Poisson process; one of the two is ``None``)."""
 
     id: str
     corridor: int
-    share: float
+    share: float | None
     spawn: SpawnArea
+    rate_per_hour: float | None = None
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,17 @@ class Network:
     episode_s: float | None
     text: str
     sha256: str
+    max_flight_s: float | None = None
+
+    @property
+    def is_stream(self) -> bool:
+        """Whether the inflows are streams at hourly rates (``rate_per_hour``) rather than shares of a fleet."""
+        return self.inflows[0].rate_per_hour is not None
+
+    @property
+    def offered_per_h(self) -> float:
+        """Aircraft an hour that the inflows offer together (0 for a fixed fleet)."""
+        return float(sum(f.rate_per_hour or 0.0 for f in self.inflows))
 
     def counts(self) -> str:
         """``"7 corridors, 2 goals, 2 inflows"`` (``"1 corridor"``, not ``"1 corridors"``)."""
@@ -129,9 +143,11 @@ class Network:
 _TOP_KEYS = {"format", "name", "corridors", "goals", "inflows", "episode"}
 _CORRIDOR_KEYS = {"id", "entrance_m", "heading_deg", "heading_rad", "length_m", "width_m", "next", "goal"}
 _GOAL_KEYS = {"id", "position_m", "metering_interval_s"}
-_INFLOW_KEYS = {"id", "corridor", "share", "spawn"}
+_INFLOW_KEYS = {"id", "corridor", "share", "rate_per_hour", "spawn"}
 _SPAWN_KEYS = {"gap_m", "depth_m", "width_m", "heading_noise_rad"}
-_EPISODE_KEYS = {"aircraft", "episode_s"}
+_EPISODE_KEYS = {"aircraft", "episode_s", "max_flight_s"}
+#: The highest stream rate an inflow may ask for, aircraft an hour (one every 0.36 s).
+MAX_RATE_PER_HOUR = 10_000.0
 
 
 class _Reader:
@@ -272,31 +288,51 @@ def network_from_mapping(doc: Any, source: str = "<mapping>", text: str = "") ->
     inflows = []
     for k, f in enumerate(raw_f):
         path = f"inflows[{k}]"
-        r.mapping(f, path, _INFLOW_KEYS, required=("corridor", "share"))
+        r.mapping(f, path, _INFLOW_KEYS, required=("corridor",))
         fid = r.ident(f.get("id", str(k)), f"{path}.id")
         corridor = _lookup(r, c_ids, f["corridor"], f"{path}.corridor", "corridor")
-        share = r.number(f["share"], f"{path}.share", low=0.0, bound=1.0)
+        if ("share" in f) == ("rate_per_hour" in f):
+            raise r.fail(path, "give exactly one of share (of a fixed fleet) and rate_per_hour (a stream)")
+        stream = "rate_per_hour" in f
+        if k and stream != (inflows[0].rate_per_hour is not None):
+            # A fleet's shares and a stream's rates are different kinds of traffic: one file flies one kind.
+            raise r.fail(path, "share and rate_per_hour do not mix in one file: give every inflow a share "
+                               "(a fixed fleet) or every inflow a rate_per_hour (a stream)")
+        share = None if stream else r.number(f["share"], f"{path}.share", low=0.0, bound=1.0)
+        rate = (r.number(f["rate_per_hour"], f"{path}.rate_per_hour", positive=True, bound=MAX_RATE_PER_HOUR)
+                if stream else None)
         sp = r.mapping(f.get("spawn", {}), f"{path}.spawn", _SPAWN_KEYS)
         spawn = SpawnArea(**{key: r.number(v, f"{path}.spawn.{key}", low=0.0) for key, v in sp.items()})
-        inflows.append(Inflow(fid, corridor, share, spawn))
+        inflows.append(Inflow(fid, corridor, share, spawn, rate))
     if len({f.id for f in inflows}) < len(inflows):
         raise r.fail("inflows", "inflow ids must be unique")
-    total = sum(f.share for f in inflows)
-    if abs(total - 1.0) > _PROBABILITY_TOLERANCE:
-        raise r.fail("inflows", f"shares sum to {total:g}, not 1")
+    if inflows[0].share is not None:
+        total = sum(f.share for f in inflows)
+        if abs(total - 1.0) > _PROBABILITY_TOLERANCE:
+            raise r.fail("inflows", f"shares sum to {total:g}, not 1")
 
     ep = r.mapping(doc.get("episode", {}), "episode", _EPISODE_KEYS)
     aircraft = None
     if "aircraft" in ep:
         a = ep["aircraft"]
-        if isinstance(a, bool) or not isinstance(a, int) or not 1 <= a <= 1000:
-            raise r.fail("episode.aircraft", f"must be an integer in 1..1000, got {a!r}")
+        if isinstance(a, bool) or not isinstance(a, int) or not 1 <= a <= MAX_AGENTS:
+            raise r.fail("episode.aircraft", f"must be an integer in 1..{MAX_AGENTS}, got {a!r}")
         aircraft = a
     episode_s = (r.number(ep["episode_s"], "episode.episode_s", positive=True, bound=86400.0)
                  if "episode_s" in ep else None)
+    max_flight_s = None
+    if "max_flight_s" in ep:
+        if inflows[0].rate_per_hour is None:
+            raise r.fail("episode.max_flight_s", "removes aircraft of a stream; a fixed fleet's aircraft fly until "
+                                                 "they arrive or the episode ends (give the inflows rate_per_hour)")
+        max_flight_s = r.number(ep["max_flight_s"], "episode.max_flight_s", positive=True, bound=86400.0)
+    if inflows[0].rate_per_hour is not None and aircraft is None:
+        raise r.fail("episode", "a stream (rate_per_hour) needs episode.aircraft: the most aircraft aloft at once, "
+                                "which sets the fleet's slots")
 
     net = Network(name, tuple(c_ids), tuple(corridors), tuple(successors), tuple(g_ids), tuple(goals),
-                  tuple(inflows), aircraft, episode_s, text, hashlib.sha256(text.encode()).hexdigest() if text else "")
+                  tuple(inflows), aircraft, episode_s, text, hashlib.sha256(text.encode()).hexdigest() if text else "",
+                  max_flight_s)
     _check_graph(r, net)
     return net
 

@@ -13,8 +13,8 @@ from .config import EnvConfig
 from .geometry import rotate, wrap_angle
 from .network import Network, NetworkError
 from .network_lints import check_observable
-from .scenario import (Layout, Route, Scenario, Spawn, authors_spawn, authors_spawn_box, check_authors_spawn,
-                       draw_separated, lattice_points)
+from .scenario import (Layout, Route, Scenario, Spawn, Stream, authors_spawn, authors_spawn_box,
+                       check_authors_spawn, draw_separated, lattice_points)
 
 
 @dataclass
@@ -43,6 +43,40 @@ class NetworkScenario(Scenario):
                                net.corridors[c].entrance if c is not None else net.goals[g].position])
                for a, c, g in net.route_edges()]
         return np.array(out).reshape(-1, 4)
+
+    def stream(self) -> Stream | None:
+        net = self.network
+        if not net.is_stream:
+            return None
+        return Stream(tuple(f.rate_per_hour for f in net.inflows), net.max_flight_s)
+
+    def stream_spawn(self, rng: np.random.Generator, inflow: int, others: np.ndarray,
+                     config: EnvConfig) -> tuple[Route, np.ndarray, float, float] | None:
+        f = self.network.inflows[inflow]
+        c, a = self.network.corridors[f.corridor], f.spawn
+        (s_lo, s_hi), (l_lo, l_hi) = a.s_range, a.lat_range
+        sep = config.separation_m
+        # Only aircraft that could lie within the separation of the area matter: those within its half-diagonal
+        # plus the separation of its centre.
+        centre = c.entrance + rotate(np.array([[0.5 * (s_lo + s_hi), 0.0]]), c.heading_rad)[0]
+        reach = 0.5 * np.hypot(s_hi - s_lo, l_hi - l_lo) + sep
+        near = others[np.hypot(*(others - centre).T) <= reach] if len(others) else others.reshape(0, 2)
+        to_world = lambda q: c.entrance + rotate(q, c.heading_rad)  # noqa: E731
+        p = draw_separated(rng, np.array([s_lo, l_lo]), np.array([s_hi, l_hi]), to_world, near, sep)
+        if p is None:
+            # Crowded, or an unlucky draw: a point of the area's lattice clear of the others, drawn at random.
+            grid = to_world(lattice_points(a.s_range, a.lat_range, sep)) if sep > 0 else np.zeros((0, 2))
+            if len(near) and len(grid):
+                grid = grid[(np.hypot(grid[:, None, 0] - near[None, :, 0], grid[:, None, 1] - near[None, :, 1])
+                             >= sep).all(axis=1)]
+            if not len(grid):
+                return None
+            p = grid[int(rng.integers(len(grid)))]
+        to_entrance = c.entrance - p
+        heading = float(wrap_angle(np.arctan2(to_entrance[1], to_entrance[0])
+                                   + rng.uniform(-1, 1) * a.heading_noise_rad))
+        ac = config.aircraft
+        return self._extend((f.corridor,)), p, heading, float(rng.uniform(ac.v_min_mps, ac.v_max_mps))
 
     def inflow_of(self, n_agents: int) -> np.ndarray:
         """``(N,)`` the inflow of each aircraft: shares by largest remainder, in contiguous blocks."""
@@ -151,6 +185,17 @@ class NetworkScenario(Scenario):
 
         :raises NetworkError: one line, with the limit.
         """
+        if self.network.is_stream:
+            # A stream's aircraft appear one at a time where there is room: each spawn area must hold one.
+            if config.spawn == "authors":
+                raise NetworkError(f"network {self.name}: spawn 'authors' places a fixed fleet at reset; a stream "
+                                   "(rate_per_hour) spawns its aircraft where there is room (spawn: corridor)")
+            for f in self.network.inflows:
+                if not len(lattice_points(f.spawn.s_range, f.spawn.lat_range, config.separation_m)):
+                    raise NetworkError(f"network {self.name}: the spawn area of inflow {f.id!r} holds no aircraft; "
+                                       "enlarge it (spawn.depth_m, spawn.width_m)")
+            check_observable(self.network, config, self.name)
+            return
         if config.spawn == "authors":
             counts = np.bincount(np.asarray(self.inflow_of(n_agents), dtype=int), minlength=len(self.network.inflows))
             goals = np.array([g.position for g in self.network.goals]).reshape(-1, 2)

@@ -87,6 +87,35 @@ class Spawn:
     speed: np.ndarray
 
 
+@dataclass(frozen=True)
+class Stream:
+    """Continuous traffic in a fleet's slots (a network file whose inflows give ``rate_per_hour``).
+
+    Each inflow requests aircraft as a Poisson process of its rate. A request waits in its inflow's queue (first
+    come, first served) until a slot is free and the inflow's spawn area has room at separation; the wait counts
+    toward the aircraft's delay. An aircraft leaves its slot when it arrives, or when it has been aloft
+    ``max_flight_s`` (removed, reason ``timeout``).
+
+    :param rates_per_h: ``(F,)`` aircraft an hour requested at each inflow.
+    :param max_flight_s: the time aloft after which an aircraft is removed; ``None``: none is removed.
+    """
+
+    rates_per_h: tuple[float, ...]
+    max_flight_s: float | None = None
+
+    @property
+    def offered_per_h(self) -> float:
+        """Aircraft an hour that the inflows request together."""
+        return float(sum(self.rates_per_h))
+
+
+#: Why an aircraft left a stream's slot (:class:`Stream`), as recorded per flight: still aloft, arrived, removed
+#: after ``max_flight_s``.
+ALOFT, ARRIVED, TIMEOUT = 0, 1, 2
+#: The reasons for removal, by code, as the eval rows name them (``removed_<name>``).
+REMOVAL_REASONS = {TIMEOUT: "timeout"}
+
+
 @dataclass
 class Scenario(ABC):
     """Base class of all scenarios. Subclasses implement :meth:`make_layout`, may override the other hooks,
@@ -197,6 +226,18 @@ class Scenario(ABC):
         """The spawn area in the first corridor's frame: ``(s range, lat range)``, m."""
         return ((-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
                 (-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m))
+
+    def stream(self) -> Stream | None:
+        """The continuous traffic that this scenario flies in its fleet's slots; ``None`` (the default): a fixed
+        fleet, spawned at reset (:meth:`routes`, :meth:`spawn`), whose aircraft fly until they arrive."""
+        return None
+
+    def stream_spawn(self, rng: np.random.Generator, inflow: int, others: np.ndarray,
+                     config: EnvConfig) -> tuple[Route, np.ndarray, float, float] | None:
+        """A new aircraft of :meth:`stream`'s ``inflow``: its route, position ``(2,)`` m, heading (rad) and speed
+        (m/s), at least ``separation_m`` from every row of ``others`` ``(K, 2)`` m (the episode's aircraft aloft);
+        ``None`` where the inflow's spawn area has no room now. Only a scenario with a stream implements it."""
+        raise TypeError(f"scenario {self.name!r} has no stream; only one whose stream() is not None spawns mid-episode")
 
     def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
         """Whether ``n_agents`` aircraft can fly this scenario under ``config``, on every seed: called when an env

@@ -6,6 +6,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .scenario import Route
+
+
+@dataclass(frozen=True)
+class FlightExit:
+    """A stream's aircraft that left its slot in a step: the flat ``row`` of the slot, its ``flight`` number within
+    its episode, why (``reason``: :data:`~corridorsb3.sim.scenario.ARRIVED` or ``TIMEOUT``), and its ``route`` as
+    flown (a split's branch included)."""
+
+    row: int
+    flight: int
+    reason: int
+    route: Route
+
 
 @dataclass(frozen=True)
 class StepResult:
@@ -19,6 +33,11 @@ class StepResult:
     :param truncated: ``(B,)`` episodes that this step brought to their length (:attr:`Fleet.episode_steps`) with
         aircraft still flying: a time limit, where a learner bootstraps.
     :param timed_out: ``(M,)`` the aircraft still flying in a truncated episode.
+    :param removed: ``(M,)`` a stream's aircraft removed in this step, aloft ``max_flight_s``
+        (:class:`~corridorsb3.sim.scenario.Stream`): cut by a time limit of their own.
+    :param spawned: ``(M,)`` slots of a stream that a new aircraft took in this step (after the others moved:
+        its first move is the next step's).
+    :param exits: a stream's aircraft that left their slots in this step, in row order (before any refill).
     """
 
     reward: np.ndarray
@@ -27,20 +46,32 @@ class StepResult:
     terminated: np.ndarray
     truncated: np.ndarray
     timed_out: np.ndarray
+    removed: np.ndarray
+    spawned: np.ndarray
+    exits: tuple[FlightExit, ...] = ()
 
     @classmethod
     def of(cls, reward: np.ndarray, terms: dict[str, np.ndarray], arrived: np.ndarray, counted: np.ndarray,
-           active: np.ndarray, at_length: np.ndarray) -> "StepResult":
+           active: np.ndarray, at_length: np.ndarray, stream: np.ndarray | None = None,
+           removed: np.ndarray | None = None, spawned: np.ndarray | None = None,
+           exits: tuple[FlightExit, ...] = ()) -> "StepResult":
         """The result of a step that moved the aircraft ``counted`` ``(M,)``, after which ``active`` ``(M,)`` still fly
         and the episodes ``at_length`` ``(B,)`` reached their length: an episode ends once, in the step that leaves it
-        no aircraft flying or brings it to its length."""
+        no aircraft flying or brings it to its length. An episode of a stream (``stream`` ``(B,)``, stepped) ends
+        only at its length, truncated, whether or not its slots hold aircraft then."""
         episodes = at_length.shape[0]
         had = counted.reshape(episodes, -1).any(axis=1)
         flying = active.reshape(episodes, -1).any(axis=1)
         ended = had & (~flying | at_length)
         truncated = ended & flying
-        return cls(reward=reward, terms=terms, arrived=arrived, terminated=ended & ~flying, truncated=truncated,
-                   timed_out=active & np.repeat(truncated, active.shape[0] // episodes))
+        if stream is not None:
+            ended = np.where(stream, at_length, ended)
+            truncated = np.where(stream, at_length, truncated)
+        none = np.zeros_like(arrived)
+        return cls(reward=reward, terms=terms, arrived=arrived, terminated=ended & ~truncated, truncated=truncated,
+                   timed_out=active & np.repeat(truncated, active.shape[0] // episodes),
+                   removed=none if removed is None else removed, spawned=none if spawned is None else spawned,
+                   exits=exits)
 
     @property
     def ended(self) -> np.ndarray:
