@@ -63,8 +63,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     sizes = args.agents or (list(recipe_sizes) if isinstance(recipe_sizes, (list, tuple)) else [recipe_sizes])
     flags = _env_flags(args)
     label = setting_label(EnvSpec(overrides=flags), args.scenario)
+    stream = load_class(args.scenario)().stream() is not None
+    if stream:
+        from .analysis.stream_demo import stream_demo_report
     for k, n in enumerate(sizes):   # each report as it is flown
-        print(("\n" if k else "") + demo_report(args.scenario, int(n), args.seed, label, flags))
+        report = stream_demo_report if stream else demo_report
+        print(("\n" if k else "") + report(args.scenario, int(n), args.seed, label, flags))
     return 0
 
 
@@ -101,8 +105,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         report=print, log=_err)
 
 
-def _flight(args: argparse.Namespace, sizes: Sequence[int]):
-    """The flight that ``--model`` or ``--policy`` names, its notes and warnings said, every size checked."""
+def _flight(args: argparse.Namespace, sizes: Sequence[int] | None, default: Sequence[int] = (3, 5, 10)):
+    """The flight that ``--model`` or ``--policy`` names, its notes and warnings said, every size checked. Without
+    ``sizes`` (no ``--agents``), ``args.agents`` becomes a stream's slots, or ``default``."""
     from .learn.flight import fly_controller, fly_model
 
     if args.policy in CONTROLLERS:
@@ -118,6 +123,8 @@ def _flight(args: argparse.Namespace, sizes: Sequence[int]):
         _err(f"note: {note}")
     for warning in flight.warnings:
         _err(f"warning: {warning}")
+    if sizes is None:
+        sizes = args.agents = flight.default_sizes(default)
     for n in sizes:   # bounds and spawn area, before any episode runs
         try:
             flight.check_size(n)
@@ -205,7 +212,7 @@ def cmd_bluesky(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from .analysis.figures import check_figures, draw, recorded_episode
+    from .analysis.figures import arrived_line, check_figures, draw, recorded_episode
 
     png, gif = Path(args.out), None if args.gif is None else Path(args.gif)
     check_figures(png, gif)
@@ -215,25 +222,25 @@ def cmd_plot(args: argparse.Namespace) -> int:
             raise UsageError("--trajectories draws a recorded file; --model, --policy, --scenario, --aircraft, "
                              "--setting and --deconfliction fly a new episode")
         tr, title = recorded_episode(Path(args.trajectories), args.episode)
-        draw(tr, png, gif, title, episode=args.episode)
+        draw(tr, png, gif, title, episode=args.episode, window_s=args.window)
         return 0
     if args.episode != 0:
         raise UsageError("--episode picks an episode of --trajectories FILE; a flown plot draws its one episode")
-    if len(args.agents) != 1:
+    if args.agents is not None and len(args.agents) != 1:
         raise UsageError(f"plot draws one episode: give one --agents, not {len(args.agents)}")
+    flight = _flight(args, args.agents, default=(10,))
     n = args.agents[0]
-    flight = _flight(args, [n])
     from .analysis.evaluation import run_episodes
     from .analysis.tables import scenario_label
 
     tr = run_episodes(flight.policy, flight.scenario, n, 1, seed=args.seed, env=flight.env,
                       deconfliction=args.deconfliction)
     flown = Path(args.model).name if args.policy == "model" else args.policy   # the file, not its whole path
-    title = (f"{scenario_label(flight.scenario_name, 200)}, {n} aircraft, seed {args.seed}, {flown}, "
-             f"{setting_label(flight.env, flight.scenario)}"
+    title = (f"{scenario_label(flight.scenario_name, 200)}, {n} {'slots' if tr.is_stream else 'aircraft'}, "
+             f"seed {args.seed}, {flown}, {setting_label(flight.env, flight.scenario)}"
              + (f", deconfliction {args.deconfliction}" if args.deconfliction != "none" else "")
-             + f": {int((tr.arrival_step[0] >= 0).sum())}/{n} arrived")
-    draw(tr, png, gif, title, progress=True)
+             + f": {arrived_line(tr, 0)}")
+    draw(tr, png, gif, title, progress=True, window_s=args.window)
     return 0
 
 

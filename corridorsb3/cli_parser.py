@@ -44,6 +44,7 @@ network files. Usage errors print one line and exit with status 2."""
 
 #: What every ``--agents`` takes: one or more fleet sizes.
 AGENTS_HELP = "aircraft per episode: one or more fleet sizes"
+STREAM_AGENTS_HELP = "; a stream's slots (default: {}; a stream's episode.aircraft)"
 
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter):
@@ -172,7 +173,7 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]]) ->
 
     p = add("eval", "evaluate a model (or a baseline controller) on the paper's metrics")
     _flyer(p, "tactical safety layer under the policy (metrics are of the flown trajectories)")
-    _common(p, [3, 5, 10])
+    _common(p, None, AGENTS_HELP + STREAM_AGENTS_HELP.format("3 5 10"))
     p.add_argument("--episodes", type=_positive_int, default=100, help="episodes per fleet size")
     p.add_argument("--json", default=None, help="write the rows as JSON (with policy, model, setting, scenario)")
     p.add_argument("--csv", default=None, help="write the rows as CSV (with policy, model, setting columns)")
@@ -183,19 +184,22 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]]) ->
 
     p = add("plot", "fly one episode and draw the trajectories to PNG (and GIF)")
     _flyer(p, "tactical safety layer under the policy; the plot marks where it intervened")
-    _common(p, [10], AGENTS_HELP + " (plot draws one)")
+    _common(p, None, AGENTS_HELP + " (plot draws one)" + STREAM_AGENTS_HELP.format("10"))
     p.add_argument("--out", required=True, help="PNG file")
     p.add_argument("--gif", default=None, help="also write an animation to this .gif")
     p.add_argument("--trajectories", default=None,
                    help="draw this recorded file (eval or bluesky --trajectories) instead of flying an episode")
     p.add_argument("--episode", type=int, default=0,
                    help="with --trajectories: which of its episodes (--agents and --seed are the file's)")
+    p.add_argument("--window", type=float, nargs=2, default=None, metavar=("START_S", "END_S"),
+                   help="a stream: draw the tracks flown in this window of its episode instead of its density")
     p.set_defaults(func=commands["plot"])
 
     p = add("bluesky", "fly a model (or a baseline controller) in BlueSky, TU Delft's air-traffic simulator "
                        "(the [bluesky] extra), on the paper's metrics and BlueSky's own LoS count")
     _flyer(p, "the package's tactical layer under the policy (BlueSky's own: --resolution mvp)")
-    _common(p, [3, 5, 10], seed_help="seed of the episodes (the same spawns as eval's)")
+    _common(p, None, AGENTS_HELP + STREAM_AGENTS_HELP.format("3 5 10"),
+            seed_help="seed of the episodes (the same spawns as eval's)")
     p.add_argument("--episodes", type=_positive_int, default=20, help="episodes per fleet size")
     p.add_argument("--actype", default=None,
                    help="BlueSky aircraft type (default: EC35, the closest envelope to both presets; docs/bluesky.md)")

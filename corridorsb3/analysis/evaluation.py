@@ -219,11 +219,12 @@ class _FlightLog:
         for ex in result.exits:
             if ex.row < self.b * n:
                 rec = self.records[ex.row // n][ex.flight]
-                rec.update(exit_step=t, reason=ex.reason, route=ex.route)
+                rec.update(exit_step=t, reason=ex.reason, route=ex.route, exit_pos=ex.pos)
         for i in np.flatnonzero(result.spawned[:self.b * n]):
             self.records[i // n][int(fleet.flight[i])] = dict(
                 slot=int(i % n), inflow=int(fleet.inflow[i]), request_s=float(fleet.request_s[i]), entry_step=t,
-                exit_step=-1, reason=ALOFT, route=fleet.routes[i], entry_pos=fleet.pos[i].copy())
+                exit_step=-1, reason=ALOFT, route=fleet.routes[i], entry_pos=fleet.pos[i].copy(),
+                exit_pos=np.full(2, np.nan))
 
     def fields(self, intervals: np.ndarray) -> dict[str, np.ndarray]:
         """The :class:`Trajectories` fields of the flights (padded to the batch's most with -1 / NaN)."""
@@ -236,11 +237,13 @@ class _FlightLog:
                "flight_request_s": np.full((b, f), np.nan), "flight_entry_step": np.full((b, f), -1),
                "flight_exit_step": np.full((b, f), -1), "flight_reason": np.full((b, f), -1),
                "flight_route": np.full((b, f, r), -1), "flight_goal": np.full((b, f, 2), np.nan),
-               "flight_goal_interval_s": np.full((b, f), np.nan), "flight_entry_pos": np.full((b, f, 2), np.nan)}
+               "flight_goal_interval_s": np.full((b, f), np.nan), "flight_entry_pos": np.full((b, f, 2), np.nan),
+               "flight_exit_pos": np.full((b, f, 2), np.nan)}
         for e, recs in enumerate(self.records):
             for k, rec in recs.items():
                 route = rec["route"]
-                for key in ("slot", "inflow", "request_s", "entry_step", "exit_step", "reason", "entry_pos"):
+                for key in ("slot", "inflow", "request_s", "entry_step", "exit_step", "reason", "entry_pos",
+                            "exit_pos"):
                     out[f"flight_{key}"][e, k] = rec[key]
                 out["flight_route"][e, k, :len(route.corridors)] = route.corridors
                 if route.goal is not None:

@@ -6,7 +6,9 @@ from pathlib import Path
 from typing import Callable
 
 from ..fileio import check_writable_dir
+from ..sim.scenario import ARRIVED
 from .plotting import animate_episode, plot_episode
+from .stream_plot import plot_stream
 from .trajectories import Trajectories
 
 
@@ -39,15 +41,35 @@ def recorded_episode(path: Path, episode: int) -> tuple[Trajectories, str]:
                          f"({type(exc).__name__}: {first})") from None
     if not 0 <= episode < tr.n_episodes:
         raise ValueError(f"--episode {episode}: {path} holds episodes 0-{tr.n_episodes - 1}")
-    arrived = int((tr.arrival_step[episode] >= 0).sum())
     flown = "BlueSky" if tr.simulator_los is not None else "corridorsb3's engine"
-    return tr, (f"{path.name}, episode {episode}, {tr.n_agents} aircraft, flown in {flown}: "
-                f"{arrived}/{tr.n_agents} arrived")
+    return tr, (f"{path.name}, episode {episode}, {tr.n_agents} {'slots' if tr.is_stream else 'aircraft'}, "
+                f"flown in {flown}: {arrived_line(tr, episode)}")
+
+
+def arrived_line(tr: Trajectories, episode: int) -> str:
+    """``"7/10 arrived"``, or for a stream ``"181 of 190 spawned arrived"``."""
+    if tr.is_stream:
+        spawned = int((tr.flight_slot[episode] >= 0).sum())
+        return f"{int((tr.flight_reason[episode] == ARRIVED).sum())} of {spawned} spawned arrived"
+    return f"{int((tr.arrival_step[episode] >= 0).sum())}/{tr.n_agents} arrived"
 
 
 def draw(tr: Trajectories, png: Path, gif: Path | None, title: str, episode: int = 0, progress: bool = False,
-         report: Callable[[str], None] = print) -> None:
-    """Draw episode ``episode`` to ``png`` and, with ``gif``, animate it there (a progress bar on stderr)."""
+         report: Callable[[str], None] = print, window_s: tuple[float, float] | None = None) -> None:
+    """Draw episode ``episode`` to ``png`` and, with ``gif``, animate it there (a progress bar on stderr). A
+    stream's is its density, or the tracks of ``window_s`` (:func:`~corridorsb3.analysis.stream_plot.plot_stream`).
+
+    :raises ValueError: a window for a fixed fleet, or an animation of a stream.
+    """
+    if tr.is_stream:
+        if gif is not None:
+            raise ValueError("--gif animates a fixed fleet's episode; a stream's is drawn as its density or the "
+                             "tracks of a --window")
+        plot_stream(tr, str(png), episode=episode, title=title, window_s=window_s)
+        report(f"wrote {png}")
+        return
+    if window_s is not None:
+        raise ValueError("--window draws part of a stream's episode; a fixed fleet's is drawn whole")
     plot_episode(tr, str(png), episode=episode, title=title)
     report(f"wrote {png}")
     if gif is None:

@@ -55,7 +55,9 @@ class Trajectories:
     :param flight_request_s: ``(E, F)`` when it was requested at its inflow, s (it may have queued after).
     :param flight_entry_step: ``(E, F)`` the sample at which it appeared, at ``flight_entry_pos`` ``(E, F, 2)`` m.
     :param flight_exit_step: ``(E, F)`` the step in which it left (arrived or was removed), -1 while aloft at the
-        end; ``flight_reason`` ``(E, F)``: 0 aloft, 1 arrived, 2 removed after ``max_flight_s``.
+        end, at ``flight_exit_pos`` ``(E, F, 2)`` m (NaN while aloft: its slot's samples hold where it is; the slot
+        may hold another aircraft at the exit's sample); ``flight_reason`` ``(E, F)``: 0 aloft, 1 arrived, 2 removed
+        after ``max_flight_s``.
     :param flight_route: ``(E, F, R)`` its corridors as flown, -1 padded; ``flight_goal`` ``(E, F, 2)`` m and
         ``flight_goal_interval_s`` ``(E, F)``, NaN where none was assigned.
     :param requested: ``(E,)`` aircraft requested at the inflows (those not spawned were queued at the end).
@@ -92,6 +94,7 @@ class Trajectories:
     flight_goal: np.ndarray | None = None
     flight_goal_interval_s: np.ndarray | None = None
     flight_entry_pos: np.ndarray | None = None
+    flight_exit_pos: np.ndarray | None = None
     requested: np.ndarray | None = None
     offered_per_h: float | None = None
 
@@ -176,7 +179,8 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         rf = max(p.flight_route.shape[2] for p in parts)
         for name in ("flight_slot", "flight_inflow", "flight_entry_step", "flight_exit_step", "flight_reason"):
             streams[name] = np.concatenate([pad(getattr(p, name), 1, f, -1) for p in parts])
-        for name in ("flight_request_s", "flight_goal_interval_s", "flight_goal", "flight_entry_pos"):
+        for name in ("flight_request_s", "flight_goal_interval_s", "flight_goal", "flight_entry_pos",
+                     "flight_exit_pos"):
             streams[name] = np.concatenate([pad(getattr(p, name), 1, f, np.nan) for p in parts])
         streams["flight_route"] = np.concatenate([pad(pad(p.flight_route, 2, rf, -1), 1, f, -1) for p in parts])
         streams["flight"] = np.concatenate([pad_time(p.flight) for p in parts])

@@ -46,6 +46,7 @@ from ..control.deconfliction import MVP
 from ..sim.dynamics import scale_action
 from ..sim.engine import PADDED_GOAL_M, Fleet
 from ..sim.geometry import wrap_angle
+from ..sim.step_result import StepResult
 
 #: BlueSky's mean Earth radius (``bluesky.tools.aero.Rearth``), m.
 EARTH_RADIUS_M = 6_371_000.0
@@ -327,23 +328,37 @@ class BlueSkyWorld(World):
             raise ValueError(f"{self._episodes} episodes {self.spacing_m / 1000:.0f} km apart span {span_deg:.0f} deg "
                              f"of longitude at latitude {cfg.ref_lat_deg:g}; fly fewer at once (batch_envs)")
         self._offset = np.stack([np.repeat(np.arange(self._episodes) * self.spacing_m, n), np.zeros(rows)], 1)
-        lat, lon = self.plane.to_latlon(fleet.pos[:rows] + self._offset)
-        alt = np.full(rows, cfg.altitude_m)
-        bs.traf.cre(list(self._ids), actype=self.actype, aclat=lat, aclon=lon,
-                    achdg=compass_deg(fleet.heading[:rows]), acalt=alt,
-                    acspd=self._vtas2cas(fleet.speed[:rows], alt))
-        if list(bs.traf.id) != self._ids or bs.traf.type[0] != self.actype:
-            raise ValueError(f"BlueSky did not create the {rows} {self.actype} aircraft asked for")
-        self.type_vmax_mps = float(np.min(bs.traf.perf.vmax))
-        if cfg.bank_deg is None:
-            top = min(ac.v_max_mps, self.type_vmax_mps)
-            self.bank_deg = min(MAX_DERIVED_BANK_DEG, float(np.degrees(np.arctan(ac.omega_max_radps * top / G_MPS2))))
-        bs.traf.ap.bankdef[:] = np.radians(self.bank_deg)
-        self._flying = np.arange(rows)
+        self._flying = np.zeros(0, dtype=int)
+        self.type_vmax_mps = None
+        # A fixed fleet flies every slot from the start; a stream's slots start empty, and take aircraft as they
+        # appear (step).
+        self._create(fleet, np.flatnonzero(fleet.active[:rows]))
         self._los = [self._loss_of_separation()]
         self._resolved = [np.zeros(rows, dtype=bool)]
 
-    def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> None:
+    def _create(self, fleet: Fleet, new: np.ndarray) -> None:
+        """Create the aircraft of rows ``new`` in BlueSky, after those flying; the first creation of a batch sets
+        the type's speed ceiling and the bank limit."""
+        if not new.size:
+            return
+        bs, cfg, ac = self.bs, self.config, fleet.config.aircraft
+        ids = [self._ids[r] for r in new]
+        lat, lon = self.plane.to_latlon(fleet.pos[new] + self._offset[new])
+        alt = np.full(new.size, cfg.altitude_m)
+        bs.traf.cre(ids, actype=self.actype, aclat=lat, aclon=lon, achdg=compass_deg(fleet.heading[new]), acalt=alt,
+                    acspd=self._vtas2cas(fleet.speed[new], alt))
+        if list(bs.traf.id)[-new.size:] != ids or bs.traf.type[-1] != self.actype:
+            raise ValueError(f"BlueSky did not create the {new.size} {self.actype} aircraft asked for")
+        if self.type_vmax_mps is None:
+            self.type_vmax_mps = float(np.min(bs.traf.perf.vmax))
+            if cfg.bank_deg is None:
+                top = min(ac.v_max_mps, self.type_vmax_mps)
+                self.bank_deg = min(MAX_DERIVED_BANK_DEG,
+                                    float(np.degrees(np.arctan(ac.omega_max_radps * top / G_MPS2))))
+        bs.traf.ap.bankdef[-new.size:] = np.radians(self.bank_deg)
+        self._flying = np.concatenate([self._flying, new])
+
+    def step(self, fleet: Fleet, u: np.ndarray, envs: np.ndarray) -> StepResult:
         bs, rows = self.bs, self._flying
         # BlueSky keeps its aircraft in creation order and a deletion closes the gap, so its k-th aircraft is
         # the k-th of ours still flying.
@@ -364,17 +379,25 @@ class BlueSkyWorld(World):
         pos[rows] = self.plane.to_xy(bs.traf.lat, bs.traf.lon) - self._offset[rows]
         hdg[rows] = heading_rad(bs.traf.hdg)
         spd[rows] = bs.traf.tas
-        fleet.step_to(pos, hdg, spd, envs)
+        result = fleet.step_to(pos, hdg, spd, envs)
         resolved = np.zeros(self._n * self._episodes, dtype=bool)
         if self.config.resolution != "off":
             resolved[rows] = np.asarray(bs.traf.cr.active, dtype=bool)   # BlueSky's resolution steered it
         self._resolved.append(resolved)
         self.aircraft_steps += rows.size
-        gone = ~fleet.active[rows]
+        # Gone: arrived, or a stream's aircraft removed or replaced in its slot by a new one this step.
+        gone = ~fleet.active[rows] | result.spawned[rows]
         if gone.any():
             bs.traf.delete(np.flatnonzero(gone))
             self._flying = rows[~gone]
+        new = np.flatnonzero(result.spawned[:self._n * self._episodes])
+        for r in new:   # a stream's new aircraft: a name of its own (the slot's last one may still be listed)
+            b, i = divmod(int(r), self._n)
+            self._ids[r] = f"E{b:03d}A{i:03d}F{int(fleet.flight[r]):05d}"
+            self._row_of[self._ids[r]] = int(r)
+        self._create(fleet, new)
         self._los.append(self._loss_of_separation())
+        return result
 
     def end(self, samples: int) -> dict[str, np.ndarray]:
         los = np.zeros((self._episodes, samples, self._n, self._n), dtype=bool)

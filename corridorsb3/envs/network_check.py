@@ -22,7 +22,7 @@ class NetworkCheck:
 
 def check_network_file(path: str | os.PathLike) -> NetworkCheck:
     """Parse ``path``, build its scenario and config, and check that its own fleet (or, without one, a single
-    aircraft) can be spawned.
+    aircraft) can be spawned; a stream's summary names its offered rate and its slots.
 
     :raises ValueError: one line: not a network file, or one that cannot be flown.
     :raises OSError: the file cannot be read.
@@ -36,4 +36,10 @@ def check_network_file(path: str | os.PathLike) -> NetworkCheck:
     scenario.check_fleet(net.aircraft or 1, config)
     summary = (f"{net.counts()}, merges {', '.join(net.merges()) or 'none'}, "
                f"splits {', '.join(net.splits()) or 'none'}; sha256 {net.sha256[:12]}")
+    if net.is_stream:
+        rates = ", ".join(f"{f.id} {f.rate_per_hour:g}" for f in net.inflows)
+        removal = (f"removed after {net.max_flight_s:g} s aloft" if net.max_flight_s is not None
+                   else "none removed")
+        summary += (f"; stream: offered {net.offered_per_h:g} aircraft/h ({rates}), {net.aircraft} slots, "
+                    f"{config.episode_s:g} s, {removal}")
     return NetworkCheck(path, summary, tuple(plausibility_warnings(net, config, path)))

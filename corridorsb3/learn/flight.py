@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -61,6 +61,13 @@ class Flight:
     @property
     def aircraft(self) -> str:
         return self.env.aircraft
+
+    def default_sizes(self, default: Sequence[int]) -> list[int]:
+        """The fleet sizes flown when none is given: a stream's slots (its network's ``episode.aircraft``), else
+        ``default``."""
+        scenario, _ = self.env.resolve(self.scenario)
+        slots = scenario.default_hyperparams().get("n_agents") if scenario.stream() is not None else None
+        return [int(slots)] if slots else [int(n) for n in default]
 
     def check_size(self, n_agents: int) -> None:
         """``n_agents`` aircraft can be flown here (bounds, spawn area), before any episode runs.

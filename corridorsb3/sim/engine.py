@@ -275,8 +275,8 @@ class Fleet:
             removed = self.active & stepped[self.env_of] & (aloft_s >= limit - 1e-9)
             self.active &= ~removed
             self.exit_reason[removed] = TIMEOUT
-        exits = tuple(FlightExit(int(i), int(self.flight[i]), int(self.exit_reason[i]), self.routes[i])
-                      for i in np.flatnonzero(arrived | removed))
+        exits = tuple(FlightExit(int(i), int(self.flight[i]), int(self.exit_reason[i]), self.routes[i],
+                                 self.pos[i].copy()) for i in np.flatnonzero(arrived | removed))
         for b in np.flatnonzero(stepped):
             rng, now = self.rngs[b], self.step_count[b] * cfg.dt_s
             queues = self._queues[b]
@@ -285,6 +285,8 @@ class Fleet:
                     queues[f].append(float(self._next_request_s[b, f]))
                     self._next_request_s[b, f] += rng.exponential(3600.0 / rate)
                     self.requested[b] += 1
+            if self.step_count[b] >= self.episode_steps[b]:
+                continue   # the episode ends with this step: a new aircraft would leave as it appears
             rows = np.arange(b * n, (b + 1) * n)
             free = list(rows[~self.active[rows]])
             blocked: set[int] = set()
@@ -585,8 +587,7 @@ class Fleet:
         n = self.n_agents
         return build_critic_block(self.config, layout, n, self.pos[rows], self.heading[rows],
                                   self.speed[rows], self.phase[rows], self.active[rows], snap.target[rows],
-                                  snap.progress[rows], snap.wait[rows],
-                                  offsets=(snap.geometry.dx[rows, :n], snap.geometry.dy[rows, :n]))
+                                  snap.progress[rows], snap.wait[rows])
 
     def _rows_of(self, envs: np.ndarray) -> np.ndarray:
         """Flat rows of the aircraft of episodes ``envs``, episode by episode."""

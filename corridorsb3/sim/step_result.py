@@ -12,13 +12,14 @@ from .scenario import Route
 @dataclass(frozen=True)
 class FlightExit:
     """A stream's aircraft that left its slot in a step: the flat ``row`` of the slot, its ``flight`` number within
-    its episode, why (``reason``: :data:`~corridorsb3.sim.scenario.ARRIVED` or ``TIMEOUT``), and its ``route`` as
-    flown (a split's branch included)."""
+    its episode, why (``reason``: :data:`~corridorsb3.sim.scenario.ARRIVED` or ``TIMEOUT``), its ``route`` as
+    flown (a split's branch included) and where it was when it left, ``pos`` ``(2,)`` m."""
 
     row: int
     flight: int
     reason: int
     route: Route
+    pos: np.ndarray
 
 
 @dataclass(frozen=True)
