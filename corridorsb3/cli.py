@@ -230,6 +230,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
         raise UsageError(f"plot draws one episode: give one --agents, not {len(args.agents)}")
     flight = _flight(args, args.agents, default=(10,))
     n = args.agents[0]
+    stream = flight.env.resolve(flight.scenario)[0].stream() is not None
+    if stream and gif is not None:   # before anything flies
+        raise UsageError("--gif animates a fixed fleet's episode; a stream's is drawn as its density or the tracks "
+                         "of a --window")
+    if not stream and args.window is not None:
+        raise UsageError("--window draws part of a stream's episode; a fixed fleet's is drawn whole")
     from .analysis.evaluation import run_episodes
     from .analysis.tables import scenario_label
 

@@ -333,6 +333,8 @@ class BlueSkyWorld(World):
         # A fixed fleet flies every slot from the start; a stream's slots start empty, and take aircraft as they
         # appear (step).
         self._create(fleet, np.flatnonzero(fleet.active[:rows]))
+        if not bs.traf.ntraf:
+            bs.sim.op()   # BlueSky starts stepping only once it has traffic; a stream's first aircraft come later
         self._los = [self._loss_of_separation()]
         self._resolved = [np.zeros(rows, dtype=bool)]
 

@@ -220,3 +220,27 @@ def test_cli_flies_in_bluesky_writes_and_plots_without_touching_home(tmp_path):
                      cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "out" / "b.png").stat().st_size > 10_000
+
+
+def test_a_stream_flies_in_bluesky_aircraft_created_and_deleted_as_they_come_and_go(workdir):
+    from pathlib import Path
+
+    from corridorsb3.analysis.traffic import stream_accounting
+
+    example = str(Path(__file__).resolve().parents[2] / "scenarios" / "networks" / "two-inflows-stream.yaml")
+    env = EnvSpec(overrides={"episode_s": 420.0})
+    fleet = make_fleet(example, n_agents=6)
+    policy = make_controller("sequencer", fleet.config, fleet.obs_layout)
+    world = BlueSkyWorld(BlueSkyConfig(workdir=workdir))
+    flown = run_episodes(policy, example, 6, 2, seed=2, env=env, world=world)
+    engine = run_episodes(policy, example, 6, 2, seed=2, env=env)
+    acc = stream_accounting(flown)
+    assert acc.spawned == acc.arrived + acc.aloft_at_end + acc.removed and acc.arrived > 0
+    # The first aircraft appear where the engine spawns them, at the same steps (the requests are the package's).
+    first = engine.flight_entry_step[:, 0]
+    np.testing.assert_array_equal(flown.flight_entry_step[:, 0], first)
+    np.testing.assert_allclose(flown.flight_entry_pos[:, 0], engine.flight_entry_pos[:, 0], atol=1e-6)
+    # BlueSky holds exactly the aircraft aloft: none of an empty slot is in its LoS pairs, and its count is ours.
+    assert not (flown.simulator_los & ~flown.active[..., None]).any()
+    agreement = los_agreement(flown)
+    assert agreement["los_only_ours"] == agreement["los_only_simulator"] == 0
