@@ -37,7 +37,7 @@ from torchrl.envs import EnvBase
 
 from .envs.torchrl_env import GROUP, make_torchrl_env
 from .sim.config import SETTINGS
-from .sim.registry import describe
+from .sim.registry import describe, load_class
 
 #: The folder of the members' YAML configs.
 TASK_CONFIGS = Path(__file__).parent / "benchmarl_tasks"
@@ -166,9 +166,17 @@ class _CorridorTasks(Task):
         return self.get_task(config=config)
 
 
-#: A member per installed scenario and network file (``CorridorTask.CONSECUTIVE``, a network ``two-inflows`` as
-#: ``TWO_INFLOWS``).
-CorridorTask = _CorridorTasks("CorridorTask", {_member(row.name): None for row in describe()})
+def _fixed_fleet(name: str) -> bool:
+    """Whether an installed scenario flies a fixed fleet: the TorchRL env does not fly streams."""
+    try:
+        return load_class(name)().stream() is None
+    except Exception:   # a broken plugin is listed (and fails when used), as describe() lists it
+        return True
+
+
+#: A member per installed scenario and network file of fixed fleets (``CorridorTask.CONSECUTIVE``, a network
+#: ``two-inflows`` as ``TWO_INFLOWS``); streams (``rate_per_hour``) are not members.
+CorridorTask = _CorridorTasks("CorridorTask", {_member(row.name): None for row in describe() if _fixed_fleet(row.name)})
 
 
 class BenchmarlPolicy:

@@ -25,9 +25,11 @@ from .geometry import CLENGTH, CWIDTH, corridor_frame, gate_crossed, route_start
 from .metering import accept_arrivals, goal_clocks, metering_wait
 from .observation import FleetState, ObservationLayout, build_observations, sense_entities
 from .reward import StepEvents, step_reward
-from .scenario import ALOFT, ARRIVED, TIMEOUT, Episode, Layout, Phase, Route, Scenario, check_routes
+from .inflow_queues import InflowQueues
+from .scenario import ALOFT, ARRIVED, Episode, Layout, Phase, Route, Scenario, check_routes
 from .snapshot import Snapshot
 from .step_result import FlightExit, StepResult
+from .stream_slots import StreamSlots
 from .state import CriticLayout, StateLayout, build_critic_block, build_state
 
 # Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
@@ -49,7 +51,7 @@ def _check_fits(scenario: Scenario, n_agents: int, config: EnvConfig) -> None:
                          f"{0.1 * PADDED_GOAL_M:g} m")
 
 
-class Fleet:
+class Fleet(StreamSlots):
     """``n_envs`` episodes of ``n_agents`` aircraft each.
 
     :param scenario: the layout and its hooks (or, through its ``draw_episode`` hook, each episode's).
@@ -111,7 +113,6 @@ class Fleet:
         if self.stream is not None and self.per_episode_layouts:
             raise ValueError(f"scenario {scenario.name!r} draws a layout per episode and has a stream; a stream flies "
                              "one layout")
-        f = 0 if self.stream is None else len(self.stream.rates_per_h)
         #: ``(M,)`` per slot, the number (within its episode, from 0) of the stream's aircraft in it now, or of the
         #: last one that left it; ``-1`` before the first. A fixed fleet's aircraft ``i`` is flight ``i``.
         self.flight = np.full(m, -1, dtype=int)
@@ -122,11 +123,10 @@ class Fleet:
         #: ``(M,)`` the inflow of the slot's aircraft (a stream's), and why it left (``ALOFT`` while it has not).
         self.inflow = np.zeros(m, dtype=int)
         self.exit_reason = np.full(m, ALOFT, dtype=int)
-        #: ``(B,)`` per episode: aircraft requested at the inflows, and spawned into slots, so far.
-        self.requested = np.zeros(n_envs, dtype=int)
+        #: ``(B,)`` per episode: aircraft spawned into slots so far (a fixed fleet's at reset).
         self.spawned = np.zeros(n_envs, dtype=int)
-        self._next_request_s = np.full((n_envs, f), np.inf)
-        self._queues: list[list[list[float]]] = [[[] for _ in range(f)] for _ in range(n_envs)]
+        #: A stream's requests and queues, per episode (``None`` for a fixed fleet).
+        self.queues = None if self.stream is None else InflowQueues(self.stream, n_envs)
         self.snapshot: Snapshot = self._take_snapshot()
 
     @property
@@ -222,7 +222,7 @@ class Fleet:
             self.flight[rows] = np.arange(n)
             self.entry_step[rows] = 0
             self.exit_reason[rows] = ALOFT
-            self.requested[b] = self.spawned[b] = n
+            self.spawned[b] = n
             routes = list(scn.routes(rng, n))
             if len(routes) != n:
                 raise ValueError(f"scenario {scn.name!r} returned {len(routes)} routes for {n} aircraft")
@@ -242,103 +242,6 @@ class Fleet:
             self.routes[rows] = routes
         self._sync_routes(self._rows_of(np.asarray(envs, dtype=int)))
         self.refresh()
-
-    # --- streams -------------------------------------------------------------------------------------------
-    def _reset_stream(self, b: int) -> None:
-        """Episode ``b`` of a stream starts with empty slots and empty queues; each inflow's first request is drawn."""
-        n = self.n_agents
-        rows = slice(b * n, (b + 1) * n)
-        self.active[rows] = False
-        self.flight[rows] = -1
-        self.exit_reason[rows] = ALOFT
-        self.arrival_step[rows] = -1
-        self.phase[rows] = _APPROACH
-        self.leg[rows] = 0
-        self.corridor[rows] = 0
-        self.routes[rows] = [Route((0,), None)] * n   # an empty slot's placeholder: never flown, never sensed
-        self.requested[b] = self.spawned[b] = 0
-        self._queues[b] = [[] for _ in self.stream.rates_per_h]
-        rng = self.rngs[b]
-        self._next_request_s[b] = [rng.exponential(3600.0 / r) for r in self.stream.rates_per_h]
-
-    def _stream_step(self, stepped: np.ndarray, arrived: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray, tuple[FlightExit, ...]]:
-        """The stream's part of a step, after the arrivals ``arrived`` ``(M,)``: aircraft aloft ``max_flight_s`` are
-        removed, the inflows' requests up to now join their queues, and queued aircraft take free slots where their
-        spawn area has room. Returns the rows removed, the rows spawned (``(M,)`` each) and the aircraft that left."""
-        n, cfg = self.n_agents, self.config
-        removed = np.zeros_like(self.active)
-        spawned = np.zeros_like(self.active)
-        limit = self.stream.max_flight_s
-        if limit is not None:
-            aloft_s = (self.step_count[self.env_of] - self.entry_step) * cfg.dt_s
-            removed = self.active & stepped[self.env_of] & (aloft_s >= limit - 1e-9)
-            self.active &= ~removed
-            self.exit_reason[removed] = TIMEOUT
-        exits = tuple(FlightExit(int(i), int(self.flight[i]), int(self.exit_reason[i]), self.routes[i],
-                                 self.pos[i].copy()) for i in np.flatnonzero(arrived | removed))
-        for b in np.flatnonzero(stepped):
-            rng, now = self.rngs[b], self.step_count[b] * cfg.dt_s
-            queues = self._queues[b]
-            for f, rate in enumerate(self.stream.rates_per_h):
-                while self._next_request_s[b, f] <= now:
-                    queues[f].append(float(self._next_request_s[b, f]))
-                    self._next_request_s[b, f] += rng.exponential(3600.0 / rate)
-                    self.requested[b] += 1
-            if self.step_count[b] >= self.episode_steps[b]:
-                continue   # the episode ends with this step: a new aircraft would leave as it appears
-            rows = np.arange(b * n, (b + 1) * n)
-            free = list(rows[~self.active[rows]])
-            blocked: set[int] = set()
-            # First come, first served over the inflows; an inflow with no room now waits for the next step.
-            while free:
-                heads = [(q[0], f) for f, q in enumerate(queues) if q and f not in blocked]
-                if not heads:
-                    break
-                request_s, f = min(heads)
-                others = self.pos[rows[self.active[rows]]]
-                drawn = self.episodes[b].scenario.stream_spawn(rng, f, others, cfg)
-                if drawn is None:
-                    blocked.add(f)
-                    continue
-                queues[f].pop(0)
-                route, p, hdg, spd = drawn
-                i = int(free.pop(0))
-                self._spawn_row(i, b, route, p, hdg, spd, f, request_s)
-                spawned[i] = True
-        if spawned.any():
-            self._sync_routes(np.flatnonzero(spawned))
-        return removed, spawned, exits
-
-    def _spawn_row(self, i: int, b: int, route: Route, pos: np.ndarray, heading: float, speed: float, inflow: int,
-                   request_s: float) -> None:
-        """Slot ``i`` of episode ``b`` takes a new aircraft of the stream (its routes are synced by the caller)."""
-        check_routes(self.episodes[b].scenario.layout(), [route])
-        ac = self.config.aircraft
-        self.pos[i] = pos
-        self.heading[i] = wrap_angle(heading)
-        self.speed[i] = min(max(speed, ac.v_min_mps), ac.v_max_mps)
-        self.active[i] = True
-        self.leg[i] = 0
-        self.corridor[i] = route.corridors[0]
-        self._corridor_row[i] = self._corridor_base[i] + self.corridor[i]
-        self.phase[i] = _APPROACH
-        self.arrival_step[i] = -1
-        self.routes[i] = route
-        self.flight[i] = self.spawned[b]
-        self.spawned[b] += 1
-        self.entry_step[i] = self.step_count[b]
-        self.request_s[i] = request_s
-        self.inflow[i] = inflow
-        self.exit_reason[i] = ALOFT
-
-    def queued(self) -> np.ndarray:
-        """``(B,)`` aircraft waiting at each episode's inflows for a slot or for room (0 for a fixed fleet)."""
-        return np.array([sum(len(q) for q in qs) for qs in self._queues], dtype=int)
-
-    def queued_requests(self, b: int) -> list[tuple[int, float]]:
-        """Episode ``b``'s waiting aircraft as ``(inflow, request time s)``, inflow by inflow, oldest first."""
-        return [(f, t) for f, q in enumerate(self._queues[b]) for t in q]
 
     def place(self, rows: np.ndarray, pos: np.ndarray, heading: np.ndarray, speed: np.ndarray,
               phase: np.ndarray | None = None) -> None:

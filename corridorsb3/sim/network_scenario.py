@@ -213,5 +213,6 @@ def network_scenario_class(network: Network, name: str) -> type[NetworkScenario]
     """The :class:`NetworkScenario` subclass that flies ``network``, registered under ``name`` (its path)."""
     return type("Network", (NetworkScenario,), {
         "network": network, "name": name, "__module__": __name__,
-        "description": f"network file: {network.counts()}",
+        "description": f"network file: {network.counts()}"
+                       + (f", a stream of {network.offered_per_h:g} aircraft/h" if network.is_stream else ""),
     })

@@ -1,0 +1,105 @@
+"""The part of :class:`~corridorsb3.sim.engine.Fleet` that flies a stream (:class:`~corridorsb3.sim.scenario.Stream`)
+in its slots: empty slots at reset, removals after ``max_flight_s``, the inflows' requests and the spawns into free
+slots. A mixin of the engine's own state (its arrays are the fleet's), kept apart because a fixed fleet never runs
+it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import wrap_angle
+from .scenario import ALOFT, TIMEOUT, Phase, Route, check_routes
+from .step_result import FlightExit
+
+_APPROACH = int(Phase.APPROACH)
+
+
+class StreamSlots:
+    """Stream methods of :class:`~corridorsb3.sim.engine.Fleet` (they read and write its arrays)."""
+
+    def _reset_stream(self, b: int) -> None:
+        """Episode ``b`` of a stream starts with empty slots and empty queues; each inflow's first request is drawn."""
+        n = self.n_agents
+        rows = slice(b * n, (b + 1) * n)
+        self.active[rows] = False
+        self.flight[rows] = -1
+        self.exit_reason[rows] = ALOFT
+        self.arrival_step[rows] = -1
+        self.phase[rows] = _APPROACH
+        self.leg[rows] = 0
+        self.corridor[rows] = 0
+        self.routes[rows] = [Route((0,), None)] * n   # an empty slot's placeholder: never flown, never sensed
+        self.spawned[b] = 0
+        self.queues.reset(b, self.rngs[b])
+
+    def _stream_step(self, stepped: np.ndarray, arrived: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, tuple[FlightExit, ...]]:
+        """The stream's part of a step, after the arrivals ``arrived`` ``(M,)``: aircraft aloft ``max_flight_s`` are
+        removed, the inflows' requests up to now join their queues, and queued aircraft take free slots where their
+        spawn area has room. Returns the rows removed, the rows spawned (``(M,)`` each) and the aircraft that left."""
+        n, cfg = self.n_agents, self.config
+        removed = np.zeros_like(self.active)
+        spawned = np.zeros_like(self.active)
+        limit = self.stream.max_flight_s
+        if limit is not None:
+            aloft_s = (self.step_count[self.env_of] - self.entry_step) * cfg.dt_s
+            removed = self.active & stepped[self.env_of] & (aloft_s >= limit - 1e-9)
+            self.active &= ~removed
+            self.exit_reason[removed] = TIMEOUT
+        exits = tuple(FlightExit(int(i), int(self.flight[i]), int(self.exit_reason[i]), self.routes[i],
+                                 self.pos[i].copy()) for i in np.flatnonzero(arrived | removed))
+        for b in np.flatnonzero(stepped):
+            rng = self.rngs[b]
+            self.queues.request_until(b, rng, self.step_count[b] * cfg.dt_s)
+            if self.step_count[b] >= self.episode_steps[b]:
+                continue   # the episode ends with this step: a new aircraft would leave as it appears
+            rows = np.arange(b * n, (b + 1) * n)
+            free = list(rows[~self.active[rows]])
+            blocked: set[int] = set()
+            # First come, first served over the inflows; an inflow with no room now waits for the next step.
+            while free and (head := self.queues.next_in_line(b, blocked)) is not None:
+                request_s, f = head
+                others = self.pos[rows[self.active[rows]]]
+                drawn = self.episodes[b].scenario.stream_spawn(rng, f, others, cfg)
+                if drawn is None:
+                    blocked.add(f)
+                    continue
+                self.queues.pop(b, f)
+                route, p, hdg, spd = drawn
+                i = int(free.pop(0))
+                self._spawn_row(i, b, route, p, hdg, spd, f, request_s)
+                spawned[i] = True
+        if spawned.any():
+            self._sync_routes(np.flatnonzero(spawned))
+        return removed, spawned, exits
+
+    def _spawn_row(self, i: int, b: int, route: Route, pos: np.ndarray, heading: float, speed: float, inflow: int,
+                   request_s: float) -> None:
+        """Slot ``i`` of episode ``b`` takes a new aircraft of the stream (its routes are synced by the caller)."""
+        check_routes(self.episodes[b].scenario.layout(), [route])
+        ac = self.config.aircraft
+        self.pos[i] = pos
+        self.heading[i] = wrap_angle(heading)
+        self.speed[i] = min(max(speed, ac.v_min_mps), ac.v_max_mps)
+        self.active[i] = True
+        self.leg[i] = 0
+        self.corridor[i] = route.corridors[0]
+        self._corridor_row[i] = self._corridor_base[i] + self.corridor[i]
+        self.phase[i] = _APPROACH
+        self.arrival_step[i] = -1
+        self.routes[i] = route
+        self.flight[i] = self.spawned[b]
+        self.spawned[b] += 1
+        self.entry_step[i] = self.step_count[b]
+        self.request_s[i] = request_s
+        self.inflow[i] = inflow
+        self.exit_reason[i] = ALOFT
+
+    @property
+    def requested(self) -> np.ndarray:
+        """``(B,)`` aircraft requested so far in each episode: a stream's at its inflows, a fixed fleet's at reset."""
+        return self.spawned.copy() if self.queues is None else self.queues.requested.copy()
+
+    def queued(self) -> np.ndarray:
+        """``(B,)`` aircraft waiting at each episode's inflows for a slot or for room (0 for a fixed fleet)."""
+        return np.zeros(self.n_envs, dtype=int) if self.queues is None else self.queues.queued()
