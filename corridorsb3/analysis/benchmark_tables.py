@@ -125,10 +125,12 @@ def intervals_table(rows: Sequence[Mapping[str, Any]]) -> str:
 
 def rows_table(rows: Sequence[Mapping[str, Any]]) -> str:
     """Every row: C, S, T, Δd, I, minimum separation (a policy flown in another world than the engine is labelled
-    with it)."""
+    with it); rows of streams also their accounting (offered, spawned, arrived, aloft, removed, throughput, delay)."""
     from .tables import COLUMNS, markdown_table, scenario_label
 
     names = ("C", "S", "T", "dd_median", "I", "min_sep")
+    if rows and all("offered_per_h" in r for r in rows):
+        names = ("offered", "spawned", "arrived", "aloft", "removed", "queued", "throughput", "delay") + names
     body = [[r["policy"] + ("" if _world(r) == "engine" else f" ({_world(r)})"), r["setting"], r["deconfliction"],
              scenario_label(r["scenario"], 20), str(r["agents"]), str(r["seed"]), *(COLUMNS[n].render(r) for n in names)]
             for r in rows]

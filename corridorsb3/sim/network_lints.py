@@ -47,6 +47,35 @@ def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = 
             out.append(f"network {who}: the exit of {net.corridor_ids[a]!r} is {gap / 1000:.1f} km from the "
                        f"entrance of {net.corridor_ids[b]!r}, which follows it: more than {GAP_WARNING_TURN_RADII:g} "
                        f"turn radii plus the separation ({limit / 1000:.1f} km); a misplaced corridor?")
+    if net.is_stream:
+        out += _stream_warnings(net, config, who)
+    return out
+
+
+def _stream_warnings(net: Network, config: EnvConfig, who: str) -> list[str]:
+    """A stream offered more than its metered goals accept, or more aircraft aloft than its slots (Little's law:
+    rate x the straight-leg time at ``v_max`` of the first corridors' routes is the fewest aircraft aloft)."""
+    out = []
+    intervals = [config.metering_interval_s if g.metering_interval_s is None else g.metering_interval_s
+                 for g in net.goals]
+    if all(i > 0 for i in intervals):
+        accept = sum(3600.0 / i for i in intervals)
+        if net.offered_per_h > accept:
+            out.append(f"network {who}: the inflows offer {net.offered_per_h:g} aircraft/h, more than the goals' "
+                       f"metering accepts ({accept:g}/h); the queues will grow")
+    aloft = 0.0
+    for f in net.inflows:
+        length, c = 0.0, f.corridor
+        while True:   # the first branch of every split: a typical route, not the longest
+            length += net.corridors[c].length_m
+            succ = net.successors[c]
+            if succ.goal is not None or not succ.corridors:
+                break
+            c = succ.corridors[0]
+        aloft += f.rate_per_hour / 3600.0 * length / config.aircraft.v_max_mps
+    if net.aircraft is not None and aloft > net.aircraft:
+        out.append(f"network {who}: at the offered rates about {aloft:.0f} aircraft are aloft at once even at v_max "
+                   f"along the corridors, more than its {net.aircraft} slots (episode.aircraft); the queues will grow")
     return out
 
 

@@ -130,3 +130,15 @@ def test_eval_rows_of_a_stream_carry_the_accounting():
     assert row["offered_per_h"] == 120.0
     assert row["completion_authors_s"] is None   # no last-indexed aircraft in a stream
     assert TIMEOUT == 2
+
+
+def test_benchmark_rows_of_streams_show_the_accounting(stream_run):
+    from corridorsb3.analysis.benchmark_tables import rows_table
+
+    row = {"policy": "sequencer", "setting": "paper", "deconfliction": "none", "scenario": EXAMPLE, "agents": 8,
+           "seed": 1, **compute_metrics(stream_run).to_dict(), **stream_accounting(stream_run).to_dict()}
+    table = rows_table([row])
+    assert "| thru/h |" in table and "| delay s |" in table
+    assert f"| {row['spawned']} | {row['arrived']} |" in table
+    plain = {k: v for k, v in row.items() if k not in stream_accounting(stream_run).to_dict()}
+    assert "thru/h" not in rows_table([plain])

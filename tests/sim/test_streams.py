@@ -158,3 +158,15 @@ def test_make_env_takes_2000_aircraft_and_refuses_more():
     check_n_agents(2000)
     with pytest.raises(ValueError, match="1..2000"):
         check_n_agents(2001)
+
+
+def test_check_warns_of_a_stream_beyond_its_goals_or_its_slots():
+    from corridorsb3.sim.config import EnvConfig
+    from corridorsb3.sim.network_lints import plausibility_warnings
+
+    text = Path(EXAMPLE).read_text()
+    assert plausibility_warnings(parse_network(text), EnvConfig()) == []
+    busy = parse_network(text.replace("rate_per_hour: 60", "rate_per_hour: 3000"))
+    warnings = plausibility_warnings(busy, EnvConfig())
+    assert any("more than the goals' metering accepts (1500/h)" in w for w in warnings)
+    assert any("more than its 20 slots" in w for w in warnings)
