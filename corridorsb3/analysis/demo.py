@@ -8,7 +8,7 @@ import numpy as np
 
 from ..control.scripted import ScriptedController
 from ..envs.env import make_env
-from ..sim.geometry import pairwise
+from ..sim.neighbours import nearest_distance
 from ..sim.registry import scenario_name
 from ..sim.scenario import Scenario
 from .tables import scenario_label
@@ -33,8 +33,7 @@ def demo_report(scenario: str | type[Scenario], n_agents: int, seed: int, settin
         acts = ctrl(np.stack([obs[a] for a in agents]))
         obs, _, _, _, _ = env.step({a: acts[k] for k, a in enumerate(agents)})
         present = env.active | (env.arrival_step == env.step_count)   # those that arrived this step count
-        _, _, d = pairwise(env.pos, present)
-        min_sep = np.minimum(min_sep, d.min(axis=1))
+        min_sep = np.minimum(min_sep, nearest_distance(env.pos[None], present[None])[0])
         legs = np.maximum(legs, env.leg)
     lines = [f"scenario {scenario_label(scenario_name(scenario), 200)}, {n} aircraft ({setting}), seed {seed}, "
              f"scripted controller, {env.time_s:.0f} s flown",

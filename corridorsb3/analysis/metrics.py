@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..sim import neighbours
 from ..sim.geometry import CLENGTH, CWIDTH, frame_of_rows as _frame, gate_crossed, pairwise
 from ..sim.scenario import ALOFT, ARRIVED
 from .trajectories import Trajectories
@@ -192,14 +193,17 @@ def nearest_distance(tr: Trajectories) -> np.ndarray:
     """``(E, T+1, N)`` each active aircraft's distance to the nearest other active aircraft of its sample, m
     (``inf`` for none, and for an inactive one)."""
     e, t1, n = tr.active.shape
-    return _nearest_distance(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n)).reshape(e, t1, n)
+    return neighbours.nearest_distance(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n)).reshape(e, t1, n)
 
 
 def close_pairs(tr: Trajectories, radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Every pair ``i < j`` of active aircraft of one sample closer than ``radius_m``: episode, sample, ``i``,
-    ``j`` and distance (m), each ``(P,)``, ordered by episode, sample, ``i``, ``j``."""
+    """Every pair ``i < j`` of active aircraft of one sample closer than ``radius_m`` (strictly: a loss of separation
+    is a distance under the minimum): episode, sample, ``i``, ``j`` and distance (m), each ``(P,)``, ordered by
+    episode, sample, ``i``, ``j`` (:func:`~corridorsb3.sim.neighbours.sample_pairs`, not all pairs)."""
     e, t1, n = tr.active.shape
-    k, i, j, d = _sample_pairs(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n), radius_m)
+    k, i, j, d = neighbours.sample_pairs(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n), radius_m)
+    under = d < radius_m
+    k, i, j, d = k[under], i[under], j[under], d[under]
     return k // t1, k % t1, i, j, d
 
 
@@ -351,17 +355,3 @@ def metering_conformance(tr: Trajectories) -> float:
             total += gaps.size
     return float(100.0 * ok / total) if total else float("nan")
 
-
-def _sample_pairs(pos: np.ndarray, active: np.ndarray, radius_m: float
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Pairs ``i < j`` of active aircraft of one sample closer than ``radius_m``: sample, i, j, distance."""
-    s_, n = active.shape
-    iu = np.triu_indices(n, k=1)
-    d = pairwise(pos, active)[2][:, iu[0], iu[1]]
-    k, p = np.nonzero(d < radius_m)
-    return k, iu[0][p], iu[1][p], d[k, p]
-
-
-def _nearest_distance(pos: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """``(S, N)`` the distance to the nearest other active aircraft of the sample (``inf``: none)."""
-    return pairwise(pos, active)[2].min(axis=2, initial=np.inf)

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.config import EnvConfig
+from ..sim.neighbours import column_sum
 from ..sim.observation import EntityGeometry
 
 LAYERS = ("none", "mvp", "cbf")
@@ -40,9 +41,11 @@ LAYERS = ("none", "mvp", "cbf")
 
 @dataclass(frozen=True)
 class Sensed:
-    """Per aircraft ``i`` and other aircraft ``j`` of its episode, ``(M, N)`` over rows ``i`` (flat, ``M = B N``):
-    ``dx, dy`` position of ``j`` relative to ``i`` (m), ``dvx, dvy`` its relative velocity (m/s), and ``mask``
-    where ``i`` senses ``j``. Also ``(M,)`` own heading, speed and cos/sin."""
+    """What each aircraft ``i`` senses of the other aircraft, over its ``kk`` graph-node slots (``(M, kk)``, rows
+    ``i`` flat, ``M = B N``; :class:`~corridorsb3.sim.observation.EntityGeometry`): ``dx, dy`` the slot's entity
+    relative to ``i`` (m), ``dvx, dvy`` its relative velocity (m/s; a goal's is minus the ego's), ``mask`` where
+    the slot holds a sensed aircraft (not a goal, not padding), and ``cols`` ``(M, kk)`` that aircraft's index in
+    its episode (``N`` where the slot holds none). Also ``(M,)`` own heading and speed, and ``n_agents``."""
 
     dx: np.ndarray
     dy: np.ndarray
@@ -51,17 +54,39 @@ class Sensed:
     mask: np.ndarray
     heading: np.ndarray
     speed: np.ndarray
+    cols: np.ndarray | None = None
+    n_agents: int = 0
 
 
 def sensed_of(geometry: EntityGeometry, n_agents: int, heading: np.ndarray, speed: np.ndarray) -> Sensed:
     """:class:`Sensed` from the sensed set of a fleet's snapshot (``geometry``), ``(M,)`` headings and speeds."""
     m, n = heading.shape[0], n_agents
-    b = m // n
-    vx = (speed * np.cos(heading)).reshape(b, n)
-    vy = (speed * np.sin(heading)).reshape(b, n)
-    return Sensed(dx=geometry.dx[:, :n], dy=geometry.dy[:, :n], dvx=(vx[:, None, :] - vx[:, :, None]).reshape(m, n),
-                  dvy=(vy[:, None, :] - vy[:, :, None]).reshape(m, n), mask=geometry.sensed_aircraft(n),
-                  heading=heading, speed=speed)
+    vx, vy = speed * np.cos(heading), speed * np.sin(heading)
+    aircraft = geometry.order < n
+    mask = geometry.valid & aircraft
+    j = (np.arange(m) // n * n)[:, None] + np.where(aircraft, geometry.order, 0)   # the slot's row, if an aircraft
+    ox = np.where(aircraft, vx[j], 0.0)
+    oy = np.where(aircraft, vy[j], 0.0)
+    return Sensed(dx=geometry.dx, dy=geometry.dy, dvx=ox - vx[:, None], dvy=oy - vy[:, None], mask=mask,
+                  heading=heading, speed=speed, cols=np.where(mask, geometry.order, n), n_agents=n)
+
+
+def neighbour_sum(terms: np.ndarray, sensed: Sensed) -> np.ndarray:
+    """``(M,)`` the sum over each row's slots of ``terms`` ``(M, kk)`` (zero where the slot is not a sensed
+    aircraft), with the bits of the same terms laid out over the episode's ``N`` aircraft columns and summed
+    (what the layers did when ``Sensed`` was ``(M, N)``): ``np.sum`` adds a row's columns in an order of its own
+    (pairwise, by column), so the bits depend on where the terms lie.
+
+    Rows with at most two nonzero terms are summed over the slots: zeros change nothing and two terms commute.
+    Rows with more follow numpy's order over their columns (:func:`~corridorsb3.sim.neighbours.column_sum`).
+    """
+    out = terms.sum(axis=1)
+    if sensed.cols is None:   # a hand-built Sensed: the slots are the columns
+        return out
+    many = np.flatnonzero((terms != 0).sum(axis=1) > 2)
+    if many.size:
+        out[many] = column_sum(np.where(sensed.mask[many], terms[many], 0.0), sensed.cols[many], sensed.n_agents)
+    return out
 
 
 def _to_physical(u: np.ndarray, config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -120,7 +145,7 @@ class MVP(Layer):
         ey = np.where(tiny, dvx, ey)
         norm = np.maximum(np.hypot(ex, ey), 1e-9)
         scale = np.where(conflict, 0.5 * (r - d_cpa) / (np.maximum(t_cpa, config.dt_s) * norm), 0.0)
-        wx, wy = (scale * ex).sum(axis=1), (scale * ey).sum(axis=1)               # (M,) velocity change
+        wx, wy = neighbour_sum(scale * ex, sensed), neighbour_sum(scale * ey, sensed)   # (M,) velocity change
         c, s = np.cos(sensed.heading), np.sin(sensed.heading)
         along, cross = wx * c + wy * s, wy * c - wx * s
         omega, accel = _to_physical(flown, config)
@@ -155,7 +180,7 @@ class CBF(Layer):
         flown, _ = Layer.__call__(self, config, sensed, proposed, active)
         ac = config.aircraft
         r = self.margin * config.separation_m
-        px, py, vx, vy = sensed.dx, sensed.dy, sensed.dvx, sensed.dvy              # (M, N)
+        px, py, vx, vy = sensed.dx, sensed.dy, sensed.dvx, sensed.dvy              # (M, kk)
         dist = np.hypot(px, py)
         vnorm = np.maximum(np.hypot(vx, vy), 1e-6)
         pv = px * vx + py * vy

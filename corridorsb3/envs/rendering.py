@@ -7,7 +7,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ..sim.geometry import Corridor, pairwise
+from ..sim.geometry import Corridor
+from ..sim.neighbours import sample_pairs
 
 
 def _figure(size_in: tuple[float, float] = (6.0, 6.0), dpi: int = 100):
@@ -76,8 +77,10 @@ def render_rgb(corridors: np.ndarray, goals: np.ndarray, pos: np.ndarray, headin
     ax = fig.add_subplot(1, 1, 1)
     draw_airspace(ax, corridors, goals)
     draw_aircraft(ax, pos, heading, active)
-    _, _, dist = pairwise(pos, np.asarray(active, dtype=bool))
-    for i, j in zip(*np.nonzero(np.triu(dist < separation_m, k=1))):
+    # The pairs closer than the separation, in (i, j) order, without all pairs.
+    _, near_i, near_j, dist = sample_pairs(np.asarray(pos, dtype=float)[None], np.asarray(active, dtype=bool)[None],
+                                           separation_m)
+    for i, j in zip(near_i[dist < separation_m], near_j[dist < separation_m]):
         ax.plot(*np.stack([pos[i], pos[j]]).T / 1000.0, color="red", lw=2, zorder=5)
     pts = np.concatenate([corridors[:, :2], goals, pos]) / 1000.0
     lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6

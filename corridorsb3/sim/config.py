@@ -99,6 +99,11 @@ class ObservationConfig:
     :param sequencing: fill each sensed aircraft's sequencing features (route progress relative to the ego,
         closing speed, time and distance of closest approach); ``False`` leaves them zero (an ablation).
     :param cpa_horizon_s: the time to closest approach is clipped to ``[0, cpa_horizon_s]``.
+    :param neighbour_search: how the engine finds each aircraft's nearest entities and the close pairs of the
+        reward (:mod:`corridorsb3.sim.neighbours`): ``"all-pairs"`` (dense, fastest for small episodes),
+        ``"kd-tree"`` (a k-d tree per episode, for large ones) or ``"auto"`` (the tree from
+        :data:`~corridorsb3.sim.neighbours.KD_TREE_FROM` aircraft per episode on). Every choice gives the same
+        observations and rewards, bit for bit: only the speed differs.
     """
 
     max_nodes: int = fields.field(8, lo=1, hi=MAX_NODES)
@@ -108,6 +113,7 @@ class ObservationConfig:
     clip: float = fields.field(10.0, lo=0.0, lo_open=True)
     sequencing: bool = True
     cpa_horizon_s: float = fields.field(60.0, lo=0.0, lo_open=True, hi=3600.0)
+    neighbour_search: str = fields.field("auto", choices=("auto", "all-pairs", "kd-tree"))
 
     def validate(self) -> None:
         fields.check_bounds(self)

@@ -7,6 +7,7 @@ the observation unchanged. Its size depends on ``K`` only, never on the number o
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -14,6 +15,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, frame_of_rows
+from .neighbours import dense_offsets, nearest_entities
 
 #: Bumped whenever the meaning or order of any feature changes; saved models record it.
 OBS_LAYOUT_VERSION = 2  # 2: the sequencing features of each node (route_ahead .. d_cpa)
@@ -183,61 +185,74 @@ class FleetState:
 class EntityGeometry:
     """What each of ``M`` aircraft senses, over the ``E = N + G`` entities of its episode (its ``N`` aircraft,
     then the ``G`` goals): the one definition of the sensed set, read by the observation and by the tactical
-    deconfliction layers alike.
+    deconfliction layers alike. Sparse: per row only its ``kk = min(K, E)`` node slots
+    and its two nearest aircraft, never ``(M, E)`` arrays (:mod:`corridorsb3.sim.neighbours` finds them).
 
-    :param dx: ``(M, E)`` x offset of each entity from the aircraft, m (world frame).
-    :param dy: ``(M, E)`` y offset, m.
-    :param dist: ``(M, E)`` distance, m, whatever the entity's state.
-    :param live: ``(M, E)`` ``dist``, but ``inf`` for an inactive aircraft and for oneself.
-    :param order: ``(M, min(K, E))`` entity indices, nearest first (a stable sort, so ties go to the lower
-        index): the graph nodes.
-    :param valid: ``(M, min(K, E))`` whether that node is sensed: finite and within ``sensing_radius_m``.
+    :param order: ``(M, kk)`` entity indices (``j < N``: aircraft ``j`` of the episode; ``N + g``: goal ``g``),
+        nearest first, ties to the lower index (a stable sort of the distances with ``inf`` for what is not
+        sensed, so slots past the sensed ones hold the lowest unsensed indices): the graph nodes.
+    :param valid: ``(M, kk)`` whether that node is sensed: an active other aircraft, or a goal, within
+        ``sensing_radius_m`` (inclusive). Valid slots come first.
+    :param dx: ``(M, kk)`` x offset of the slot's entity from the aircraft, m (world frame), whatever its state.
+    :param dy: ``(M, kk)`` y offset, m.
+    :param dist: ``(M, kk)`` ``np.hypot(dx, dy)``, m.
+    :param near: ``(M, k2)`` aircraft indices, ``k2 = min(2, N - 1)``: the two nearest other active aircraft at
+        any distance (the ego feature ``neighbours``), ties to the lower index; filler where there are fewer.
+    :param near_ok: ``(M, k2)`` whether ``near`` is such an aircraft.
+    :param near_dx: ``(M, k2)`` its x offset, m; ``near_dy``: its y offset.
+    :param pos: ``(M, 2)`` m, ``active`` ``(M,)`` and ``goals`` ``(B, G, 2)`` m: what it was computed from (copies),
+        for the dense views :attr:`live` and :meth:`sensed_aircraft`.
     """
 
+    order: np.ndarray
+    valid: np.ndarray
     dx: np.ndarray
     dy: np.ndarray
     dist: np.ndarray
-    live: np.ndarray
-    order: np.ndarray
-    valid: np.ndarray
+    near: np.ndarray
+    near_ok: np.ndarray
+    near_dx: np.ndarray
+    near_dy: np.ndarray
+    pos: np.ndarray
+    active: np.ndarray
+    goals: np.ndarray
+
+    _ROWS = ("order", "valid", "dx", "dy", "dist", "near", "near_ok", "near_dx", "near_dy", "pos", "active")
 
     def rows(self, index: np.ndarray | slice) -> "EntityGeometry":
-        """The geometry of a subset of the rows (whole episodes: entity indices stay per episode)."""
-        return EntityGeometry(*(getattr(self, f)[index] for f in ("dx", "dy", "dist", "live", "order", "valid")))
+        """The geometry of a subset of the rows (whole episodes, in any order: entity indices stay per episode)."""
+        m, b = self.pos.shape[0], self.goals.shape[0]
+        n = m // b
+        episodes = np.arange(m)[index].reshape(-1, n)[:, 0] // n
+        return EntityGeometry(**{f: getattr(self, f)[index] for f in self._ROWS}, goals=self.goals[episodes])
+
+    @property
+    def live(self) -> np.ndarray:
+        """``(M, E)`` the distance of every entity of the row's episode, ``inf`` for an inactive aircraft and for
+        oneself. Dense, built on demand (tests, small episodes): nothing on the engine's path reads it."""
+        return dense_offsets(self.pos, self.active, self.goals)[3]
 
     def sensed_aircraft(self, n_agents: int) -> np.ndarray:
-        """``(M, N)`` bool: which aircraft of its episode each aircraft senses (a node of its graph)."""
+        """``(M, N)`` bool: which aircraft of its episode each aircraft senses (a node of its graph). Dense: for
+        tests and small episodes."""
         m = self.order.shape[0]
-        out = np.zeros((m, self.dist.shape[1]), dtype=bool)
-        np.put_along_axis(out, self.order, self.valid, axis=1)
+        out = np.zeros((m, n_agents + 1), dtype=bool)
+        np.put_along_axis(out, np.minimum(self.order, n_agents), self.valid & (self.order < n_agents), axis=1)
         return out[:, :n_agents]
 
 
 def sense_entities(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, active: np.ndarray,
                    episodes: int) -> EntityGeometry:
     """:class:`EntityGeometry` of ``B = episodes`` equal, contiguous episodes: ``pos`` ``(M, 2)`` m, ``active``
-    ``(M,)``, ``goals`` ``(G, 2)`` m, or ``(B, G, 2)``: each episode's own."""
+    ``(M,)``, ``goals`` ``(G, 2)`` m, or ``(B, G, 2)``: each episode's own. The search is
+    ``config.observation.neighbour_search``'s (:func:`corridorsb3.sim.neighbours.resolve`); every one gives the
+    same geometry, bit for bit."""
     oc = config.observation
-    b = episodes
-    n = pos.shape[0] // b
-    g = goals.shape[-2]
-    m, e = b * n, n + g
-    ent = np.empty((b, e, 2))
-    ent[:, :n] = pos.reshape(b, n, 2)
-    ent[:, n:] = goals
-    p = pos.reshape(b, n, 1, 2)
-    dx = (ent[:, None, :, 0] - p[..., 0]).reshape(m, e)                # (M, E)
-    dy = (ent[:, None, :, 1] - p[..., 1]).reshape(m, e)
-    dist = np.hypot(dx, dy)
-    dead = np.zeros((b, 1, e), dtype=bool)
-    dead[:, 0, :n] = ~active.reshape(b, n)
-    live = dist.copy()
-    np.copyto(live.reshape(b, n, e), np.inf, where=dead | _eye(n, e))  # inactive, or oneself
-    dist_s = np.where(live <= oc.sensing_radius_m, live, np.inf)
-    kk = min(oc.max_nodes, e)
-    order = np.argsort(dist_s, axis=1, kind="stable")[:, :kk]          # (M, kk)
-    valid = np.isfinite(dist_s[np.arange(m)[:, None], order])
-    return EntityGeometry(dx=dx, dy=dy, dist=dist, live=live, order=order, valid=valid)
+    goals = np.broadcast_to(goals, (episodes, *goals.shape[-2:]))
+    pos, active = np.array(pos, dtype=float), np.array(active, dtype=bool)
+    near = nearest_entities(pos, active, goals, oc.max_nodes, oc.sensing_radius_m, oc.neighbour_search)
+    return EntityGeometry(**{f.name: getattr(near, f.name) for f in dataclasses.fields(near)}, pos=pos,
+                          active=active, goals=goals)
 
 
 def _body(x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -306,27 +321,6 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     return obs
 
 
-@functools.lru_cache(maxsize=64)
-def _eye(n: int, e: int) -> np.ndarray:
-    """``(n, e)``: True where entity ``j`` is aircraft ``i`` itself."""
-    out = np.eye(n, e, dtype=bool)
-    out.flags.writeable = False
-    return out
-
-
-def _two_nearest(dist: np.ndarray) -> np.ndarray:
-    """``(M, 2)``: the first two columns of ``np.argsort(dist, axis=1, kind="stable")`` (ties to the lower index)
-    without sorting the whole row: two ``argmin`` passes. ``dist`` ``(M, n)``, ``n >= 2``."""
-    rows = np.arange(dist.shape[0])
-    first = np.argmin(dist, axis=1)
-    rest = dist.copy()
-    rest[rows, first] = np.inf
-    second = np.argmin(rest, axis=1)
-    # A row left with only infinities: argmin gives column 0, and the sort the lowest column that is not first.
-    second = np.where(second == first, (first == 0).astype(second.dtype), second)
-    return np.stack([first, second], axis=1)
-
-
 def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, state: FleetState,
               out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Graph nodes ``(M, K, F)``, mask ``(M, K)``, the two nearest aircraft ``(M, 4)`` and their presence
@@ -358,17 +352,15 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, s
     ent[:, :n, 6] = progress.reshape(b, n)
     ent[:, n:, 6] = 0.0
     geo = state.geometry or sense_entities(config, goals, state.pos, state.active, b)
-    dx, dy, dist, order, valid = geo.dx, geo.dy, geo.live, geo.order, geo.valid
-    rows = np.arange(m)[:, None]
+    order, valid = geo.order, geo.valid
     base = (np.arange(m) // n * e)[:, None]                            # first entity of each row's episode
 
     nb = np.zeros((m, 2, 2))
     present = np.zeros((m, 2))
     if n > 1:
         k2 = min(2, n - 1)
-        near = _two_nearest(dist[:, :n])[:, :k2]
-        ok = np.isfinite(dist[rows, near])
-        bx, by = _body(dx[rows, near], dy[rows, near], ch, sh)
+        ok = geo.near_ok
+        bx, by = _body(geo.near_dx, geo.near_dy, ch, sh)
         nb[:, :k2, 0], nb[:, :k2, 1] = bx * inv_scale * ok, by * inv_scale * ok
         present[:, :k2] = ok
 
@@ -376,9 +368,9 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, s
     kk = order.shape[1]
     # Relative position, velocity and goal of each node, rotated into the body frame in one pass.
     sel = ent.reshape(b * e, 7)[base + order]                          # (M, kk, 7)
-    wx = np.stack([dx[rows, order], sel[..., 2] - state.speed[:, None] * ch, sel[..., 4] - state.pos[:, 0:1]],
+    wx = np.stack([geo.dx, sel[..., 2] - state.speed[:, None] * ch, sel[..., 4] - state.pos[:, 0:1]],
                   axis=-1)                                             # (M, kk, 3)
-    wy = np.stack([dy[rows, order], sel[..., 3] - state.speed[:, None] * sh, sel[..., 5] - state.pos[:, 1:2]],
+    wy = np.stack([geo.dy, sel[..., 3] - state.speed[:, None] * sh, sel[..., 5] - state.pos[:, 1:2]],
                   axis=-1)
     c3, s3 = ch[:, :, None], sh[:, :, None]
     scale = np.array([inv_scale, 1.0 / ac.v_max_mps, inv_scale]) * valid[..., None]

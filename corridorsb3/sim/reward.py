@@ -8,7 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .config import RewardConfig
-from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, not_self, pairwise, wrap_angle
+from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, pairwise, wrap_angle
+from .neighbours import close_pairs, resolve
 from .scenario import Phase
 
 if TYPE_CHECKING:
@@ -41,11 +42,8 @@ class StepEvents:
     wrong_phase: np.ndarray    # (N,) bool: inside the current corridor without entering through its gate
     out_of_bounds: np.ndarray  # (N,) bool: phase 2 and beyond a side wall
     arrived: np.ndarray        # (N,) bool: arrival accepted this step
-    # Offsets (m) of the other aircraft of the episode, j relative to i, and their distances whatever their
-    # state, (N, n) with n the aircraft per episode: the engine's snapshot; computed from ``pos`` when absent.
-    aircraft_dx: np.ndarray | None = None
-    aircraft_dy: np.ndarray | None = None
-    aircraft_dist: np.ndarray | None = None
+    # How the spacing terms find the close pairs (ObservationConfig.neighbour_search): the same terms either way.
+    neighbour_search: str = "auto"
     # For the #22 terms: the reference gate's unit normal (N, 2) and half width (N,) m (0 for a goal: a point),
     # each aircraft's route progress (N,) m and speed (N,) m/s, and the speed limits.
     reference_normal: np.ndarray | None = None
@@ -72,8 +70,7 @@ class StepEvents:
             heading_error=wrap_angle(heading - cor[:, CHEADING]), wrong_phase=(phase == _APPROACH) & inside,
             # Outside the walls while level with the corridor: what the conformance metric counts.
             out_of_bounds=(phase == _INSIDE) & alongside & ~inside, arrived=arrived,
-            aircraft_dx=snap.geometry.dx[:, :n_agents], aircraft_dy=snap.geometry.dy[:, :n_agents],
-            aircraft_dist=snap.geometry.dist[:, :n_agents],
+            neighbour_search=config.observation.neighbour_search,
         )
         if config.reward.gate_segments or config.reward.headway or config.reward.leader_speed:
             h = cor[:, CHEADING]
@@ -84,17 +81,13 @@ class StepEvents:
         return events
 
 
-def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray, episodes: int = 1,
-                         offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+def front_back_distances(pos: np.ndarray, heading: np.ndarray, counted: np.ndarray, episodes: int = 1
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance to the nearest counted aircraft of the same episode in front and behind (body-frame x > 0 /
     <= 0), and to the nearest of all; ``inf`` where there is none. Rows are ``episodes`` equal, contiguous
-    episodes. Shapes ``(M,)``.
-
-    :param offsets: ``(dx, dy, dist)`` ``(M, n)`` of the episode's aircraft relative to each row, whatever their
-        state (the engine's snapshot); computed from ``pos`` when ``None``.
-    """
-    return _front_back(*_counted_offsets(pos, counted, episodes, offsets), heading)
+    episodes. Shapes ``(M,)``. Dense (all pairs, at any distance): the reward itself needs them only within its
+    reach (:func:`step_reward`)."""
+    return _front_back(*_counted_offsets(pos, counted, episodes), heading)
 
 
 def _front_back(dx: np.ndarray, dy: np.ndarray, dist: np.ndarray, heading: np.ndarray
@@ -108,17 +101,49 @@ def _front_back(dx: np.ndarray, dy: np.ndarray, dist: np.ndarray, heading: np.nd
     return front.reshape(b * n), back.reshape(b * n), dist.min(axis=2, initial=np.inf).reshape(b * n)
 
 
-def _counted_offsets(pos: np.ndarray, counted: np.ndarray, episodes: int,
-                     offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+def _counted_offsets(pos: np.ndarray, counted: np.ndarray, episodes: int
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(dx, dy, dist)`` ``(B, N, N)`` of aircraft j relative to i within each episode; ``dist`` is ``inf``
-    unless both are counted (and for oneself). ``offsets``: the engine's ``(M, N)`` arrays, or ``None``."""
+    unless both are counted (and for oneself)."""
     n = pos.shape[0] // episodes
-    c = counted.reshape(episodes, n)
-    if offsets is None:
-        return pairwise(pos.reshape(episodes, n, 2), c)
-    dx, dy, raw = (a.reshape(episodes, n, n) for a in offsets)
-    return dx, dy, np.where(c[:, None, :] & c[:, :, None] & not_self(n), raw, np.inf)
+    return pairwise(pos.reshape(episodes, n, 2), counted.reshape(episodes, n))
+
+
+@dataclass
+class _Pairs:
+    """Directed pairs of counted aircraft of one episode, ``a`` seeing ``c`` (both ways round): flat rows
+    ``(P,)``, and ``dx, dy`` of ``c`` relative to ``a`` and their distance ``(P,)``, m, as :func:`pairwise` has
+    them."""
+
+    a: np.ndarray
+    c: np.ndarray
+    dx: np.ndarray
+    dy: np.ndarray
+    dist: np.ndarray
+
+
+def _close(ev: StepEvents, episodes: int, radius_m: float) -> _Pairs:
+    """Every pair of counted aircraft within ``radius_m`` (and perhaps a few a hair beyond; see
+    :func:`~corridorsb3.sim.neighbours.close_pairs`), both ways round."""
+    i, j = close_pairs(ev.pos, ev.counted, episodes, radius_m)
+    a, c = np.concatenate([i, j]), np.concatenate([j, i])
+    dx = ev.pos[c, 0] - ev.pos[a, 0]
+    dy = ev.pos[c, 1] - ev.pos[a, 1]
+    return _Pairs(a, c, dx, dy, np.hypot(dx, dy))
+
+
+def _front_back_of(pairs: _Pairs, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_front_back` over the close pairs only: ``inf`` where an aircraft has none in front (behind, at
+    all) among them. Minima are exact, so a row's value is the dense one wherever that lies within the pairs'
+    radius."""
+    m = heading.shape[0]
+    # The cosines of the whole (M,) array, then gathered: the values the dense path multiplies by.
+    ahead = pairs.dx * np.cos(heading)[pairs.a] + pairs.dy * np.sin(heading)[pairs.a] > 0.0
+    front, back, nearest = np.full(m, np.inf), np.full(m, np.inf), np.full(m, np.inf)
+    np.minimum.at(front, pairs.a[ahead], pairs.dist[ahead])
+    np.minimum.at(back, pairs.a[~ahead], pairs.dist[~ahead])
+    np.minimum.at(nearest, pairs.a, pairs.dist)
+    return front, back, nearest
 
 
 def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
@@ -126,12 +151,27 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
     """Total reward ``(M,)`` (clipped, zero for uncounted aircraft) and each term ``(M,)`` before clipping.
 
     :param episodes: rows are this many equal, contiguous episodes (aircraft interact only within one).
+
+    The spacing terms see other aircraft only within a bounded distance: the separation term within
+    ``reach = d_s + separation_margin_m`` (``max(0, reach - d)`` is 0 beyond), the conflict within ``d_s``, the
+    headway within ``2 (d_s + v headway_s)``. So with ``ev.neighbour_search`` resolving to the k-d tree, only the
+    pairs within the largest of those are formed (:func:`~corridorsb3.sim.neighbours.close_pairs`): every term is
+    the same, bit for bit, as from all pairs.
     """
-    given = None if ev.aircraft_dist is None else (ev.aircraft_dx, ev.aircraft_dy, ev.aircraft_dist)
-    offsets = _counted_offsets(ev.pos, ev.counted, episodes, given)    # shared with the headway term
-    front, back, nearest = _front_back(*offsets, ev.heading)
     ds = separation_m
     reach = ds + weights.separation_margin_m
+    spacing = weights.headway or weights.leader_speed
+    n = ev.pos.shape[0] // episodes
+    if resolve(ev.neighbour_search, n) == "all-pairs":
+        offsets = _counted_offsets(ev.pos, ev.counted, episodes)    # shared with the headway term
+        front, back, nearest = _front_back(*offsets, ev.heading)
+        pairs = None
+    else:
+        radius = max(reach, ds)
+        if spacing and ev.counted.any():
+            radius = max(radius, float((2.0 * (separation_m + ev.speed * weights.headway_s))[ev.counted].max()))
+        pairs = _close(ev, episodes, radius)
+        front, back, nearest = _front_back_of(pairs, ev.heading)
     sep = (np.maximum(0.0, reach - front) + np.maximum(0.0, reach - back)) / ds
     if weights.gate_segments:
         dist_km = _to_gate(ev, ev.pos) / 1000.0
@@ -152,8 +192,9 @@ def step_reward(weights: RewardConfig, separation_m: float, ev: StepEvents,
     ]) * ev.counted
     total = rows.sum(axis=0)
     headway = leader = np.zeros_like(total)
-    if weights.headway or weights.leader_speed:
-        cost, leads = _headway(weights, separation_m, ev, offsets[2])
+    if spacing:
+        cost, leads = (_headway(weights, separation_m, ev, offsets[2]) if pairs is None
+                       else _headway_of(weights, separation_m, ev, pairs))
         headway = -weights.headway * cost * ev.counted
         lo, hi = ev.speed_range_mps
         leader = weights.leader_speed * leads * clamp((ev.speed - lo) / (hi - lo), 0.0, 1.0) * ev.counted
@@ -191,3 +232,20 @@ def _headway(weights: RewardConfig, separation_m: float, ev: StepEvents,
     follows = near & (ahead < want[..., None])
     leads = follows.any(axis=1)                                                          # (B, j)
     return cost.reshape(m), leads.reshape(m).astype(float)
+
+
+def _headway_of(weights: RewardConfig, separation_m: float, ev: StepEvents,
+                pairs: _Pairs) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_headway` over the close pairs (they hold every pair within the headway range), the same bits."""
+    m = ev.pos.shape[0]
+    prog = ev.progress
+    want = separation_m + ev.speed * weights.headway_s                                    # (M,)
+    ahead = prog[pairs.c] - prog[pairs.a]                                                 # c's lead over a
+    near = (pairs.dist < 2.0 * want[pairs.a]) & (ahead > 0)
+    gap = np.full(m, np.inf)
+    np.minimum.at(gap, pairs.a[near], ahead[near])
+    cost = clamp((want - gap) / (want - separation_m), 0.0, 1.0)
+    cost = np.where(np.isfinite(gap), cost, 0.0)
+    leads = np.zeros(m, dtype=bool)
+    leads[pairs.c[near & (ahead < want[pairs.a])]] = True
+    return cost, leads.astype(float)

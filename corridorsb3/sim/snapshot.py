@@ -22,7 +22,8 @@ class Snapshot:
     :param progress: ``(M,)`` m along the route (:meth:`~corridorsb3.sim.engine.Fleet.route_progress`).
     :param wait: ``(M,)`` time until the aircraft's goal accepts the next arrival, over the metering interval.
     :param goal_distance: ``(M,)`` m to the assigned goal (``inf`` while none is).
-    :param geometry: offsets, distances and the sensed set over each episode's aircraft and goals.
+    :param geometry: each aircraft's sensed set (its graph nodes' entities, offsets and distances) and its two
+        nearest aircraft: sparse, ``O(M K)`` (:func:`~corridorsb3.sim.observation.sense_entities`).
     """
 
     s: np.ndarray

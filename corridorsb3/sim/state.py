@@ -135,15 +135,13 @@ class CriticLayout:
 
 def build_critic_block(config: EnvConfig, layout: CriticLayout, n_agents: int, pos: np.ndarray,
                        heading: np.ndarray, speed: np.ndarray, phase: np.ndarray, active: np.ndarray,
-                       target: np.ndarray, progress: np.ndarray, metering_wait: np.ndarray,
-                       offsets: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                       target: np.ndarray, progress: np.ndarray, metering_wait: np.ndarray) -> np.ndarray:
     """Critic blocks ``(B * N, layout.size)`` float32: for every aircraft, every aircraft of its episode
-    relative to it. An arrived aircraft's own block is zeros (it is frozen; its value is not used).
+    relative to it. An arrived aircraft's own block is zeros (it is frozen; its value is not used). Dense by
+    design (a centralised critic sees the whole episode): ``O(B N^2)``, for training only.
 
     :param pos: ``(B * N, 2)`` m; the other arrays ``(B * N,)`` or ``(B * N, 2)`` (``target``), in the order of
         :class:`~corridorsb3.sim.engine.Fleet`'s rows.
-    :param offsets: ``(dx, dy)`` ``(B * N, N)`` m of the episode's aircraft relative to each row (the engine's
-        snapshot); computed from ``pos`` when ``None``.
     """
     n = n_agents
     if n > layout.slots:
@@ -152,10 +150,7 @@ def build_critic_block(config: EnvConfig, layout: CriticLayout, n_agents: int, p
     m = pos.shape[0]
     b = m // n
     inv_scale = 1.0 / oc.position_scale_m
-    if offsets is None:
-        p = pos.reshape(b, 1, n, 2) - pos.reshape(b, n, 1, 2)                  # (B, ego, other, 2)
-    else:
-        p = np.stack([offsets[0].reshape(b, n, n), offsets[1].reshape(b, n, n)], axis=-1)
+    p = pos.reshape(b, 1, n, 2) - pos.reshape(b, n, 1, 2)                      # (B, ego, other, 2)
     vel = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
     v = vel.reshape(b, 1, n, 2) - vel.reshape(b, n, 1, 2)
     t = target.reshape(b, 1, n, 2) - pos.reshape(b, n, 1, 2)

@@ -159,7 +159,7 @@ def test_mixed_fleet_bad_input():
         make_vec_env("single", n_agents=3, n_envs=2, backend="gym")
     with pytest.raises(ValueError, match="at least as many env copies"):
         make_vec_env("single", n_agents=[2, 3, 4], n_envs=2)
-    with pytest.raises(ValueError, match=r"integer in 1\.\.100"):
+    with pytest.raises(ValueError, match=r"integer in 1\.\.2000"):
         make_vec_env("single", n_agents=[0, 3], n_envs=2)
-    with pytest.raises(ValueError, match=r"integer in 1\.\.100"):
+    with pytest.raises(ValueError, match=r"integer in 1\.\.2000"):
         make_vec_env("single", n_agents=2.5, n_envs=2)

@@ -128,7 +128,7 @@ def test_a_sweep_with_a_failing_trial_then_resume(tmp_path):
     ("grid:\n  seed: []\n", ["grid.seed"]),
     ("grid:\n  seed: [0]\nfixed: {seed: 1}\n", ["both in grid and in fixed"]),
     ("grid:\n  lerning_rate: [0.001]\n", ["lerning_rate"]),
-    ("eval: {agents: [3, 500]}\n", ["eval.agents"]),
+    ("eval: {agents: [3, 5000]}\n", ["eval.agents"]),
     ("eval: {episodes: 0}\n", ["eval.episodes"]),
     ("eval: {episods: 3}\n", ["unknown eval key"]),
     ("[1, 2]\n", ["must be a mapping"]),

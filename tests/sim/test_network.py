@@ -246,8 +246,13 @@ def _every_shipped_file():
     return sorted(str(p) for p in NETWORKS.rglob("*.yaml"))
 
 
+def _fixed_fleet_files():
+    """The shipped files of fixed fleets (a stream spawns its aircraft one at a time: tests/sim/test_streams.py)."""
+    return [p for p in _every_shipped_file() if "rate_per_hour" not in Path(p).read_text()]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("path", _every_shipped_file(), ids=lambda p: Path(p).stem)
+@pytest.mark.parametrize("path", _fixed_fleet_files(), ids=lambda p: Path(p).stem)
 def test_the_largest_accepted_fleet_spawns_on_every_seed(path):
     """make_env accepts a size only if every reset can place it: 300 seeds at the largest accepted size place
     every aircraft at separation, and one more aircraft is refused by name."""
@@ -263,7 +268,9 @@ def test_the_largest_accepted_fleet_spawns_on_every_seed(path):
         except ValueError:
             return False
 
-    largest = max(n for n in range(1, MAX_AGENTS + 1) if fits(n))
+    largest = 1
+    while largest < MAX_AGENTS and fits(largest + 1):   # what fits is every size up to the spawn areas' hold
+        largest += 1
     make_env(path, n_agents=largest)
     if largest < MAX_AGENTS:
         with pytest.raises(ValueError, match="holds at most"):
