@@ -8,7 +8,7 @@ import numpy as np
 
 from ..control.scripted import ScriptedController
 from ..envs.env import make_env
-from ..sim.neighbours import nearest_distance
+from ..sim.sample_pairs import nearest_distance
 from ..sim.registry import scenario_name
 from ..sim.scenario import Scenario
 from .tables import scenario_label

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..sim import neighbours
+from ..sim import sample_pairs as pair_search
 from ..sim.geometry import CLENGTH, CWIDTH, frame_of_rows as _frame, gate_crossed, pairwise
 from ..sim.scenario import ALOFT, ARRIVED
 from .trajectories import Trajectories
@@ -193,15 +193,15 @@ def nearest_distance(tr: Trajectories) -> np.ndarray:
     """``(E, T+1, N)`` each active aircraft's distance to the nearest other active aircraft of its sample, m
     (``inf`` for none, and for an inactive one)."""
     e, t1, n = tr.active.shape
-    return neighbours.nearest_distance(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n)).reshape(e, t1, n)
+    return pair_search.nearest_distance(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n)).reshape(e, t1, n)
 
 
 def close_pairs(tr: Trajectories, radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every pair ``i < j`` of active aircraft of one sample closer than ``radius_m`` (strictly: a loss of separation
     is a distance under the minimum): episode, sample, ``i``, ``j`` and distance (m), each ``(P,)``, ordered by
-    episode, sample, ``i``, ``j`` (:func:`~corridorsb3.sim.neighbours.sample_pairs`, not all pairs)."""
+    episode, sample, ``i``, ``j`` (:func:`~corridorsb3.sim.sample_pairs.sample_pairs`, not all pairs)."""
     e, t1, n = tr.active.shape
-    k, i, j, d = neighbours.sample_pairs(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n), radius_m)
+    k, i, j, d = pair_search.sample_pairs(tr.pos.reshape(e * t1, n, 2), tr.active.reshape(e * t1, n), radius_m)
     under = d < radius_m
     k, i, j, d = k[under], i[under], j[under], d[under]
     return k // t1, k % t1, i, j, d

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.config import EnvConfig
-from ..sim.neighbours import column_sum
+from ..sim.column_sum import column_sum
 from ..sim.observation import EntityGeometry
 
 LAYERS = ("none", "mvp", "cbf")
@@ -78,7 +78,7 @@ def neighbour_sum(terms: np.ndarray, sensed: Sensed) -> np.ndarray:
     (pairwise, by column), so the bits depend on where the terms lie.
 
     Rows with at most two nonzero terms are summed over the slots: zeros change nothing and two terms commute.
-    Rows with more follow numpy's order over their columns (:func:`~corridorsb3.sim.neighbours.column_sum`).
+    Rows with more follow numpy's order over their columns (:func:`~corridorsb3.sim.column_sum.column_sum`).
     """
     out = terms.sum(axis=1)
     if sensed.cols is None:   # a hand-built Sensed: the slots are the columns

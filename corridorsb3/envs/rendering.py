@@ -8,7 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from ..sim.geometry import Corridor
-from ..sim.neighbours import sample_pairs
+from ..sim.sample_pairs import sample_pairs
 
 
 def _figure(size_in: tuple[float, float] = (6.0, 6.0), dpi: int = 100):

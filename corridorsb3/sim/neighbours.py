@@ -6,24 +6,24 @@ Three kinds of pair work, each within one episode (or one recorded sample): epis
 - Sensing (:func:`nearest_entities`): each aircraft's ``K`` nearest entities (the other active aircraft of its
   episode, then its goals) within the sensing radius, and its two nearest active aircraft at any distance.
 - The reward's spacing terms (:func:`close_pairs`): every pair of counted aircraft within a radius.
-- The metrics over recorded samples (:func:`sample_pairs`, :func:`nearest_distance`).
+- The metrics over recorded samples (:mod:`corridorsb3.sim.sample_pairs`).
 
 Two builders give the same results, bit for bit (:data:`SEARCHES`; ``tests/sim/test_neighbours.py``):
 
 - ``all-pairs``: dense ``(M, E)`` offsets, sorted row by row (what the engine always did); the fastest for small
   episodes, and the reference.
 - ``kd-tree``: one :class:`scipy.spatial.cKDTree` over every episode (each shifted far from the others, see
-  :class:`_Index`) proposes candidates; each result is then recomputed with the all-pairs builder's own float
+  :class:`TreeIndex`) proposes candidates; each result is then recomputed with the all-pairs builder's own float
   expressions (``dx = x_j - x_i``, ``np.hypot``), so distances are the same bits, and ordered by ``(distance,
   index)``, which is what a stable ``argsort`` gives. A tree's own distance may differ from ``np.hypot`` by a few
   ulps, so a row is accepted only when every point the tree did not return is provably farther than the row's
-  last kept neighbour (see :func:`_knn_rows`); a row that is not (ties at the boundary: a spawn lattice, aircraft
+  last kept neighbour (see :func:`knn_rows`); a row that is not (ties at the boundary: a spawn lattice, aircraft
   on top of each other) asks the tree for twice as many candidates, until it is, or until the tree has returned
   every point of its episode. Pairs within a radius are asked with the radius widened by the tree's error, so
   none is missed.
 
 ``auto`` takes the tree from :data:`KD_TREE_FROM` aircraft per episode on (the crossover measured by
-``benchmarks/neighbour_search.py``). :func:`column_sum` sums terms over a row's few neighbours with the bits of
+``benchmarks/neighbour_search.py``). :func:`~corridorsb3.sim.column_sum.column_sum` sums terms over a row's few neighbours with the bits of
 numpy's sum over all its columns (the deconfliction layers' sums). All distances are in m.
 """
 
@@ -45,15 +45,13 @@ KD_TREE_FROM = 64
 # a correctly rounded difference per axis, then a square root of a sum of squares, or hypot's own. So a point the
 # tree ranks at distance t lies at a hypot distance of at least t * (1 - _REL) - a, and every pair within r has a
 # tree distance of at most r * (1 + _REL) + a, where a covers the rounding of the coordinates the tree holds (each
-# group shifted apart: see _Index) and squares that underflow (below 1e-154 m). 1e-9 is a million times the
+# group shifted apart: see TreeIndex) and squares that underflow (below 1e-154 m). 1e-9 is a million times the
 # relative error: it costs nothing but a re-query at a near-tie.
 _REL = 1e-9
 _ABS = 1e-100
 # Candidates asked of the tree beyond the k wanted and the aircraft itself: one, so that the (k+1)-th other point's
 # distance can show that nothing past the k-th was missed (ties, rare off a spawn lattice, are asked again).
 _EXTRA = 1
-# Points per tree when searching recorded samples (sample_pairs, nearest_distance): a few samples at a time.
-_TREE_POINTS = 2048
 # An entity index no row has (sorts after every real one).
 _NONE = np.iinfo(np.int64).max
 
@@ -181,7 +179,7 @@ def _nearest_all_pairs(pos: np.ndarray, active: np.ndarray, goals: np.ndarray, k
 
 # --- the k-d tree builder ----------------------------------------------------------------------------------------
 
-class _Index:
+class TreeIndex:
     """One k-d tree over the rows in ``mask`` of ``groups`` groups of ``n = M / groups`` contiguous rows (episodes,
     samples), each group shifted along x by its own multiple of a stride longer than three times the extent of
     all rows (those that only ask included) plus ``radius_m``: a row then lies farther from any point of another
@@ -252,7 +250,7 @@ class _Index:
         return self.rows[pr[:, 0]], self.rows[pr[:, 1]]
 
 
-def _knn_rows(index: _Index, rows: np.ndarray, k: int
+def knn_rows(index: TreeIndex, rows: np.ndarray, k: int
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Exactly the ``k`` nearest tree points of each row (ascending ``rows``) other than itself, by ``(hypot
     distance, index)``: local indices ``(R, k)`` (-1 where the group has fewer), their distances ``(R, k)``
@@ -313,12 +311,12 @@ def _knn_rows(index: _Index, rows: np.ndarray, k: int
     return out[0], out[1], out[2], out[3]
 
 
-def _knn_fast(index: _Index, rows: np.ndarray, ego: np.ndarray, base: np.ndarray, k: int, kq: int
+def _knn_fast(index: TreeIndex, rows: np.ndarray, ego: np.ndarray, base: np.ndarray, k: int, kq: int
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """:func:`_knn_rows` in the common case, with fewer passes over the arrays: one group of more than ``kq``
+    """:func:`knn_rows` in the common case, with fewer passes over the arrays: one group of more than ``kq``
     tree points, each row that is a tree point returned first by it (rows that are not, inactive aircraft, keep
     the first ``kq - 1`` candidates: the last one lies as far as any point not returned), and every row safe at
-    once. ``None`` otherwise (then :func:`_knn_rows` does it in general, the same result)."""
+    once. ``None`` otherwise (then :func:`knn_rows` does it in general, the same result)."""
     if index.tree is None or index.stride or index.rows.size <= kq:
         return None
     cand, tdist, _ = index.query(rows, kq)
@@ -378,7 +376,7 @@ def _nearest_kd_tree(pos: np.ndarray, active: np.ndarray, goals: np.ndarray, k: 
     base = eb * n
     # The nearest other active aircraft, enough for the node slots and for the two nearest: any aircraft among a
     # row's first kk sensed entities is among its first kk aircraft by (distance, index).
-    ids, h, adx, ady = _knn_rows(_Index(pos, active, b), rows, max(kk, k2))
+    ids, h, adx, ady = knn_rows(TreeIndex(pos, active, b), rows, max(kk, k2))
     px, py = pos[:, 0][:, None], pos[:, 1][:, None]
     gx = goals[eb, :, 0] - px                                          # (M, G)
     gy = goals[eb, :, 1] - py
@@ -447,134 +445,8 @@ def close_pairs(pos: np.ndarray, mask: np.ndarray, groups: int, radius_m: float)
     """Pairs ``(i, j)`` of rows, ``i < j``, of the same group of ``M / groups`` contiguous rows (an episode), both
     in ``mask``, that include every pair whose ``np.hypot`` distance is at most ``radius_m``, and perhaps pairs up
     to a relative ``1e-9`` beyond it (the tree's metric): a caller whose result must not depend on those filters
-    them (:func:`sample_pairs`), or, like the reward's terms, is unchanged by them. In no particular order.
+    them (:func:`~corridorsb3.sim.sample_pairs.sample_pairs`), or, like the reward's terms, is unchanged by them. In no particular order.
 
     :param pos: ``(M, 2)`` m; ``mask`` ``(M,)`` bool.
     """
-    return _Index(pos, mask, groups, radius_m).pairs(radius_m)
-
-
-# --- recorded samples (the metrics) ------------------------------------------------------------------------------
-
-def sample_pairs(pos: np.ndarray, active: np.ndarray, radius_m: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Every pair ``i < j`` of aircraft of the same sample, both active, whose distance
-    ``np.hypot(x_j - x_i, y_j - y_i)`` is at most ``radius_m`` (inclusive): the finite entries of
-    :func:`~corridorsb3.sim.geometry.pairwise`'s upper triangle that are ``<= radius_m``, the same bits, without
-    building it.
-
-    :param pos: ``(S, N, 2)`` m (an inactive aircraft's position is not read); ``active`` ``(S, N)`` bool.
-    :return: ``sample``, ``i``, ``j`` (int) and ``dist`` (m), each ``(P,)``, sorted by ``(sample, i, j)``: the order
-        of ``np.triu_indices`` flattened sample by sample.
-    """
-    s, n = active.shape
-    out: list[list[np.ndarray]] = [[], [], [], []]
-    for lo in range(0, s, _chunk(n)):
-        a = active[lo:lo + _chunk(n)]
-        c = a.shape[0]
-        flat = np.where(a[..., None], pos[lo:lo + c], 0.0).reshape(c * n, 2)
-        i, j = close_pairs(flat, a.reshape(-1), c, radius_m)
-        d = np.hypot(flat[j, 0] - flat[i, 0], flat[j, 1] - flat[i, 1])
-        keep = d <= radius_m
-        i, j, d = i[keep], j[keep], d[keep]
-        o = np.lexsort((j, i))      # rows are sample-major, so (i, j) of flat rows is (sample, i, j)
-        i, j, d = i[o], j[o], d[o]
-        for bucket, part in zip(out, (lo + i // n, i % n, j % n, d)):
-            bucket.append(part)
-    if not out[0]:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0)
-    return tuple(np.concatenate(b) for b in out)
-
-
-def _chunk(n: int) -> int:
-    """Samples of ``n`` aircraft searched in one tree: about :data:`_TREE_POINTS` points (a tree of every sample
-    at once is slower, its points spread over more memory than the caches hold)."""
-    return max(1, _TREE_POINTS // max(n, 1))
-
-
-def nearest_distance(pos: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """``(S, N)``: each active aircraft's distance (m) to the nearest other active aircraft of its sample, exactly
-    ``pairwise(pos, active)[2].min(axis=-1)`` (:func:`~corridorsb3.sim.geometry.pairwise`); ``inf`` where there is
-    none, and for an inactive aircraft.
-
-    :param pos: ``(S, N, 2)`` m (an inactive aircraft's position is not read); ``active`` ``(S, N)`` bool.
-    """
-    s, n = active.shape
-    out = np.full((s, n), np.inf)
-    for lo in range(0, s, _chunk(n)):
-        a = active[lo:lo + _chunk(n)]
-        c = a.shape[0]
-        mask = a.reshape(-1)
-        flat = np.where(a[..., None], pos[lo:lo + c], 0.0).reshape(c * n, 2)
-        rows = np.flatnonzero(mask)
-        if rows.size:
-            part = np.full(c * n, np.inf)
-            part[rows] = _knn_rows(_Index(flat, mask, c), rows, 1)[1][:, 0]
-            out[lo:lo + c] = part.reshape(c, n)
-    return out
-
-
-# --- sums over neighbours, in the dense order --------------------------------------------------------------------
-
-# numpy's float64 sum along a contiguous row of n values (numpy/_core/src/umath/loops_utils.h.src, pairwise_sum):
-# below 8 values, one after the other; up to 128, eight interleaved accumulators (column c adds into lane c % 8,
-# up to the last multiple of 8), combined as ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), then the rest one
-# after the other; beyond 128, the two halves (the first a multiple of 8 long) summed so and added; and the
-# reduction starts from the identity, 0. Zeros change no partial sum, so the sum of a row that is zero but for a
-# few columns follows from those columns alone.
-_BLOCK = 128
-
-
-@functools.lru_cache(maxsize=64)
-def _sum_plan(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[tuple[int, int], ...]]:
-    """numpy's summation tree over ``n`` columns: its leaf blocks' first columns ``(L,)``, lengths ``(L,)`` and
-    lane spans (the columns summed in lanes, from each block's first; 0 below 8 columns), and the additions that
-    combine the leaves, in order: ``(a, b)`` adds value ``b`` into ``a`` (values are the leaves, numbered in
-    order)."""
-    starts, lengths, adds = [], [], []
-
-    def walk(lo: int, m: int) -> int:
-        if m <= _BLOCK:
-            starts.append(lo)
-            lengths.append(m)
-            return len(starts) - 1
-        half = m // 2
-        half -= half % 8
-        left = walk(lo, half)
-        right = walk(lo + half, m - half)
-        adds.append((left, right))
-        return left
-
-    walk(0, n)
-    lengths_a = np.array(lengths)
-    lanes = np.where(lengths_a >= 8, lengths_a - lengths_a % 8, 0)
-    return np.array(starts), lengths_a, lanes, tuple(adds)
-
-
-def column_sum(values: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
-    """``(R,)`` exactly ``dense.sum(axis=1)`` of the ``(R, n)`` rows that hold ``values`` ``(R, S)`` at columns
-    ``cols`` ``(R, S)`` (distinct per row; a column ``>= n`` is dropped) and zeros elsewhere, in ``O(R S)``: the
-    order in which numpy adds a row's columns, applied to the few that are not zero (the sign of a zero sum aside).
-    ``tests/sim/test_neighbours.py`` checks it against numpy's own sum."""
-    r, s = values.shape
-    starts, lengths, lanes, adds = _sum_plan(n)
-    o = np.argsort(cols, axis=1, kind="stable")                  # each row's columns in ascending order
-    cols = np.take_along_axis(cols, o, axis=1)
-    values = np.where(cols < n, np.take_along_axis(values, o, axis=1), 0.0)
-    cols = np.minimum(cols, n - 1)
-    leaf = np.searchsorted(starts, cols, side="right") - 1       # (R, S)
-    off = cols - starts[leaf]
-    in_lane = off < lanes[leaf]
-    rows = np.arange(r)
-    acc = np.zeros((r, len(starts), 8))
-    for k in range(s):                                           # column order: each lane adds in order
-        hit = in_lane[:, k]
-        acc[rows[hit], leaf[hit, k], off[hit, k] % 8] += values[hit, k]
-    total = ((acc[..., 0] + acc[..., 1]) + (acc[..., 2] + acc[..., 3])) + ((acc[..., 4] + acc[..., 5])
-                                                                           + (acc[..., 6] + acc[..., 7]))
-    for k in range(s):                                           # the rest of each block, one after the other
-        hit = ~in_lane[:, k]
-        total[rows[hit], leaf[hit, k]] += values[hit, k]
-    for a, b in adds:
-        total[:, a] = total[:, a] + total[:, b]
-    return 0.0 + total[:, 0]
+    return TreeIndex(pos, mask, groups, radius_m).pairs(radius_m)

@@ -1,4 +1,4 @@
-"""The exact neighbour search (corridorsb3/sim/neighbours.py): the k-d tree finds what all pairs find, bit for bit,
+"""The exact neighbour search (corridorsb3/sim/neighbours.py, sample_pairs.py, column_sum.py): the k-d tree finds what all pairs find, bit for bit,
 on states built to break it (ties at the sensing radius and between entities, aircraft on top of each other, a
 lattice, inactive aircraft, goals among the nearest, K beyond the entities), and every reader (observation,
 reward, deconfliction) gives the same results through either."""
@@ -12,9 +12,10 @@ from corridorsb3.control.deconfliction import filter_fleet, make_layer, neighbou
 from corridorsb3.envs.env import make_fleet
 from corridorsb3.sim.config import EnvConfig, ObservationConfig, RewardConfig, merge_config
 from corridorsb3.sim.geometry import pairwise
+from corridorsb3.sim.column_sum import column_sum
 from corridorsb3.sim.neighbours import (KD_TREE_FROM, SEARCHES, Nearest, _nearest_all_pairs, _nearest_kd_tree,
-                                        close_pairs, column_sum, dense_offsets, nearest_distance, nearest_entities,
-                                        resolve, sample_pairs)
+                                        close_pairs, dense_offsets, nearest_entities, resolve)
+from corridorsb3.sim.sample_pairs import nearest_distance, sample_pairs
 from corridorsb3.sim.observation import sense_entities
 from corridorsb3.sim.reward import StepEvents, step_reward
 from corridorsb3.sim.state import CriticLayout
