@@ -216,6 +216,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     png, gif = Path(args.out), None if args.gif is None else Path(args.gif)
     check_figures(png, gif)
+    if args.window is not None and not 0.0 <= args.window[0] < args.window[1]:
+        raise UsageError(f"--window {args.window[0]:g} {args.window[1]:g}: give 0 <= START_S < END_S")
     if args.trajectories:
         if (args.model or args.policy != "model" or args.scenario or args.aircraft or args.setting
                 or args.deconfliction != "none"):

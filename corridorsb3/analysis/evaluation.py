@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 
 from ..sim.engine import Fleet
-from ..envs.env import make_fleet
+from ..envs.env import make_fleet, resolve
 from ..envs.spec import EnvSpec
 from ..sim.scenario import ALOFT, Scenario
 from ..sim.step_result import StepResult
@@ -15,6 +15,9 @@ from ..sim.registry import scenario_name
 from .trajectories import Trajectories, concatenate
 
 Policy = Callable[[np.ndarray], np.ndarray]
+
+#: The most (sample x aircraft) rows one batch of :func:`run_episodes` records (about 1 GB).
+RECORD_ROWS = 20_000_000
 
 #: Independent seed streams: evaluation episodes never reuse a training copy's seed.
 EVAL_STREAM = 1
@@ -53,8 +56,13 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     layer = make_layer(deconfliction)
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=min(batch_envs, episodes),
-                       **(env or EnvSpec()).kwargs())
+    kwargs = (env or EnvSpec()).kwargs()
+    scn, config = resolve(scenario, **kwargs)
+    # A batch records (samples x aircraft) rows of about 50 bytes: at most RECORD_ROWS of them (an hour of a
+    # 2,000-slot stream is one episode a batch). The results do not depend on the batch.
+    per_episode = n_agents * (scn.longest_episode_steps(config) + 1)
+    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=max(1, min(batch_envs, episodes, RECORD_ROWS // per_episode)),
+                       **kwargs)
     parts = []
     done = 0
     while done < episodes:

@@ -77,8 +77,8 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     """Current corridor ``(E, T+1, N)`` at every sample, ``-1`` from the exit of the route's last corridor on
     (phase 3 has no current corridor), and ``(E, N)`` whether the whole route was flown through its gates
     (every corridor entered through its entrance and left through its exit, in order). For a stream, each slot's
-    flights are replayed in turn, and the second array is ``(E, T+1, N)``: whether the slot's flight at that sample
-    has flown its whole route by then (:func:`flight_completed` reduces it per flight)."""
+    flights are replayed in turn (a flight's last move ends at its recorded exit position, since its slot's sample
+    may hold the next aircraft), and the second array is ``(E, F)``: per flight."""
     e, t1, n = tr.active.shape
     m = e * n
     pos = tr.pos.transpose(1, 0, 2, 3).reshape(t1, m, 2)
@@ -101,21 +101,24 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
     finished = np.zeros(m, dtype=bool)
     current = np.empty((t1, m), dtype=int)
     current[0] = cur
-    flown = np.zeros((t1, m), dtype=bool) if tr.is_stream else None
+    completed = np.zeros(tr.flight_slot.shape, dtype=bool) if tr.is_stream else None
     for t in range(1, t1):
-        fresh = None
+        after = pos[t]
         if tr.is_stream:
+            # A slot that another aircraft takes at sample t: its last one's move of step t ends where it left.
             fresh = np.flatnonzero(flight[t] != flight[t - 1])
+            owner = flight[t - 1].copy()
             if fresh.size:
-                route[fresh] = routes[episode_of[fresh] * stride + flight[t, fresh]]
-                n_legs[fresh] = (route[fresh] >= 0).sum(axis=1)
-                leg[fresh], cur[fresh], inside[fresh], finished[fresh] = 0, route[fresh, 0], False, False
+                after = after.copy()
+                old = owner[fresh]
+                left_now = (old >= 0) & (tr.flight_exit_step[episode_of[fresh], np.maximum(old, 0)] == t)
+                after[fresh[left_now]] = tr.flight_exit_pos[episode_of[fresh[left_now]], old[left_now]]
         rows = cors[rows_of, np.maximum(cur, 0)]
         s0, l0 = _frame(rows, pos[t - 1])
-        s1, l1 = _frame(rows, pos[t])
+        s1, l1 = _frame(rows, after)
         moving = active[t - 1] & ~finished & (cur >= 0)
-        if fresh is not None and fresh.size:
-            moving[fresh] = False   # the slot's sample before is another aircraft's (or none)
+        if tr.is_stream and fresh.size:
+            moving[fresh[~left_now]] = False   # the sample before was no aircraft's move into this one
         half = 0.5 * rows[:, CWIDTH]
         entered = moving & ~inside & gate_crossed(s0, s1, l0, l1, np.zeros(m), half)
         inside |= entered
@@ -125,11 +128,16 @@ def replay_route(tr: Trajectories) -> tuple[np.ndarray, np.ndarray]:
         advance = exited & (leg < n_legs)
         cur[advance] = route[advance, leg[advance]]
         inside[advance] = False
+        if tr.is_stream:
+            done = finished & (owner >= 0)
+            completed[episode_of[done], owner[done]] = True
+            if fresh.size:   # the new aircraft's replay starts at its first corridor
+                route[fresh] = routes[episode_of[fresh] * stride + flight[t, fresh]]
+                n_legs[fresh] = (route[fresh] >= 0).sum(axis=1)
+                leg[fresh], cur[fresh], inside[fresh], finished[fresh] = 0, route[fresh, 0], False, False
         current[t] = np.where(finished, -1, cur)
-        if flown is not None:
-            flown[t] = finished
-    if flown is not None:
-        return current.reshape(t1, e, n).transpose(1, 0, 2), flown.reshape(t1, e, n).transpose(1, 0, 2)
+    if completed is not None:
+        return current.reshape(t1, e, n).transpose(1, 0, 2), completed
     return current.reshape(t1, e, n).transpose(1, 0, 2), finished.reshape(e, n)
 
 
@@ -175,12 +183,6 @@ def per_aircraft(tr: Trajectories, samples: np.ndarray) -> np.ndarray:
     return np.bincount(key[hit], minlength=e * f).reshape(e, f)
 
 
-def flight_completed(tr: Trajectories, finished: np.ndarray) -> np.ndarray:
-    """``(E, F)`` whether each flight of a stream flew its whole route through its gates, from
-    :func:`replay_route`'s ``(E, T+1, N)`` second array."""
-    return per_aircraft(tr, finished) > 0
-
-
 def left_the_air(tr: Trajectories) -> np.ndarray:
     """``(E, A)`` the aircraft that the per-aircraft metrics count: every one of a fixed fleet; a stream's that
     left the air within the episode (arrived, or removed), not those aloft at its end or padding."""
@@ -218,7 +220,6 @@ def compute_metrics(tr: Trajectories) -> Metrics:
     intervention = _mean_of_ratios(per_aircraft(tr, crowded)[counted], n_traversal)
 
     if tr.is_stream:
-        completed = flight_completed(tr, completed)
         arrived = tr.flight_reason == ARRIVED
         left = arrived | (tr.flight_reason > ARRIVED)
         success = float(100.0 * (arrived & completed).sum() / left.sum()) if left.any() else float("nan")

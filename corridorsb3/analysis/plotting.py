@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from ..fileio import atomic_path
-from ..sim.geometry import pairwise
+from ..sim.sample_pairs import sample_pairs
 from ..envs.rendering import _figure, draw_aircraft, draw_airspace
 from .trajectories import Trajectories
 
@@ -40,11 +40,13 @@ def _violations(tr: Trajectories, e: int, end: int) -> tuple[np.ndarray, np.ndar
     """Midpoints ``(V, 2)`` m of pairs of active aircraft closer than the separation minimum, at every sample, and
     ``(W, 2)`` at the onsets only (the first sample of each pair's loss)."""
     p = tr.pos[e, :end + 1]
-    _, _, dist = pairwise(p, tr.active[e, :end + 1])                          # (T, N, N)
-    close = np.triu(dist < tr.sep_min_m, k=1)
-    onset = close & ~np.concatenate([np.zeros_like(close[:1]), close[:-1]])
-    t, i, j = np.nonzero(close)
-    to, io, jo = np.nonzero(onset)
+    t, i, j, d = sample_pairs(p, tr.active[e, :end + 1], tr.sep_min_m)         # not all pairs: (T, N, N) at 2,000
+    under = d < tr.sep_min_m
+    t, i, j = t[under], i[under], j[under]
+    n = tr.n_agents
+    key = t * n * n + i * n + j
+    onset = ~np.isin(key - n * n, key)   # the pair was not closer than the minimum at the sample before
+    to, io, jo = t[onset], i[onset], j[onset]
     return (0.5 * (p[t, i] + p[t, j])).reshape(-1, 2), (0.5 * (p[to, io] + p[to, jo])).reshape(-1, 2)
 
 

@@ -48,6 +48,8 @@ from ..sim.engine import PADDED_GOAL_M, Fleet
 from ..sim.geometry import wrap_angle
 from ..sim.step_result import StepResult
 
+#: The most bytes of BlueSky's loss-of-separation record (:meth:`BlueSkyWorld.end`) one batch may take.
+MAX_LOS_RECORD = 2e9
 #: BlueSky's mean Earth radius (``bluesky.tools.aero.Rearth``), m.
 EARTH_RADIUS_M = 6_371_000.0
 NM_M = 1852.0
@@ -310,6 +312,12 @@ class BlueSkyWorld(World):
                 _command(bs, line)
         n = fleet.n_agents
         self._n, self._episodes = n, rows // n
+        record = self._episodes * (int(fleet.episode_steps[:self._episodes].max()) + 1) * n * n
+        if record > MAX_LOS_RECORD:
+            # BlueSky's own loss-of-separation pairs are kept as (episodes, samples, N, N) booleans.
+            raise ValueError(f"BlueSky's loss-of-separation record of {self._episodes} episodes of {n} aircraft would "
+                             f"take {record / 1e9:.1f} GB (at most {MAX_LOS_RECORD / 1e9:g}); fly fewer aircraft, "
+                             "shorter episodes or fewer episodes at once (batch_envs)")
         self._ids = [f"E{b:03d}A{i:03d}" for b in range(self._episodes) for i in range(n)]
         self._row_of = {acid: k for k, acid in enumerate(self._ids)}
         # The episodes fly side by side, spacing_m apart along x (the plane is the same at every offset along

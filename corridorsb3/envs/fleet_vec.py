@@ -138,7 +138,7 @@ class FleetVecEnv(VecEnv):
                 obs[g.rows] = ob
                 rewards[g.rows] = reward
             if fleet.stream is not None:
-                self._stream_dones(g, result, dones, infos)
+                self._stream_dones(g, result, ob, dones, infos)
                 if over.any():
                     ended = np.flatnonzero(over)
                     fleet.reset(ended, [None] * ended.size)
@@ -162,20 +162,31 @@ class FleetVecEnv(VecEnv):
             dones[g.rows[ended_rows]] = True
         return obs, rewards, dones, infos
 
-    def _stream_dones(self, g: _Group, result: StepResult, dones: np.ndarray, infos: list) -> None:
+    def _stream_dones(self, g: _Group, result: StepResult, ob: np.ndarray, dones: np.ndarray, infos: list) -> None:
         """A stream's sub-episodes: a slot's ends when its aircraft leaves it, by arriving (terminated), by removal
         after ``max_flight_s`` or aloft at the episode's end (both ``TimeLimit.truncated``). The slot's next
         sub-episode starts at once, empty (the ``done`` observation, zero reward) until an aircraft takes it, so an
-        empty slot never ends one. ``terminal_observation`` is the leaving aircraft's: the ``done`` observation."""
+        empty slot never ends one. ``terminal_observation``: an arrival's is the ``done`` observation (nothing is
+        bootstrapped); a truncation's is the aircraft's own last one, from which PPO bootstraps: at the episode's
+        end the step's observation (no aircraft spawns in that step), for a removal the engine's
+        (:attr:`StepResult.removed_observation`; a critic block, if any, is zeros there)."""
         cut = result.removed | result.timed_out
         left = np.flatnonzero(result.arrived | cut)
         if not left.size:
             return
-        terminal = np.zeros(self.size, dtype=np.float32)
-        terminal[self.obs_layout.ego_slices["done"]] = 1.0
+        done = np.zeros(self.size, dtype=np.float32)
+        done[self.obs_layout.ego_slices["done"]] = 1.0
+        removed_rows = np.flatnonzero(result.removed)
         for i in left:
             r = int(g.rows[i])
-            infos[r] = {"terminal_observation": terminal.copy(), "TimeLimit.truncated": bool(cut[i])}
+            if result.removed[i]:
+                terminal = done * 0.0
+                terminal[:self.obs_layout.size] = result.removed_observation[np.searchsorted(removed_rows, i)]
+            elif result.timed_out[i]:
+                terminal = ob[i].copy()
+            else:
+                terminal = done.copy()
+            infos[r] = {"terminal_observation": terminal, "TimeLimit.truncated": bool(cut[i])}
             dones[r] = True
 
     def _with_critic(self, fleet: Fleet, local: np.ndarray) -> np.ndarray:

@@ -30,7 +30,7 @@ from .reward import StepEvents, step_reward
 from .scenario import ALOFT, ARRIVED, Episode, Layout, Phase, Route, Scenario, check_routes
 from .snapshot import Snapshot
 from .state import StateLayout
-from .step_result import FlightExit, StepResult
+from .step_result import StepResult
 from .stream_slots import StreamSlots
 
 # Plain ints for the hot path: comparing arrays with IntEnum members costs an enum lookup each time.
@@ -128,6 +128,7 @@ class Fleet(StreamSlots, FleetViews):
         self.spawned = np.zeros(n_envs, dtype=int)
         #: A stream's requests and queues, per episode (``None`` for a fixed fleet).
         self.queues = None if self.stream is None else InflowQueues(self.stream, n_envs)
+        self._spawn_rngs = [np.random.default_rng(0) for _ in range(n_envs)]   # a stream's, drawn at each reset
         self.snapshot: Snapshot = self._take_snapshot()
 
     @property
@@ -371,21 +372,18 @@ class Fleet(StreamSlots, FleetViews):
         dist = self.goal_distance()
         arrived = self._accept_arrivals(counted, dist)
         self.active &= ~arrived
-        removed = spawned = None
-        exits: tuple[FlightExit, ...] = ()
-        if self.stream is not None:
-            self.exit_reason[arrived] = ARRIVED
-            removed, spawned, exits = self._stream_step(stepped, arrived)
-            if spawned.any():
-                frame, dist = None, self.goal_distance()   # new aircraft: their frames are not the step's
         snap = self.snapshot = self._take_snapshot(frame, dist)
 
         events = StepEvents.of_step(cfg, self._corridor_table[self._corridor_row], self.phase, self.pos, pos_before,
                                     self.heading, self.speed, counted, snap, gates, arrived, self.n_agents)
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
+        if self.stream is None:
+            return StepResult.of(reward, terms, arrived, counted, self.active, self.step_count >= self.episode_steps)
+        self.exit_reason[arrived] = ARRIVED
+        removed, spawned, exits, removed_obs = self._stream_step(stepped, arrived)
         return StepResult.of(reward, terms, arrived, counted, self.active, self.step_count >= self.episode_steps,
-                             stream=None if self.stream is None else stepped, removed=removed, spawned=spawned,
-                             exits=exits)
+                             stream=stepped, removed=removed, spawned=spawned, exits=exits,
+                             removed_observation=removed_obs)
 
     def _advance_phases(self, counted: np.ndarray, s0: np.ndarray, lat0: np.ndarray
                         ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:

@@ -22,9 +22,13 @@ class InflowQueues:
         self.requested = np.zeros(n_envs, dtype=int)
         self._next_s = np.full((n_envs, len(self.rates_per_h)), np.inf)
         self._queues: list[list[list[float]]] = [[[] for _ in self.rates_per_h] for _ in range(n_envs)]
+        #: Each episode's generator of request times (its own: the requests do not depend on the flight).
+        self.rngs = [np.random.default_rng(0) for _ in range(n_envs)]
 
     def reset(self, b: int, rng: np.random.Generator) -> None:
-        """Episode ``b`` starts with empty queues; each inflow's first request time is drawn."""
+        """Episode ``b`` starts with empty queues and draws its requests from ``rng`` (:attr:`rngs`); each inflow's
+        first request time is drawn."""
+        self.rngs[b] = rng
         self.requested[b] = 0
         self._queues[b] = [[] for _ in self.rates_per_h]
         self._next_s[b] = [rng.exponential(3600.0 / r) for r in self.rates_per_h]

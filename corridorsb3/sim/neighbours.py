@@ -22,8 +22,8 @@ Two builders give the same results, bit for bit (:data:`SEARCHES`; ``tests/sim/t
   every point of its episode. Pairs within a radius are asked with the radius widened by the tree's error, so
   none is missed.
 
-``auto`` takes the tree from :data:`KD_TREE_FROM` aircraft per episode on (the crossover measured by
-``benchmarks/neighbour_search.py``). :func:`~corridorsb3.sim.column_sum.column_sum` sums terms over a row's few neighbours with the bits of
+``auto`` takes the tree from :data:`KD_TREE_FROM` aircraft per episode on (between the sizes at which
+``benchmarks/neighbour_search.py`` measured all pairs and the tree faster). :func:`~corridorsb3.sim.column_sum.column_sum` sums terms over a row's few neighbours with the bits of
 numpy's sum over all its columns (the deconfliction layers' sums). All distances are in m.
 """
 
@@ -37,8 +37,9 @@ import numpy as np
 #: The values of :attr:`~corridorsb3.sim.config.ObservationConfig.neighbour_search`.
 SEARCHES = ("auto", "all-pairs", "kd-tree")
 
-#: ``auto`` searches with the k-d tree from this many aircraft per episode on, all pairs below: the crossover of
-#: the training vector's step on ``benchmarks/wide-approach.yaml`` (``benchmarks/neighbour_search.py``).
+#: ``auto`` searches with the k-d tree from this many aircraft per episode on, all pairs below: between the sizes at
+#: which ``benchmarks/neighbour_search.py`` measured all pairs faster (50) and the tree faster (100) on
+#: ``benchmarks/wide-approach.yaml`` (64 itself was not measured; there the two are within the machine's noise).
 KD_TREE_FROM = 64
 
 # A k-d tree's distance lies within a few ulps (a relative 1e-15) of np.hypot's for the same two points: both are

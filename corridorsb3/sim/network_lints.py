@@ -53,8 +53,9 @@ def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = 
 
 
 def _stream_warnings(net: Network, config: EnvConfig, who: str) -> list[str]:
-    """A stream offered more than its metered goals accept, or more aircraft aloft than its slots (Little's law:
-    rate x the straight-leg time at ``v_max`` of the first corridors' routes is the fewest aircraft aloft)."""
+    """A stream offered more than its metered goals accept, or more aircraft aloft than its slots (Little's law: each
+    inflow's rate times the time at ``v_max`` along its shortest route's corridors bounds the aircraft aloft from
+    below)."""
     out = []
     intervals = [config.metering_interval_s if g.metering_interval_s is None else g.metering_interval_s
                  for g in net.goals]
@@ -63,16 +64,13 @@ def _stream_warnings(net: Network, config: EnvConfig, who: str) -> list[str]:
         if net.offered_per_h > accept:
             out.append(f"network {who}: the inflows offer {net.offered_per_h:g} aircraft/h, more than the goals' "
                        f"metering accepts ({accept:g}/h); the queues will grow")
-    aloft = 0.0
-    for f in net.inflows:
-        length, c = 0.0, f.corridor
-        while True:   # the first branch of every split: a typical route, not the longest
-            length += net.corridors[c].length_m
-            succ = net.successors[c]
-            if succ.goal is not None or not succ.corridors:
-                break
-            c = succ.corridors[0]
-        aloft += f.rate_per_hour / 3600.0 * length / config.aircraft.v_max_mps
+    # The shortest corridor length from each corridor to a goal (relaxed until it holds: lengths are positive).
+    shortest = np.full(len(net.corridors), np.inf)
+    for _ in range(len(net.corridors)):
+        for c, succ in enumerate(net.successors):
+            onward = 0.0 if succ.goal is not None else min(shortest[k] for k in succ.corridors)
+            shortest[c] = min(shortest[c], net.corridors[c].length_m + onward)
+    aloft = sum(f.rate_per_hour / 3600.0 * shortest[f.corridor] / config.aircraft.v_max_mps for f in net.inflows)
     if net.aircraft is not None and aloft > net.aircraft:
         out.append(f"network {who}: at the offered rates about {aloft:.0f} aircraft are aloft at once even at v_max "
                    f"along the corridors, more than its {net.aircraft} slots (episode.aircraft); the queues will grow")

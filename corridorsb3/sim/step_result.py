@@ -39,6 +39,8 @@ class StepResult:
     :param spawned: ``(M,)`` slots of a stream that a new aircraft took in this step (after the others moved:
         its first move is the next step's).
     :param exits: a stream's aircraft that left their slots in this step, in row order (before any refill).
+    :param removed_observation: ``(R, size)`` the observations of the ``removed`` rows, in row order, as they stood
+        after the step's move and before the removal (the observation a learner bootstraps a truncation from).
     """
 
     reward: np.ndarray
@@ -50,12 +52,13 @@ class StepResult:
     removed: np.ndarray
     spawned: np.ndarray
     exits: tuple[FlightExit, ...] = ()
+    removed_observation: np.ndarray | None = None
 
     @classmethod
     def of(cls, reward: np.ndarray, terms: dict[str, np.ndarray], arrived: np.ndarray, counted: np.ndarray,
            active: np.ndarray, at_length: np.ndarray, stream: np.ndarray | None = None,
            removed: np.ndarray | None = None, spawned: np.ndarray | None = None,
-           exits: tuple[FlightExit, ...] = ()) -> "StepResult":
+           exits: tuple[FlightExit, ...] = (), removed_observation: np.ndarray | None = None) -> "StepResult":
         """The result of a step that moved the aircraft ``counted`` ``(M,)``, after which ``active`` ``(M,)`` still fly
         and the episodes ``at_length`` ``(B,)`` reached their length: an episode ends once, in the step that leaves it
         no aircraft flying or brings it to its length. An episode of a stream (``stream`` ``(B,)``, stepped) ends
@@ -72,7 +75,7 @@ class StepResult:
         return cls(reward=reward, terms=terms, arrived=arrived, terminated=ended & ~truncated, truncated=truncated,
                    timed_out=active & np.repeat(truncated, active.shape[0] // episodes),
                    removed=none if removed is None else removed, spawned=none if spawned is None else spawned,
-                   exits=exits)
+                   exits=exits, removed_observation=removed_observation)
 
     @property
     def ended(self) -> np.ndarray:

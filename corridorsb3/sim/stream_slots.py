@@ -30,27 +30,38 @@ class StreamSlots:
         self.corridor[rows] = 0
         self.routes[rows] = [Route((0,), None)] * n   # an empty slot's placeholder: never flown, never sensed
         self.spawned[b] = 0
-        self.queues.reset(b, self.rngs[b])
+        # The requests and the spawns draw from generators of their own, seeded from the episode's at its reset: the
+        # traffic offered does not depend on what the aircraft do (split branches draw from the episode's), so that
+        # policies and simulators flown on one seed face the same requests.
+        seeds = self.rngs[b].integers(0, 2**63, size=2)
+        self._spawn_rngs[b] = np.random.default_rng(int(seeds[1]))
+        self.queues.reset(b, np.random.default_rng(int(seeds[0])))
 
     def _stream_step(self, stepped: np.ndarray, arrived: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray, tuple[FlightExit, ...]]:
-        """The stream's part of a step, after the arrivals ``arrived`` ``(M,)``: aircraft aloft ``max_flight_s`` are
-        removed, the inflows' requests up to now join their queues, and queued aircraft take free slots where their
-        spawn area has room. Returns the rows removed, the rows spawned (``(M,)`` each) and the aircraft that left."""
+                     ) -> tuple[np.ndarray, np.ndarray, tuple[FlightExit, ...], np.ndarray]:
+        """The stream's part of a step, after its arrivals ``arrived`` ``(M,)`` and its reward (so that neither a
+        leaving aircraft's reward nor the others' spacing terms see an aircraft that takes a slot in this step):
+        aircraft aloft ``max_flight_s`` are removed, the inflows' requests up to now join their queues, and queued
+        aircraft take free slots where their spawn area has room; then the snapshot is taken again. Returns the rows
+        removed, the rows spawned (``(M,)`` each), the aircraft that left, and the removed aircraft's observations
+        ``(R, size)`` as they stood before their removal (a truncation's: a learner bootstraps from them)."""
         n, cfg = self.n_agents, self.config
         removed = np.zeros_like(self.active)
         spawned = np.zeros_like(self.active)
         limit = self.stream.max_flight_s
+        removed_obs = np.zeros((0, self.obs_layout.size), dtype=np.float32)
         if limit is not None:
             aloft_s = (self.step_count[self.env_of] - self.entry_step) * cfg.dt_s
             removed = self.active & stepped[self.env_of] & (aloft_s >= limit - 1e-9)
+            if removed.any():
+                removed_obs = self.observations()[removed]
             self.active &= ~removed
             self.exit_reason[removed] = TIMEOUT
         exits = tuple(FlightExit(int(i), int(self.flight[i]), int(self.exit_reason[i]), self.routes[i],
                                  self.pos[i].copy()) for i in np.flatnonzero(arrived | removed))
         for b in np.flatnonzero(stepped):
-            rng = self.rngs[b]
-            self.queues.request_until(b, rng, self.step_count[b] * cfg.dt_s)
+            rng = self._spawn_rngs[b]
+            self.queues.request_until(b, self.queues.rngs[b], self.step_count[b] * cfg.dt_s)
             if self.step_count[b] >= self.episode_steps[b]:
                 continue   # the episode ends with this step: a new aircraft would leave as it appears
             rows = np.arange(b * n, (b + 1) * n)
@@ -71,7 +82,9 @@ class StreamSlots:
                 spawned[i] = True
         if spawned.any():
             self._sync_routes(np.flatnonzero(spawned))
-        return removed, spawned, exits
+        if spawned.any() or removed.any():
+            self.refresh()
+        return removed, spawned, exits, removed_obs
 
     def _spawn_row(self, i: int, b: int, route: Route, pos: np.ndarray, heading: float, speed: float, inflow: int,
                    request_s: float) -> None:

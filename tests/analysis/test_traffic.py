@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from corridorsb3.analysis.evaluation import evaluate_rows, run_episodes
-from corridorsb3.analysis.metrics import compute_metrics, flight_free_flight_s
+from corridorsb3.analysis.metrics import compute_metrics, flight_free_flight_s, replay_route
 from corridorsb3.analysis.traffic import stream_accounting
 from corridorsb3.analysis.trajectories import Trajectories
 from corridorsb3.control import make_controller
@@ -27,9 +27,12 @@ def _sequencer(scenario, n):
 
 
 @pytest.fixture(scope="module")
-def stream_run():
+def stream_run(tmp_path_factory):
+    # Flights longer than 200 s are removed, so that arrivals, removals and aircraft aloft at the end all occur.
+    net = tmp_path_factory.mktemp("net") / "stream.yaml"
+    net.write_text(Path(EXAMPLE).read_text().replace("max_flight_s: 900", "max_flight_s: 200"))
     env = EnvSpec(overrides={"episode_s": 900})
-    return run_episodes(_sequencer(EXAMPLE, 8), EXAMPLE, 8, 3, seed=1, env=env)
+    return run_episodes(_sequencer(str(net), 8), str(net), 8, 3, seed=1, env=env)
 
 
 def test_every_aircraft_is_accounted_for(stream_run):
@@ -43,7 +46,9 @@ def test_every_aircraft_is_accounted_for(stream_run):
     assert len(seen) == acc.spawned
     end = tr.episode_lengths - 0
     assert int(sum(tr.active[k, end[k]].sum() for k in range(e))) == acc.aloft_at_end
-    assert acc.arrived > 0 and acc.removed == acc.removed_timeout
+    assert acc.arrived > 0 and acc.removed > 0 and acc.aloft_at_end > 0 and acc.removed == acc.removed_timeout
+    for k, f in np.argwhere(tr.flight_reason == TIMEOUT):   # removed exactly max_flight_s after appearing
+        assert (tr.flight_exit_step[k, f] - tr.flight_entry_step[k, f]) * tr.dt == pytest.approx(200.0)
     hours = tr.episode_lengths.sum() * tr.dt / 3600.0
     assert acc.throughput_per_h == pytest.approx(acc.arrived / hours, rel=1e-12)
 
@@ -129,7 +134,17 @@ def test_eval_rows_of_a_stream_carry_the_accounting():
     assert row["spawned"] == row["arrived"] + row["aloft_at_end"] + row["removed"]
     assert row["offered_per_h"] == 120.0
     assert row["completion_authors_s"] is None   # no last-indexed aircraft in a stream
-    assert TIMEOUT == 2
+
+
+def test_every_arrival_flew_its_whole_route_by_the_replay(stream_run):
+    # The engine lets an aircraft arrive only after the last exit gate of its route, so the metrics' replay of the
+    # gates from positions alone must find every arrival's route complete: S% is arrivals over aircraft that left.
+    tr = stream_run
+    _, completed = replay_route(tr)
+    arrived = tr.flight_reason == ARRIVED
+    assert arrived.sum() > 20 and completed[arrived].all()
+    left = tr.flight_reason > ALOFT
+    assert compute_metrics(tr).success_pct == pytest.approx(100.0 * arrived.sum() / left.sum(), rel=1e-12)
 
 
 def test_benchmark_rows_of_streams_show_the_accounting(stream_run):

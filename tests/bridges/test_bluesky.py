@@ -236,7 +236,9 @@ def test_a_stream_flies_in_bluesky_aircraft_created_and_deleted_as_they_come_and
     engine = run_episodes(policy, example, 6, 2, seed=2, env=env)
     acc = stream_accounting(flown)
     assert acc.spawned == acc.arrived + acc.aloft_at_end + acc.removed and acc.arrived > 0
-    # The first aircraft appear where the engine spawns them, at the same steps (the requests are the package's).
+    # The requests are the seed's, whatever flies (their generator is their own), and the first aircraft appear
+    # where the engine spawns them, at the same steps.
+    np.testing.assert_array_equal(flown.requested, engine.requested)
     first = engine.flight_entry_step[:, 0]
     np.testing.assert_array_equal(flown.flight_entry_step[:, 0], first)
     np.testing.assert_allclose(flown.flight_entry_pos[:, 0], engine.flight_entry_pos[:, 0], atol=1e-6)

@@ -38,11 +38,14 @@ def test_a_slot_ends_its_sub_episode_when_its_aircraft_leaves():
             # Only a slot whose aircraft was flying ends a sub-episode.
             assert active_before[r]
             term = info["terminal_observation"]
-            assert term[done_index] == 1 and not np.any(np.delete(term, done_index))
             if info["TimeLimit.truncated"]:
+                # Cut by the episode's end: PPO bootstraps from the aircraft's own last observation.
                 ends += 1
+                assert term[done_index] == 0 and np.any(term)
+                assert t == 599 and fleet.step_count[r // 10] == 0
             else:
-                arrivals += 1
+                arrivals += 1   # terminated: the done observation, from which nothing is bootstrapped
+                assert term[done_index] == 1 and not np.any(np.delete(term, done_index))
             if fleet.flight[r] != flight_before[r] and fleet.active[r]:
                 assert obs[r, done_index] == 0   # refilled in the same step: the new aircraft's observation
         # An empty slot that stays empty has no reward and is not done.
@@ -73,3 +76,23 @@ def test_shared_policy_ppo_trains_on_a_stream_unchanged():
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
     model.learn(total_timesteps=64 * venv.num_envs * 2)
     assert model.num_timesteps == 64 * venv.num_envs * 2
+
+
+def test_a_removed_aircraft_is_truncated_with_its_own_last_observation(tmp_path):
+    text = Path(EXAMPLE).read_text().replace("max_flight_s: 900", "max_flight_s: 60")
+    net = tmp_path / "short-flights.yaml"
+    net.write_text(text)
+    venv = make_vec_env(str(net), n_agents=10, n_envs=1, seed=3, monitor=False, episode_s=300)
+    fleet = venv.groups[0].fleet
+    done_index = venv.obs_layout.ego_slices["done"].start
+    obs = venv.reset()
+    removals = 0
+    for _ in range(200):
+        before = obs.copy()
+        obs, _, dones, infos = venv.step(np.zeros((venv.num_envs, 2)))   # straight on: none arrives in 60 s
+        for r in np.flatnonzero(dones):
+            assert infos[r]["TimeLimit.truncated"]
+            term = infos[r]["terminal_observation"]
+            assert term[done_index] == 0 and not np.array_equal(term, before[r])   # one step on, still flying
+            removals += 1
+    assert removals > 0 and (fleet.exit_reason == 2).any()

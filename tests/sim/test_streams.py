@@ -109,29 +109,48 @@ def test_full_slots_queue_and_spawns_keep_separation():
     assert max(queued) > 0   # two slots cannot take 120 an hour at once
 
 
-def test_removal_after_max_flight_s():
-    fleet = make_fleet(EXAMPLE, n_agents=20, n_envs=1, episode_s=900)   # max_flight_s 900 in the file
-    assert fleet.stream.max_flight_s == 900
+def _short_flights(tmp_path: Path, limit_s: int) -> str:
+    path = tmp_path / "short.yaml"
+    path.write_text(Path(EXAMPLE).read_text().replace("max_flight_s: 900", f"max_flight_s: {limit_s}"))
+    return str(path)
+
+
+def test_removal_after_max_flight_s(tmp_path):
+    fleet = make_fleet(_short_flights(tmp_path, 45), n_agents=20, n_envs=1, episode_s=600)
+    assert fleet.stream.max_flight_s == 45
     fleet.reset([0], [1])
-    noop = lambda obs: np.zeros((len(obs), 2))  # noqa: E731
+    noop = lambda obs: np.zeros((len(obs), 2))  # noqa: E731   straight on: none arrives within 45 s
     entry = {}
     removed = 0
     for res in _fly(fleet, noop):
+        for ex in res.exits:
+            assert ex.reason == TIMEOUT
+            assert fleet.step_count[0] - entry[ex.flight] == 45   # aloft exactly max_flight_s
+            removed += 1
+        assert res.removed.sum() == len(res.exits)
         for i in np.flatnonzero(res.spawned):
             entry[int(fleet.flight[i])] = int(fleet.step_count[0])
-        for ex in res.exits:
-            assert ex.reason in (ARRIVED, TIMEOUT)
-            if ex.reason == TIMEOUT:
-                removed += 1
-                assert fleet.step_count[0] - entry[ex.flight] == 900
-    assert removed == 0   # none reached 900 s within a 900 s episode that starts empty
-    fleet = make_fleet(EXAMPLE, n_agents=20, n_envs=1, episode_s=900)
-    fleet.stream = type(fleet.stream)(fleet.stream.rates_per_h, max_flight_s=120.0)
-    fleet.reset([0], [1])
-    results = list(_fly(fleet, noop))
-    timeouts = sum(int(r.removed.sum()) for r in results)
-    assert timeouts > 0 and all(e.reason == TIMEOUT for r in results for e in r.exits)
-    assert (fleet.exit_reason[fleet.flight >= 0] != ALOFT).sum() >= 1
+    assert removed > 5
+
+
+def test_a_leaving_aircrafts_reward_is_its_own_when_its_slot_refills_in_the_same_step(tmp_path):
+    # Busy: every aircraft is removed after 20 s, and the queue is never empty, so slots refill as they free.
+    text = Path(EXAMPLE).read_text().replace("max_flight_s: 900", "max_flight_s: 20")
+    path = tmp_path / "busy.yaml"
+    path.write_text(text.replace("rate_per_hour: 60", "rate_per_hour: 2000"))
+    fleet = make_fleet(str(path), n_agents=6, n_envs=1, episode_s=300)
+    fleet.reset([0], [2])
+    ac = fleet.config.aircraft
+    bound = fleet.config.reward.progress_per_km * ac.v_max_mps * fleet.config.dt_s / 1000.0 * (1 + 1e-9)
+    refills = 0
+    noop = lambda obs: np.zeros((len(obs), 2))  # noqa: E731
+    for res in _fly(fleet, noop):
+        again = res.spawned & (res.removed | res.arrived)
+        refills += int(again.sum())
+        # A move of one step changes the distance to the reference by at most v_max dt: the aircraft's own move.
+        steady = res.terms["transition"] == 0
+        assert (np.abs(res.terms["progress"][steady]) <= bound).all()
+    assert refills > 10
 
 
 def test_same_seed_same_stream():
@@ -170,3 +189,15 @@ def test_check_warns_of_a_stream_beyond_its_goals_or_its_slots():
     warnings = plausibility_warnings(busy, EnvConfig())
     assert any("more than the goals' metering accepts (1500/h)" in w for w in warnings)
     assert any("more than its 20 slots" in w for w in warnings)
+
+
+def test_the_requests_of_a_seed_do_not_depend_on_the_policy():
+    counts = []
+    for policy in ("sequencer", None):
+        fleet = make_fleet(EXAMPLE, n_agents=20, n_envs=2, episode_s=900)
+        fleet.reset([0, 1], [7, 8])
+        ctrl = (make_controller(policy, fleet.config, fleet.obs_layout) if policy
+                else (lambda obs: np.zeros((len(obs), 2))))
+        list(_fly(fleet, ctrl))
+        counts.append(fleet.requested.copy())
+    assert np.array_equal(counts[0], counts[1]) and counts[0].sum() > 40
