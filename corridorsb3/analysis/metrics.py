@@ -23,6 +23,9 @@ Definitions (README, *Metrics*):
 - M%: share of consecutive arrivals at one goal spaced at least the metering interval apart (metered goals only;
   none without metering);
 - losses of separation: the pooled count above (pair-steps under d_s) and the share of episodes with any;
+- NMAC (near mid-air collision): a pair of active aircraft closer than :data:`NMAC_M` (500 ft), counted once per
+  encounter, from the first sample below it to the first sample at or above it again (or until one of the two
+  leaves); per 1,000 aircraft flown (a fleet's aircraft, a stream's spawned), and the share of episodes with one;
 - filter-active %: share of active aircraft-steps in which a deconfliction layer changed the action;
 - S% by the authors' rule (their runner's ``get_fraction_episodes``): share of all aircraft that exited the last
   corridor of their route (through its gates, as replayed above), whether or not they reached the goal;
@@ -41,6 +44,9 @@ from ..sim.geometry import CLENGTH, CWIDTH, frame_of_rows as _frame, gate_crosse
 from ..sim.scenario import ALOFT, ARRIVED
 from .trajectories import Trajectories
 
+
+#: A near mid-air collision's distance: 500 ft, manned aviation's horizontal NMAC, m.
+NMAC_M = 152.4
 
 #: The goal threshold of the authors' ``AirTaxiConfig`` (0.35 km), which their runner's T uses.
 AUTHORS_GOAL_THRESHOLD_M = 350.0
@@ -68,6 +74,9 @@ class Metrics:
     filter_active_pct: float
     success_authors_pct: float
     completion_authors_s: float
+    nmac_count: int
+    nmac_per_1000: float
+    nmac_episodes_pct: float
 
     def to_dict(self) -> dict:
         return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in asdict(self).items()}
@@ -260,7 +269,36 @@ def compute_metrics(tr: Trajectories) -> Metrics:
         filter_active_pct=filter_active_share(tr),
         success_authors_pct=authors_success,
         completion_authors_s=authors_t,
+        **nmac_figures(tr),
     )
+
+
+def nmac_encounters(tr: Trajectories) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The NMAC encounters: a run of consecutive samples in which the same two aircraft are both active and closer
+    than :data:`NMAC_M`, counted at its first sample. Returns episode, sample, ``i``, ``j`` (slots, ``i < j``) of
+    each encounter's first sample, ``(P,)`` each. In a stream a pair is two aircraft, not two slots: a slot that
+    another aircraft takes starts another pair."""
+    ep, t, i, j, _ = close_pairs(tr, NMAC_M)
+    who_i = tr.flight[ep, t, i] if tr.is_stream else i
+    who_j = tr.flight[ep, t, j] if tr.is_stream else j
+    order = np.lexsort((t, who_j, who_i, j, i, ep))             # pair by pair, samples in order
+    same = np.ones(order.size, dtype=bool)
+    for a in (ep, i, j, who_i, who_j):
+        sa = a[order]
+        same[1:] &= sa[1:] == sa[:-1]
+    st = t[order]
+    same[1:] &= st[1:] == st[:-1] + 1
+    same[:1] = False
+    first = np.sort(order[~same])                               # back in (episode, sample, i, j) order
+    return ep[first], t[first], i[first], j[first]
+
+
+def nmac_figures(tr: Trajectories) -> dict[str, float | int]:
+    """``nmac_count``, ``nmac_per_1000`` (encounters per 1,000 aircraft flown) and ``nmac_episodes_pct``."""
+    ep, _, _, _ = nmac_encounters(tr)
+    flown = int((tr.flight_slot >= 0).sum()) if tr.is_stream else tr.n_episodes * tr.n_agents
+    return {"nmac_count": int(ep.size), "nmac_per_1000": 1000.0 * ep.size / flown if flown else float("nan"),
+            "nmac_episodes_pct": float(100.0 * np.mean(np.bincount(ep, minlength=tr.n_episodes) > 0))}
 
 
 def authors_completion(tr: Trajectories) -> float:

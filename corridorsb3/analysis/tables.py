@@ -79,6 +79,8 @@ COLUMNS: dict[str, Column] = {
     "M": _col("M%", "metering_pct", 1),
     "min_sep": _col("min sep m", "min_separation_m", 0, 9),
     "los_episodes": _col("LoS ep%", "los_episodes_pct", 0, 7),
+    "nmac": _col("NMAC/1k", "nmac_per_1000", 1, 7),
+    "nmac_episodes": _col("NMAC ep%", "nmac_episodes_pct", 0, 8),
     "filter": _col("filter%", "filter_active_pct", 1, 7),
     # A stream's accounting (corridorsb3.analysis.traffic):
     "offered": _col("offer/h", "offered_per_h", 0, 7),
@@ -94,13 +96,14 @@ COLUMNS: dict[str, Column] = {
 #: ``corridorsb3 eval``: Table 1's columns, then the extra ones.
 EVAL_TABLE = ("scenario", "N", "C", "S", "T", "S_authors", "T_authors",
               "free", "dd_median", "dd_episode", "clean", "dd_pooled", "dd_count",
-              "I", "M", "min_sep", "los_episodes", "filter")
+              "I", "M", "min_sep", "nmac", "nmac_episodes", "los_episodes", "filter")
 #: ``corridorsb3 eval`` by default: Table 1's cells and the safety columns, within 100 characters.
-EVAL_TABLE_COMPACT = ("scenario", "N", "C", "S", "T", "dd_median", "I", "M", "min_sep", "los_episodes")
+EVAL_TABLE_COMPACT = ("scenario", "N", "C", "S", "T", "dd_median", "I", "M", "min_sep", "nmac", "los_episodes")
 #: ``corridorsb3 eval`` of a stream: the accounting, then the metrics per aircraft that left the air and per sample.
 STREAM_TABLE = ("scenario", "N", "offered", "spawned", "arrived", "aloft", "removed", "queued", "throughput", "delay",
-                "S", "T", "I", "min_sep")
-STREAM_TABLE_WIDE = STREAM_TABLE[:-1] + ("C", "dd_median", "dd_pooled", "M", "min_sep", "los_episodes", "filter")
+                "S", "T", "I", "min_sep", "nmac")
+STREAM_TABLE_WIDE = STREAM_TABLE[:-2] + ("C", "dd_median", "dd_pooled", "M", "min_sep", "nmac", "nmac_episodes",
+                                         "los_episodes", "filter")
 #: One line under a table per column, what it holds (docs/reference.md, *Metrics*, has the definitions).
 COLUMN_HELP = {
     "C": "C% conformance: traversal samples inside the corridor walls",
@@ -118,6 +121,8 @@ COLUMN_HELP = {
     "M": "M% metering: consecutive arrivals at a goal at least the interval apart",
     "min_sep": "min sep m: the smallest distance between two flying aircraft",
     "los_episodes": "LoS ep%: episodes with a loss of separation",
+    "nmac": "NMAC/1k: encounters closer than 152.4 m (500 ft) per 1,000 aircraft flown",
+    "nmac_episodes": "NMAC ep%: episodes with one",
     "filter": "filter%: steps where the deconfliction layer changed an action",
 }
 #: What a stream's columns hold, where they differ from a fixed fleet's (docs/reference.md, *Streams*).
