@@ -124,12 +124,13 @@ def intervals_table(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def rows_table(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Every row: C, S, T, Δd, I, minimum separation (a policy flown in another world than the engine is labelled
-    with it); rows of streams also their accounting (offered, spawned, arrived, aloft, removed, throughput, delay)."""
+    """Every row: C, S, T, Δd, I, minimum separation, NMAC per 1,000 aircraft (a policy flown in another world than
+    the engine is labelled with it); with a stream among the rows, the accounting too (offered, spawned, arrived,
+    aloft, removed, queued, throughput, delay; n/a for a fixed fleet's)."""
     from .tables import COLUMNS, markdown_table, scenario_label
 
-    names = ("C", "S", "T", "dd_median", "I", "min_sep")
-    if rows and all("offered_per_h" in r for r in rows):
+    names = ("C", "S", "T", "dd_median", "I", "min_sep", "nmac")
+    if any("offered_per_h" in r for r in rows):   # a fixed fleet's row shows n/a there
         names = ("offered", "spawned", "arrived", "aloft", "removed", "queued", "throughput", "delay") + names
     body = [[r["policy"] + ("" if _world(r) == "engine" else f" ({_world(r)})"), r["setting"], r["deconfliction"],
              scenario_label(r["scenario"], 20), str(r["agents"]), str(r["seed"]), *(COLUMNS[n].render(r) for n in names)]

@@ -157,3 +157,5 @@ def test_benchmark_rows_of_streams_show_the_accounting(stream_run):
     assert f"| {row['spawned']} | {row['arrived']} |" in table
     plain = {k: v for k, v in row.items() if k not in stream_accounting(stream_run).to_dict()}
     assert "thru/h" not in rows_table([plain])
+    mixed = rows_table([row, plain]).splitlines()
+    assert "| thru/h |" in mixed[0] and "| n/a | n/a |" in mixed[-1]   # the fixed fleet's row has no accounting
