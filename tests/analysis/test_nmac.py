@@ -60,6 +60,25 @@ def test_an_encounter_is_counted_once_from_below_to_above_again():
     assert compute_metrics(tr).nmac_count == 2
 
 
+def test_in_a_stream_a_new_aircraft_in_a_slot_is_a_new_pair():
+    import dataclasses
+
+    tr = _line([300, 140, 120, 120, 120, 300])
+    e, t1, n = tr.active.shape
+    flight = np.broadcast_to(np.arange(n), (e, t1, n)).copy()
+    flight[0, 3:, 1] = 2          # slot 1 holds another aircraft from sample 3 on, still within 152.4 m
+    stream = dataclasses.replace(
+        tr, flight=flight, flight_slot=np.array([[0, 1, 1]]), flight_inflow=np.zeros((1, 3), dtype=int),
+        flight_request_s=np.zeros((1, 3)), flight_entry_step=np.array([[0, 0, 3]]),
+        flight_exit_step=np.array([[-1, 3, -1]]), flight_reason=np.array([[0, 1, 0]]),
+        flight_route=np.zeros((1, 3, 1), dtype=int), flight_goal=np.full((1, 3, 2), 5000.0),
+        flight_goal_interval_s=np.zeros((1, 3)), flight_entry_pos=np.zeros((1, 3, 2)),
+        flight_exit_pos=np.full((1, 3, 2), np.nan), requested=np.array([3]), offered_per_h=1.0)
+    assert nmac_encounters(tr)[1].tolist() == [1]             # two slots: one encounter
+    assert nmac_encounters(stream)[1].tolist() == [1, 3]      # two aircraft pairs: two encounters
+    assert compute_metrics(stream).nmac_per_1000 == pytest.approx(1000.0 * 2 / 3)
+
+
 def test_the_count_of_a_fleet_equals_a_recomputation_from_its_trajectories():
     fleet = make_fleet("consecutive", n_agents=10)
     seq = make_controller("sequencer", fleet.config, fleet.obs_layout)

@@ -147,6 +147,30 @@ def test_every_arrival_flew_its_whole_route_by_the_replay(stream_run):
     assert compute_metrics(tr).success_pct == pytest.approx(100.0 * arrived.sum() / left.sum(), rel=1e-12)
 
 
+def test_a_flights_last_move_is_replayed_to_where_it_left_when_its_slot_refills():
+    # Flight 0 enters the corridor (sample 1) and leaves through its exit gate in step 2, where it is removed; slot 0
+    # holds flight 1, far upstream, at sample 2. Its last move (to its exit position) completes its route.
+    pos = np.array([[[[-50.0, 0.0]], [[950.0, 0.0]], [[-2000.0, 0.0]], [[-1990.0, 0.0]]]])
+    t1 = pos.shape[1]
+    tr = Trajectories(dt=1.0, sep_min_m=300.0, goal_radius_m=200.0, metering_interval_s=0.0, v_max_mps=90.0,
+                      pos=pos, heading=np.zeros((1, t1, 1)), speed=np.full((1, t1, 1), 50.0),
+                      active=np.ones((1, t1, 1), dtype=bool), arrival_step=np.full((1, 1), -1),
+                      corridors=np.array([[[0.0, 0.0, 0.0, 1000.0, 600.0]]]), route=np.zeros((1, 1, 1), dtype=int),
+                      goal=np.full((1, 1, 2), 2000.0), flight=np.array([[[0], [0], [1], [1]]]),
+                      flight_slot=np.array([[0, 0]]), flight_inflow=np.zeros((1, 2), dtype=int),
+                      flight_request_s=np.zeros((1, 2)), flight_entry_step=np.array([[0, 2]]),
+                      flight_exit_step=np.array([[2, -1]]), flight_reason=np.array([[TIMEOUT, ALOFT]]),
+                      flight_route=np.zeros((1, 2, 1), dtype=int), flight_goal=np.full((1, 2, 2), 2000.0),
+                      flight_goal_interval_s=np.zeros((1, 2)), flight_entry_pos=np.array([[[-50.0, 0.0],
+                                                                                            [-2000.0, 0.0]]]),
+                      flight_exit_pos=np.array([[[1050.0, 0.0], [np.nan, np.nan]]]), requested=np.array([2]),
+                      offered_per_h=1.0)
+    _, completed = replay_route(tr)
+    assert completed.tolist() == [[True, False]]
+    far = dataclasses.replace(tr, flight_exit_pos=np.array([[[990.0, 0.0], [np.nan, np.nan]]]))
+    assert replay_route(far)[1].tolist() == [[False, False]]   # left short of the exit: not completed
+
+
 def test_benchmark_rows_of_streams_show_the_accounting(stream_run):
     from corridorsb3.analysis.benchmark_tables import rows_table
 

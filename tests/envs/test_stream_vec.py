@@ -6,9 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
-
-from corridorsb3.envs.env import make_fleet
 from corridorsb3.envs.vec import make_vec_env
 from corridorsb3.control import make_controller
 
@@ -79,14 +76,14 @@ def test_shared_policy_ppo_trains_on_a_stream_unchanged():
 
 
 def test_a_removed_aircraft_is_truncated_with_its_own_last_observation(tmp_path):
+    # Every aircraft is removed after 60 s and the queue is never empty: slots refill in the step they free.
     text = Path(EXAMPLE).read_text().replace("max_flight_s: 900", "max_flight_s: 60")
     net = tmp_path / "short-flights.yaml"
-    net.write_text(text)
+    net.write_text(text.replace("rate_per_hour: 60", "rate_per_hour: 3000"))
     venv = make_vec_env(str(net), n_agents=10, n_envs=1, seed=3, monitor=False, episode_s=300)
-    fleet = venv.groups[0].fleet
     done_index = venv.obs_layout.ego_slices["done"].start
     obs = venv.reset()
-    removals = 0
+    removals = refilled = 0
     for _ in range(200):
         before = obs.copy()
         obs, _, dones, infos = venv.step(np.zeros((venv.num_envs, 2)))   # straight on: none arrives in 60 s
@@ -94,5 +91,11 @@ def test_a_removed_aircraft_is_truncated_with_its_own_last_observation(tmp_path)
             assert infos[r]["TimeLimit.truncated"]
             term = infos[r]["terminal_observation"]
             assert term[done_index] == 0 and not np.array_equal(term, before[r])   # one step on, still flying
+            # Its own observation, not the next aircraft's in the slot: one step (<= v_max dt) from where it was.
+            spd = venv.obs_layout.ego_slices["speed"].start
+            assert abs(term[spd] - before[r, spd]) <= 0.1
+            if obs[r, done_index] == 0:
+                refilled += 1
+                assert not np.array_equal(term, obs[r])
             removals += 1
-    assert removals > 0 and (fleet.exit_reason == 2).any()
+    assert removals > 0 and refilled > 0
