@@ -9,6 +9,7 @@ it implements :meth:`Scenario.make_layout` and, where needed, overrides :meth:`S
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+import functools
 from dataclasses import dataclass, field
 from enum import IntEnum
 import sys
@@ -387,6 +388,17 @@ def lattice_points(s_range: tuple[float, float], lat_range: tuple[float, float],
     return np.concatenate(rows) if rows else np.zeros((0, 2))
 
 
+@functools.lru_cache(maxsize=8)
+def _blocks(max_tries: int) -> tuple[tuple[int, int], ...]:
+    """``(lo, hi)`` blocks of candidates checked in turn, 8 then doubling: a crowded area rejects many draws, and a
+    block costs its size times the aircraft placed, so the first good one is found without checking every draw."""
+    out, lo, size = [], 0, 8
+    while lo < max_tries:
+        out.append((lo, min(lo + size, max_tries)))
+        lo, size = lo + size, 2 * size
+    return tuple(out)
+
+
 def draw_separated(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, to_frame, placed: np.ndarray,
                    min_dist_m: float, max_tries: int = 200) -> np.ndarray | None:
     """The first of up to ``max_tries`` uniform draws in the box ``[low, high]`` (``(2,)`` each) that lies, mapped
@@ -397,7 +409,7 @@ def draw_separated(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, 
     state = rng.bit_generator.state
     cand = to_frame(rng.uniform(low, high, size=(max_tries, 2)))   # the doubles of max_tries (low, high) pairs
     k = 0 if len(placed) == 0 else None
-    for lo, hi in ((0, 8), (8, max_tries)) if k is None else ():   # most draws succeed early
+    for lo, hi in _blocks(max_tries) if k is None else ():   # most draws succeed early: blocks that double
         c = cand[lo:hi]
         ok = (np.hypot(c[:, None, 0] - placed[None, :, 0], c[:, None, 1] - placed[None, :, 1])
               >= min_dist_m).all(axis=1)
