@@ -57,12 +57,12 @@ def run_episodes(policy: Policy, scenario: str | Scenario, n_agents: int, episod
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     kwargs = (env or EnvSpec()).kwargs()
-    scn, config = resolve(scenario, **kwargs)
+    scn, config = resolve(scenario, kwargs.pop("scenario_params", None), **kwargs)
     # A batch records (samples x aircraft) rows of about 50 bytes: at most RECORD_ROWS of them (an hour of a
     # 2,000-slot stream: two episodes a batch). It bounds a batch's recording, not the whole run's, whose batches
     # are joined. The results do not depend on the batch.
     per_episode = n_agents * (scn.longest_episode_steps(config) + 1)
-    fleet = make_fleet(scenario, n_agents=n_agents, n_envs=max(1, min(batch_envs, episodes, RECORD_ROWS // per_episode)),
+    fleet = make_fleet(scn, n_agents=n_agents, n_envs=max(1, min(batch_envs, episodes, RECORD_ROWS // per_episode)),
                        **kwargs)
     parts = []
     done = 0

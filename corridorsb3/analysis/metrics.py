@@ -269,16 +269,24 @@ def compute_metrics(tr: Trajectories) -> Metrics:
         filter_active_pct=filter_active_share(tr),
         success_authors_pct=authors_success,
         completion_authors_s=authors_t,
-        **nmac_figures(tr),
+        # The close pairs under the separation hold those under NMAC_M where the separation is the larger.
+        **nmac_figures(tr, None if tr.sep_min_m < NMAC_M else (ep, t, i, j, pair_d)),
     )
 
 
-def nmac_encounters(tr: Trajectories) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def nmac_encounters(tr: Trajectories, pairs: tuple[np.ndarray, ...] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The NMAC encounters: a run of consecutive samples in which the same two aircraft are both active and closer
     than :data:`NMAC_M`, counted at its first sample. Returns episode, sample, ``i``, ``j`` (slots, ``i < j``) of
     each encounter's first sample, ``(P,)`` each. In a stream a pair is two aircraft, not two slots: a slot that
-    another aircraft takes starts another pair."""
-    ep, t, i, j, _ = close_pairs(tr, NMAC_M)
+    another aircraft takes starts another pair.
+
+    :param pairs: :func:`close_pairs` of ``tr`` at a radius of at least :data:`NMAC_M`, when the caller has them.
+    """
+    ep, t, i, j, d = close_pairs(tr, NMAC_M) if pairs is None else pairs
+    if pairs is not None:   # :func:`close_pairs` of a radius at least NMAC_M, in its order
+        under = d < NMAC_M
+        ep, t, i, j = ep[under], t[under], i[under], j[under]
     who_i = tr.flight[ep, t, i] if tr.is_stream else i
     who_j = tr.flight[ep, t, j] if tr.is_stream else j
     order = np.lexsort((t, who_j, who_i, j, i, ep))             # pair by pair, samples in order
@@ -293,9 +301,9 @@ def nmac_encounters(tr: Trajectories) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return ep[first], t[first], i[first], j[first]
 
 
-def nmac_figures(tr: Trajectories) -> dict[str, float | int]:
+def nmac_figures(tr: Trajectories, pairs: tuple[np.ndarray, ...] | None = None) -> dict[str, float | int]:
     """``nmac_count``, ``nmac_per_1000`` (encounters per 1,000 aircraft flown) and ``nmac_episodes_pct``."""
-    ep, _, _, _ = nmac_encounters(tr)
+    ep, _, _, _ = nmac_encounters(tr, pairs)
     flown = int((tr.flight_slot >= 0).sum()) if tr.is_stream else tr.n_episodes * tr.n_agents
     return {"nmac_count": int(ep.size), "nmac_per_1000": 1000.0 * ep.size / flown if flown else float("nan"),
             "nmac_episodes_pct": float(100.0 * np.mean(np.bincount(ep, minlength=tr.n_episodes) > 0))}

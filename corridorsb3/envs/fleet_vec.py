@@ -139,27 +139,22 @@ class FleetVecEnv(VecEnv):
                 rewards[g.rows] = reward
             if fleet.stream is not None:
                 self._stream_dones(g, result, ob, dones, infos)
-                if over.any():
-                    ended = np.flatnonzero(over)
-                    fleet.reset(ended, [None] * ended.size)
-                    rows = (ended[:, None] * n + np.arange(n)).reshape(-1)
-                    obs[g.rows[rows]] = self._with_critic(fleet, fleet.observations())[rows]
-                continue
             if not over.any():
                 continue
             ended = np.flatnonzero(over)
-            # Aircraft still flying at the end were cut by the time limit; those that arrived terminated.
-            flying = result.timed_out.reshape(-1, n)[ended].reshape(-1)
             ended_rows = (ended[:, None] * n + np.arange(n)).reshape(-1)
-            terminal = ob[ended_rows]
+            if fleet.stream is None:
+                # Aircraft still flying at the end were cut by the time limit; those that arrived terminated.
+                flying = result.timed_out.reshape(-1, n)[ended].reshape(-1)
+                terminal = ob[ended_rows]
+                for j, r in enumerate(g.rows[ended_rows]):
+                    infos[r] = {"terminal_observation": terminal[j], "TimeLimit.truncated": bool(flying[j])}
+                dones[g.rows[ended_rows]] = True
             fleet.reset(ended, [None] * ended.size)
             fresh = fleet.observations(envs=ended)
             if self.critic_layout is not None:
                 fresh = np.concatenate([fresh, fleet.critic_blocks(self.critic_layout, envs=ended)], axis=1)
-            for j, r in enumerate(g.rows[ended_rows]):
-                infos[r] = {"terminal_observation": terminal[j], "TimeLimit.truncated": bool(flying[j])}
             obs[g.rows[ended_rows]] = fresh
-            dones[g.rows[ended_rows]] = True
         return obs, rewards, dones, infos
 
     def _stream_dones(self, g: _Group, result: StepResult, ob: np.ndarray, dones: np.ndarray, infos: list) -> None:

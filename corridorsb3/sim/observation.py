@@ -15,7 +15,7 @@ import numpy as np
 
 from .config import EnvConfig
 from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, frame_of_rows
-from .neighbours import dense_offsets, nearest_entities
+from .neighbours import Nearest, dense_offsets, nearest_entities
 
 #: Bumped whenever the meaning or order of any feature changes; saved models record it.
 OBS_LAYOUT_VERSION = 2  # 2: the sequencing features of each node (route_ahead .. d_cpa)
@@ -181,43 +181,24 @@ class FleetState:
     lat: np.ndarray | None = None  # (N,) m across it
 
 
-@dataclass
-class EntityGeometry:
+@dataclass(frozen=True)
+class EntityGeometry(Nearest):
     """What each of ``M`` aircraft senses, over the ``E = N + G`` entities of its episode (its ``N`` aircraft,
     then the ``G`` goals): the one definition of the sensed set, read by the observation and by the tactical
-    deconfliction layers alike. Sparse: per row only its ``kk = min(K, E)`` node slots
-    and its two nearest aircraft, never ``(M, E)`` arrays (:mod:`corridorsb3.sim.neighbours` finds them).
+    deconfliction layers alike. Sparse: per row only its ``kk = min(K, E)`` node slots and its two nearest
+    aircraft (the :class:`~corridorsb3.sim.neighbours.Nearest` fields, :func:`nearest_entities` finds them), never
+    ``(M, E)`` arrays.
 
-    :param order: ``(M, kk)`` entity indices (``j < N``: aircraft ``j`` of the episode; ``N + g``: goal ``g``),
-        nearest first, ties to the lower index (a stable sort of the distances with ``inf`` for what is not
-        sensed, so slots past the sensed ones hold the lowest unsensed indices): the graph nodes.
-    :param valid: ``(M, kk)`` whether that node is sensed: an active other aircraft, or a goal, within
-        ``sensing_radius_m`` (inclusive). Valid slots come first.
-    :param dx: ``(M, kk)`` x offset of the slot's entity from the aircraft, m (world frame), whatever its state.
-    :param dy: ``(M, kk)`` y offset, m.
-    :param dist: ``(M, kk)`` ``np.hypot(dx, dy)``, m.
-    :param near: ``(M, k2)`` aircraft indices, ``k2 = min(2, N - 1)``: the two nearest other active aircraft at
-        any distance (the ego feature ``neighbours``), ties to the lower index; filler where there are fewer.
-    :param near_ok: ``(M, k2)`` whether ``near`` is such an aircraft.
-    :param near_dx: ``(M, k2)`` its x offset, m; ``near_dy``: its y offset.
     :param pos: ``(M, 2)`` m, ``active`` ``(M,)`` and ``goals`` ``(B, G, 2)`` m: what it was computed from (copies),
         for the dense views :attr:`live` and :meth:`sensed_aircraft`.
     """
 
-    order: np.ndarray
-    valid: np.ndarray
-    dx: np.ndarray
-    dy: np.ndarray
-    dist: np.ndarray
-    near: np.ndarray
-    near_ok: np.ndarray
-    near_dx: np.ndarray
-    near_dy: np.ndarray
     pos: np.ndarray
     active: np.ndarray
     goals: np.ndarray
 
-    _ROWS = ("order", "valid", "dx", "dy", "dist", "near", "near_ok", "near_dx", "near_dy", "pos", "active")
+    #: The fields indexed by row (goals are per episode).
+    _ROWS = tuple(f.name for f in dataclasses.fields(Nearest)) + ("pos", "active")
 
     def rows(self, index: np.ndarray | slice) -> "EntityGeometry":
         """The geometry of a subset of the rows (whole episodes, in any order: entity indices stay per episode)."""
@@ -251,8 +232,7 @@ def sense_entities(config: EnvConfig, goals: np.ndarray, pos: np.ndarray, active
     goals = np.broadcast_to(goals, (episodes, *goals.shape[-2:]))
     pos, active = np.array(pos, dtype=float), np.array(active, dtype=bool)
     near = nearest_entities(pos, active, goals, oc.max_nodes, oc.sensing_radius_m, oc.neighbour_search)
-    return EntityGeometry(**{f.name: getattr(near, f.name) for f in dataclasses.fields(near)}, pos=pos,
-                          active=active, goals=goals)
+    return EntityGeometry(**vars(near), pos=pos, active=active, goals=goals)
 
 
 def _body(x: np.ndarray, y: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

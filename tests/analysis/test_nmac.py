@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from corridorsb3.analysis.evaluation import run_episodes
-from corridorsb3.analysis.metrics import NMAC_M, compute_metrics, nmac_encounters
+from corridorsb3.analysis.metrics import NMAC_M, close_pairs, compute_metrics, nmac_encounters
 from corridorsb3.analysis.trajectories import Trajectories
 from corridorsb3.control import make_controller
 from corridorsb3.envs.env import make_fleet
@@ -86,6 +86,9 @@ def test_the_count_of_a_fleet_equals_a_recomputation_from_its_trajectories():
     row = compute_metrics(tr)
     assert row.nmac_count == _brute_force(tr) > 0
     assert row.nmac_per_1000 == pytest.approx(1000.0 * row.nmac_count / 40)
+    # From the separation's close pairs (what compute_metrics passes) or a search of its own: the same encounters.
+    own, given = nmac_encounters(tr), nmac_encounters(tr, close_pairs(tr, tr.sep_min_m))
+    assert all(np.array_equal(a, b) for a, b in zip(own, given))
 
 
 def test_the_count_of_a_stream_follows_aircraft_not_slots():
