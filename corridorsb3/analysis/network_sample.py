@@ -70,7 +70,7 @@ def write_sampled_network(out: Path, seed: int, param_items: Sequence[str], over
     if png is None:
         return
     _, flown = resolve(scenario, **overrides)
-    sequencer = make_controller("sequencer", flown, ObservationLayout(max_nodes=flown.observation.max_nodes))
+    sequencer = make_controller("sequencer", flown, ObservationLayout.of(flown))
     tr = run_episodes(sequencer, scenario, agents, 1, seed=seed, env=EnvSpec(overrides=dict(overrides)))
     arrived = int((tr.arrival_step[0] >= 0).sum())
     plot_episode(tr, str(png), title=f"{out.name} ({net.name}), {agents} aircraft, seed {seed}, sequencer, {setting}: "

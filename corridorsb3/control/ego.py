@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..sim.aircraft_types import AircraftLimits
 from ..sim.config import EnvConfig
 from ..sim.codec import ObservationCodec
 from ..sim.observation import ObservationLayout
@@ -26,6 +27,7 @@ class CorridorView:
     :param aircraft: ``(B, K)`` the node is a sensed aircraft.
     :param s_j: ``(B, K)`` the nodes' along-axis coordinates in this aircraft's corridor frame; ``lat_j`` offsets.
     :param rel_vel: ``(B, K, 2)`` the nodes' velocities, body frame, m/s.
+    :param limits: each aircraft's own limits, ``(B,)`` arrays (layout 3 observes them; before it, the fleet's).
     :param route_ahead: ``(B, K)`` how far ahead on the route each node is, m (``None`` in layout 1).
     """
 
@@ -45,6 +47,7 @@ class CorridorView:
     lat_j: np.ndarray
     rel_vel: np.ndarray
     route_ahead: np.ndarray | None
+    limits: AircraftLimits
 
     @classmethod
     def of(cls, obs: np.ndarray, config: EnvConfig, layout: ObservationLayout) -> "CorridorView":
@@ -55,5 +58,5 @@ class CorridorView:
             length=d.length_m, width=d.width_m, s=s, lat=lat, psi=psi, phase=d.phase, final=d.final, v=d.speed_mps,
             goal=d.goal, nodes=d.nodes, rel=rel, aircraft=d.aircraft,
             s_j=s[:, None] + rel[..., 0] * c - rel[..., 1] * sn, lat_j=lat[:, None] + rel[..., 0] * sn + rel[..., 1] * c,
-            rel_vel=d.rel_vel_mps, route_ahead=d.route_ahead_m,
+            rel_vel=d.rel_vel_mps, route_ahead=d.route_ahead_m, limits=d.limits,
         )

@@ -101,6 +101,7 @@ class SequencerController:
         phase, final, v = view.phase, view.final, view.v
         approach = phase == Phase.APPROACH
         to_goal = (phase == Phase.DEPARTED) & final
+        own = view.limits   # the ego's limits; the others' speeds are bounded by the fleet's (config.aircraft)
 
         # Others in this corridor's frame: positions, velocities, lanes.
         c, sn = np.cos(psi)[:, None], np.sin(psi)[:, None]
@@ -125,7 +126,7 @@ class SequencerController:
         inside_j = is_air & (s_j >= 0) & (s_j <= length[:, None]) & (np.abs(lat_j) <= 0.5 * width[:, None])
         d_self = np.hypot(np.minimum(s, 0.0), lat - aim)
         d_j = np.hypot(np.minimum(s_j, 0.0), lat_j - aim_j)
-        earliest = np.concatenate([(d_self / ac.v_max_mps)[:, None],
+        earliest = np.concatenate([(d_self / own.v_max_mps)[:, None],
                                    np.where(before_j, d_j / ac.v_max_mps,
                                             np.where(inside_j, -s_j / np.maximum(vs_j, ac.v_min_mps), np.nan))],
                                   axis=1)                                # (B, 1 + K), nan: not scheduled
@@ -145,7 +146,7 @@ class SequencerController:
             slot[:, k] = np.where(np.isnan(e_sorted[:, k]), np.nan, t)
         own_slot = slot[rows[:, 0], np.argmax(order == 0, axis=1)]
         with np.errstate(divide="ignore", invalid="ignore"):
-            v_slot = np.where(own_slot > 0, d_self / own_slot, ac.v_max_mps)
+            v_slot = np.where(own_slot > 0, d_self / own_slot, own.v_max_mps)
 
         # 3. Car-following on the along-axis gap to the nearest leader in a conflicting lane.
         dlat = np.abs(lat_j - lat[:, None])
@@ -156,15 +157,16 @@ class SequencerController:
         lead_k = np.argmin(gap_free, axis=1)
         g = gap_free[rows[:, 0], lead_k]
         v_lead = vs_j[rows[:, 0], lead_k]
-        v0 = np.where((phase == Phase.INSIDE) & ~final, self.transition_speed_mps, ac.v_max_mps)
-        a_hi, b = ac.a_max_mps2, -ac.a_min_mps2
+        v0 = np.where((phase == Phase.INSIDE) & ~final, np.minimum(self.transition_speed_mps, own.v_max_mps),
+                      own.v_max_mps)
+        a_hi, b = own.a_max_mps2, -own.a_min_mps2
         want = cfg.separation_m + v * self.headway_s + v * (v - v_lead) / (2.0 * np.sqrt(a_hi * b))
         with np.errstate(divide="ignore", invalid="ignore"):
             interaction = np.where(np.isfinite(g), (np.maximum(want, 0.0) / np.maximum(g, 1.0)) ** 2, 0.0)
         a_idm = a_hi * (1.0 - (v / v0) ** 4 - interaction)
-        a_slot = (np.clip(v_slot, ac.v_min_mps, v0) - v) / self.speed_gain_s
+        a_slot = (np.clip(v_slot, own.v_min_mps, v0) - v) / self.speed_gain_s
         accel = np.where(approach, np.minimum(a_slot, a_idm), a_idm)
-        u_accel = np.clip((accel - ac.a_min_mps2) / (ac.a_max_mps2 - ac.a_min_mps2) * 2.0 - 1.0, -1.0, 1.0)
+        u_accel = np.clip((accel - own.a_min_mps2) / (own.a_max_mps2 - own.a_min_mps2) * 2.0 - 1.0, -1.0, 1.0)
 
         # 1. and 4. Steering: a carrot on the lane; before the gate, stretched when the slot is later than v_min
         # can make it.
@@ -173,7 +175,7 @@ class SequencerController:
         carrot = np.where(far_off, np.minimum(carrot, 0.0), carrot)
         desired = np.arctan2(aim - lat, carrot - s)
         with np.errstate(invalid="ignore"):
-            ratio = np.clip(v_slot / ac.v_min_mps, 0.0, 1.0)
+            ratio = np.clip(v_slot / own.v_min_mps, 0.0, 1.0)
         stretch = np.where(approach & (s < -cfg.separation_m), np.minimum(np.arccos(ratio), self.max_stretch_rad),
                            0.0)
         side = np.where(lat >= 0, 1.0, -1.0)                                 # turn outwards, away from the axis

@@ -76,7 +76,7 @@ def _layout(value: Any, name: str) -> ObservationLayout:
     version = value.get("version")
     if isinstance(version, bool) or version not in LAYOUT_NODE_FEATURES:
         raise ValueError(f"the model was trained on observation layout version {version}, this corridorsb3 builds "
-                         f"versions {', '.join(map(str, LAYOUT_NODE_FEATURES))} (it uses {OBS_LAYOUT_VERSION})")
+                         f"versions {', '.join(map(str, LAYOUT_NODE_FEATURES))} (the newest is {OBS_LAYOUT_VERSION})")
     k = value.get("max_nodes")
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_NODES or \
             value.get("size") != ObservationLayout(max_nodes=k, version=version).size:
@@ -134,7 +134,7 @@ class Architecture:
     def older_layout(self) -> bool:
         """Whether the policy reads an older observation layout than the one this package builds (it flies, but
         cannot be trained further)."""
-        return self.obs_layout.version != OBS_LAYOUT_VERSION
+        return self.obs_layout.built != self.obs_layout
 
 
 #: The JSON keys of an :class:`Architecture`.

@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from ..sim.observation import GOAL, OBS_LAYOUT_VERSION, ObservationLayout
+from ..sim.observation import DEFAULT_LAYOUT, GOAL, ObservationLayout
 from ..sim.state import CRITIC_DIM, CriticLayout
 
 
@@ -70,7 +70,7 @@ class GraphAttentionExtractor(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: gymnasium.spaces.Box, max_nodes: int = 8, embed_dim: int = 32,
-                 n_heads: int = 2, critic_slots: int = 0, layout_version: int = OBS_LAYOUT_VERSION) -> None:
+                 n_heads: int = 2, critic_slots: int = 0, layout_version: int = DEFAULT_LAYOUT) -> None:
         layout = ObservationLayout(max_nodes=max_nodes, version=layout_version)
         size = layout.size + (CriticLayout(critic_slots).size if critic_slots else 0)
         if observation_space.shape != (size,):
@@ -109,7 +109,7 @@ class CentralCriticExtractor(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: gymnasium.spaces.Box, max_nodes: int = 8, embed_dim: int = 32,
-                 n_heads: int = 2, critic_slots: int = 0, layout_version: int = OBS_LAYOUT_VERSION) -> None:
+                 n_heads: int = 2, critic_slots: int = 0, layout_version: int = DEFAULT_LAYOUT) -> None:
         if critic_slots < 1:
             raise ValueError("a centralised critic needs critic_slots >= 1")
         layout = ObservationLayout(max_nodes=max_nodes, version=layout_version)

@@ -156,7 +156,7 @@ def fly_controller(name: str, scenario: str | None = None, overrides: Mapping[st
     env = EnvSpec(overrides=overrides or {})
     _, config = env.resolve(scenario)
     try:
-        actor = make_controller(name, config, ObservationLayout(max_nodes=config.observation.max_nodes),
+        actor = make_controller(name, config, ObservationLayout.of(config),
                                 **dict(fields or {}))
     except TypeError as exc:   # a field the controller does not have
         raise ValueError(f"controller {name}: {exc}") from None
@@ -191,6 +191,9 @@ def fly_model(path: str | os.PathLike, scenario: str | None = None,
     env = model_env(card, flown, note=notes.append)
     trained = setting_label(env, flown)
     env = env.with_overrides(overrides)
+    obs = dict(env.overrides.get("observation") or {})
+    if obs.get("layout") != card.obs_layout.built.version:   # an override's observation replaced the pinned one
+        env = env.with_overrides({"observation": {**obs, "layout": card.obs_layout.built.version}})
     label = setting_label(env, flown) if overrides else trained
     if label != trained:
         notes.append(f"the model was trained in {trained}, flown here in {label}")

@@ -85,14 +85,12 @@ def policy_kwargs(architecture: Architecture | Mapping[str, Any]) -> dict[str, A
 
         common.update(features_extractor_class=GraphAttentionExtractor, features_extractor_kwargs={
             "max_nodes": arch.obs_layout.max_nodes, "embed_dim": pk.embed_dim, "n_heads": pk.n_heads,
-            "critic_slots": arch.slots})
+            "critic_slots": arch.slots, "layout_version": arch.obs_layout.version})
         if pk.critic == "separate":
             common["share_features_extractor"] = False
     if arch.older_layout:
         layout = arch.obs_layout
-        if arch.policy == "graph":
-            common["features_extractor_kwargs"]["layout_version"] = layout.version
-        common["built_columns"] = layout.columns_in(ObservationLayout(max_nodes=layout.max_nodes))
+        common["built_columns"] = layout.columns_in(layout.built)
     return {**common, "net_arch": copy.deepcopy(pk.net_arch)}
 
 
@@ -298,11 +296,14 @@ def model_env(card: ModelCard, scenario: str | type[Scenario] | None = None,
     from ..sim.registry import scenario_name
 
     params = dict(card.scenario_params)
+    # The zip flies on the layout it reads (built as it was trained), whatever the default or an override says.
+    obs = dict(card.env.get("observation") or {})
+    pinned = {**card.env, "observation": {**obs, "layout": card.obs_layout.built.version}}
     flown = None if scenario is None else scenario_name(scenario)
     if flown not in (None, card.scenario):
         if params and note is not None:
             note(f"the model's scenario_params {params} belong to {card.scenario!r}, not applied to {flown!r}")
-        return EnvSpec({}, card.env)
+        return EnvSpec({}, pinned)
     if card.generator is not None:
         from ..sim.generator import GENERATOR_VERSION
 
@@ -313,7 +314,7 @@ def model_env(card: ModelCard, scenario: str | type[Scenario] | None = None,
     if params.get("layouts") and note is not None:
         note(f"the model's random networks mix in the layouts {params['layouts']} (as it trained), each episode of "
              f"them {params.get('layout_episode_s', 150.0):g} s long")
-    return EnvSpec(params, card.env)   # the geometry the model was trained on
+    return EnvSpec(params, pinned)   # the geometry the model was trained on
 
 
 def network_record(scenario: str | type[Scenario]) -> NetworkRecord | None:

@@ -156,6 +156,13 @@ def _layers() -> tuple[str, ...]:
     return LAYERS
 
 
+def _init_from(value: Any, name: str) -> Any:
+    """A field check: ``init_from`` is the path of a model zip, or ``None``."""
+    if value is not None and (not isinstance(value, str) or not value.endswith(".zip")):
+        raise ValueError(f"hyperparameter {name} must be the path of a model zip, got {value!r}")
+    return value
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Every hyperparameter of a training run (CleanRL's ``Args`` is the model), each with its bounds; the values
@@ -200,6 +207,9 @@ class TrainConfig:
         S + C over the sizes (each 0..100, so it saturates at 200 and cannot see T or I), or ``paper-cells``, the
         Table 1 cells met over the sizes, ties broken by S + C - I (the rule of ``corridorsb3 select``; every
         size needs a Table 1 row of the scenario).
+    :param init_from: a model zip whose weights a fresh run starts from (:mod:`corridorsb3.learn.transfer`): the
+        same architecture, any observation layout (``env.observation.layout``), the columns of the features both
+        layouts have kept by name; ``None``: random weights. A warm start, if any, then runs from there.
     """
 
     NOUN: ClassVar[str] = "hyperparameter"
@@ -234,6 +244,7 @@ class TrainConfig:
     target_kl: float | None = field(None, lo=0.0, lo_open=True, hi=100.0)
     eval_agents: list[int] | None = field(None, check=_sizes)
     eval_score: str = field("success-conformance", choices=EVAL_SCORES)
+    init_from: str | None = field(None, check=_init_from)
 
     @classmethod
     def from_dict(cls, hyper: Mapping[str, Any]) -> "TrainConfig":

@@ -23,7 +23,7 @@ from .callbacks import (ModelSaver, PeriodicEvaluation, ProgressBar, RolloutSign
                         StepLimit, StopOnSignal, TimedCheckpoint, WallTimeLimit, sibling)
 from ..envs.spec import EnvSpec
 from ..sim.config import EnvConfig, resolved_env, setting_of
-from ..sim.observation import OBS_LAYOUT_VERSION, ObservationLayout
+from ..sim.observation import BUILT_LAYOUTS, ObservationLayout
 from ..sim.codec import ObservationCodec
 from ..sim.registry import scenario_name
 from ..sim.scenario import Scenario
@@ -77,7 +77,7 @@ class RunPlan:
     def flown_config(self) -> tuple[EnvConfig, ObservationLayout]:
         """The validated config the run's envs fly and the observation layout it gives, without building an env."""
         _, config = self.env.resolve(self.scenario)
-        return config, ObservationLayout(max_nodes=config.observation.max_nodes)
+        return config, ObservationLayout.of(config)
 
 
 def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, Any], out: str | os.PathLike, seed: int = 0,
@@ -108,7 +108,8 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
         if resumed.older_layout:
             raise ModelFileError(f"--resume model {resume} reads observation layout version "
                                  f"{resumed.obs_layout.version}; it still flies (eval, plot), but training "
-                                 f"continues only on the layout this corridorsb3 builds ({OBS_LAYOUT_VERSION})")
+                                 f"continues only on the layouts this corridorsb3 builds "
+                                 f"({', '.join(map(str, BUILT_LAYOUTS))})")
         if resumed.hyperparams is None or resumed.total_timesteps is None:
             raise ModelFileError(f"--resume model {resume} records no training config to continue")
         # The resumed run's settings, except what may change between stages of a curriculum.
@@ -144,8 +145,20 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
     # A resumed stage draws new episodes: with the start's seed it would replay the run's first episodes.
     run_seed = seed if resume is None else int(np.random.SeedSequence([seed, done_before]).generate_state(1)[0]
                                                % 2**31)
-    return RunPlan(scenario, cfg, out, seed, None if resume is None else Path(resume), done_before, total,
+    plan = RunPlan(scenario, cfg, out, seed, None if resume is None else Path(resume), done_before, total,
                    wall_before, run_seed, max_wall_s, tb)
+    if resume is None and cfg.init_from is not None:
+        init = read_card(cfg.init_from)   # an unreadable zip: one line, before anything is built
+        if (init.policy, init.policy_kwargs) != (cfg.policy, cfg.policy_kwargs):
+            raise ModelFileError(f"init_from {cfg.init_from} has another policy architecture than this run's "
+                                 "(policy, policy_kwargs)")
+    if resume is not None:
+        built = plan.flown_config()[1]
+        if built != resumed.obs_layout:
+            raise ModelFileError(f"--resume model {resume} reads observation layout {resumed.obs_layout.version} "
+                                 f"with {resumed.obs_layout.max_nodes} nodes; this stage would build layout "
+                                 f"{built.version} with {built.max_nodes} (env.observation.layout, max_nodes)")
+    return plan
 
 
 def build(plan: RunPlan, log: Callable[[str], None] = print):
@@ -184,7 +197,7 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
                         critic_slots=slots, **env.kwargs())
     card = ModelCard(
         format=META_FORMAT, scenario=scenario_name(plan.scenario), n_agents=n_agents,
-        obs_layout=ObservationLayout(max_nodes=config.observation.max_nodes),
+        obs_layout=ObservationLayout.of(config),
         obs_clip=float(config.observation.clip), policy=cfg.policy, policy_kwargs=cfg.policy_kwargs,
         critic_slots=slots, env=resolved_env(cfg.env), aircraft_preset=config.aircraft.preset,
         setting=setting_of(config), scenario_params=dict(cfg.scenario_params), package_version=__version__,
@@ -204,6 +217,11 @@ def build(plan: RunPlan, log: Callable[[str], None] = print):
     if plan.resume is not None:
         _load_resumed(plan, model)
         log(f"resuming {plan.resume} at {plan.done_before} timesteps")
+    elif cfg.init_from is not None:
+        from .transfer import transferred_state
+
+        model.policy.load_state_dict(transferred_state(cfg.init_from, card.obs_layout, model.policy.state_dict()))
+        log(f"starting from the weights of {cfg.init_from}")
     if cfg.compile:
         # A probe of zeros, not venv.reset(): a reset would use up the vector's pending seed, and a compiled run
         # would then fly other episodes than an eager run of the same seed.

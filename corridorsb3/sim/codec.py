@@ -13,8 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .aircraft_types import AircraftLimits
 from .config import EnvConfig
-from .observation import AGENT, FleetState, ObservationLayout, build_observations
+from .observation import (AGENT, LIMIT_REF_MPS, LIMIT_REF_MPS2, LIMIT_REF_RADPS, FleetState, ObservationLayout,
+                          build_observations)
 
 
 @dataclass(frozen=True)
@@ -23,7 +25,8 @@ class Decoded:
     angles in rad, body frame x forward and y to the left.
 
     :param speed_mps: ``(B,)``.
-    :param goal: ``(B, 2)`` the goal in the body frame, as observed (scaled by ``position_scale_m``).
+    :param goal: ``(B, 2)`` the goal in the body frame, as observed (scaled by ``position_scale_m``); layout 3
+        observes it on the final leg only (``nan`` elsewhere).
     :param neighbours_m: ``(B, 2, 2)`` the two nearest aircraft, body frame; ``neighbour_present`` ``(B, 2)``.
     :param length_m: ``(B,)`` the current corridor's length; ``width_m`` its width.
     :param s_m: ``(B,)`` along the axis from the entrance; ``lat_m`` the offset, positive to the left.
@@ -33,7 +36,10 @@ class Decoded:
     :param nodes: ``(B, K, F)`` the graph nodes as observed; ``mask`` ``(B, K)`` a real node.
     :param rel_pos_m: ``(B, K, 2)`` the nodes' positions, body frame; ``rel_vel_mps`` their velocities.
     :param aircraft: ``(B, K)`` the node is a sensed aircraft.
-    :param route_ahead_m: ``(B, K)`` how far ahead on the route each node is (layout 2; ``None`` in layout 1).
+    :param route_ahead_m: ``(B, K)`` how far ahead on the route each node is (layouts 2-3; ``None`` in layout 1).
+    :param limits: each aircraft's own limits (layout 3 observes them; before it, ``config.aircraft``'s).
+    :param next_gate: ``(B, 2)`` the next gate, body frame, scaled as ``goal`` (layout 3; ``None`` before it);
+        ``next_turn_rad`` ``(B,)`` the turn there, ``route_left_m`` ``(B,)`` the route still to fly.
     """
 
     speed_mps: np.ndarray
@@ -54,6 +60,10 @@ class Decoded:
     rel_vel_mps: np.ndarray
     aircraft: np.ndarray
     route_ahead_m: np.ndarray | None
+    limits: AircraftLimits
+    next_gate: np.ndarray | None = None
+    next_turn_rad: np.ndarray | None = None
+    route_left_m: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -100,8 +110,27 @@ class ObservationCodec:
         width = ego[:, es["corridor_size"]][:, 1] * scale
         cos_e, sin_e = ego[:, es["heading_error"]].T
         speed = (ego[:, es["speed"]][:, 0] + 1.0) / 2.0
+        ahead = {}
+        if "limits" in es:
+            lim = ego[:, es["limits"]]
+            # A finished aircraft's row is zeros but its done flag: it keeps the fleet's limits, not zeros.
+            done = (ego[:, es["done"]] > 0.5)[:, 0]
+            limits = AircraftLimits(*(np.where(done, getattr(ac, name), col * ref) for name, col, ref in (
+                ("v_min_mps", lim[:, 0], LIMIT_REF_MPS), ("v_max_mps", lim[:, 1], LIMIT_REF_MPS),
+                ("a_min_mps2", lim[:, 3], LIMIT_REF_MPS2), ("a_max_mps2", lim[:, 4], LIMIT_REF_MPS2),
+                ("omega_max_radps", lim[:, 2], LIMIT_REF_RADPS))))
+            gate = ego[:, es["next_gate"]]
+            left = ego[:, es["route_left"]][:, 0]
+            ahead = dict(next_gate=gate, next_turn_rad=np.arctan2(ego[:, es["next_turn"].start + 1],
+                                                                  ego[:, es["next_turn"].start]),
+                         route_left_m=scale * left / np.maximum(1.0 - left, 1e-12))
+            # On the final leg the next gate is the goal: what the older layouts' goal feature gave there.
+            goal = np.where((ego[:, es["final_leg"]] > 0.5), gate, np.nan)
+        else:
+            limits = AircraftLimits.uniform(ac, len(obs))
+            goal = ego[:, es["goal"]]
         return Decoded(
-            speed_mps=ac.v_min_mps + speed * (ac.v_max_mps - ac.v_min_mps), goal=ego[:, es["goal"]],
+            speed_mps=limits.v_min_mps + speed * (limits.v_max_mps - limits.v_min_mps), goal=goal,
             neighbours_m=ego[:, es["neighbours"]].reshape(-1, 2, 2) * scale,
             neighbour_present=ego[:, es["neighbour_present"]] > 0.5,
             length_m=length, width_m=width, s_m=ego[:, es["d_entrance"]][:, 0] * length,
@@ -111,4 +140,5 @@ class ObservationCodec:
             rel_pos_m=nodes[..., ns["rel_pos"]] * scale, rel_vel_mps=nodes[..., ns["rel_vel"]] * ac.v_max_mps,
             aircraft=(mask > 0.5) & (nodes[..., ns["entity_type"]][..., AGENT] > 0.5),
             route_ahead_m=nodes[..., ns["route_ahead"]][..., 0] * scale if "route_ahead" in ns else None,
+            limits=limits, **ahead,
         )

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
+import numpy as np
+
 from . import fields
 
 #: Bounds on what any config (a user's, a YAML's or a model zip's) may ask for; far above any real use.
@@ -31,6 +33,7 @@ def check_finite(obj: Any) -> None:
             raise ValueError(f"{type(obj).__name__}.{f.name} must be a finite number, got {v!r}")
 
 KMH_TO_MPS = 1000.0 / 3600.0
+KT_TO_MPS = 1852.0 / 3600.0
 
 
 @dataclass(frozen=True)
@@ -79,10 +82,19 @@ class AircraftConfig:
 #: accelerations, then multiply them by ``sensitivity = 5.0`` (``agent.accel`` is never set) and clip only the
 #: speed, so 0.375 rad/s and -5..+10 m/s^2 at the same speeds (Jaroan/Decentralized-Corridor-MARL @7044d75,
 #: ``multiagent/environment.py`` ``_set_action`` and ``multiagent/core.py`` ``AirTaxiXYState.update_state``).
+#: ``light`` is a slower type for mixed fleets (#49): a light single-engine aircraft, its speeds those of the
+#: Cessna 172S (60 kt, 1.25 times its 48 KIAS clean stall speed, to its 124 kt maximum cruise: Cessna 172S
+#: Pilot's Operating Handbook, sections 2 and 5), its turn the standard-rate turn of instrument flight (3 deg/s:
+#: FAA Instrument Flying Handbook, FAA-H-8083-15B, ch. 7). Its accelerations (-0.75 and +1 m/s^2) are our
+#: estimate, not a published figure.
 AIRCRAFT_PRESETS: dict[str, AircraftConfig] = {
     "paper": AircraftConfig(),
     "authors-code": AircraftConfig(a_min_mps2=-5.0, a_max_mps2=10.0, omega_max_radps=0.375),
+    "light": AircraftConfig(v_min_mps=60.0 * KT_TO_MPS, v_max_mps=124.0 * KT_TO_MPS, a_min_mps2=-0.75,
+                            a_max_mps2=1.0, omega_max_radps=math.radians(3.0)),
 }
+#: Aircraft types one mix may name (``EnvConfig.aircraft_mix``).
+MAX_AIRCRAFT_TYPES = 8
 
 
 @dataclass(frozen=True)
@@ -104,6 +116,10 @@ class ObservationConfig:
         ``"kd-tree"`` (a k-d tree per episode, for large ones) or ``"auto"`` (the tree from
         :data:`~corridorsb3.sim.neighbours.KD_TREE_FROM` aircraft per episode on). Every choice gives the same
         observations and rewards, bit for bit: only the speed differs.
+    :param layout: the observation layout built (:mod:`corridorsb3.sim.observation`): 2, the shipped models'
+        (it carries the final goal, so a goal must lie within ``clip * position_scale_m`` of the aircraft), or 3,
+        the route ahead and the aircraft's own limits (every feature local: networks of any size, mixed types).
+        A model zip flies on its own layout whatever this says.
     """
 
     max_nodes: int = fields.field(8, lo=1, hi=MAX_NODES)
@@ -114,6 +130,7 @@ class ObservationConfig:
     sequencing: bool = True
     cpa_horizon_s: float = fields.field(60.0, lo=0.0, lo_open=True, hi=3600.0)
     neighbour_search: str = fields.field("auto", choices=("auto", "all-pairs", "kd-tree"))
+    layout: int = fields.field(2, choices=(2, 3))
 
     def validate(self) -> None:
         fields.check_bounds(self)
@@ -231,6 +248,10 @@ class EnvConfig:
     :param metering_per_min: arrivals accepted per goal per minute (10/min: one every 6 s; 0: no metering, an
         aircraft arrives as soon as it is within ``goal_radius_m``, as in the authors' code). A network file's
         goals keep their own intervals.
+    :param aircraft_mix: aircraft types by preset name (:data:`AIRCRAFT_PRESETS`), each with its weight: every
+        aircraft draws its type at its spawn (``{paper: 0.7, light: 0.3}``). Empty (the default): every aircraft is
+        ``aircraft``, which stays the fleet's reference (the observation's velocity scale). A network inflow's
+        ``aircraft:`` mix wins over it for that inflow's aircraft.
     :param spawn: how aircraft start (:data:`SPAWNS`): ``"corridor"``, the package's (a separated random draw in
         a box upstream of the first corridor, pointed at its entrance, at a random speed), or ``"authors"``, the
         authors' code's (:func:`corridorsb3.sim.scenario.authors_spawn`: staggered along the axis with jitter, a
@@ -244,6 +265,7 @@ class EnvConfig:
     metering_per_min: float = fields.field(10.0, lo=0.0, hi=600.0)   # 0 disables metering
     spawn: str = fields.field("corridor", choices=SPAWNS)
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
+    aircraft_mix: dict[str, float] = field(default_factory=dict)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -257,12 +279,27 @@ class EnvConfig:
         """Minimum time between two accepted arrivals at one goal."""
         return 60.0 / self.metering_per_min if self.metering_per_min > 0 else 0.0
 
+    def aircraft_types(self) -> tuple[tuple[AircraftConfig, ...], np.ndarray]:
+        """The types aircraft draw from and their probabilities ``(T,)``: ``aircraft_mix`` in name order, or
+        ``aircraft`` alone."""
+        if not self.aircraft_mix:
+            return (self.aircraft,), np.ones(1)
+        names = sorted(self.aircraft_mix)
+        w = np.array([float(self.aircraft_mix[k]) for k in names])
+        return tuple(AircraftConfig.from_preset(k) for k in names), w / w.sum()
+
     def validate(self) -> None:
         fields.check_bounds(self)   # the nested configs' fields too, as observation.max_nodes
         check_finite(self)
         if not self.dt_s <= self.episode_s <= MAX_EPISODE_S:
             raise ValueError(f"episode_s must be in [dt_s, {MAX_EPISODE_S:g}] s, got {self.episode_s!r}")
         self.aircraft.validate()
+        if len(self.aircraft_mix) > MAX_AIRCRAFT_TYPES:
+            raise ValueError(f"aircraft_mix names {len(self.aircraft_mix)} types, at most {MAX_AIRCRAFT_TYPES}")
+        for name, weight in self.aircraft_mix.items():
+            AircraftConfig.from_preset(name)
+            if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not 0.0 < weight < math.inf:
+                raise ValueError(f"aircraft_mix.{name} must be a positive weight, got {weight!r}")
         self.observation.validate()
         self.reward.validate()
 

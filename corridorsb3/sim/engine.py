@@ -19,6 +19,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .aircraft_types import AircraftLimits
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
 from .fleet_views import FleetViews
@@ -81,7 +82,7 @@ class Fleet(StreamSlots, FleetViews):
         #: What each episode slot flies (:meth:`Scenario.draw_episode`); before its first reset, the fleet's
         #: scenario, flown 0 times.
         self.episodes: list[Episode] = [Episode(scenario, config.n_steps, flown=0)] * n_envs
-        self.obs_layout = ObservationLayout(max_nodes=config.observation.max_nodes)
+        self.obs_layout = ObservationLayout.of(config)
         self.state_layout = StateLayout(n_agents, c_max, g_max)
         m = n_envs * n_agents
         self.env_of = np.repeat(np.arange(n_envs), n_agents)            # (M,) episode of each aircraft
@@ -94,6 +95,10 @@ class Fleet(StreamSlots, FleetViews):
         self.pos = np.zeros((m, 2))
         self.heading = np.zeros(m)
         self.speed = np.full(m, config.aircraft.v_min_mps)
+        #: ``(M,)`` each aircraft's type, an index into :attr:`aircraft_types` (drawn at its spawn), and
+        #: :attr:`limits` its limits.
+        self.aircraft_type = np.zeros(m, dtype=int)
+        self._set_types(config)
         self.active = np.zeros(m, dtype=bool)
         self.leg = np.zeros(m, dtype=int)
         self.corridor = np.zeros(m, dtype=int)
@@ -109,6 +114,10 @@ class Fleet(StreamSlots, FleetViews):
         self._goal_idx = np.zeros(m, dtype=int)
         self._final_leg = np.zeros(m, dtype=bool)
         self._leg_start_m = np.zeros(m)
+        # The route ahead (layout 3): the next corridor's flat table row (-1: none, the final leg or an open route)
+        # and the route's length to its goal (to the last exit while the goal is open), m.
+        self._next_row = np.full(m, -1, dtype=int)
+        self._route_len_m = np.zeros(m)
         #: The continuous traffic flown in the slots (:meth:`Scenario.stream`), or ``None``: a fixed fleet.
         self.stream = scenario.stream()
         if self.stream is not None and self.per_episode_layouts:
@@ -190,7 +199,34 @@ class Fleet(StreamSlots, FleetViews):
                              "a new env for others")
         _check_fits(self.scenario, self.n_agents, config)
         self.config = config
+        self._set_types(config)
+        self.obs_layout = ObservationLayout.of(config)
         self.refresh()
+
+    def _set_types(self, config: EnvConfig) -> None:
+        """The types of ``config`` (:meth:`EnvConfig.aircraft_types`); aircraft keep their type's index (the last
+        type where there are fewer now)."""
+        self.aircraft_types, self._type_p = config.aircraft_types()
+        self.aircraft_type = np.minimum(self.aircraft_type, len(self.aircraft_types) - 1)
+        self.limits = AircraftLimits.of_types(self.aircraft_types, self.aircraft_type)
+
+    def draw_types(self, rows: np.ndarray | slice, rng: np.random.Generator, speed: np.ndarray) -> np.ndarray:
+        """Give aircraft ``rows`` a type each, drawn from ``rng`` (not drawn with one type: a fleet of one type
+        draws what it drew before types existed), and return their spawn ``speed`` (m/s, drawn in
+        ``config.aircraft``'s range) moved into their own range by the same fraction of it."""
+        k = np.arange(self.pos.shape[0])[rows].size
+        if len(self.aircraft_types) == 1:
+            index = np.zeros(k, dtype=int)
+        else:
+            index = rng.choice(len(self.aircraft_types), size=k, p=self._type_p)
+        self.aircraft_type[rows] = index
+        self.limits.set_rows(rows, self.aircraft_types, index)
+        ac, lim = self.config.aircraft, self.limits.rows(rows)
+        speed = np.asarray(speed, dtype=float)
+        frac = (speed - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps)
+        own = (lim.v_min_mps == ac.v_min_mps) & (lim.v_max_mps == ac.v_max_mps)
+        moved = np.where(own, speed, lim.v_min_mps + frac * (lim.v_max_mps - lim.v_min_mps))
+        return np.clip(moved, lim.v_min_mps, lim.v_max_mps)
 
     # --- episodes ------------------------------------------------------------------------------------------
     def seed_slot(self, b: int, seed: int | None) -> None:
@@ -233,8 +269,7 @@ class Fleet(StreamSlots, FleetViews):
             rows = slice(b * n, (b + 1) * n)
             self.pos[rows] = np.array(spawn.pos, dtype=float).reshape(n, 2)
             self.heading[rows] = wrap_angle(np.array(spawn.heading, dtype=float).reshape(n))
-            self.speed[rows] = np.clip(np.array(spawn.speed, dtype=float).reshape(n),
-                                       self.config.aircraft.v_min_mps, self.config.aircraft.v_max_mps)
+            self.speed[rows] = self.draw_types(rows, rng, np.array(spawn.speed, dtype=float).reshape(n))
             self.active[rows] = True
             self.leg[rows] = 0
             self.corridor[rows] = [r.corridors[0] for r in routes]
@@ -255,10 +290,11 @@ class Fleet(StreamSlots, FleetViews):
         :raises ValueError: a speed outside the aircraft's limits or a phase outside {1, 2, 3}.
         """
         rows = np.asarray(rows, dtype=int)
-        ac = self.config.aircraft
+        lim = self.limits.rows(rows)
         speed = np.asarray(speed, dtype=float)
-        if np.any(speed < ac.v_min_mps - 1e-9) or np.any(speed > ac.v_max_mps + 1e-9):
-            raise ValueError(f"speed must be in [{ac.v_min_mps}, {ac.v_max_mps}] m/s")
+        if np.any(speed < lim.v_min_mps - 1e-9) or np.any(speed > lim.v_max_mps + 1e-9):
+            raise ValueError(f"speed must be within each aircraft's limits, [{lim.v_min_mps.min():g}, "
+                             f"{lim.v_max_mps.max():g}] m/s for these")
         if phase is not None and not np.isin(phase, (_APPROACH, _INSIDE, _DEPARTED)).all():
             raise ValueError("phase must be 1, 2 or 3")
         self.pos[rows] = pos
@@ -342,9 +378,9 @@ class Fleet(StreamSlots, FleetViews):
         aircraft still flying stop where they are (inactive, not arrived), and the others fly on.
         """
         cfg = self.config
-        omega, accel = scale_action(u, cfg.aircraft)
+        omega, accel = scale_action(u, self.limits)
         new_pos, new_hdg, new_spd = integrate(self.pos, self.heading, self.speed, omega, accel, cfg.dt_s,
-                                              cfg.aircraft)
+                                              self.limits)
         return self.step_to(new_pos, new_hdg, new_spd, envs)
 
     def step_to(self, new_pos: np.ndarray, new_hdg: np.ndarray, new_spd: np.ndarray, envs: np.ndarray | None = None
@@ -429,7 +465,14 @@ class Fleet(StreamSlots, FleetViews):
             # An open route (goal not yet assigned) will be extended, so its last corridor is not the final leg.
             self._final_leg[i] = r.goal is not None and leg >= len(r.corridors) - 1
             b = int(self.env_of[i])
-            self._leg_start_m[i] = self._starts_of(b, r.corridors)[min(leg, len(r.corridors) - 1)]
+            starts = self._starts_of(b, r.corridors)
+            last = len(r.corridors) - 1
+            self._leg_start_m[i] = starts[min(leg, last)]
+            self._next_row[i] = self._corridor_base[i] + r.corridors[leg + 1] if leg < last else -1
+            end = starts[last] + self.episode_corridors[b, r.corridors[last], CLENGTH]
+            if r.goal is not None:
+                end += float(np.hypot(*(self.episode_goals[b, r.goal] - self._episode_exits[b, r.corridors[last]])))
+            self._route_len_m[i] = end
 
     def _starts_of(self, b: int, corridors: tuple[int, ...]) -> np.ndarray:
         """:func:`~corridorsb3.sim.geometry.route_starts` of a route in episode ``b``'s layout, kept per route."""

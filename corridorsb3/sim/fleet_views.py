@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import CHEADING
 from .observation import FleetState, build_observations
 from .scenario import Phase
 from .state import CriticLayout, build_critic_block, build_state
@@ -67,10 +68,33 @@ class FleetViews:
         else:
             rows = self._rows_of(envs)
             episodes, geometry, goals = len(envs), snap.geometry.rows(rows), self.episode_goals[np.asarray(envs)]
+        ahead = {}
+        if "next_gate" in self.obs_layout.ego_slices:
+            gate, turn = self.route_ahead()
+            ahead = dict(next_gate=gate[rows], next_turn_rad=turn[rows],
+                         route_left_m=self._route_len_m[rows] - snap.progress[rows])
         state = FleetState(
             pos=self.pos[rows], heading=self.heading[rows], speed=self.speed[rows], active=self.active[rows],
             corridor=self._corridor_row[rows], phase=self.phase[rows], final_leg=self._final_leg[rows],
             target=snap.target[rows], reference=snap.reference[rows], metering_wait=snap.wait[rows],
             progress=snap.progress[rows], episodes=episodes, geometry=geometry, s=snap.s[rows], lat=snap.lat[rows],
+            limits=self.limits.rows(rows), **ahead,
         )
         return build_observations(self.config, self.obs_layout, self._corridor_table, goals, state)
+
+    def route_ahead(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(M, 2)`` m, ``(M,)`` rad: each aircraft's next gate (the next corridor's exit; on the final leg its
+        goal; the current exit while its route is open) and the turn there (the next corridor's axis, or on the
+        final leg the bearing from the last exit to the goal, minus the current axis; 0 while the route is open)."""
+        cur = self._corridor_row
+        nxt = self._next_row
+        has_next = nxt >= 0
+        exit_ = self._exit_table[cur]
+        goal = self._goal_table[self._goal_base + np.maximum(self._goal_idx, 0)]
+        final = self._final_leg
+        gate = np.where(has_next[:, None], self._exit_table[np.maximum(nxt, 0)], np.where(final[:, None], goal, exit_))
+        axis = self._corridor_table[cur, CHEADING]
+        to_goal = np.arctan2(goal[:, 1] - exit_[:, 1], goal[:, 0] - exit_[:, 0])
+        turn = np.where(has_next, self._corridor_table[np.maximum(nxt, 0), CHEADING] - axis,
+                        np.where(final, to_goal - axis, 0.0))
+        return gate, turn

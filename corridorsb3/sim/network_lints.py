@@ -139,12 +139,26 @@ def check_observable(net: Network, config: EnvConfig, name: str,
             stack += list(net.successors[k].corridors)
         return sorted(out)
 
+    def next_gates(corridor: int) -> np.ndarray:
+        """Layout 3's next gates of an aircraft in ``corridor``: its successors' exits, or its goal."""
+        s = net.successors[corridor]
+        out = [net.corridors[k].exit for k in s.corridors] + ([goals[s.goal]] if s.goal is not None else [])
+        return np.array(out).reshape(-1, 2)
+
     def to_goals(points: np.ndarray, corridor: int, where: str) -> None:
+        if config.observation.layout >= 3:   # no goal feature: the next gate, one or two corridors on, instead
+            ahead = next_gates(corridor)
+            far = float(np.hypot(*(points[:, None, :] - ahead[None, :, :]).reshape(-1, 2).T).max()) / scale
+            if far > clip:
+                raise fail(f"the next gates, seen from {where}", far, f"keep corridors and their gaps within "
+                           f"{clip * scale:.0f} m, or raise observation.position_scale_m")
+            return
         own = goals[reachable_goals(corridor)]
         far = float(np.hypot(*(points[:, None, :] - own[None, :, :]).reshape(-1, 2).T).max()) / scale
         if far > clip:
             raise fail(f"the goals, seen from {where}", float(far), f"keep each goal within {clip * scale:.0f} m "
-                       "of where aircraft bound for it fly, or raise observation.position_scale_m")
+                       "of where aircraft bound for it fly, fly observation.layout 3 (the route ahead, no goal feature), or "
+                       "raise observation.position_scale_m")
 
     for cid, c in zip(net.corridor_ids, net.corridors):
         for value, what in ((c.length_m, "length"), (c.width_m, "width")):

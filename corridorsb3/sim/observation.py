@@ -13,14 +13,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .aircraft_types import AircraftLimits
 from .config import EnvConfig
 from .geometry import CHEADING, CLENGTH, CWIDTH, clamp, frame_of_rows
 from .neighbours import Nearest, dense_offsets, nearest_entities
 
-#: Bumped whenever the meaning or order of any feature changes; saved models record it.
-OBS_LAYOUT_VERSION = 2  # 2: the sequencing features of each node (route_ahead .. d_cpa)
+#: The newest layout. Bumped whenever the meaning or order of any feature changes; saved models record theirs.
+#: 2: the sequencing features of each node (route_ahead .. d_cpa). 3: the route ahead instead of the final goal
+#: (every feature local, so a goal may lie at any distance) and the aircraft's own limits (mixed types).
+OBS_LAYOUT_VERSION = 3
+#: The layout an env builds unless ``observation.layout`` says otherwise (the shipped models read it).
+DEFAULT_LAYOUT = 2
+#: The layouts an env builds; version 1 is read out of version 2 (:meth:`ObservationLayout.columns_in`).
+BUILT_LAYOUTS = (2, 3)
 
-#: Ego features in order, with their widths. See the README for each one's definition.
+#: Ego features of layouts 1 and 2 in order, with their widths. See docs/reference.md for each one's definition.
 EGO_FEATURES: tuple[tuple[str, int], ...] = (
     ("speed", 1),             # (v - v_min) / (v_max - v_min) * 2 - 1
     ("heading", 2),           # cos, sin of heading (corridor-relative, or global with heading_frame="global")
@@ -39,7 +46,19 @@ EGO_FEATURES: tuple[tuple[str, int], ...] = (
     ("done", 1),              # 1 for a finished, frozen aircraft (seen only through the vector adapter)
 )
 
-#: Per-node features in order.
+#: Ego features of layout 3: ``goal`` gives way to the route ahead, and the aircraft's own limits join.
+EGO_FEATURES_3: tuple[tuple[str, int], ...] = tuple(
+    f for name_width in EGO_FEATURES for f in (
+        (("next_gate", 2),      # the gate after the current exit: the next corridor's exit, or on the final leg
+                                # the goal (the current exit while the route is still open); body frame, / scale
+         ("next_turn", 2),      # cos, sin of (next corridor's axis - current axis); on the final leg of the
+                                # bearing from the current exit to the goal; (1, 0) while the route is open
+         ("route_left", 1))     # r / (r + position_scale_m), r the route distance still to fly, m
+        if name_width[0] == "goal" else
+        (("limits", 5), ("done", 1)) if name_width[0] == "done" else (name_width,)))
+# limits: own v_min, v_max / the paper's v_max; omega_max / the paper's; a_min, a_max / the paper's a_max.
+
+#: Per-node features of layout 2 in order.
 NODE_FEATURES: tuple[tuple[str, int], ...] = (
     ("rel_pos", 2),           # body frame, / position_scale_m
     ("rel_vel", 2),           # body frame, / v_max
@@ -51,6 +70,11 @@ NODE_FEATURES: tuple[tuple[str, int], ...] = (
     ("d_cpa", 1),             # distance at that closest approach, / position_scale_m
     ("entity_type", 2),       # one-hot: aircraft, goal
 )
+
+#: Per-node features of layout 3: ``rel_goal`` gives way to ``rel_gate``, the entity's reference point (the
+#: entrance, exit or goal it now flies to; a goal's is itself), body frame, / position_scale_m.
+NODE_FEATURES_3: tuple[tuple[str, int], ...] = tuple(("rel_gate", 2) if f[0] == "rel_goal" else f
+                                                     for f in NODE_FEATURES)
 
 AGENT, GOAL = 0, 1
 
@@ -66,11 +90,15 @@ def feature_slices(features: tuple[tuple[str, int], ...], start: int = 0) -> dic
 
 EGO_SLICES = feature_slices(EGO_FEATURES)
 NODE_SLICES = feature_slices(NODE_FEATURES)
+# rel_pos, rel_vel and rel_goal (rel_gate in layout 3) are consecutive (x, y) pairs in every layout built.
 _PAIRS_X = slice(NODE_SLICES["rel_pos"].start, NODE_SLICES["rel_goal"].stop, 2)
 _PAIRS_Y = slice(NODE_SLICES["rel_pos"].start + 1, NODE_SLICES["rel_goal"].stop, 2)
 assert NODE_SLICES["rel_vel"].start == _PAIRS_X.start + 2 and NODE_SLICES["rel_goal"].start == _PAIRS_X.start + 4
+assert feature_slices(NODE_FEATURES_3)["rel_gate"] == NODE_SLICES["rel_goal"]
 EGO_DIM = sum(w for _, w in EGO_FEATURES)
 NODE_DIM = sum(w for _, w in NODE_FEATURES)
+#: The reference limits of layout 3's ``limits`` feature: the paper's aircraft (Sec. IV.A), m/s, rad/s, m/s^2.
+LIMIT_REF_MPS, LIMIT_REF_RADPS, LIMIT_REF_MPS2 = 90.0, 0.075, 2.0
 
 _SEQUENCING = ("route_ahead", "closing_speed", "t_cpa", "d_cpa")
 #: The node features of every layout version this package builds, so that a model zip of an older version keeps
@@ -78,7 +106,10 @@ _SEQUENCING = ("route_ahead", "closing_speed", "t_cpa", "d_cpa")
 LAYOUT_NODE_FEATURES: dict[int, tuple[tuple[str, int], ...]] = {
     1: tuple(f for f in NODE_FEATURES if f[0] not in _SEQUENCING),
     2: NODE_FEATURES,
+    3: NODE_FEATURES_3,
 }
+#: The ego features of every layout version.
+LAYOUT_EGO_FEATURES: dict[int, tuple[tuple[str, int], ...]] = {1: EGO_FEATURES, 2: EGO_FEATURES, 3: EGO_FEATURES_3}
 
 
 @dataclass(frozen=True)
@@ -90,16 +121,27 @@ class ObservationLayout:
     """
 
     max_nodes: int
-    version: int = OBS_LAYOUT_VERSION
+    version: int = DEFAULT_LAYOUT
 
     def __post_init__(self) -> None:
         if self.version not in LAYOUT_NODE_FEATURES:
             raise ValueError(f"observation layout version {self.version!r} is not one this corridorsb3 builds "
                              f"({', '.join(map(str, LAYOUT_NODE_FEATURES))})")
 
+    @classmethod
+    def of(cls, config: EnvConfig) -> "ObservationLayout":
+        """The layout an env of ``config`` builds (``observation.max_nodes`` and ``observation.layout``)."""
+        return cls(max_nodes=config.observation.max_nodes, version=config.observation.layout)
+
     @property
+    def built(self) -> "ObservationLayout":
+        """The layout an env builds for a policy of this one: itself, or for version 1 version 2 (whose
+        columns it reads, :meth:`columns_in`)."""
+        return self if self.version in BUILT_LAYOUTS else ObservationLayout(self.max_nodes, 2)
+
+    @functools.cached_property
     def ego_dim(self) -> int:
-        return EGO_DIM
+        return sum(w for _, w in LAYOUT_EGO_FEATURES[self.version])
 
     @functools.cached_property
     def node_dim(self) -> int:
@@ -121,10 +163,10 @@ class ObservationLayout:
     def size(self) -> int:
         return self.mask.stop
 
-    @property
+    @functools.cached_property
     def ego_slices(self) -> dict[str, slice]:
         """Named slices into the ego part (and so into the whole vector, which starts with it)."""
-        return EGO_SLICES
+        return feature_slices(LAYOUT_EGO_FEATURES[self.version])
 
     @functools.cached_property
     def node_slices(self) -> dict[str, slice]:
@@ -140,14 +182,17 @@ class ObservationLayout:
         """
         if built.max_nodes != self.max_nodes:
             raise ValueError(f"a layout of max_nodes {self.max_nodes} cannot be built from one of {built.max_nodes}")
-        have = built.node_slices
+        have, have_ego = built.node_slices, built.ego_slices
         missing = [name for name, _ in LAYOUT_NODE_FEATURES[self.version] if name not in have]
+        missing += [name for name, _ in LAYOUT_EGO_FEATURES[self.version] if name not in have_ego]
         if missing:
             raise ValueError(f"observation layout {built.version} lacks {', '.join(missing)} of layout {self.version}")
         node = np.concatenate([np.arange(have[name].start, have[name].stop)
                                for name, _ in LAYOUT_NODE_FEATURES[self.version]])
+        ego = np.concatenate([np.arange(have_ego[name].start, have_ego[name].stop)
+                              for name, _ in LAYOUT_EGO_FEATURES[self.version]])
         nodes = built.nodes.start + (np.arange(self.max_nodes)[:, None] * built.node_dim + node).reshape(-1)
-        return np.concatenate([np.arange(built.ego_dim), nodes, np.arange(built.mask.start, built.mask.stop)])
+        return np.concatenate([ego, nodes, np.arange(built.mask.start, built.mask.stop)])
 
     def split(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(..., size)`` -> ego ``(..., ego_dim)``, nodes ``(..., K, node_dim)``, mask ``(..., K)``."""
@@ -179,6 +224,11 @@ class FleetState:
     geometry: "EntityGeometry | None" = None  # these rows' sense_entities(...), when the caller has it already
     s: np.ndarray | None = None    # (N,) m along the current corridor (corridor_frame), likewise
     lat: np.ndarray | None = None  # (N,) m across it
+    # Layout 3's route ahead (Fleet.route_ahead) and every layout's own limits (None: config.aircraft's):
+    next_gate: np.ndarray | None = None     # (N, 2) m
+    next_turn_rad: np.ndarray | None = None  # (N,)
+    route_left_m: np.ndarray | None = None  # (N,)
+    limits: "AircraftLimits | None" = None
 
 
 @dataclass(frozen=True)
@@ -248,10 +298,9 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
     :param goals: ``(G, 2)`` goal positions in m, or ``(B, G, 2)``: each episode's own.
     """
     oc = config.observation
-    ac = config.aircraft
     n = state.pos.shape[0]
     inv_scale = 1.0 / oc.position_scale_m
-    es = EGO_SLICES
+    es = layout.ego_slices
     obs = np.zeros((n, layout.size), dtype=np.float32)
     obs[~state.active, es["done"]] = 1.0
     act = np.flatnonzero(state.active)
@@ -264,20 +313,36 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
         # in place, ego, nodes and mask being views of ``full``.
         act = slice(None)
     full = np.zeros((m, layout.size)) if every else None
-    ego = full[:, layout.ego] if every else np.zeros((m, EGO_DIM))
+    ego = full[:, layout.ego] if every else np.zeros((m, layout.ego_dim))
     pos, hdg = state.pos[act], state.heading[act]
     cos_h, sin_h = np.cos(hdg), np.sin(hdg)
     cor = corridors[state.corridor[act]]
+    lim = (AircraftLimits.uniform(config.aircraft, n) if state.limits is None else state.limits).rows(act)
 
-    ego[:, es["speed"].start] = 2.0 * (state.speed[act] - ac.v_min_mps) / (ac.v_max_mps - ac.v_min_mps) - 1.0
+    ego[:, es["speed"].start] = 2.0 * (state.speed[act] - lim.v_min_mps) / (lim.v_max_mps - lim.v_min_mps) - 1.0
     rel_hdg = hdg - cor[:, CHEADING]
     cos_e, sin_e = np.cos(rel_hdg), np.sin(rel_hdg)
     h0, e0 = es["heading"].start, es["heading_error"].start
     ego[:, h0], ego[:, h0 + 1] = (cos_e, sin_e) if oc.heading_frame == "corridor" else (cos_h, sin_h)
     ego[:, e0], ego[:, e0 + 1] = cos_e, sin_e
-    tgt = state.target[act] - pos
-    g0 = es["goal"].start
-    ego[:, g0], ego[:, g0 + 1] = _body(tgt[:, 0] * inv_scale, tgt[:, 1] * inv_scale, cos_h, sin_h)
+    if "goal" in es:
+        tgt = state.target[act] - pos
+        g0 = es["goal"].start
+        ego[:, g0], ego[:, g0 + 1] = _body(tgt[:, 0] * inv_scale, tgt[:, 1] * inv_scale, cos_h, sin_h)
+    else:
+        gate = state.next_gate[act] - pos
+        g0 = es["next_gate"].start
+        ego[:, g0], ego[:, g0 + 1] = _body(gate[:, 0] * inv_scale, gate[:, 1] * inv_scale, cos_h, sin_h)
+        turn = state.next_turn_rad[act]
+        ego[:, es["next_turn"].start], ego[:, es["next_turn"].start + 1] = np.cos(turn), np.sin(turn)
+        left = np.maximum(state.route_left_m[act], 0.0)
+        ego[:, es["route_left"].start] = left / (left + oc.position_scale_m)
+        l0 = es["limits"].start
+        ego[:, l0] = lim.v_min_mps / LIMIT_REF_MPS
+        ego[:, l0 + 1] = lim.v_max_mps / LIMIT_REF_MPS
+        ego[:, l0 + 2] = lim.omega_max_radps / LIMIT_REF_RADPS
+        ego[:, l0 + 3] = lim.a_min_mps2 / LIMIT_REF_MPS2
+        ego[:, l0 + 4] = lim.a_max_mps2 / LIMIT_REF_MPS2
     ref = state.reference[act] - pos
     f0 = es["reference"].start
     ego[:, f0], ego[:, f0 + 1] = _body(ref[:, 0] * inv_scale, ref[:, 1] * inv_scale, cos_h, sin_h)
@@ -326,7 +391,8 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, s
     ent[:, :n, 2] = (state.speed * ch[:, 0]).reshape(b, n)
     ent[:, :n, 3] = (state.speed * sh[:, 0]).reshape(b, n)
     ent[:, n:, 2:4] = 0.0
-    ent[:, :n, 4:6] = state.target.reshape(b, n, 2)
+    # Each aircraft's goal (layouts 1-2) or the gate it now flies to (layout 3).
+    ent[:, :n, 4:6] = (state.target if "rel_goal" in layout.node_slices else state.reference).reshape(b, n, 2)
     ent[:, n:, 4:6] = goals
     progress = np.zeros(m) if state.progress is None else state.progress
     ent[:, :n, 6] = progress.reshape(b, n)
@@ -354,13 +420,13 @@ def _entities(config: EnvConfig, layout: ObservationLayout, goals: np.ndarray, s
                   axis=-1)
     c3, s3 = ch[:, :, None], sh[:, :, None]
     scale = np.array([inv_scale, 1.0 / ac.v_max_mps, inv_scale]) * valid[..., None]
-    ns = NODE_SLICES
+    ns = layout.node_slices
     is_goal = order >= n
     if out is None:
-        nodes, mask = np.zeros((m, k, NODE_DIM)), np.zeros((m, k))
+        nodes, mask = np.zeros((m, k, layout.node_dim)), np.zeros((m, k))
     else:
-        nodes, mask = out[:, layout.nodes].reshape(m, k, NODE_DIM), out[:, layout.mask]
-    # rel_pos, rel_vel and rel_goal are consecutive (x, y) pairs: x at even columns 0, 2, 4, y at odd ones.
+        nodes, mask = out[:, layout.nodes].reshape(m, k, layout.node_dim), out[:, layout.mask]
+    # rel_pos, rel_vel and rel_goal (rel_gate) are consecutive (x, y) pairs: x at even columns 0, 2, 4, y at odd.
     nodes[:, :kk, _PAIRS_X] = (c3 * wx + s3 * wy) * scale
     nodes[:, :kk, _PAIRS_Y] = (c3 * wy - s3 * wx) * scale
     if oc.sequencing:
@@ -382,7 +448,7 @@ def _sequencing(nodes: np.ndarray, wx: np.ndarray, wy: np.ndarray, ahead_m: np.n
     :param ahead_m: ``(M, k)`` route progress of the node minus the ego's, m.
     :param aircraft: ``(M, k)`` True for a real aircraft node.
     """
-    ns = NODE_SLICES
+    ns = NODE_SLICES   # the sequencing columns lie alike in layouts 2 and 3
     px, py, vx, vy = wx[..., 0], wy[..., 0], wx[..., 1], wy[..., 1]
     dist = np.maximum(np.hypot(px, py), 1e-6)
     pv = px * vx + py * vy

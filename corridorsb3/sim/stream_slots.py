@@ -90,10 +90,9 @@ class StreamSlots:
                    request_s: float) -> None:
         """Slot ``i`` of episode ``b`` takes a new aircraft of the stream (its routes are synced by the caller)."""
         check_routes(self.episodes[b].scenario.layout(), [route])
-        ac = self.config.aircraft
         self.pos[i] = pos
         self.heading[i] = wrap_angle(heading)
-        self.speed[i] = min(max(speed, ac.v_min_mps), ac.v_max_mps)
+        self.speed[i] = self.draw_types(slice(i, i + 1), self._spawn_rngs[b], np.array([speed]))[0]
         self.active[i] = True
         self.leg[i] = 0
         self.corridor[i] = route.corridors[0]

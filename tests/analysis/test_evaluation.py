@@ -133,7 +133,7 @@ def test_bad_model_files(model_zip, tmp_path):
             zf.writestr(n, json.dumps(meta) if n == "corridorsb3.json" else b)
     (tmp_path / "text.zip").write_text("not a zip")
     expect = {"nojson.zip": "no corridorsb3.json entry", "trunc.zip": "truncated",
-              "old.zip": f"layout version 0, this corridorsb3 builds versions 1, 2 (it uses {OBS_LAYOUT_VERSION})", "text.zip": "cannot read model", "missing.zip": "does not exist"}
+              "old.zip": f"layout version 0, this corridorsb3 builds versions 1, 2, 3 (the newest is {OBS_LAYOUT_VERSION})", "text.zip": "cannot read model", "missing.zip": "does not exist"}
     for name, needle in expect.items():
         assert needle in _one_line_exit_2(_cli("eval", "--model", name, "--no-progress", cwd=tmp_path)), name
 

@@ -10,7 +10,7 @@ import pytest
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
 from corridorsb3.learn.modelio import ModelFileError, load_policy, model_env, read_card
-from corridorsb3.sim.observation import NODE_SLICES, OBS_LAYOUT_VERSION, ObservationLayout
+from corridorsb3.sim.observation import DEFAULT_LAYOUT, NODE_SLICES, OBS_LAYOUT_VERSION, ObservationLayout
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 LAYOUT1_ZIP = DATA / "layout1_split.zip"
@@ -39,7 +39,7 @@ def test_unknown_layouts_are_one_line_errors():
 def test_a_layout_1_zip_flies_as_the_code_that_trained_it():
     recorded = json.loads((DATA / "layout1_split_eval.json").read_text())   # commit 7bad997's own eval
     card = read_card(LAYOUT1_ZIP)
-    assert card.obs_layout.version == 1 and card.older_layout and OBS_LAYOUT_VERSION == 2
+    assert card.obs_layout.version == 1 and card.older_layout and DEFAULT_LAYOUT == 2
     policy, card = load_policy(LAYOUT1_ZIP)
     rows, _ = evaluate_rows(SB3Policy(policy), "split", [3, 5], 10, seed=0, env=model_env(card))
     # The same flights: every count and rate exactly; distances up to the float rounding of the attention,

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from corridorsb3.learn.modelio import load_policy, read_card
-from corridorsb3.sim.observation import OBS_LAYOUT_VERSION
+from corridorsb3.sim.observation import DEFAULT_LAYOUT
 from corridorsb3.learn.train_config import load_hyperparams, schedule
 from corridorsb3.learn.training import train
 from conftest import one_line_exit_2 as _one_line_exit_2, read_stderr_until, run_cli_here as _cli
@@ -39,7 +39,7 @@ def test_smoke_train_save_reload_continue(tmp_path, scenario):
     card = read_card(out)
     assert card.scenario == scenario and card.timesteps == r1.timesteps >= 1500
     assert card.n_agents == 3 and card.seed == 1 and card.wall_time_s > 0
-    assert card.obs_layout.version == OBS_LAYOUT_VERSION and card.package_version
+    assert card.obs_layout.version == DEFAULT_LAYOUT and card.package_version
     assert (tmp_path / f"{scenario}.best.zip").is_file()
     policy, _ = load_policy(out)
     obs = np.zeros((5, card.obs_layout.size), np.float32)

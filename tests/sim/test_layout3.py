@@ -1,0 +1,169 @@
+"""Observation layout 3 (the route ahead and the aircraft's own limits) and mixed aircraft types (#49)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import corridorsb3
+from corridorsb3.control import make_controller
+from corridorsb3.envs.spec import EnvSpec
+from corridorsb3.sim.aircraft_types import AircraftLimits
+from corridorsb3.sim.codec import ObservationCodec
+from corridorsb3.sim.config import AIRCRAFT_PRESETS, EnvConfig, merge_config
+from corridorsb3.sim.network import NetworkError
+from corridorsb3.sim.observation import (EGO_FEATURES, LAYOUT_EGO_FEATURES, NODE_FEATURES, ObservationLayout,
+                                         feature_slices)
+
+LONG = Path(__file__).parents[1] / "data" / "networks" / "long-straight.yaml"
+L3 = {"observation": {"layout": 3}}
+MIX = {"aircraft_mix": {"paper": 1.0, "light": 1.0}}
+
+
+def _fleet(scenario, n, seed=0, **kw):
+    env = corridorsb3.make_env(scenario, n_agents=n, **kw)
+    env.reset(seed=seed)
+    return env, env.fleet
+
+
+def test_layout_3_replaces_the_goal_by_the_route_ahead_and_adds_the_limits():
+    l2, l3 = ObservationLayout(8, 2), ObservationLayout(8, 3)
+    names2 = [n for n, _ in EGO_FEATURES]
+    names3 = [n for n, _ in LAYOUT_EGO_FEATURES[3]]
+    assert "goal" in names2 and "goal" not in names3
+    assert set(names3) - set(names2) == {"next_gate", "next_turn", "route_left", "limits"}
+    assert l3.ego_dim == l2.ego_dim - 2 + 2 + 2 + 1 + 5
+    assert l3.node_dim == l2.node_dim and "rel_gate" in l3.node_slices and "rel_goal" not in l3.node_slices
+    assert l3.size == l3.ego_dim + 8 * (l3.node_dim + 1)
+    # The sequencing columns lie where layout 2's do (one routine fills both).
+    for name in ("route_ahead", "closing_speed", "t_cpa", "d_cpa", "entity_type"):
+        assert l3.node_slices[name] == feature_slices(NODE_FEATURES)[name]
+    with pytest.raises(ValueError, match="lacks"):
+        ObservationLayout(8, 2).columns_in(l3)
+
+
+def test_the_route_ahead_features_are_the_next_gate_the_turn_and_the_route_left():
+    env, fleet = _fleet("consecutive", 3, **L3)
+    lay = fleet.obs_layout
+    es = lay.ego_slices
+    scale = fleet.config.observation.position_scale_m
+    obs = fleet.observations()
+    gate, turn = fleet.route_ahead()
+    for i in range(3):
+        route, leg = fleet.routes[i], fleet.leg[i]
+        assert leg == 0 and len(route.corridors) >= 2
+        nxt = fleet.layout.corridors[route.corridors[1]]
+        np.testing.assert_allclose(gate[i], nxt.exit, atol=1e-9)
+        cur = fleet.layout.corridors[route.corridors[0]]
+        np.testing.assert_allclose(np.cos(turn[i]), np.cos(nxt.heading_rad - cur.heading_rad), atol=1e-12)
+        # Body frame: rotate the world offset by minus the heading.
+        d = gate[i] - fleet.pos[i]
+        c, s = np.cos(fleet.heading[i]), np.sin(fleet.heading[i])
+        np.testing.assert_allclose(obs[i, es["next_gate"]], np.array([c * d[0] + s * d[1], c * d[1] - s * d[0]]) / scale,
+                                   atol=1e-6)
+        np.testing.assert_allclose(obs[i, es["next_turn"]], [np.cos(turn[i]), np.sin(turn[i])], atol=1e-6)
+    left = fleet._route_len_m - fleet.snapshot.progress
+    np.testing.assert_allclose(obs[:, es["route_left"].start], left / (left + scale), atol=1e-6)
+    # Flying on, the route left shrinks, and on the final leg the next gate is the goal.
+    seq = make_controller("sequencer", fleet.config, lay)
+    before = obs[:, es["route_left"].start].copy()
+    finals = []
+    for _ in range(400):
+        res = fleet.step(seq(fleet.observations()))
+        if not fleet.active.any() or fleet.step_count[0] >= fleet.episode_steps[0]:
+            break
+        ok = fleet.active & fleet._final_leg
+        finals.append(bool(ok.any()))
+        if ok.any():
+            g, _ = fleet.route_ahead()
+            goal = fleet.layout.goals[fleet.routes[int(np.flatnonzero(ok)[0])].goal].position
+            np.testing.assert_allclose(g[ok][0], goal)
+    assert any(finals)
+    del res
+    assert (before > 0).all()
+
+
+def test_the_sequencer_and_scripted_fly_layout_3_as_layout_2():
+    """Single-type fleets: every feature the controllers read decodes to the same values in both layouts, so the
+    trajectories are the same to rounding (layout 3 observes the limits in float32, so the sequencer's own v_min
+    differs in the 7th digit, and positions by micrometres)."""
+    from corridorsb3.analysis.evaluation import run_episodes
+
+    for scenario in ("consecutive", "split"):
+        for name in ("sequencer", "scripted"):
+            runs = []
+            for layout in (2, 3):
+                cfg = merge_config(EnvConfig(), {"observation": {"layout": layout}})
+                ctl = make_controller(name, cfg, ObservationLayout.of(cfg))
+                runs.append(run_episodes(ctl, scenario, n_agents=5, episodes=3, seed=7,
+                                         env=EnvSpec({}, {"observation": {"layout": layout}})))
+            a, b = runs
+            np.testing.assert_allclose(a.pos, b.pos, atol=1e-2, err_msg=f"{name} on {scenario}")
+            assert (a.arrival_step == b.arrival_step).all()
+
+
+def test_a_goal_beyond_20_km_is_refused_at_layout_2_and_flown_at_layout_3():
+    with pytest.raises((ValueError, NetworkError), match="layout 3"):
+        corridorsb3.make_env(str(LONG), n_agents=3)
+    env, fleet = _fleet(str(LONG), 3, **L3)
+    seq = make_controller("sequencer", fleet.config, fleet.obs_layout)
+    for _ in range(900):
+        fleet.step(seq(fleet.observations()))
+        if not fleet.active.any():
+            break
+    assert (fleet.arrival_step >= 0).all(), "the sequencer flies the 27 km route to its goal at layout 3"
+    assert np.abs(fleet.observations()).max() <= fleet.config.observation.clip
+
+
+def test_mixed_types_draw_per_aircraft_limits_reproducibly():
+    env, fleet = _fleet("consecutive", 10, seed=3, **MIX, **L3)
+    types = fleet.aircraft_type.copy()
+    assert set(types) == {0, 1}     # light, paper: name order
+    assert fleet.aircraft_types == (AIRCRAFT_PRESETS["light"], AIRCRAFT_PRESETS["paper"])
+    env2, fleet2 = _fleet("consecutive", 10, seed=3, **MIX, **L3)
+    assert (fleet2.aircraft_type == types).all() and np.array_equal(fleet2.speed, fleet.speed)
+    lim = fleet.limits
+    assert (fleet.speed >= lim.v_min_mps - 1e-9).all() and (fleet.speed <= lim.v_max_mps + 1e-9).all()
+    light = types == 0
+    np.testing.assert_allclose(lim.v_max_mps[light], AIRCRAFT_PRESETS["light"].v_max_mps)
+    # Each flies within its own limits under any action: full throttle and the hardest turn.
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        h0, v0 = fleet.heading.copy(), fleet.speed.copy()
+        act = fleet.active.copy()
+        fleet.step(rng.choice([-1.0, 1.0], size=(10, 2)))
+        dv = (fleet.speed - v0)[act]
+        dh = np.abs(np.angle(np.exp(1j * (fleet.heading - h0))))[act]
+        assert (dh <= lim.omega_max_radps[act] * fleet.config.dt_s + 1e-9).all()
+        assert (dv <= lim.a_max_mps2[act] + 1e-9).all() and (dv >= lim.a_min_mps2[act] - 1e-9).all()
+        assert (fleet.speed <= lim.v_max_mps + 1e-9).all() and (fleet.speed >= lim.v_min_mps - 1e-9).all()
+    # An aircraft observes its own limits, and the codec reads them and its speed back.
+    obs = fleet.observations()
+    d = ObservationCodec(fleet.config, fleet.obs_layout).decode(obs)
+    rows = fleet.active
+    for name in ("v_min_mps", "v_max_mps", "a_min_mps2", "a_max_mps2", "omega_max_radps"):
+        np.testing.assert_allclose(getattr(d.limits, name)[rows], getattr(lim, name)[rows], rtol=1e-6)
+    np.testing.assert_allclose(d.speed_mps[rows], fleet.speed[rows], atol=1e-4)
+
+
+def test_one_type_fleets_draw_what_they_drew_before_types():
+    """A mix of one type draws no type, so the episode's generator and every later draw are as without a mix."""
+    _, a = _fleet("split", 5, seed=11)
+    _, b = _fleet("split", 5, seed=11, aircraft_mix={"paper": 2.0})
+    assert np.array_equal(a.pos, b.pos) and np.array_equal(a.speed, b.speed)
+
+
+def test_aircraft_mix_is_validated():
+    for bad, match in (({"glider": 1.0}, "unknown aircraft preset"), ({"paper": -1.0}, "positive weight"),
+                       ({"paper": 0.0}, "positive weight")):
+        with pytest.raises(ValueError, match=match):
+            merge_config(EnvConfig(), {"aircraft_mix": bad}).validate()
+    with pytest.raises(ValueError, match="layout"):
+        merge_config(EnvConfig(), {"observation": {"layout": 4}}).validate()
+
+
+def test_limits_of_types_gather_the_presets():
+    types = (AIRCRAFT_PRESETS["paper"], AIRCRAFT_PRESETS["light"])
+    lim = AircraftLimits.of_types(types, np.array([1, 0, 1]))
+    np.testing.assert_allclose(lim.omega_max_radps, [np.radians(3.0), 0.075, np.radians(3.0)])
+    assert AIRCRAFT_PRESETS["light"].v_max_mps < AIRCRAFT_PRESETS["paper"].v_max_mps
