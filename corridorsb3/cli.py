@@ -51,8 +51,17 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _env_flags(args: argparse.Namespace) -> dict:
-    """The env options of ``--setting`` and ``--aircraft`` (the preset on top of the setting)."""
-    return {k: getattr(args, k) for k in ("setting", "aircraft") if getattr(args, k, None)}
+    """The env options of ``--setting``, ``--aircraft`` (the preset on top of the setting), ``--aircraft-mix`` and
+    ``--layout``."""
+    out = {k: getattr(args, k) for k in ("setting", "aircraft") if getattr(args, k, None)}
+    mix = getattr(args, "aircraft_mix", None)
+    if mix:
+        if len({name for name, _ in mix}) < len(mix):
+            raise UsageError("--aircraft-mix names a preset twice")
+        out["aircraft_mix"] = dict(mix)
+    if getattr(args, "layout", None) is not None:
+        out["observation"] = {"layout": args.layout}
+    return out
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

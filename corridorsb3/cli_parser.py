@@ -79,6 +79,25 @@ def _flyer(p: argparse.ArgumentParser, layer_help: str) -> None:
                         "like-for-like Table 1) (default: the model's own; paper for a baseline controller)")
     p.add_argument("--aircraft", choices=list(AIRCRAFT_PRESETS), default=None,
                    help="aircraft preset to fly, on top of --setting (default: the model's own limits)")
+    p.add_argument("--aircraft-mix", nargs="+", type=_mix_entry, default=None, metavar="PRESET=WEIGHT",
+                   help="mixed aircraft types: each aircraft draws a preset with these weights at its spawn, e.g. "
+                        "paper=0.7 light=0.3 (a network inflow's own aircraft: wins for its aircraft)")
+    p.add_argument("--layout", type=int, choices=[2, 3], default=None,
+                   help="observation layout a baseline controller flies (3: the route ahead, for networks of any "
+                        "size); a model flies its own (default: 2)")
+
+
+def _mix_entry(text: str) -> tuple[str, float]:
+    name, sep, weight = text.partition("=")
+    if not sep or name not in AIRCRAFT_PRESETS:
+        raise argparse.ArgumentTypeError(f"{text!r}: give PRESET=WEIGHT, PRESET one of {', '.join(AIRCRAFT_PRESETS)}")
+    try:
+        w = float(weight)
+    except ValueError:
+        w = -1.0
+    if not 0.0 < w < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r}: the weight must be a positive number")
+    return name, w
 
 
 def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]]) -> argparse.ArgumentParser:

@@ -93,7 +93,8 @@ def setting_label(env: EnvSpec, scenario: str | type[Scenario] | None = None) ->
         return f"setting custom: {name}, but {why}"
     if name != "custom":
         return f"setting {name}"
-    return (f"setting custom: aircraft {c.aircraft.preset}, metering {c.metering_per_min:g}/min, "
+    mix = (", mix " + " + ".join(f"{k} {w:g}" for k, w in sorted(c.aircraft_mix.items()))) if c.aircraft_mix else ""
+    return (f"setting custom: aircraft {c.aircraft.preset}{mix}, metering {c.metering_per_min:g}/min, "
             f"spawn {c.spawn}")
 
 

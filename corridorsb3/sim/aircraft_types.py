@@ -5,13 +5,66 @@ dynamics, the spawn and the observation read in place of one type's scalars."""
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from .config import AircraftConfig
+from .config import AIRCRAFT_PRESETS, AircraftConfig, EnvConfig
 
 #: The limits an :class:`AircraftLimits` holds, one ``(N,)`` array each (AircraftConfig's field names).
 LIMIT_FIELDS = tuple(f.name for f in fields(AircraftConfig))
+
+
+@dataclass(frozen=True)
+class TypeTable:
+    """The aircraft types of a fleet and the probabilities each inflow's aircraft draw them with.
+
+    :param types: ``config.aircraft`` first, then every other preset that a mix names, in name order.
+    :param p: ``(F + 1, T)``: row ``f`` an inflow's probabilities, the last row the env's (for an aircraft of no
+        inflow with a mix of its own).
+    """
+
+    types: tuple[AircraftConfig, ...]
+    p: np.ndarray
+
+    @classmethod
+    def of(cls, config: EnvConfig, inflow_mixes: Sequence[Mapping[str, float] | None] = ()) -> "TypeTable":
+        """:param inflow_mixes: per inflow, its mix (preset names with weights) or ``None``: the env's
+        (``config.aircraft_mix``; empty: every aircraft is ``config.aircraft``)."""
+        names = sorted(set(config.aircraft_mix).union(*(set(m or ()) for m in inflow_mixes)))
+        types = [config.aircraft] + [t for t in dict.fromkeys(AIRCRAFT_PRESETS[k] for k in names)
+                                     if t != config.aircraft]
+
+        def row(mix: Mapping[str, float] | None) -> np.ndarray:
+            out = np.zeros(len(types))
+            if not mix:
+                out[0] = 1.0
+                return out
+            for k, w in mix.items():
+                out[types.index(AIRCRAFT_PRESETS[k])] += float(w)
+            return out / out.sum()
+
+        env = row(config.aircraft_mix)
+        rows = [env if not m else row(m) for m in inflow_mixes] + [env]
+        return cls(tuple(types), np.array(rows).reshape(len(rows), len(types)))
+
+    @property
+    def mixed(self) -> bool:
+        """Whether any aircraft may be of another type than ``config.aircraft``."""
+        return len(self.types) > 1
+
+    def draw(self, rng: np.random.Generator, inflows: np.ndarray) -> np.ndarray:
+        """``(K,)`` types of ``K`` aircraft of ``inflows`` (``-1``: none, the env's mix). Draws from ``rng`` only
+        where some aircraft has a choice, so that a fleet of one type draws what it drew before types existed."""
+        inflows = np.asarray(inflows, dtype=int)
+        # An inflow the table has no row for (an episode's own network under a per-episode scenario): the env's.
+        p = self.p[np.where((inflows >= 0) & (inflows < len(self.p) - 1), inflows, -1)]
+        single = (p > 0).sum(axis=1) == 1
+        if single.all():
+            return np.argmax(p, axis=1)
+        u = rng.random(len(p))
+        cum = np.cumsum(p, axis=1)
+        return np.minimum((cum[:, :-1] <= u[:, None]).sum(axis=1), len(self.types) - 1)
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-import numpy as np
-
 from . import fields
 
 #: Bounds on what any config (a user's, a YAML's or a model zip's) may ask for; far above any real use.
@@ -230,6 +228,9 @@ def expand_setting(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
 
 def setting_of(config: "EnvConfig") -> str:
     """The name of the setting ``config`` flies exactly (its aircraft limits, metering and spawn), or ``custom``."""
+    if set(config.aircraft_mix) - {values["aircraft"] for values in SETTINGS.values()
+                                   if config.aircraft == AircraftConfig.from_preset(values["aircraft"])}:
+        return "custom"   # a mix of other types than the setting's aircraft
     for name, values in SETTINGS.items():
         if (config.aircraft == AircraftConfig.from_preset(values["aircraft"])
                 and config.metering_per_min == values["metering_per_min"] and config.spawn == values["spawn"]):
@@ -278,15 +279,6 @@ class EnvConfig:
     def metering_interval_s(self) -> float:
         """Minimum time between two accepted arrivals at one goal."""
         return 60.0 / self.metering_per_min if self.metering_per_min > 0 else 0.0
-
-    def aircraft_types(self) -> tuple[tuple[AircraftConfig, ...], np.ndarray]:
-        """The types aircraft draw from and their probabilities ``(T,)``: ``aircraft_mix`` in name order, or
-        ``aircraft`` alone."""
-        if not self.aircraft_mix:
-            return (self.aircraft,), np.ones(1)
-        names = sorted(self.aircraft_mix)
-        w = np.array([float(self.aircraft_mix[k]) for k in names])
-        return tuple(AircraftConfig.from_preset(k) for k in names), w / w.sum()
 
     def validate(self) -> None:
         fields.check_bounds(self)   # the nested configs' fields too, as observation.max_nodes

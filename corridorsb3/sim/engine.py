@@ -19,7 +19,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .aircraft_types import AircraftLimits
+from .aircraft_types import AircraftLimits, TypeTable
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
 from .fleet_views import FleetViews
@@ -204,21 +204,18 @@ class Fleet(StreamSlots, FleetViews):
         self.refresh()
 
     def _set_types(self, config: EnvConfig) -> None:
-        """The types of ``config`` (:meth:`EnvConfig.aircraft_types`); aircraft keep their type's index (the last
-        type where there are fewer now)."""
-        self.aircraft_types, self._type_p = config.aircraft_types()
+        """The types of ``config`` and of the scenario's inflows (:class:`TypeTable`); aircraft keep their type's
+        index (the last type where there are fewer now)."""
+        self.type_table = TypeTable.of(config, self.scenario.aircraft_mixes())
+        self.aircraft_types = self.type_table.types
         self.aircraft_type = np.minimum(self.aircraft_type, len(self.aircraft_types) - 1)
         self.limits = AircraftLimits.of_types(self.aircraft_types, self.aircraft_type)
 
-    def draw_types(self, rows: np.ndarray | slice, rng: np.random.Generator, speed: np.ndarray) -> np.ndarray:
-        """Give aircraft ``rows`` a type each, drawn from ``rng`` (not drawn with one type: a fleet of one type
-        draws what it drew before types existed), and return their spawn ``speed`` (m/s, drawn in
-        ``config.aircraft``'s range) moved into their own range by the same fraction of it."""
-        k = np.arange(self.pos.shape[0])[rows].size
-        if len(self.aircraft_types) == 1:
-            index = np.zeros(k, dtype=int)
-        else:
-            index = rng.choice(len(self.aircraft_types), size=k, p=self._type_p)
+    def draw_types(self, rows: np.ndarray | slice, rng: np.random.Generator, speed: np.ndarray,
+                   inflows: np.ndarray) -> np.ndarray:
+        """Give aircraft ``rows`` of ``inflows`` a type each (:meth:`TypeTable.draw`), and return their spawn
+        ``speed`` (m/s, drawn in ``config.aircraft``'s range) moved into their own range by the same fraction."""
+        index = self.type_table.draw(rng, inflows)
         self.aircraft_type[rows] = index
         self.limits.set_rows(rows, self.aircraft_types, index)
         ac, lim = self.config.aircraft, self.limits.rows(rows)
@@ -269,7 +266,8 @@ class Fleet(StreamSlots, FleetViews):
             rows = slice(b * n, (b + 1) * n)
             self.pos[rows] = np.array(spawn.pos, dtype=float).reshape(n, 2)
             self.heading[rows] = wrap_angle(np.array(spawn.heading, dtype=float).reshape(n))
-            self.speed[rows] = self.draw_types(rows, rng, np.array(spawn.speed, dtype=float).reshape(n))
+            self.speed[rows] = self.draw_types(rows, rng, np.array(spawn.speed, dtype=float).reshape(n),
+                                               scn.fleet_inflows(n))
             self.active[rows] = True
             self.leg[rows] = 0
             self.corridor[rows] = [r.corridors[0] for r in routes]

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import MAX_AGENTS
+from .config import AIRCRAFT_PRESETS, MAX_AGENTS, MAX_AIRCRAFT_TYPES
 from .geometry import Corridor
 from .scenario import Goal
 
@@ -66,13 +66,15 @@ class SpawnArea:
 @dataclass(frozen=True)
 class Inflow:
     """A traffic source whose aircraft spawn in ``spawn`` and start at ``corridor``: ``share`` of a fixed fleet,
-    or a stream of ``rate_per_hour`` aircraft an hour (a Poisson process; one of the two is ``None``)."""
+    or a stream of ``rate_per_hour`` aircraft an hour (a Poisson process; one of the two is ``None``). Its aircraft
+    draw their types from ``aircraft`` (preset names with weights) where it gives one."""
 
     id: str
     corridor: int
     share: float | None
     spawn: SpawnArea
     rate_per_hour: float | None = None
+    aircraft: tuple[tuple[str, float], ...] = ()   # (preset, weight) of its aircraft; empty: the env's mix
 
 
 @dataclass(frozen=True)
@@ -143,7 +145,7 @@ class Network:
 _TOP_KEYS = {"format", "name", "corridors", "goals", "inflows", "episode"}
 _CORRIDOR_KEYS = {"id", "entrance_m", "heading_deg", "heading_rad", "length_m", "width_m", "next", "goal"}
 _GOAL_KEYS = {"id", "position_m", "metering_interval_s"}
-_INFLOW_KEYS = {"id", "corridor", "share", "rate_per_hour", "spawn"}
+_INFLOW_KEYS = {"id", "corridor", "share", "rate_per_hour", "spawn", "aircraft"}
 _SPAWN_KEYS = {"gap_m", "depth_m", "width_m", "heading_noise_rad"}
 _EPISODE_KEYS = {"aircraft", "episode_s", "max_flight_s"}
 #: The highest stream rate an inflow may ask for, aircraft an hour (one every 0.36 s).
@@ -303,7 +305,8 @@ def network_from_mapping(doc: Any, source: str = "<mapping>", text: str = "") ->
                 if stream else None)
         sp = r.mapping(f.get("spawn", {}), f"{path}.spawn", _SPAWN_KEYS)
         spawn = SpawnArea(**{key: r.number(v, f"{path}.spawn.{key}", low=0.0) for key, v in sp.items()})
-        inflows.append(Inflow(fid, corridor, share, spawn, rate))
+        inflows.append(Inflow(fid, corridor, share, spawn, rate, _aircraft_mix(r, f.get("aircraft"),
+                                                                               f"{path}.aircraft")))
     if len({f.id for f in inflows}) < len(inflows):
         raise r.fail("inflows", "inflow ids must be unique")
     if inflows[0].share is not None:
@@ -345,6 +348,21 @@ def _ids(r: _Reader, raw: list, path: str, keys: set[str], required: tuple[str, 
         if ids[-1] in ids[:-1]:
             raise r.fail(f"{path}[{k}].id", f"duplicate id {ids[-1]!r}")
     return ids
+
+
+def _aircraft_mix(r: _Reader, value: Any, path: str) -> tuple[tuple[str, float], ...]:
+    """An inflow's ``aircraft:``: preset names with positive weights (``{paper: 0.7, light: 0.3}``), in name order."""
+    if value is None:
+        return ()
+    if not isinstance(value, dict) or not value or len(value) > MAX_AIRCRAFT_TYPES:
+        raise r.fail(path, f"must map 1-{MAX_AIRCRAFT_TYPES} aircraft presets ({', '.join(AIRCRAFT_PRESETS)}) to "
+                           f"weights, got {value!r}")
+    out = []
+    for name in sorted(value, key=str):
+        if name not in AIRCRAFT_PRESETS:
+            raise r.fail(f"{path}.{name}", f"unknown aircraft preset; known: {', '.join(AIRCRAFT_PRESETS)}")
+        out.append((name, r.number(value[name], f"{path}.{name}", positive=True, bound=1e6)))
+    return tuple(out)
 
 
 def _lookup(r: _Reader, ids: list[str], value: Any, path: str, kind: str) -> int:

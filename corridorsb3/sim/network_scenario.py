@@ -78,6 +78,12 @@ class NetworkScenario(Scenario):
         ac = config.aircraft
         return self._extend((f.corridor,)), p, heading, float(rng.uniform(ac.v_min_mps, ac.v_max_mps))
 
+    def aircraft_mixes(self) -> tuple[dict[str, float] | None, ...]:
+        return tuple(dict(f.aircraft) or None for f in self.network.inflows)
+
+    def fleet_inflows(self, n_agents: int) -> np.ndarray:
+        return self.inflow_of(n_agents)
+
     def inflow_of(self, n_agents: int) -> np.ndarray:
         """``(N,)`` the inflow of each aircraft: shares by largest remainder, in contiguous blocks."""
         shares = np.array([f.share for f in self.network.inflows])

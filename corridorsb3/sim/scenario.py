@@ -228,6 +228,15 @@ class Scenario(ABC):
         return ((-self.spawn_gap_m - self.spawn_depth_m, -self.spawn_gap_m),
                 (-0.5 * self.spawn_width_m, 0.5 * self.spawn_width_m))
 
+    def aircraft_mixes(self) -> tuple[dict[str, float] | None, ...]:
+        """Per inflow, the aircraft types its aircraft draw from (preset names with weights), or ``None``: the
+        env's (``EnvConfig.aircraft_mix``). The default, ``()``: every aircraft draws from the env's."""
+        return ()
+
+    def fleet_inflows(self, n_agents: int) -> np.ndarray:
+        """``(N,)`` the inflow of each aircraft of a fixed fleet, for :meth:`aircraft_mixes` (``-1``: none)."""
+        return np.full(n_agents, -1, dtype=int)
+
     def stream(self) -> Stream | None:
         """The continuous traffic that this scenario flies in its fleet's slots; ``None`` (the default): a fixed
         fleet, spawned at reset (:meth:`routes`, :meth:`spawn`), whose aircraft fly until they arrive."""

@@ -92,7 +92,7 @@ class StreamSlots:
         check_routes(self.episodes[b].scenario.layout(), [route])
         self.pos[i] = pos
         self.heading[i] = wrap_angle(heading)
-        self.speed[i] = self.draw_types(slice(i, i + 1), self._spawn_rngs[b], np.array([speed]))[0]
+        self.speed[i] = self.draw_types(slice(i, i + 1), self._spawn_rngs[b], np.array([speed]), np.array([inflow]))[0]
         self.active[i] = True
         self.leg[i] = 0
         self.corridor[i] = route.corridors[0]

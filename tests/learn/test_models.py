@@ -36,8 +36,11 @@ def test_shipped_model(key):
     path = ROOT / entry["path"]
     assert hashlib.sha256(path.read_bytes()).hexdigest() == entry["sha256"]
     assert entry["commands"] and entry["commit"] and entry["timesteps"] > 0
-    # The training budget, all stages together: 60 minutes per specialist; 3 hours for the generalist (#32).
-    assert 0 < entry["wall_time_s"] <= (3 * 3600 if entry["scenario"] == "random" else 3600)
+    # The training budget, all stages together: 60 minutes per specialist; 4 hours for the generalist (#49; 3 until
+    # then, #32), counting the run of the zip a fresh run started from (init_from), as the manifest records it.
+    spent = entry["wall_time_s"] + entry.get("init_from_wall_time_s", 0.0)
+    assert 0 < spent <= (4 * 3600 if entry["scenario"] == "random" else 3600)
+    assert ("init_from_wall_time_s" in entry) == bool(entry.get("init_from"))
     assert [s["command"] for s in entry["stages"]] == entry["commands"] and entry["stages"][-1]["commit"] == \
         entry["commit"]
     policy, card = load_policy(path)

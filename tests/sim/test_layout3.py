@@ -8,7 +8,7 @@ import pytest
 import corridorsb3
 from corridorsb3.control import make_controller
 from corridorsb3.envs.spec import EnvSpec
-from corridorsb3.sim.aircraft_types import AircraftLimits
+from corridorsb3.sim.aircraft_types import AircraftLimits, TypeTable
 from corridorsb3.sim.codec import ObservationCodec
 from corridorsb3.sim.config import AIRCRAFT_PRESETS, EnvConfig, merge_config
 from corridorsb3.sim.network import NetworkError
@@ -118,13 +118,13 @@ def test_a_goal_beyond_20_km_is_refused_at_layout_2_and_flown_at_layout_3():
 def test_mixed_types_draw_per_aircraft_limits_reproducibly():
     env, fleet = _fleet("consecutive", 10, seed=3, **MIX, **L3)
     types = fleet.aircraft_type.copy()
-    assert set(types) == {0, 1}     # light, paper: name order
-    assert fleet.aircraft_types == (AIRCRAFT_PRESETS["light"], AIRCRAFT_PRESETS["paper"])
+    assert set(types) == {0, 1}     # config.aircraft (paper) first, then light
+    assert fleet.aircraft_types == (AIRCRAFT_PRESETS["paper"], AIRCRAFT_PRESETS["light"])
     env2, fleet2 = _fleet("consecutive", 10, seed=3, **MIX, **L3)
     assert (fleet2.aircraft_type == types).all() and np.array_equal(fleet2.speed, fleet.speed)
     lim = fleet.limits
     assert (fleet.speed >= lim.v_min_mps - 1e-9).all() and (fleet.speed <= lim.v_max_mps + 1e-9).all()
-    light = types == 0
+    light = types == 1
     np.testing.assert_allclose(lim.v_max_mps[light], AIRCRAFT_PRESETS["light"].v_max_mps)
     # Each flies within its own limits under any action: full throttle and the hardest turn.
     rng = np.random.default_rng(0)
@@ -167,3 +167,60 @@ def test_limits_of_types_gather_the_presets():
     lim = AircraftLimits.of_types(types, np.array([1, 0, 1]))
     np.testing.assert_allclose(lim.omega_max_radps, [np.radians(3.0), 0.075, np.radians(3.0)])
     assert AIRCRAFT_PRESETS["light"].v_max_mps < AIRCRAFT_PRESETS["paper"].v_max_mps
+
+
+def _two_inflows(tmp_path, west_mix: str) -> str:
+    text = (Path(__file__).parents[2] / "scenarios" / "networks" / "two-inflows.yaml").read_text()
+    assert "{id: west, corridor: W1, share: 0.5," in text
+    text = text.replace("{id: west, corridor: W1, share: 0.5,", "{id: west, corridor: W1, share: 0.5, " + west_mix + ",")
+    path = tmp_path / "mixed.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_a_network_inflow_draws_its_own_aircraft_types(tmp_path):
+    path = _two_inflows(tmp_path, "aircraft: {light: 1}")
+    env, fleet = _fleet(path, 10, seed=1, **L3)
+    west = fleet.scenario.fleet_inflows(10) == 0
+    assert west.any() and (~west).any()
+    assert (fleet.aircraft_type[west] == 1).all() and (fleet.aircraft_type[~west] == 0).all()
+    assert fleet.aircraft_types[1] == AIRCRAFT_PRESETS["light"]
+    # The other inflow follows the env's mix.
+    env, fleet = _fleet(path, 10, seed=1, aircraft_mix={"light": 1.0}, **L3)
+    assert (fleet.aircraft_type == 1).all()
+    with pytest.raises(NetworkError, match="unknown aircraft preset"):
+        corridorsb3.make_env(_two_inflows(tmp_path, "aircraft: {glider: 1}"), n_agents=4)
+    with pytest.raises(NetworkError, match="must be positive"):
+        corridorsb3.make_env(_two_inflows(tmp_path, "aircraft: {light: 0}"), n_agents=4)
+
+
+def test_type_draws_follow_the_weights():
+    cfg = merge_config(EnvConfig(), {"aircraft_mix": {"paper": 0.7, "light": 0.3}})
+    table = TypeTable.of(cfg)
+    drawn = table.draw(np.random.default_rng(0), np.full(20000, -1))
+    assert abs(np.mean(drawn == 1) - 0.3) < 0.015     # 4.6 standard deviations of a binomial share
+    assert TypeTable.of(EnvConfig()).types == (EnvConfig().aircraft,) and not TypeTable.of(EnvConfig()).mixed
+
+
+def test_eval_flies_a_mixed_fleet_on_layout_3_from_the_cli(tmp_path):
+    import json
+
+    from conftest import run_cli_here
+
+    out = tmp_path / "rows.json"
+    r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "single", "--agents", "3", "--episodes", "2",
+                     "--aircraft-mix", "paper=1", "light=1", "--layout", "3", "--no-progress", "--json", str(out),
+                     cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "mix light 1 + paper 1" in r.stdout
+    rows = json.loads(out.read_text())
+    rows = rows["rows"] if isinstance(rows, dict) else rows
+    assert rows[0]["setting"] == "custom"
+    for args, needle in ((("--aircraft-mix", "glider=1"), "PRESET=WEIGHT"), (("--aircraft-mix", "light=-1"), "positive"),
+                         (("--aircraft-mix", "light=1", "light=2"), "twice"), (("--layout", "4"), "invalid choice")):
+        r = run_cli_here("eval", "--policy", "sequencer", *args, "--no-progress", cwd=tmp_path)
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
+    # A mixed fleet under a one-type layer: one line, exit 2.
+    r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "single", "--agents", "3", "--episodes", "1",
+                     "--aircraft-mix", "paper=1", "light=1", "--deconfliction", "mvp", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 2 and "mixes types" in r.stderr, r.stderr
