@@ -16,6 +16,9 @@ drawn radius ends, and the radius is a multiple of the tightest turn of the acti
 (``v_min / omega_max``: 411 m for ``paper``), and at least the corridor's width. Draws whose corridors or spawn
 areas overlap, that cannot hold
 ``aircraft`` aircraft at separation, or whose geometry the observation would clip are drawn again.
+
+City-scale draws (8-20 corridors, several merges, splits and rejoins: :mod:`corridorsb3.sim.city_generator`) are
+mixed in by the ``city`` share, and ``stream_load`` makes every draw a stream at a load near the network's capacity.
 """
 
 from __future__ import annotations
@@ -32,17 +35,31 @@ from .config import MAX_EPISODE_S, EnvConfig
 from .network import Network, NetworkError, network_from_mapping, parse_network
 from .network_lints import check_observable
 from .network_scenario import NetworkScenario, network_scenario_class
-from .scenario import Episode, Layout, Scenario, lattice_points
+from .scenario import Episode, Layout, Scenario, Stream, lattice_points
 
 #: Bumped whenever the same parameters and seed would draw another network; models record it.
 GENERATOR_VERSION = 1
 #: Episode length of random networks, s: a network of the defaults' largest (5 corridors on a route, ~15 km from
 #: the spawn to the goal) is flown at the sequencer's pace within it; the paper's 150 s truncates most of them.
 EPISODE_S = 400.0
+#: Episode length of city draws, s: on 40 city draws (8-20 corridors, routes of 16 km on average and up to 31 km from
+#: the spawn) the sequencer's last arrival came at 230-500 s in fleets of 10 and 350-590 s in fleets of 40 (the
+#: metering alone spaces 40 arrivals at one goal over 234 s); the slowest, with half again as margin.
+CITY_EPISODE_S = 900.0
+#: Episode length of stream draws, s: half an hour of traffic, long enough for the queues to settle.
+STREAM_EPISODE_S = 1800.0
 #: Draws tried per sample before the parameters are declared unsatisfiable.
 MAX_TRIES = 200
-_RANGES = ("length_m", "turn_deg", "radius_factor", "goal_gap_m", "straight_gap_m", "metering_interval_s")
-_COUNTS = ("chain", "inflows", "branches")
+#: Seeds the generator that decides a sample's kind by the ``city`` share (:func:`sample_network`), beside its seed.
+_CITY_PICK = 0xC17
+_RANGES = ("length_m", "turn_deg", "radius_factor", "goal_gap_m", "straight_gap_m", "metering_interval_s",
+           "city_length_m", "stream_load")
+_COUNTS = ("chain", "inflows", "branches", "city_corridors", "city_inflows", "city_goals", "city_rejoins")
+#: Ranges that may be ``None`` (the env's metering; fixed fleets).
+_OPTIONAL = ("metering_interval_s", "stream_load")
+#: The counts' widest ranges.
+_LIMITS = {"chain": (1, 3), "inflows": (1, 3), "branches": (1, 3), "city_corridors": (4, 40), "city_inflows": (1, 6),
+           "city_goals": (1, 4), "city_rejoins": (0, 3)}
 
 
 def _unit(h: float) -> np.ndarray:
@@ -111,10 +128,30 @@ class RandomNetworks(Scenario):
         own defaults, instead of a drawn network. Default none: every episode draws, as before.
     :param layout_episode_s: episode length of an episode that flies one of ``layouts``, s (default the paper's
         150); drawn networks keep the env's ``episode_s``.
+    :param city: share of the episodes that fly a city-scale draw (:mod:`~corridorsb3.sim.city_generator`: a spine
+        with merges, splits and rejoins), in ``[0, 1]``, with ``layouts`` at most 1 together. Default 0: none, and
+        every seed draws what it drew before.
+    :param city_corridors: a city draw's corridors (counts within 4-40). A city holds ``aircraft`` too, its spawn
+        areas as deep as that takes (set 40 for fleets of 40; the small draws then keep those of two or three
+        inflows, whose areas hold 20 each).
+    :param city_inflows: its inflows (1-6): up to three merge at its first corridor, the others join the spine.
+    :param city_goals: its goals (1-4), each at the end of its own branch.
+    :param city_rejoins: its rejoins (0-3): splits whose two sides merge again. A city of one inflow and no rejoin
+        has no merge, one of one goal and no rejoin no split.
+    :param city_length_m: a city corridor's length (shorter than ``length_m``: the goals stay within the
+        observation's reach of 20 km). Its width, turns, radii and gaps are the small draws'.
+    :param city_episode_s: episode length of a city draw, s (default :data:`CITY_EPISODE_S`).
+    :param stream_load: ``[low, high]``: every drawn network is a stream instead of a fixed fleet, its inflows
+        requesting aircraft at a rate each (the same at every inflow) that loads the binding limit (the busiest
+        goal's metering, or ``aircraft`` slots at the sequencer's pace) at a factor drawn from this range
+        (:func:`~corridorsb3.sim.city_generator.capacity_per_h`). Not with ``layouts`` (fixed fleets). Default
+        ``None``: fixed fleets. The engine flies a stream on one layout only, so a scenario with it drawn per
+        episode is refused there for now; a drawn stream network flies as a file.
+    :param stream_episode_s: episode length of a stream draw, s (default :data:`STREAM_EPISODE_S`).
     """
 
     description: ClassVar[str] = ("a network drawn per episode: 1-3 inflows merging, a chain of 1-3 corridors, "
-                                  "a split into 2-3 branches or a goal")
+                                  "a split into 2-3 branches or a goal; optionally city-scale networks and streams")
     #: The plugin package's spawn defaults, narrower: feeders' areas stay clear of each other's corridors.
     spawn_width_m: float = 1500.0
     length_m: tuple[float, float] = (1200.0, 2400.0)
@@ -132,6 +169,15 @@ class RandomNetworks(Scenario):
     redraw_every: int = 1
     layouts: dict[str, float] = field(default_factory=dict)
     layout_episode_s: float = 150.0
+    city: float = 0.0
+    city_corridors: tuple[int, int] = (8, 20)
+    city_inflows: tuple[int, int] = (1, 4)
+    city_goals: tuple[int, int] = (1, 3)
+    city_rejoins: tuple[int, int] = (1, 2)
+    city_length_m: tuple[float, float] = (1000.0, 1600.0)
+    city_episode_s: float = CITY_EPISODE_S
+    stream_load: tuple[float, float] | None = None
+    stream_episode_s: float = STREAM_EPISODE_S
 
     def validate(self) -> None:
         """Normalise lists (from YAML) to tuples and check every range.
@@ -140,7 +186,7 @@ class RandomNetworks(Scenario):
         """
         for name in _RANGES + _COUNTS:
             v = getattr(self, name)
-            if v is None and name == "metering_interval_s":
+            if v is None and name in _OPTIONAL:
                 continue
             if not isinstance(v, (list, tuple)) or len(v) != 2 or any(
                     isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in v):
@@ -150,8 +196,7 @@ class RandomNetworks(Scenario):
             if name in _COUNTS and any(float(x) != int(x) for x in v):
                 raise ValueError(f"scenario random: {name} counts whole corridors, got {list(v)}")
             setattr(self, name, tuple(int(x) for x in v) if name in _COUNTS else tuple(float(x) for x in v))
-        limits = {"chain": (1, 3), "inflows": (1, 3), "branches": (1, 3)}
-        for name, (lo, hi) in limits.items():
+        for name, (lo, hi) in _LIMITS.items():
             v = getattr(self, name)
             if v[0] < lo or v[1] > hi:
                 raise ValueError(f"scenario random: {name} must lie within [{lo}, {hi}], got {list(v)}")
@@ -160,8 +205,8 @@ class RandomNetworks(Scenario):
         if self.radius_factor[0] < 1.0:
             raise ValueError("scenario random: radius_factor below 1 asks for turns tighter than the aircraft fly, "
                              f"got {list(self.radius_factor)}")
-        if self.length_m[0] <= 0 or self.width_m <= 0 or self.straight_gap_m[0] <= 0:
-            raise ValueError("scenario random: length_m, width_m and straight_gap_m must be positive")
+        if self.length_m[0] <= 0 or self.width_m <= 0 or self.straight_gap_m[0] <= 0 or self.city_length_m[0] <= 0:
+            raise ValueError("scenario random: length_m, width_m, straight_gap_m and city_length_m must be positive")
         if not 0.0 <= self.straight_probability <= 1.0:
             raise ValueError(f"scenario random: straight_probability must be in [0, 1], got {self.straight_probability}")
         for name in ("aircraft", "redraw_every"):
@@ -169,7 +214,34 @@ class RandomNetworks(Scenario):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"scenario random: {name} must be a positive integer, got {v!r}")
         self._validate_layouts()
+        self._validate_city()
         super().validate()
+
+    def _validate_city(self) -> None:
+        from .city_generator import fewest_corridors
+
+        c = self.city
+        if isinstance(c, bool) or not isinstance(c, (int, float)) or not 0.0 <= c <= 1.0:
+            raise ValueError(f"scenario random: city must be a share in [0, 1], got {c!r}")
+        self.city = float(c)
+        total = self.city + sum(float(v) for v in self.layouts.values())
+        if total > 1.0 + 1e-9:
+            raise ValueError(f"scenario random: city and the shares of layouts sum to {total:g}, more than 1")
+        for name in ("city_episode_s", "stream_episode_s"):
+            t = getattr(self, name)
+            if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 < t <= MAX_EPISODE_S:
+                raise ValueError(f"scenario random: {name} must be in (0, {MAX_EPISODE_S:g}] s, got {t!r}")
+            setattr(self, name, float(t))
+        need = fewest_corridors(self)
+        if need > self.city_corridors[1]:
+            raise ValueError(f"scenario random: city_corridors {list(self.city_corridors)} cannot hold the fewest "
+                             f"inflows, goals and rejoins drawn ({need} corridors)")
+        if self.stream_load is not None:
+            if self.stream_load[0] <= 0.0 or self.stream_load[1] > 2.0:
+                raise ValueError(f"scenario random: stream_load must lie within (0, 2], got {list(self.stream_load)}")
+            if self.layouts:
+                raise ValueError("scenario random: stream_load makes every draw a stream, and layouts fly fixed "
+                                 "fleets; one engine flies one kind")
 
     def _validate_layouts(self) -> None:
         from .registry import make_scenario
@@ -217,6 +289,8 @@ class RandomNetworks(Scenario):
         feeders = self.inflows[1] if self.inflows[1] > 1 else 0
         branches = self.branches[1] if self.branches[1] > 1 else 0
         c, g = feeders + self.chain[1] + branches, self.branches[1]
+        if self.city > 0.0:
+            c, g = max(c, self.city_corridors[1]), max(g, self.city_goals[1])
         for _, _, scn in self._mixed_layouts():
             c2, g2 = scn.layout_capacity()
             c, g = max(c, c2), max(g, g2)
@@ -235,27 +309,44 @@ class RandomNetworks(Scenario):
 
     def draw_episode(self, rng: np.random.Generator, previous: Episode | None, seeded: bool,
                      config: EnvConfig) -> Episode:
-        """A drawn network for the env's ``episode_s``, or a layout of ``layouts`` for :attr:`layout_episode_s`;
-        an unseeded reset keeps the slot's draw for ``redraw_every`` episodes."""
+        """A drawn network for the env's ``episode_s`` (a city draw for :attr:`city_episode_s`, a stream for
+        :attr:`stream_episode_s`), or a layout of ``layouts`` for :attr:`layout_episode_s`; an unseeded reset keeps
+        the slot's draw for ``redraw_every`` episodes."""
         if not seeded and previous is not None and previous.flown < self.redraw_every:
             return dataclasses.replace(previous, flown=previous.flown + 1)
-        if self.layouts:
-            # Drawn only when layouts are mixed in: without, an episode draws exactly what it drew before.
+        city = False
+        if self.layouts or self.city > 0.0:
+            # Drawn only when layouts or cities are mixed in: without, an episode draws exactly what it drew before.
             pick = float(rng.random())
             for _, share, fixed in self._mixed_layouts():
                 if pick < share:
                     return Episode(fixed, int(round(self.layout_episode_s / config.dt_s)))
                 pick -= share
-        return Episode(self.network_scenario(int(rng.integers(2**31 - 1)), config), config.n_steps)
+            city = pick < self.city
+        scn = self.network_scenario(int(rng.integers(2**31 - 1)), config, city=city)
+        return Episode(scn, self._drawn_steps(city, config))
+
+    def _drawn_steps(self, city: bool, config: EnvConfig) -> int:
+        if self.stream_load is not None:
+            return int(round(self.stream_episode_s / config.dt_s))
+        return int(round(self.city_episode_s / config.dt_s)) if city else config.n_steps
 
     def longest_episode_steps(self, config: EnvConfig) -> int:
         mixed = int(round(self.layout_episode_s / config.dt_s)) if self.layouts else 0
-        return max(config.n_steps, mixed)
+        drawn = max(self._drawn_steps(False, config), self._drawn_steps(True, config) if self.city > 0.0 else 0)
+        return max(config.n_steps, mixed, drawn)
 
-    def network_scenario(self, seed: int, config: EnvConfig) -> NetworkScenario:
-        """The scenario that flies the network of ``seed`` (:func:`sample_network`)."""
-        net = sample_network(self, seed, config)
+    def network_scenario(self, seed: int, config: EnvConfig, city: bool = False) -> NetworkScenario:
+        """The scenario that flies the network of ``seed`` (:func:`sample_network`), a city draw's with ``city``."""
+        net = sample_network(self, seed, config, city=city)
         return network_scenario_class(net, net.name)()
+
+    def stream(self) -> Stream | None:
+        """With ``stream_load``, the stream of seed 0's network (:meth:`make_layout`'s), so that the engine knows
+        the episodes for streams; else ``None``: fixed fleets."""
+        if self.stream_load is None:
+            return None
+        return self.network_scenario(0, EnvConfig()).stream()
 
     def check_fleet(self, n_agents: int, config: EnvConfig) -> None:
         if n_agents > self.aircraft:
@@ -268,30 +359,43 @@ class RandomNetworks(Scenario):
             scn.check_fleet(n_agents, config)
         # Parameters that few draws satisfy: refused here, not at a reset hours in (each seed tries 200 draws).
         for seed in range(5):
-            sample_network(self, seed, config)
+            sample_network(self, seed, config, city=False)
+            if self.city > 0.0:
+                sample_network(self, seed, config, city=True)
 
 
-def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = None, with_text: bool = False
-                   ) -> Network:
+def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = None, with_text: bool = False,
+                   city: bool | None = None) -> Network:
     """The network of ``seed`` drawn from ``space`` for ``config``'s aircraft (default: the ``paper`` setting):
     the first of up to :data:`MAX_TRIES` draws that passes the checks (see the module).
 
     :param with_text: also write it as a network file's text and parse that, as a file is parsed (its ``text``
         and ``sha256`` are then set; without, they are empty: training draws skip the YAML).
+    :param city: a city-scale draw (:mod:`~corridorsb3.sim.city_generator`), named ``random-city-SEED``, or a small
+        one; ``None``: by ``space.city``, the share of seeds that draw a city (``corridorsb3 networks sample --param
+        city=1`` writes one). An episode's reset decides it from the episode's own generator and says which.
     :raises NetworkError: when no draw passes (parameters that ask for too much), one line.
     """
     import yaml
 
     config = config or EnvConfig()
+    if city is None:
+        # From a generator of its own, so that the seed's city (or small network) is the one named for it
+        # whichever way the kind was decided; and only where cities are mixed in.
+        city = space.city > 0.0 and float(np.random.default_rng([seed, _CITY_PICK]).random()) < space.city
     rng = np.random.default_rng(seed)
-    name = f"random-{seed}"
+    name = _name(space, seed, city)
     last = ""
     for _ in range(MAX_TRIES):
-        doc = network_mapping(space, rng, config, seed)
-        head = doc.pop("_comment")
         try:
+            doc = network_mapping(space, rng, config, seed, city=city)
+            head = doc.pop("_comment")
             net = network_from_mapping(doc, name)
             _check_clear(net)
+            if space.stream_load is not None:
+                load = _as_stream(doc, net, space, rng, config)
+                head = f"{head.rstrip().rstrip('.')}; a stream at {load:.2f} of its capacity.\n"
+                net = network_from_mapping(doc, name)
             _check_holds(net, space, config)
         except NetworkError as exc:
             last = str(exc)
@@ -306,9 +410,38 @@ def sample_network(space: RandomNetworks, seed: int, config: EnvConfig | None = 
                        f"last: {last}")
 
 
-def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: EnvConfig, seed: int
-                    ) -> dict[str, Any]:
-    """One draw, as the content of a network file (unchecked), with a ``_comment`` line for the file's head."""
+def _name(space: RandomNetworks, seed: int, city: bool) -> str:
+    """``random-SEED``, ``random-city-SEED``, ``random-stream-SEED`` or ``random-city-stream-SEED``: kinds of draw
+    never share a name (nor the held-out suite's ``city-12``, ...)."""
+    return f"random{'-city' if city else ''}{'-stream' if space.stream_load is not None else ''}-{seed}"
+
+
+def _as_stream(doc: dict[str, Any], net: Network, space: RandomNetworks, rng: np.random.Generator,
+               config: EnvConfig) -> float:
+    """The drawn fixed fleet ``doc`` (parsed: ``net``) made a stream at a load drawn from ``space.stream_load``,
+    for ``space.aircraft`` slots; returns the load."""
+    from .city_generator import as_stream
+
+    load = float(rng.uniform(*space.stream_load))
+    as_stream(doc, net, config, space.aircraft, load, space.stream_episode_s)
+    return load
+
+
+def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: EnvConfig, seed: int,
+                    city: bool = False) -> dict[str, Any]:
+    """One draw, as the content of a network file (unchecked), with a ``_comment`` line for the file's head.
+
+    :param city: a city-scale draw (:func:`~corridorsb3.sim.city_generator.city_mapping`).
+    :raises NetworkError: a city draw whose rejoin did not close (drawn again).
+    """
+    if city:
+        from .city_generator import city_mapping
+
+        body, words = city_mapping(space, rng, config)
+        name = _name(space, seed, True)
+        head = f"# Drawn by corridorsb3's network generator (version {GENERATOR_VERSION}), seed {seed}: {words}.\n"
+        return {"format": 1, "name": name, **body,
+                "episode": {"aircraft": space.aircraft, "episode_s": space.city_episode_s}, "_comment": head}
     ac = config.aircraft
     tightest_m = ac.v_min_mps / ac.omega_max_radps
     u = lambda r: float(rng.uniform(r[0], r[1]))                                 # noqa: E731
@@ -396,8 +529,8 @@ def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: Env
             inflows.append({"id": f"in{j + 1}", "corridor": f["id"], "share": share, "spawn": dict(spawn)})
     head = (f"# Drawn by corridorsb3's network generator (version {GENERATOR_VERSION}), seed {seed}: {n_in} "
             f"inflow(s), a chain of {n_chain}, {'a goal' if n_br == 1 else f'a split into {n_br}'}.\n")
-    return {"format": 1, "name": f"random-{seed}", "corridors": corridors, "goals": goals, "inflows": inflows,
-            "episode": {"episode_s": EPISODE_S}, "_comment": head}
+    return {"format": 1, "name": _name(space, seed, False), "corridors": corridors, "goals": goals,
+            "inflows": inflows, "episode": {"episode_s": EPISODE_S}, "_comment": head}
 
 
 def _check_holds(net: Network, space: RandomNetworks, config: EnvConfig) -> None:
@@ -407,13 +540,21 @@ def _check_holds(net: Network, space: RandomNetworks, config: EnvConfig) -> None
     :raises NetworkError: as ``check_fleet`` does.
     """
     scn = network_scenario_class(net, net.name)()
+    if net.is_stream:   # each spawn area holds one aircraft at a time, and nothing clips
+        scn.check_fleet(space.aircraft, config)
+        return
     sep = config.separation_m
     areas = [_rectangle(net.corridors[f.corridor].entrance, net.corridors[f.corridor].heading_rad,
                         (f.spawn.s_range[0] - sep / 2, f.spawn.s_range[1] + sep / 2), f.spawn.width_m / 2 + sep / 2)
              for f in net.inflows]
     near = any(_overlap(areas[i], areas[j]) for i in range(len(areas)) for j in range(i + 1, len(areas)))
     if config.spawn == "authors" or near:
-        scn.check_fleet(space.aircraft, config)
+        try:
+            scn.check_fleet(space.aircraft, config)
+        except NetworkError:
+            raise
+        except ValueError as exc:   # the authors' spawn's limits (check_authors_spawn): this draw's, drawn again
+            raise NetworkError(str(exc)) from None
         return
     counts = np.bincount(scn.inflow_of(space.aircraft), minlength=len(net.inflows))
     for f, k in zip(net.inflows, counts):
