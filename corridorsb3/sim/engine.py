@@ -120,9 +120,6 @@ class Fleet(StreamSlots, FleetViews):
         self._route_len_m = np.zeros(m)
         #: The continuous traffic flown in the slots (:meth:`Scenario.stream`), or ``None``: a fixed fleet.
         self.stream = scenario.stream()
-        if self.stream is not None and self.per_episode_layouts:
-            raise ValueError(f"scenario {scenario.name!r} draws a layout per episode and has a stream; a stream flies "
-                             "one layout")
         #: ``(M,)`` per slot, the number (within its episode, from 0) of the stream's aircraft in it now, or of the
         #: last one that left it; ``-1`` before the first. A fixed fleet's aircraft ``i`` is flight ``i``.
         self.flight = np.full(m, -1, dtype=int)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .network import MAX_INFLOWS
 from .scenario import Stream
 
 
@@ -18,24 +19,29 @@ class InflowQueues:
 
     def __init__(self, stream: Stream, n_envs: int) -> None:
         self.rates_per_h = tuple(float(r) for r in stream.rates_per_h)
+        #: Each episode's rates: its own network's, where a scenario draws one per episode.
+        self._rates = [self.rates_per_h] * n_envs
         #: ``(B,)`` requests made so far in each episode.
         self.requested = np.zeros(n_envs, dtype=int)
-        self._next_s = np.full((n_envs, len(self.rates_per_h)), np.inf)
+        self._next_s = np.full((n_envs, MAX_INFLOWS), np.inf)
         self._queues: list[list[list[float]]] = [[[] for _ in self.rates_per_h] for _ in range(n_envs)]
         #: Each episode's generator of request times (its own: the requests do not depend on the flight).
         self.rngs = [np.random.default_rng(0) for _ in range(n_envs)]
 
-    def reset(self, b: int, rng: np.random.Generator) -> None:
+    def reset(self, b: int, rng: np.random.Generator, stream: Stream | None = None) -> None:
         """Episode ``b`` starts with empty queues and draws its requests from ``rng`` (:attr:`rngs`); each inflow's
         first request time is drawn."""
         self.rngs[b] = rng
+        if stream is not None:
+            self._rates[b] = tuple(float(r) for r in stream.rates_per_h)
         self.requested[b] = 0
-        self._queues[b] = [[] for _ in self.rates_per_h]
-        self._next_s[b] = [rng.exponential(3600.0 / r) for r in self.rates_per_h]
+        self._queues[b] = [[] for _ in self._rates[b]]
+        self._next_s[b] = np.inf
+        self._next_s[b, :len(self._rates[b])] = [rng.exponential(3600.0 / r) for r in self._rates[b]]
 
     def request_until(self, b: int, rng: np.random.Generator, now_s: float) -> None:
         """The requests of episode ``b`` made up to ``now_s`` join their queues (exponential gaps from ``rng``)."""
-        for f, rate in enumerate(self.rates_per_h):
+        for f, rate in enumerate(self._rates[b]):
             while self._next_s[b, f] <= now_s:
                 self._queues[b][f].append(float(self._next_s[b, f]))
                 self._next_s[b, f] += rng.exponential(3600.0 / rate)

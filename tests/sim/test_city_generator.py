@@ -268,13 +268,19 @@ def test_a_drawn_stream_flies_as_a_network_file(tmp_path):
     assert fleet.stream is not None and fleet.spawned[0] > 0
 
 
-def test_the_engine_flies_a_stream_on_one_layout_only():
-    # One Fleet has one stream or none (Fleet.stream) and refuses a stream whose layout changes per episode: until
-    # it takes each episode's rates, stream_load draws fly as files (above), not as a scenario of drawn episodes.
+def test_one_engine_flies_a_drawn_stream_per_episode():
+    """Each episode slot flies its own drawn network under its own stream: its rates and its removal limit."""
     space = _space(stream_load=[0.7, 1.0])
     assert space.stream() is not None
-    with pytest.raises(ValueError, match="a stream flies one layout"):
-        Fleet(space, 5, resolve(space)[1], n_envs=2)
+    scn, cfg = resolve(space)
+    fleet = Fleet(scn, 5, cfg, n_envs=2)
+    fleet.reset([0, 1], [3, 4])
+    rates = [tuple(e.scenario.stream().rates_per_h) for e in fleet.episodes]
+    assert rates[0] != rates[1]
+    assert [fleet.queues._rates[b] for b in range(2)] == rates
+    for _ in range(200):
+        fleet.step(np.zeros((10, 2)))
+    assert (fleet.spawned > 0).all() and fleet.stream is not None
 
 
 # --- parameters --------------------------------------------------------------------------------------------------
