@@ -201,10 +201,11 @@ SPAWNS = ("corridor", "authors")
 #: (``make_env``, YAML ``env:``, ``--setting``). ``paper`` follows the paper's text (the defaults).
 #: ``authors-code`` is what the authors' code flew, and so what Table 1 came from: its aircraft (five times the
 #: text's turn rate and accelerations), no metering (its ``done()`` ends an aircraft within the goal threshold)
-#: and its spawn. Each difference is its own field, so that each can be flown alone.
+#: and its spawn. Each difference is its own field, so that each can be flown alone. Both fly one type: a setting
+#: given on top of a mixed fleet's options (``EnvSpec.with_overrides``) replaces its mix.
 SETTINGS: dict[str, dict[str, Any]] = {
-    "paper": {"aircraft": "paper", "metering_per_min": 10.0, "spawn": "corridor"},
-    "authors-code": {"aircraft": "authors-code", "metering_per_min": 0.0, "spawn": "authors"},
+    "paper": {"aircraft": "paper", "aircraft_mix": {}, "metering_per_min": 10.0, "spawn": "corridor"},
+    "authors-code": {"aircraft": "authors-code", "aircraft_mix": {}, "metering_per_min": 0.0, "spawn": "authors"},
 }
 
 

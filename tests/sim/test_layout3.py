@@ -224,3 +224,14 @@ def test_eval_flies_a_mixed_fleet_on_layout_3_from_the_cli(tmp_path):
     r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "single", "--agents", "3", "--episodes", "1",
                      "--aircraft-mix", "paper=1", "light=1", "--deconfliction", "mvp", "--no-progress", cwd=tmp_path)
     assert r.returncode == 2 and "mixes types" in r.stderr, r.stderr
+
+
+def test_a_setting_flies_one_type_whatever_the_mix_underneath():
+    """A model trained on a mix is judged in the paper's setting (Table 1) with the paper's aircraft alone."""
+    spec = EnvSpec({}, {"aircraft_mix": {"paper": 0.7, "light": 0.3}, "observation": {"layout": 3}})
+    assert spec.setting() == "custom"
+    flown = spec.with_overrides({"setting": "paper"})
+    assert flown.config().aircraft_mix == {} and flown.setting() == "paper"
+    assert flown.config().observation.layout == 3
+    # In a training config, a mix beside the setting stays: the other keys win over the setting's.
+    assert merge_config(EnvConfig(), {"setting": "paper", "aircraft_mix": {"light": 1.0}}).aircraft_mix == {"light": 1.0}
