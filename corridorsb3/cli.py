@@ -127,6 +127,9 @@ def _flight(args: argparse.Namespace, sizes: Sequence[int] | None, default: Sequ
     elif not args.model:
         raise UsageError(f"--model is required unless --policy is one of {', '.join(CONTROLLERS)}")
     else:
+        if getattr(args, "layout", None) is not None:
+            raise UsageError("--layout chooses a baseline controller's observation; a model flies its own layout "
+                             "(its corridorsb3.json obs_layout)")
         flight = fly_model(args.model, args.scenario, _env_flags(args))
     for note in flight.notes:
         _err(f"note: {note}")

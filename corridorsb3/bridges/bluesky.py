@@ -294,9 +294,9 @@ class BlueSkyWorld(World):
         if getattr(fleet.scenario, "layouts", None):  # at the first batch, before anything is flown
             raise ValueError("the BlueSky bridge flies episodes of one length; this scenario mixes layouts of other "
                              "lengths (scenario_params layouts): fly it without them")
-        if fleet.type_table.mixed:
-            raise ValueError("the BlueSky bridge flies one aircraft type's limits; this fleet mixes types "
-                             "(aircraft_mix or an inflow's aircraft): fly it with one")
+        if not fleet.type_table.one_type:
+            raise ValueError("the BlueSky bridge flies one aircraft type's limits (`aircraft`); this fleet flies "
+                             "others (aircraft_mix or an inflow's aircraft): fly one type with --aircraft")
         if ac.v_min_mps < 2.0:
             raise ValueError(f"BlueSky reads speeds under 2 m/s as Mach numbers; v_min_mps {ac.v_min_mps} cannot "
                              "be commanded")

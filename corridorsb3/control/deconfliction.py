@@ -232,9 +232,10 @@ def filter_fleet(layer: Layer, fleet, proposed: np.ndarray) -> tuple[np.ndarray,
     (:attr:`~corridorsb3.sim.engine.Fleet.flying`): ``(M, 2)`` -> flown, intervened."""
     if type(layer) is Layer:  # the identity: nothing to sense
         return Layer.__call__(layer, fleet.config, None, proposed, fleet.flying)
-    if fleet.type_table.mixed:
+    if not fleet.type_table.one_type:
         # Their geometry (turn radius, braking) is one type's: a light aircraft would be resolved as a paper one.
-        raise ValueError(f"the {layer.name} layer resolves conflicts with one aircraft type's limits; this fleet "
-                         "mixes types (aircraft_mix or an inflow's aircraft): fly it without a layer")
+        raise ValueError(f"the {layer.name} layer resolves conflicts with one aircraft type's limits (`aircraft`); "
+                         "this fleet flies others (aircraft_mix or an inflow's aircraft): fly it without a layer, "
+                         "or one type with --aircraft")
     sensed = sensed_of(fleet.snapshot.geometry, fleet.n_agents, fleet.heading, fleet.speed)
     return layer(fleet.config, sensed, proposed, fleet.flying)

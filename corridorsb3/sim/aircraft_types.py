@@ -49,9 +49,9 @@ class TypeTable:
         return cls(tuple(types), np.array(rows).reshape(len(rows), len(types)))
 
     @property
-    def mixed(self) -> bool:
-        """Whether any aircraft may be of another type than ``config.aircraft``."""
-        return len(self.types) > 1
+    def one_type(self) -> bool:
+        """Whether every aircraft is ``config.aircraft`` (what a layer or a bridge of one type's limits needs)."""
+        return not (self.p[:, 1:] > 0).any()
 
     def draw(self, rng: np.random.Generator, inflows: np.ndarray) -> np.ndarray:
         """``(K,)`` types of ``K`` aircraft of ``inflows`` (``-1``: none, the env's mix). Draws from ``rng`` only

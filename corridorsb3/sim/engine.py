@@ -95,9 +95,8 @@ class Fleet(StreamSlots, FleetViews):
         self.pos = np.zeros((m, 2))
         self.heading = np.zeros(m)
         self.speed = np.full(m, config.aircraft.v_min_mps)
-        #: ``(M,)`` each aircraft's type, an index into :attr:`aircraft_types` (drawn at its spawn), and
-        #: :attr:`limits` its limits.
-        self.aircraft_type = np.zeros(m, dtype=int)
+        #: ``(M,)`` each aircraft's type (:attr:`aircraft_type`, an index into :attr:`aircraft_types`, drawn at its
+        #: spawn) and :attr:`limits`, its limits.
         self._set_types(config)
         self.active = np.zeros(m, dtype=bool)
         self.leg = np.zeros(m, dtype=int)
@@ -135,6 +134,8 @@ class Fleet(StreamSlots, FleetViews):
         #: A stream's requests and queues, per episode (``None`` for a fixed fleet).
         self.queues = None if self.stream is None else InflowQueues(self.stream, n_envs)
         self._spawn_rngs = [np.random.default_rng(0) for _ in range(n_envs)]   # a stream's, drawn at each reset
+        #: ``(B,)`` each episode's removal limit, s (its stream's ``max_flight_s``; ``inf``: none), set at its reset.
+        self._max_flight_s = np.full(n_envs, np.inf)
         self.snapshot: Snapshot = self._take_snapshot()
 
     @property
@@ -191,21 +192,35 @@ class Fleet(StreamSlots, FleetViews):
         """
         config.validate()
         old = self.config.observation
-        if (config.observation.max_nodes, config.observation.clip) != (old.max_nodes, old.clip):
-            raise ValueError("a built env keeps its observation's max_nodes and clip (its spaces hold them); build "
-                             "a new env for others")
+        new = config.observation
+        if (new.max_nodes, new.clip, new.layout) != (old.max_nodes, old.clip, old.layout):
+            raise ValueError("a built env keeps its observation's max_nodes, clip and layout (its spaces hold "
+                             "them); build a new env for others")
         _check_fits(self.scenario, self.n_agents, config)
+        flown = [self.aircraft_types[k] for k in self.aircraft_type]
+        table = TypeTable.of(config, self.scenario.aircraft_mixes())
+        gone = {t for t in flown if t not in table.types}
+        if gone:
+            raise ValueError(f"the new config drops the aircraft type of aircraft now flying ({len(gone)} type(s)); "
+                             "build a new env for another fleet")
         self.config = config
-        self._set_types(config)
-        self.obs_layout = ObservationLayout.of(config)
+        self._set_types(config, np.array([table.types.index(t) for t in flown], dtype=int))
+        self.speed = np.clip(self.speed, self.limits.v_min_mps, self.limits.v_max_mps)
         self.refresh()
 
-    def _set_types(self, config: EnvConfig) -> None:
-        """The types of ``config`` and of the scenario's inflows (:class:`TypeTable`); aircraft keep their type's
-        index (the last type where there are fewer now)."""
+    def _set_types(self, config: EnvConfig, index: np.ndarray | None = None) -> None:
+        """The types of ``config`` and of the scenario's inflows (:class:`TypeTable`), each aircraft of type
+        ``index`` ``(M,)`` into them (default: the first, ``config.aircraft``).
+
+        :raises ValueError: mixed types with an observation layout that does not carry the aircraft's own limits.
+        """
         self.type_table = TypeTable.of(config, self.scenario.aircraft_mixes())
+        if not self.type_table.one_type and config.observation.layout < 3:
+            raise ValueError("aircraft of other types than `aircraft` (aircraft_mix, an inflow's aircraft:) need "
+                             "observation layout 3, where an aircraft observes its own limits (--layout 3, "
+                             "env.observation.layout); a model zip of layout 2 flies one type")
         self.aircraft_types = self.type_table.types
-        self.aircraft_type = np.minimum(self.aircraft_type, len(self.aircraft_types) - 1)
+        self.aircraft_type = np.zeros(self.pos.shape[0], dtype=int) if index is None else index
         self.limits = AircraftLimits.of_types(self.aircraft_types, self.aircraft_type)
 
     def draw_types(self, rows: np.ndarray | slice, rng: np.random.Generator, speed: np.ndarray,
@@ -240,6 +255,9 @@ class Fleet(StreamSlots, FleetViews):
             episode = self.scenario.draw_episode(rng, previous if previous.flown else None, seed is not None,
                                                  self.config)
             scn = self.episodes[b].scenario
+            if episode.scenario is not self.scenario and any(episode.scenario.aircraft_mixes()):
+                raise ValueError(f"scenario {self.scenario.name!r} flies {episode.scenario.name!r} in an episode, "
+                                 "whose inflows give their own aircraft types; mix types with aircraft_mix instead")
             self.episodes[b] = episode
             if episode.scenario is not scn:
                 self._load_layout(b, episode.scenario)
@@ -406,7 +424,8 @@ class Fleet(StreamSlots, FleetViews):
         snap = self.snapshot = self._take_snapshot(frame, dist)
 
         events = StepEvents.of_step(cfg, self._corridor_table[self._corridor_row], self.phase, self.pos, pos_before,
-                                    self.heading, self.speed, counted, snap, gates, arrived, self.n_agents)
+                                    self.heading, self.speed, counted, snap, gates, arrived, self.n_agents,
+                                    self.limits)
         reward, terms = step_reward(cfg.reward, cfg.separation_m, events, episodes=self.n_envs)
         if self.stream is None:
             return StepResult.of(reward, terms, arrived, counted, self.active, self.step_count >= self.episode_steps)

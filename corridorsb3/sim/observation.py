@@ -330,6 +330,9 @@ def build_observations(config: EnvConfig, layout: ObservationLayout, corridors: 
         g0 = es["goal"].start
         ego[:, g0], ego[:, g0 + 1] = _body(tgt[:, 0] * inv_scale, tgt[:, 1] * inv_scale, cos_h, sin_h)
     else:
+        if state.next_gate is None or state.next_turn_rad is None or state.route_left_m is None:
+            raise ValueError("observation layout 3 needs the route ahead: FleetState.next_gate, next_turn_rad and "
+                             "route_left_m (Fleet.route_ahead)")
         gate = state.next_gate[act] - pos
         g0 = es["next_gate"].start
         ego[:, g0], ego[:, g0 + 1] = _body(gate[:, 0] * inv_scale, gate[:, 1] * inv_scale, cos_h, sin_h)

@@ -13,6 +13,7 @@ from .neighbours import close_pairs, resolve
 from .scenario import Phase
 
 if TYPE_CHECKING:
+    from .aircraft_types import AircraftLimits
     from .config import EnvConfig
     from .snapshot import Snapshot
 
@@ -50,16 +51,17 @@ class StepEvents:
     reference_half_width_m: np.ndarray | None = None
     progress: np.ndarray | None = None
     speed: np.ndarray | None = None
-    speed_range_mps: tuple[float, float] = (0.0, 1.0)
+    speed_range_mps: tuple[float | np.ndarray, float | np.ndarray] = (0.0, 1.0)   # each aircraft's own, (N,)
 
     @classmethod
     def of_step(cls, config: "EnvConfig", cor: np.ndarray, phase: np.ndarray, pos: np.ndarray, pos_before: np.ndarray,
                 heading: np.ndarray, speed: np.ndarray, counted: np.ndarray, snap: "Snapshot", gates: np.ndarray,
-                arrived: np.ndarray, n_agents: int) -> "StepEvents":
+                arrived: np.ndarray, n_agents: int, limits: "AircraftLimits | None" = None) -> "StepEvents":
         """The events of a step the engine just took, from its post-step state.
 
         :param cor: ``(N, 5)`` each aircraft's current corridor row; ``phase`` ``(N,)`` in {1, 2, 3}.
         :param snap: the post-step :class:`~corridorsb3.sim.snapshot.Snapshot`; ``gates`` ``(N,)`` gates crossed.
+        :param limits: each aircraft's limits (mixed types); ``None``: ``config.aircraft``'s.
         """
         alongside = (snap.s >= 0) & (snap.s <= cor[:, CLENGTH])
         inside = alongside & (np.abs(snap.lat) <= 0.5 * cor[:, CWIDTH])
@@ -77,7 +79,9 @@ class StepEvents:
             events.reference_normal = np.stack([-np.sin(h), np.cos(h)], axis=1)
             events.reference_half_width_m = np.where(phase == _DEPARTED, 0.0, 0.5 * cor[:, CWIDTH])
             events.progress, events.speed = snap.progress, speed
-            events.speed_range_mps = (config.aircraft.v_min_mps, config.aircraft.v_max_mps)
+            # The leader's bonus is its speed within its own range: a light aircraft at its top speed earns it all.
+            events.speed_range_mps = ((config.aircraft.v_min_mps, config.aircraft.v_max_mps) if limits is None
+                                      else (limits.v_min_mps, limits.v_max_mps))
         return events
 
 

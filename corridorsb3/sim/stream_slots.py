@@ -35,7 +35,9 @@ class StreamSlots:
         # policies and simulators flown on one seed face the same requests.
         seeds = self.rngs[b].integers(0, 2**63, size=2)
         self._spawn_rngs[b] = np.random.default_rng(int(seeds[1]))
-        self.queues.reset(b, np.random.default_rng(int(seeds[0])), self.episodes[b].scenario.stream())
+        stream = self.episodes[b].scenario.stream()   # the episode's own: a scenario may draw one per episode
+        self.queues.reset(b, np.random.default_rng(int(seeds[0])), stream)
+        self._max_flight_s[b] = np.inf if stream.max_flight_s is None else stream.max_flight_s
 
     def _stream_step(self, stepped: np.ndarray, arrived: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, tuple[FlightExit, ...], np.ndarray]:
@@ -48,9 +50,7 @@ class StreamSlots:
         n, cfg = self.n_agents, self.config
         removed = np.zeros_like(self.active)
         spawned = np.zeros_like(self.active)
-        # Each episode's own limit: a scenario that draws a network per episode draws its stream too.
-        limits = np.array([np.inf if (s := e.scenario.stream()).max_flight_s is None else s.max_flight_s
-                           for e in self.episodes])
+        limits = self._max_flight_s
         limit = limits[self.env_of]
         removed_obs = np.zeros((0, self.obs_layout.size), dtype=np.float32)
         if np.isfinite(limits).any():

@@ -199,7 +199,8 @@ def test_type_draws_follow_the_weights():
     table = TypeTable.of(cfg)
     drawn = table.draw(np.random.default_rng(0), np.full(20000, -1))
     assert abs(np.mean(drawn == 1) - 0.3) < 0.015     # 4.6 standard deviations of a binomial share
-    assert TypeTable.of(EnvConfig()).types == (EnvConfig().aircraft,) and not TypeTable.of(EnvConfig()).mixed
+    assert TypeTable.of(EnvConfig()).types == (EnvConfig().aircraft,) and TypeTable.of(EnvConfig()).one_type
+    assert not TypeTable.of(merge_config(EnvConfig(), {"aircraft_mix": {"light": 1.0}})).one_type
 
 
 def test_eval_flies_a_mixed_fleet_on_layout_3_from_the_cli(tmp_path):
@@ -220,10 +221,16 @@ def test_eval_flies_a_mixed_fleet_on_layout_3_from_the_cli(tmp_path):
                          (("--aircraft-mix", "light=1", "light=2"), "twice"), (("--layout", "4"), "invalid choice")):
         r = run_cli_here("eval", "--policy", "sequencer", *args, "--no-progress", cwd=tmp_path)
         assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
-    # A mixed fleet under a one-type layer: one line, exit 2.
-    r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "single", "--agents", "3", "--episodes", "1",
-                     "--aircraft-mix", "paper=1", "light=1", "--deconfliction", "mvp", "--no-progress", cwd=tmp_path)
-    assert r.returncode == 2 and "mixes types" in r.stderr, r.stderr
+    # A mixed fleet under a one-type layer, or on layout 2 (which cannot tell an aircraft its limits): one line, exit 2.
+    for extra, needle in ((("--deconfliction", "mvp", "--layout", "3"), "one aircraft type's limits"),
+                          ((), "need observation layout 3")):
+        r = run_cli_here("eval", "--policy", "sequencer", "--scenario", "single", "--agents", "3", "--episodes", "1",
+                         "--aircraft-mix", "paper=1", "light=1", *extra, "--no-progress", cwd=tmp_path)
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    # A zip flies its own layout: asking it for another is refused.
+    r = run_cli_here("eval", "--model", str(Path(__file__).parents[2] / "models" / "general.zip"), "--layout", "3",
+                     "--scenario", "single", "--no-progress", cwd=tmp_path)
+    assert r.returncode == 2 and "its own layout" in r.stderr, r.stderr
 
 
 def test_a_setting_flies_one_type_whatever_the_mix_underneath():
@@ -235,3 +242,31 @@ def test_a_setting_flies_one_type_whatever_the_mix_underneath():
     assert flown.config().observation.layout == 3
     # In a training config, a mix beside the setting stays: the other keys win over the setting's.
     assert merge_config(EnvConfig(), {"setting": "paper", "aircraft_mix": {"light": 1.0}}).aircraft_mix == {"light": 1.0}
+
+
+def test_the_leader_bonus_is_the_speed_within_the_aircrafts_own_range():
+    from corridorsb3.sim.reward import StepEvents
+
+    env, fleet = _fleet("consecutive", 4, seed=0, aircraft_mix={"light": 1.0}, reward={"leader_speed": 0.1}, **L3)
+    lim = fleet.limits
+    snap = fleet.snapshot
+    cor = fleet._corridor_table[fleet._corridor_row]
+    z = np.zeros(4, dtype=int)
+    ev = StepEvents.of_step(fleet.config, cor, fleet.phase, fleet.pos, fleet.pos, fleet.heading, lim.v_max_mps,
+                            fleet.active, snap, z, np.zeros(4, dtype=bool), 4, lim)
+    lo, hi = ev.speed_range_mps
+    np.testing.assert_allclose((ev.speed - lo) / (hi - lo), 1.0)   # at its own top speed: the whole bonus
+
+
+def test_reconfigure_keeps_each_aircraft_its_type_and_the_layout():
+    env, fleet = _fleet("consecutive", 10, seed=3, **MIX, **L3)
+    flown = [fleet.aircraft_types[k] for k in fleet.aircraft_type]
+    # Another reference aircraft reorders the table (config.aircraft first); every aircraft keeps its own type.
+    fleet.reconfigure(merge_config(fleet.config, {"aircraft": "light"}))
+    assert fleet.aircraft_types[0] == AIRCRAFT_PRESETS["light"]
+    assert [fleet.aircraft_types[k] for k in fleet.aircraft_type] == flown
+    assert (fleet.speed <= fleet.limits.v_max_mps + 1e-9).all()
+    with pytest.raises(ValueError, match="layout"):
+        fleet.reconfigure(merge_config(fleet.config, {"observation": {"layout": 2}}))
+    with pytest.raises(ValueError, match="drops the aircraft type"):
+        fleet.reconfigure(merge_config(EnvConfig(), {"observation": {"layout": 3}}))
