@@ -174,6 +174,8 @@ def _run_batch(policy: Policy, fleet: Fleet, seeds: list[int], layer=None, world
         corridor_labels=np.array(fleet.scenario.corridor_labels()), route_arrows=fleet.scenario.route_arrows(),
         goal=goal.reshape(b, n, 2), intervened=per_episode(intervened) | extra.pop("intervened", False),
         episode_steps=fleet.episode_steps[:b].copy() if mixed else None, **extra,
+        aircraft_v_max_mps=(None if fleet.type_table.one_type
+                            else fleet.limits.v_max_mps[:rows].reshape(b, n).copy()),
     )
 
 
@@ -231,6 +233,7 @@ class _FlightLog:
                 rec.update(exit_step=t, reason=ex.reason, route=ex.route, exit_pos=ex.pos)
         for i in np.flatnonzero(result.spawned[:self.b * n]):
             self.records[i // n][int(fleet.flight[i])] = dict(
+                v_max=float(fleet.limits.v_max_mps[i]),
                 slot=int(i % n), inflow=int(fleet.inflow[i]), request_s=float(fleet.request_s[i]), entry_step=t,
                 exit_step=-1, reason=ALOFT, route=fleet.routes[i], entry_pos=fleet.pos[i].copy(),
                 exit_pos=np.full(2, np.nan))
@@ -258,7 +261,14 @@ class _FlightLog:
                 if route.goal is not None:
                     out["flight_goal"][e, k] = fleet.episode_goals[e, route.goal]
                     out["flight_goal_interval_s"][e, k] = intervals[e, route.goal]
+        if not fleet.type_table.one_type:
+            out["flight_v_max_mps"] = np.full((b, f), np.nan)
+            for e, recs in enumerate(self.records):
+                for k, rec in recs.items():
+                    out["flight_v_max_mps"][e, k] = rec["v_max"]
         out["flight"] = np.moveaxis(self.slot_flight.reshape(-1, b, n), 0, 1)
         out["requested"] = fleet.requested[:b].copy()
-        out["offered_per_h"] = np.float64(fleet.stream.offered_per_h)
+        # The mean over the episodes: a scenario that draws a network per episode offers each its own rates.
+        offered = [fleet.queues.offered_per_h(e) for e in range(b)]
+        out["offered_per_h"] = np.float64(offered[0] if len(set(offered)) == 1 else np.mean(offered))
         return out

@@ -343,7 +343,7 @@ def episode_delta_d(episode: np.ndarray, shortfall_m: np.ndarray, n_episodes: in
 def free_flight_time(tr: Trajectories) -> float:
     """Mean over episodes of the longest straight-leg route time at ``v_max``: start -> each corridor's
     entrance, through it, ... -> the goal. Aircraft whose goal was never assigned are left out."""
-    out = _route_times(tr, tr.route, tr.goal, tr.pos[:, 0])
+    out = _route_times(tr, tr.route, tr.goal, tr.pos[:, 0], tr.aircraft_v_max_mps)
     per_episode = np.array([np.nanmax(r) if np.isfinite(r).any() else np.nan for r in out])
     return float(np.nanmean(per_episode)) if np.isfinite(per_episode).any() else float("nan")
 
@@ -351,12 +351,15 @@ def free_flight_time(tr: Trajectories) -> float:
 def flight_free_flight_s(tr: Trajectories) -> np.ndarray:
     """``(E, F)`` each flight of a stream's straight-leg route time at ``v_max``, s, from where it appeared (NaN
     where no goal was assigned, and for padding): the reference of its delay."""
-    return _route_times(tr, tr.flight_route, tr.flight_goal, tr.flight_entry_pos)
+    return _route_times(tr, tr.flight_route, tr.flight_goal, tr.flight_entry_pos, tr.flight_v_max_mps)
 
 
-def _route_times(tr: Trajectories, route: np.ndarray, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
+def _route_times(tr: Trajectories, route: np.ndarray, goal: np.ndarray, start: np.ndarray,
+                 v_max_mps: np.ndarray | None = None) -> np.ndarray:
     """``(E, A)`` straight-leg route times at ``v_max``, s: from ``start`` ``(E, A, 2)`` to each corridor's entrance,
-    through it, ... -> the ``goal`` ``(E, A, 2)``, over ``route`` ``(E, A, R)``; NaN without a goal or a route."""
+    through it, ... -> the ``goal`` ``(E, A, 2)``, over ``route`` ``(E, A, R)``; NaN without a goal or a route.
+
+    :param v_max_mps: ``(E, A)`` each one's own maximum speed (mixed types); ``None``: ``tr.v_max_mps``."""
     e, a = route.shape[:2]
     out = np.full((e, a), np.nan)
     for ei in range(e):
@@ -371,7 +374,7 @@ def _route_times(tr: Trajectories, route: np.ndarray, goal: np.ndarray, start: n
                 x, y, h, L, _ = tr.corridors[ei, c]
                 length += np.hypot(x - p[0], y - p[1]) + L
                 p = np.array([x + L * np.cos(h), y + L * np.sin(h)])
-            out[ei, i] = (length + np.hypot(*(g - p))) / tr.v_max_mps
+            out[ei, i] = (length + np.hypot(*(g - p))) / (tr.v_max_mps if v_max_mps is None else v_max_mps[ei, i])
     return out
 
 

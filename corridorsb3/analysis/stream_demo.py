@@ -26,6 +26,9 @@ def stream_demo_report(scenario: str | type[Scenario], n_slots: int, seed: int, 
     :param setting: the setting's label, for the header line.
     """
     fleet = make_fleet(scenario, n_agents=n_slots, **dict(overrides or {}))
+    if fleet.per_episode_layouts:
+        raise ValueError(f"the stream demo flies one network; scenario {scenario_name(scenario)!r} draws one per "
+                         "episode (write one with corridorsb3 networks sample and fly its file)")
     ctrl = ScriptedController(fleet.config, fleet.obs_layout)
     tr = run_episodes(ctrl, scenario, n_slots, 1, seed=seed, env=EnvSpec(overrides=dict(overrides or {})))
     acc = stream_accounting(tr)

@@ -61,7 +61,11 @@ class Trajectories:
     :param flight_route: ``(E, F, R)`` its corridors as flown, -1 padded; ``flight_goal`` ``(E, F, 2)`` m and
         ``flight_goal_interval_s`` ``(E, F)``, NaN where none was assigned.
     :param requested: ``(E,)`` aircraft requested at the inflows (those not spawned were queued at the end).
-    :param offered_per_h: the inflows' rates together, aircraft an hour.
+    :param offered_per_h: the inflows' rates together, aircraft an hour (the mean over the episodes, which differ
+        where a scenario draws a network, and so a stream, per episode).
+    :param aircraft_v_max_mps: ``(E, N)`` each aircraft's own maximum speed (a stream's slots: the last flight's),
+        and ``flight_v_max_mps`` ``(E, F)`` each flight's: recorded for fleets of mixed types, the free-flight
+        reference of each aircraft's delay; ``None``: every aircraft flies at ``v_max_mps``.
     """
 
     dt: float
@@ -97,6 +101,8 @@ class Trajectories:
     flight_exit_pos: np.ndarray | None = None
     requested: np.ndarray | None = None
     offered_per_h: float | None = None
+    aircraft_v_max_mps: np.ndarray | None = None
+    flight_v_max_mps: np.ndarray | None = None
 
     @property
     def is_stream(self) -> bool:
@@ -185,7 +191,15 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         streams["flight_route"] = np.concatenate([pad(pad(p.flight_route, 2, rf, -1), 1, f, -1) for p in parts])
         streams["flight"] = np.concatenate([pad_time(p.flight) for p in parts])
         streams["requested"] = np.concatenate([p.requested for p in parts])
-        streams["offered_per_h"] = first.offered_per_h
+        if any(p.flight_v_max_mps is not None for p in parts):
+            streams["flight_v_max_mps"] = np.concatenate([
+                pad(p.flight_v_max_mps if p.flight_v_max_mps is not None else np.full(p.flight_slot.shape,
+                                                                                      p.v_max_mps), 1, f, np.nan)
+                for p in parts])
+        # Weighted by episodes: each part's is the mean of its own episodes' offered rates.
+        offered = {p.offered_per_h for p in parts}
+        streams["offered_per_h"] = first.offered_per_h if len(offered) == 1 else float(
+            sum(p.offered_per_h * p.n_episodes for p in parts) / sum(p.n_episodes for p in parts))
 
     return Trajectories(
         dt=first.dt, sep_min_m=first.sep_min_m, goal_radius_m=first.goal_radius_m,
@@ -205,4 +219,7 @@ def concatenate(parts: list[Trajectories]) -> Trajectories:
         simulator_los=(None if any(p.simulator_los is None for p in parts)
                        else np.concatenate([pad_time(p.simulator_los, False) for p in parts])),
         episode_steps=lengths, **streams,
+        aircraft_v_max_mps=(None if all(p.aircraft_v_max_mps is None for p in parts) else np.concatenate([
+            p.aircraft_v_max_mps if p.aircraft_v_max_mps is not None else np.full(p.arrival_step.shape, p.v_max_mps)
+            for p in parts])),
     )

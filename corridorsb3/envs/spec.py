@@ -86,6 +86,8 @@ class EnvSpec:
         own = [g.metering_interval_s for g in scn.layout().goals if g.metering_interval_s is not None]
         if own:
             return f"its goals keep their own metering ({', '.join(f'{v:g} s' for v in own)})"
+        if any(scn.aircraft_mixes()):
+            return "its inflows fly aircraft types of their own (aircraft:)"
         if type(scn).spawn not in (Scenario.spawn, NetworkScenario.spawn):
             return "its own spawn"
         return None

@@ -102,6 +102,9 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
         done_before, resumed_total, wall_before = 0, None, 0.0
     else:
         resumed = read_card(resume)
+        if isinstance(hyper, Mapping) and hyper.get("init_from") is not None:
+            raise ValueError("init_from starts a fresh run from a zip's weights; a resumed stage keeps its own "
+                             "(--resume): leave init_from out of the stage's config")
         if resumed.scenario != scenario_name(scenario):
             raise ModelFileError(f"--resume model {resume} was trained on scenario {resumed.scenario!r}, "
                                  f"not {scenario_name(scenario)!r}")
@@ -149,7 +152,8 @@ def plan_run(scenario: str | type[Scenario], hyper: TrainConfig | Mapping[str, A
                    wall_before, run_seed, max_wall_s, tb)
     if resume is None and cfg.init_from is not None:
         init = read_card(cfg.init_from)   # an unreadable zip: one line, before anything is built
-        if (init.policy, init.policy_kwargs) != (cfg.policy, cfg.policy_kwargs):
+        shape = lambda pk: (pk.embed_dim, pk.n_heads, pk.net_arch, pk.critic)   # noqa: E731  (log_std is copied)
+        if (init.policy, shape(init.policy_kwargs)) != (cfg.policy, shape(cfg.policy_kwargs)):
             raise ModelFileError(f"init_from {cfg.init_from} has another policy architecture than this run's "
                                  "(policy, policy_kwargs)")
     if resume is not None:

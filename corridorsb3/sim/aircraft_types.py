@@ -15,6 +15,12 @@ from .config import AIRCRAFT_PRESETS, AircraftConfig, EnvConfig
 LIMIT_FIELDS = tuple(f.name for f in fields(AircraftConfig))
 
 
+def tightest_turn_m(config: EnvConfig) -> float:
+    """The largest of the tightest turn radii, ``v_min / omega_max``, m, over every type ``config`` flies (its
+    ``aircraft`` and its mix): the turn every aircraft of the fleet can fly."""
+    return max(t.v_min_mps / t.omega_max_radps for t in TypeTable.of(config).types)
+
+
 @dataclass(frozen=True)
 class TypeTable:
     """The aircraft types of a fleet and the probabilities each inflow's aircraft draw them with.

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .aircraft_types import tightest_turn_m
 from .config import EnvConfig
 from .network import Network, NetworkError
 
@@ -160,8 +161,7 @@ class _City:
 
         self.space, self.rng, self.config = space, rng, config
         self._unit, self._turn_end, self._rect, self._overlap = _unit, turn_end, _rectangle, _overlap
-        ac = config.aircraft
-        self.tightest_m = ac.v_min_mps / ac.omega_max_radps
+        self.tightest_m = tightest_turn_m(config)   # the least agile type's, where the fleet mixes types
         self.corridors: list[dict[str, Any]] = []
         self.goals: list[dict[str, Any]] = []
         self.inflows: list[dict[str, Any]] = []

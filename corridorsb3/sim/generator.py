@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .aircraft_types import tightest_turn_m
 from .config import MAX_EPISODE_S, EnvConfig
 from .network import Network, NetworkError, network_from_mapping, parse_network
 from .network_lints import check_observable
@@ -145,8 +146,7 @@ class RandomNetworks(Scenario):
         requesting aircraft at a rate each (the same at every inflow) that loads the binding limit (the busiest
         goal's metering, or ``aircraft`` slots at the sequencer's pace) at a factor drawn from this range
         (:func:`~corridorsb3.sim.city_generator.capacity_per_h`). Not with ``layouts`` (fixed fleets). Default
-        ``None``: fixed fleets. The engine flies a stream on one layout only, so a scenario with it drawn per
-        episode is refused there for now; a drawn stream network flies as a file.
+        ``None``: fixed fleets. One engine flies each episode's own drawn stream (its rates and removal rule).
     :param stream_episode_s: episode length of a stream draw, s (default :data:`STREAM_EPISODE_S`).
     """
 
@@ -442,8 +442,7 @@ def network_mapping(space: RandomNetworks, rng: np.random.Generator, config: Env
         head = f"# Drawn by corridorsb3's network generator (version {GENERATOR_VERSION}), seed {seed}: {words}.\n"
         return {"format": 1, "name": name, **body,
                 "episode": {"aircraft": space.aircraft, "episode_s": space.city_episode_s}, "_comment": head}
-    ac = config.aircraft
-    tightest_m = ac.v_min_mps / ac.omega_max_radps
+    tightest_m = tightest_turn_m(config)   # the aircraft preset's, or the least agile type's of a mix
     u = lambda r: float(rng.uniform(r[0], r[1]))                                 # noqa: E731
     count = lambda r: int(rng.integers(r[0], r[1] + 1))                          # noqa: E731
     # At least the corridor's width: on a tighter arc the next entrance gate reaches back past the exit gate, and

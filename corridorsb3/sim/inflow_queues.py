@@ -28,6 +28,10 @@ class InflowQueues:
         #: Each episode's generator of request times (its own: the requests do not depend on the flight).
         self.rngs = [np.random.default_rng(0) for _ in range(n_envs)]
 
+    def offered_per_h(self, b: int) -> float:
+        """Aircraft an hour that episode ``b``'s inflows request together (its own stream's)."""
+        return float(sum(self._rates[b]))
+
     def reset(self, b: int, rng: np.random.Generator, stream: Stream | None = None) -> None:
         """Episode ``b`` starts with empty queues and draws its requests from ``rng`` (:attr:`rngs`); each inflow's
         first request time is drawn."""

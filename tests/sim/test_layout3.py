@@ -270,3 +270,38 @@ def test_reconfigure_keeps_each_aircraft_its_type_and_the_layout():
         fleet.reconfigure(merge_config(fleet.config, {"observation": {"layout": 2}}))
     with pytest.raises(ValueError, match="drops the aircraft type"):
         fleet.reconfigure(merge_config(EnvConfig(), {"observation": {"layout": 3}}))
+
+
+def test_the_free_flight_reference_is_each_aircrafts_own_top_speed():
+    """A light fleet's delay is measured against its own 63.8 m/s, not the reference aircraft's 90 (the spawn draws
+    nothing for a one-type mix, so both fleets start at the same points)."""
+    from corridorsb3.analysis.evaluation import run_episodes
+    from corridorsb3.analysis.metrics import free_flight_time
+
+    runs = {}
+    for name, mix in (("paper", {}), ("light", {"light": 1.0})):
+        cfg = merge_config(EnvConfig(), {"observation": {"layout": 3}, "aircraft_mix": mix})
+        ctl = make_controller("sequencer", cfg, ObservationLayout.of(cfg))
+        runs[name] = run_episodes(ctl, "single", n_agents=3, episodes=2, seed=5,
+                                  env=EnvSpec({}, {"observation": {"layout": 3}, "aircraft_mix": mix}))
+    np.testing.assert_array_equal(runs["light"].pos[:, 0], runs["paper"].pos[:, 0])
+    assert runs["paper"].aircraft_v_max_mps is None
+    np.testing.assert_allclose(runs["light"].aircraft_v_max_mps, AIRCRAFT_PRESETS["light"].v_max_mps)
+    ratio = AIRCRAFT_PRESETS["paper"].v_max_mps / AIRCRAFT_PRESETS["light"].v_max_mps
+    assert free_flight_time(runs["light"]) == pytest.approx(free_flight_time(runs["paper"]) * ratio, rel=1e-9)
+
+
+def test_a_drawn_stream_reports_its_episodes_offered_rates():
+    """Each episode's own network gives its own rate: the row's offered rate is their mean, not one network's."""
+    from corridorsb3.analysis.evaluation import EVAL_STREAM, episode_seed, run_episodes
+    from corridorsb3.envs.env import make_fleet
+    from corridorsb3.sim.generator import RandomNetworks
+
+    ctl = make_controller("sequencer", EnvConfig(), ObservationLayout(8, 2))
+    scn = RandomNetworks(stream_load=(0.7, 1.0), aircraft=5, stream_episode_s=60.0)
+    tr = run_episodes(ctl, scn, n_agents=5, episodes=3, seed=2)
+    fleet = make_fleet(scn, n_agents=5, n_envs=3)
+    fleet.reset([0, 1, 2], [episode_seed(2, k, EVAL_STREAM) for k in range(3)])
+    rates = [sum(e.scenario.stream().rates_per_h) for e in fleet.episodes]
+    assert len(set(rates)) == 3 and [fleet.queues.offered_per_h(b) for b in range(3)] == pytest.approx(rates)
+    assert tr.is_stream and tr.offered_per_h == pytest.approx(np.mean(rates), rel=1e-12)
