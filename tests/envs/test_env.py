@@ -277,7 +277,7 @@ def test_render_rgb_array():
 def test_a_replaced_config_is_checked_as_a_new_fleets_is():
     env = make_env("single", n_agents=3, seed=0)
     env.reset()
-    with pytest.raises(ValueError, match="max_nodes and clip"):
+    with pytest.raises(ValueError, match="max_nodes, clip and layout"):
         env.config = corridorsb3.merge_config(env.config, {"observation": {"max_nodes": 4}})
     with pytest.raises(ValueError, match="sensing_radius_m"):
         env.config = corridorsb3.merge_config(env.config, {"observation": {"sensing_radius_m": 2e8}})

@@ -27,7 +27,7 @@ def test_a_model_in_another_setting_is_noted_and_keeps_its_other_options():
     moved = fly_model(ROOT / "models" / "consecutive.zip", overrides={"setting": "authors-code"})
     assert moved.setting == "authors-code" and moved.aircraft == "authors-code"
     assert moved.notes == ("the model was trained in setting paper, flown here in setting authors-code",)
-    setting = ("aircraft", "metering_per_min", "spawn")
+    setting = ("aircraft", "aircraft_mix", "metering_per_min", "spawn")
     assert {k: v for k, v in moved.env.overrides.items() if k not in setting} == \
         {k: v for k, v in own.env.overrides.items() if k not in setting}
     assert moved.env.scenario_params == own.env.scenario_params

@@ -35,3 +35,4 @@ compile: false             # torch.compile the policy for training (benchmarks/t
 env: {}                    # EnvConfig overrides, e.g. {reward: {goal: 20.0}}
 scenario_params: {}        # the scenario's dataclass fields
 warm_start: {}             # imitation warm start, e.g. {teacher: sequencer} (corridorsb3.learn.imitation)
+init_from: null             # a model zip a fresh run starts from (corridorsb3.learn.transfer); null: random weights
