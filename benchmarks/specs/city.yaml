@@ -11,4 +11,4 @@ agents: [20, 40]
 seeds: [0]
 episodes: 20
 settings: [own]
-tables: [rows]
+tables: [matrix, rows]
