@@ -191,10 +191,13 @@ def fly_model(path: str | os.PathLike, scenario: str | None = None,
         notes.append(differs)
     env = model_env(card, flown, note=notes.append)
     trained = setting_label(env, flown)
+    recorded = dict(env.overrides.get("observation") or {})
     env = env.with_overrides(overrides)
-    obs = dict(env.overrides.get("observation") or {})
-    if obs.get("layout") != card.obs_layout.built.version:   # an override's observation replaced the pinned one
-        env = env.with_overrides({"observation": {**obs, "layout": card.obs_layout.built.version}})
+    # An override's observation replaces the recorded one whole (a shallow merge): the zip's own stays underneath,
+    # and its layout always.
+    obs = {**recorded, **dict(env.overrides.get("observation") or {}), "layout": card.obs_layout.built.version}
+    if obs != env.overrides.get("observation"):
+        env = env.with_overrides({"observation": obs})
     label = setting_label(env, flown) if overrides else trained
     if label != trained:
         notes.append(f"the model was trained in {trained}, flown here in {label}")

@@ -97,7 +97,7 @@ class Fleet(StreamSlots, FleetViews):
         self.speed = np.full(m, config.aircraft.v_min_mps)
         #: ``(M,)`` each aircraft's type (:attr:`aircraft_type`, an index into :attr:`aircraft_types`, drawn at its
         #: spawn) and :attr:`limits`, its limits.
-        self._set_types(config)
+        self._set_types(self._type_table(config))
         self.active = np.zeros(m, dtype=bool)
         self.leg = np.zeros(m, dtype=int)
         self.corridor = np.zeros(m, dtype=int)
@@ -187,8 +187,8 @@ class Fleet(StreamSlots, FleetViews):
     def reconfigure(self, config: EnvConfig) -> None:
         """Fly on under ``config``, checked as a new fleet's is; the state is kept and the snapshot recomputed.
 
-        :raises ValueError: a config the fleet could not have been built with, or another observation size or clip
-            (the spaces were built from them).
+        :raises ValueError: a config the fleet could not have been built with, another observation size, clip or
+            layout (the spaces were built from them), or one without the type of an aircraft now flying.
         """
         config.validate()
         old = self.config.observation
@@ -197,29 +197,40 @@ class Fleet(StreamSlots, FleetViews):
             raise ValueError("a built env keeps its observation's max_nodes, clip and layout (its spaces hold "
                              "them); build a new env for others")
         _check_fits(self.scenario, self.n_agents, config)
-        flown = [self.aircraft_types[k] for k in self.aircraft_type]
-        table = TypeTable.of(config, self.scenario.aircraft_mixes())
-        gone = {t for t in flown if t not in table.types}
-        if gone:
-            raise ValueError(f"the new config drops the aircraft type of aircraft now flying ({len(gone)} type(s)); "
-                             "build a new env for another fleet")
+        table = self._type_table(config)   # checked before anything changes
+        # An aircraft flying keeps its own type (the table's order may change); the other slots take the first.
+        index = np.zeros(self.pos.shape[0], dtype=int)
+        # One type before and after: every aircraft flies the new limits (a setting or preset changed).
+        for k in ([] if self.type_table.one_type and table.one_type else np.unique(self.aircraft_type[self.active])):
+            kind = self.aircraft_types[k]
+            if kind not in table.types:
+                raise ValueError("the new config drops the aircraft type of aircraft now flying; build a new env "
+                                 "for another fleet")
+            index[self.active & (self.aircraft_type == k)] = table.types.index(kind)
         self.config = config
-        self._set_types(config, np.array([table.types.index(t) for t in flown], dtype=int))
-        self.speed = np.clip(self.speed, self.limits.v_min_mps, self.limits.v_max_mps)
+        self._set_types(table, index)
+        self.speed = np.where(self.active, np.clip(self.speed, self.limits.v_min_mps, self.limits.v_max_mps),
+                              self.speed)
         self.refresh()
 
-    def _set_types(self, config: EnvConfig, index: np.ndarray | None = None) -> None:
-        """The types of ``config`` and of the scenario's inflows (:class:`TypeTable`), each aircraft of type
-        ``index`` ``(M,)`` into them (default: the first, ``config.aircraft``).
+    def _type_table(self, config: EnvConfig) -> TypeTable:
+        """The types of ``config`` and of the scenario's inflows.
 
-        :raises ValueError: mixed types with an observation layout that does not carry the aircraft's own limits.
+        :raises ValueError: types other than ``config.aircraft`` with an observation layout that does not carry an
+            aircraft's own limits.
         """
-        self.type_table = TypeTable.of(config, self.scenario.aircraft_mixes())
-        if not self.type_table.one_type and config.observation.layout < 3:
+        table = TypeTable.of(config, self.scenario.aircraft_mixes())
+        if not table.one_type and config.observation.layout < 3:
             raise ValueError("aircraft of other types than `aircraft` (aircraft_mix, an inflow's aircraft:) need "
-                             "observation layout 3, where an aircraft observes its own limits (--layout 3, "
-                             "env.observation.layout); a model zip of layout 2 flies one type")
-        self.aircraft_types = self.type_table.types
+                             "observation layout 3, where an aircraft observes its own limits (a baseline's "
+                             "--layout 3; a model of layout 3); a zip of layout 2 flies one type")
+        return table
+
+    def _set_types(self, table: TypeTable, index: np.ndarray | None = None) -> None:
+        """Fly ``table``'s types, each aircraft of type ``index`` ``(M,)`` into them (default: the first,
+        ``config.aircraft``)."""
+        self.type_table = table
+        self.aircraft_types = table.types
         self.aircraft_type = np.zeros(self.pos.shape[0], dtype=int) if index is None else index
         self.limits = AircraftLimits.of_types(self.aircraft_types, self.aircraft_type)
 
@@ -255,6 +266,10 @@ class Fleet(StreamSlots, FleetViews):
             episode = self.scenario.draw_episode(rng, previous if previous.flown else None, seed is not None,
                                                  self.config)
             scn = self.episodes[b].scenario
+            if episode.scenario is not self.scenario and (episode.scenario.stream() is None) != (self.stream is None):
+                raise ValueError(f"scenario {self.scenario.name!r} flies {episode.scenario.name!r} in an episode, a "
+                                 f"{'fixed fleet' if self.stream is not None else 'stream'} among the other kind; one "
+                                 "engine flies streams or fixed fleets")
             if episode.scenario is not self.scenario and any(episode.scenario.aircraft_mixes()):
                 raise ValueError(f"scenario {self.scenario.name!r} flies {episode.scenario.name!r} in an episode, "
                                  "whose inflows give their own aircraft types; mix types with aircraft_mix instead")

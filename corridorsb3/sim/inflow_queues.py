@@ -23,7 +23,8 @@ class InflowQueues:
         self._rates = [self.rates_per_h] * n_envs
         #: ``(B,)`` requests made so far in each episode.
         self.requested = np.zeros(n_envs, dtype=int)
-        self._next_s = np.full((n_envs, MAX_INFLOWS), np.inf)
+        # Room for any episode's inflows: a scenario drawing a network per episode has up to MAX_INFLOWS.
+        self._next_s = np.full((n_envs, max(MAX_INFLOWS, len(self.rates_per_h))), np.inf)
         self._queues: list[list[list[float]]] = [[[] for _ in self.rates_per_h] for _ in range(n_envs)]
         #: Each episode's generator of request times (its own: the requests do not depend on the flight).
         self.rngs = [np.random.default_rng(0) for _ in range(n_envs)]

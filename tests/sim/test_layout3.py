@@ -305,3 +305,46 @@ def test_a_drawn_stream_reports_its_episodes_offered_rates():
     rates = [sum(e.scenario.stream().rates_per_h) for e in fleet.episodes]
     assert len(set(rates)) == 3 and [fleet.queues.offered_per_h(b) for b in range(3)] == pytest.approx(rates)
     assert tr.is_stream and tr.offered_per_h == pytest.approx(np.mean(rates), rel=1e-12)
+
+
+def test_a_refused_reconfigure_changes_nothing_and_a_one_type_fleet_may_change_its_aircraft():
+    env, fleet = _fleet("single", 3, seed=0)
+    before = fleet.type_table
+    with pytest.raises(ValueError, match="layout 3"):
+        fleet.reconfigure(merge_config(fleet.config, MIX))
+    assert fleet.type_table is before and fleet.config.aircraft_mix == {}
+    env.reset(seed=1)   # still flies
+    fleet.reconfigure(merge_config(fleet.config, {"aircraft": "authors-code"}))
+    assert fleet.aircraft_types == (AIRCRAFT_PRESETS["authors-code"],)
+    np.testing.assert_allclose(fleet.limits.omega_max_radps, 0.375)
+
+
+def test_the_engine_pays_a_light_leader_its_whole_bonus_at_its_own_top_speed():
+    """Stepped through the engine: the leader_speed term of a light aircraft at its top speed is the weight."""
+    env, fleet = _fleet("single", 2, seed=0, aircraft_mix={"light": 1.0}, reward={"leader_speed": 0.1}, **L3)
+    lim = fleet.limits
+    # Two aircraft one behind the other on the axis, both at the light type's top speed.
+    c = fleet.layout.corridors[0]
+    pos = np.array([c.entrance + 500.0 * c.axis, c.entrance + 200.0 * c.axis])
+    fleet.place(np.arange(2), pos, np.full(2, c.heading_rad), lim.v_max_mps.copy(), phase=np.array([2, 2]))
+    res = fleet.step(np.array([[0.0, 1.0], [0.0, 1.0]]))
+    leader = res.terms["leader_speed"] if isinstance(res.terms, dict) else None
+    assert leader is not None and leader[0] == pytest.approx(0.1) and leader[1] == pytest.approx(0.0)
+
+
+def test_the_new_trajectory_fields_save_load_and_join(tmp_path):
+    from corridorsb3.analysis.evaluation import run_episodes
+    from corridorsb3.analysis.trajectories import Trajectories, concatenate
+
+    cfg = merge_config(EnvConfig(), {"observation": {"layout": 3}, **MIX})
+    ctl = make_controller("sequencer", cfg, ObservationLayout.of(cfg))
+    tr = run_episodes(ctl, "single", n_agents=4, episodes=3, seed=1, batch_envs=2,
+                      env=EnvSpec({}, {"observation": {"layout": 3}, **MIX}))
+    assert tr.aircraft_v_max_mps.shape == (3, 4)
+    assert set(np.round(tr.aircraft_v_max_mps.ravel(), 6)) <= {round(AIRCRAFT_PRESETS[k].v_max_mps, 6)
+                                                              for k in ("paper", "light")}
+    tr.save_npz(tmp_path / "t.npz")
+    back = Trajectories.load_npz(tmp_path / "t.npz")
+    np.testing.assert_array_equal(back.aircraft_v_max_mps, tr.aircraft_v_max_mps)
+    joined = concatenate([tr, tr])
+    np.testing.assert_array_equal(joined.aircraft_v_max_mps[3:], tr.aircraft_v_max_mps)
