@@ -239,6 +239,13 @@ def setting_of(config: "EnvConfig") -> str:
     return "custom"
 
 
+def _mix(raw: Any, name: str) -> dict[str, float]:
+    """``aircraft_mix`` replaces the one under it whole (:data:`~corridorsb3.sim.fields.WHOLE_KEYS`)."""
+    if not isinstance(raw, Mapping):
+        raise ValueError(f"{name} must be a mapping of aircraft presets to weights, got {raw!r}")
+    return {str(k): v for k, v in raw.items()}
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that parametrises :class:`corridorsb3.CorridorEnv` besides the scenario layout.
@@ -267,7 +274,7 @@ class EnvConfig:
     metering_per_min: float = fields.field(10.0, lo=0.0, hi=600.0)   # 0 disables metering
     spawn: str = fields.field("corridor", choices=SPAWNS)
     aircraft: AircraftConfig = field(default_factory=AircraftConfig)
-    aircraft_mix: dict[str, float] = field(default_factory=dict)
+    aircraft_mix: dict[str, float] = fields.field(default_factory=dict, convert=lambda raw, name: _mix(raw, name))
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
 

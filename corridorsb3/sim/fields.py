@@ -180,11 +180,18 @@ def to_json(obj: Any) -> Any:
     return copy.deepcopy(obj)
 
 
+#: Mappings that are one value, not options: one on top replaces the one under it whole (an aircraft mix's weights
+#: are relative, and a setting's empty mix means one type).
+WHOLE_KEYS = frozenset({"aircraft_mix"})
+
+
 def deep_merge(base: Mapping, extra: Mapping) -> dict:
-    """A copy of ``base`` with ``extra`` on top; nested mappings are merged, anything else replaced."""
+    """A copy of ``base`` with ``extra`` on top; nested mappings are merged (but those of :data:`WHOLE_KEYS`),
+    anything else replaced."""
     out = copy.deepcopy(dict(base))
     for k, v in extra.items():
-        out[k] = deep_merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else v
+        merge = isinstance(v, Mapping) and isinstance(out.get(k), Mapping) and k not in WHOLE_KEYS
+        out[k] = deep_merge(out[k], v) if merge else copy.deepcopy(v)
     return out
 
 

@@ -348,3 +348,15 @@ def test_the_new_trajectory_fields_save_load_and_join(tmp_path):
     np.testing.assert_array_equal(back.aircraft_v_max_mps, tr.aircraft_v_max_mps)
     joined = concatenate([tr, tr])
     np.testing.assert_array_equal(joined.aircraft_v_max_mps[3:], tr.aircraft_v_max_mps)
+
+
+def test_a_mix_on_top_replaces_the_one_under_it_and_a_setting_clears_it():
+    from corridorsb3.learn.train_config import TrainConfig, load_hyperparams
+
+    base = merge_config(EnvConfig(), {"aircraft_mix": {"paper": 0.8, "light": 0.2}})
+    assert merge_config(base, {"aircraft_mix": {"light": 1.0}}).aircraft_mix == {"light": 1.0}
+    assert merge_config(base, {"setting": "paper"}).aircraft_mix == {}
+    # A training config's env (a plain mapping) too: `train --setting paper` on a recipe with a mix flies one type.
+    cfg = TrainConfig.from_dict({**load_hyperparams("single"), "env": {"aircraft_mix": {"paper": 0.8, "light": 0.2}}})
+    from corridorsb3.sim.config import expand_setting
+    assert cfg.merged({"env": expand_setting({"setting": "paper"})}).env["aircraft_mix"] == {}
