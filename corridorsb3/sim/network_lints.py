@@ -17,6 +17,14 @@ from .network import Network, NetworkError
 GAP_WARNING_TURN_RADII = 3.0
 
 
+
+def _types(net: Network, config: EnvConfig) -> tuple:
+    """The aircraft types the network's aircraft fly (the env's and its inflows' mixes)."""
+    from .aircraft_types import TypeTable
+
+    table = TypeTable.of(config, [dict(f.aircraft) or None for f in net.inflows])
+    return tuple(t for t, p in zip(table.types, table.p.max(axis=0)) if p > 0)
+
 def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = None) -> list[str]:
     """What a file may not mean, one line each (warnings, not errors: the file is valid): a ``heading_rad`` beyond
     2 pi (degrees under the radians key?), and a gap between an exit and the next entrance longer than
@@ -37,8 +45,9 @@ def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = 
         if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > 2 * math.pi:
             out.append(f"network {who}: corridors[{k}].heading_rad is {h:g}, beyond 2 pi: degrees under the "
                        f"radians key? (heading_deg takes degrees)")
-    ac = config.aircraft
-    limit = GAP_WARNING_TURN_RADII * ac.v_max_mps / ac.omega_max_radps + config.separation_m
+    types = _types(net, config)
+    # The widest turn at full speed over the types flown: the least agile aircraft sets the warning.
+    limit = GAP_WARNING_TURN_RADII * max(t.v_max_mps / t.omega_max_radps for t in types) + config.separation_m
     for a, b, _ in net.route_edges():
         if b is None:
             continue
@@ -70,7 +79,8 @@ def _stream_warnings(net: Network, config: EnvConfig, who: str) -> list[str]:
         for c, succ in enumerate(net.successors):
             onward = 0.0 if succ.goal is not None else min(shortest[k] for k in succ.corridors)
             shortest[c] = min(shortest[c], net.corridors[c].length_m + onward)
-    aloft = sum(f.rate_per_hour / 3600.0 * shortest[f.corridor] / config.aircraft.v_max_mps for f in net.inflows)
+    fastest = max(t.v_max_mps for t in _types(net, config))   # a lower bound on the aircraft aloft, for any mix
+    aloft = sum(f.rate_per_hour / 3600.0 * shortest[f.corridor] / fastest for f in net.inflows)
     if net.aircraft is not None and aloft > net.aircraft:
         out.append(f"network {who}: at the offered rates about {aloft:.0f} aircraft are aloft at once even at v_max "
                    f"along the corridors, more than its {net.aircraft} slots (episode.aircraft); the queues will grow")
