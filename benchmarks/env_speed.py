@@ -2,6 +2,7 @@
 
     python benchmarks/env_speed.py [--seconds 3]
     python benchmarks/env_speed.py --scenario scenarios/networks/two-inflows.yaml --vector-sizes 10 40 --name NAME
+    python benchmarks/env_speed.py --vector-sizes 10 --layout 3 --aircraft-mix paper=0.7 light=0.3 --name NAME
 
 Agent-steps/s = aircraft stepped per second of wall time (reset time included). MPE runs in the same process,
 same conditions (continuous actions, a reset when its episode ends). Also measures the training vectors
@@ -84,15 +85,23 @@ def vector_sizes(args) -> int:
     rows = []
     for n in args.vector_sizes:
         for copies in sorted({8, 64, max(1, 640 // n)}):
-            rates = [time_vec(make_vec_env(args.scenario, n_agents=n, n_envs=copies, seed=k, backend="batched"),
-                              args.seconds) for k in range(3)]
-            rows.append({"scenario": args.scenario, "agents": n, "copies": copies,
+            rates = [time_vec(make_vec_env(args.scenario, n_agents=n, n_envs=copies, seed=k, backend="batched",
+                                           **_env_options(args)), args.seconds) for k in range(3)]
+            rows.append({"scenario": args.scenario, "agents": n, "copies": copies, "env": _env_options(args),
                          "agent_steps_per_s": round(float(np.median(rates))), "runs": [round(r) for r in rates]})
             print(rows[-1])
     import corridorsb3
 
     write(args.name, {"corridorsb3_path": corridorsb3.__file__, "batched_vector": rows})
     return 0
+
+
+def _env_options(args) -> dict:
+    """The env options of ``--layout`` and ``--aircraft-mix``."""
+    out = {"observation": {"layout": args.layout}}
+    if args.aircraft_mix:
+        out["aircraft_mix"] = {k: float(w) for k, w in (e.split("=") for e in args.aircraft_mix)}
+    return out
 
 
 def _mpe_spread():
@@ -115,6 +124,9 @@ def main() -> int:
     parser.add_argument("--vector-sizes", type=int, nargs="+", default=None,
                         help="only the batched training vector at these fleet sizes (no mpe2 needed), e.g. on a "
                              "network file: --scenario scenarios/networks/two-inflows.yaml --vector-sizes 10 20 40")
+    parser.add_argument("--layout", type=int, choices=[2, 3], default=2, help="observation layout (--vector-sizes)")
+    parser.add_argument("--aircraft-mix", nargs="+", default=None, metavar="PRESET=WEIGHT",
+                        help="mixed aircraft types (--vector-sizes; needs --layout 3)")
     args = parser.parse_args()
     if args.vector_sizes:
         return vector_sizes(args)
