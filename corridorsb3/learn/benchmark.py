@@ -25,6 +25,7 @@ Every row carries what flew where (policy, model, setting, scenario, agents, see
 
 from __future__ import annotations
 
+import glob
 import json
 import math
 import os
@@ -178,7 +179,8 @@ class BenchmarkSpec:
             if not s.endswith((".yaml", ".yml")):
                 resolved.append(s)
             elif any(c in s for c in "*?["):
-                found = sorted(root.glob(s))
+                # glob.glob: an absolute pattern too (pathlib's glob takes relative ones only); root / s keeps it.
+                found = sorted(Path(f) for f in glob.glob(str(root / s)))
                 if not found:
                     raise ValueError(f"scenarios: no file matches {s}")
                 resolved += [str(f) for f in found]

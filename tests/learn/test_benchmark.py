@@ -229,3 +229,12 @@ def test_the_tidy_csv_has_every_rows_columns():
             {"policy": "a", "world": "bluesky", "success_pct": 2.0, "simulator": "bluesky", "los_pair_steps": 3}]
     table = list(_csv.DictReader(io.StringIO(tidy_csv(rows))))
     assert table[1]["simulator"] == "bluesky" and table[1]["los_pair_steps"] == "3" and table[0]["simulator"] == ""
+
+
+def test_a_scenario_pattern_may_be_absolute_or_relative_to_the_spec():
+    held = ROOT / "scenarios" / "networks" / "held-out" / "city"
+    rel = _spec(scenarios=["scenarios/networks/held-out/city/*.yaml"], agents=[3], seeds=[0])
+    ab = _spec(scenarios=[str(held / "*.yaml")], agents=[3], seeds=[0])
+    assert rel.scenarios == ab.scenarios and len(rel.scenarios) == len(list(held.glob("*.yaml"))) >= 4
+    with pytest.raises(ValueError, match="no file matches"):
+        _spec(scenarios=[str(held / "nothing-*.yaml")], agents=[3], seeds=[0])
