@@ -24,7 +24,6 @@ if TYPE_CHECKING:
     from ..sim.scenario import Scenario
 
 from ..fileio import atomic_path
-from ..sim.observation import ObservationLayout
 from .architecture import ARCHITECTURE_KEYS, Architecture
 from .card import META_ENTRY, ModelCard, NetworkRecord
 

@@ -10,7 +10,7 @@ import pytest
 from corridorsb3 import make_env
 from corridorsb3.analysis.evaluation import SB3Policy, evaluate_rows
 from corridorsb3.learn.modelio import ModelFileError, load_policy, model_env, read_card
-from corridorsb3.sim.observation import DEFAULT_LAYOUT, NODE_SLICES, OBS_LAYOUT_VERSION, ObservationLayout
+from corridorsb3.sim.observation import DEFAULT_LAYOUT, NODE_SLICES, ObservationLayout
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 LAYOUT1_ZIP = DATA / "layout1_split.zip"
