@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from dataclasses import dataclass, field
@@ -190,3 +191,18 @@ def read_stderr_until(proc: subprocess.Popen, text: str, what: str, timeout_s: f
         proc.kill()
         pytest.fail(f"{what} within {timeout_s:.0f} s: {buf[-2000:]}")
     return buf
+
+
+def route_joints(net) -> list[tuple[float, float, bool]]:
+    """``(turn rad, chord m, straight)`` for every corridor -> next corridor of a network's route graph, asserting
+    that each chord points half-way through its turn, as an arc's does (a straight joint's along the heading)."""
+    out = []
+    for a, s in enumerate(net.successors):
+        for b in s.corridors:
+            ca, cb = net.corridors[a], net.corridors[b]
+            turn = math.remainder(cb.heading_rad - ca.heading_rad, 2 * math.pi)
+            d = cb.entrance - ca.exit
+            bearing = math.atan2(d[1], d[0])
+            assert abs(math.remainder(bearing - ca.heading_rad - turn / 2, 2 * math.pi)) < 2e-3, (net.name, a, b)
+            out.append((turn, float(np.hypot(*d)), abs(turn) < 1e-6))
+    return out

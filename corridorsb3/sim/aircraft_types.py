@@ -18,7 +18,7 @@ LIMIT_FIELDS = tuple(f.name for f in fields(AircraftConfig))
 def tightest_turn_m(config: EnvConfig) -> float:
     """The largest of the tightest turn radii, ``v_min / omega_max``, m, over every type ``config`` flies (its
     ``aircraft`` and its mix): the turn every aircraft of the fleet can fly."""
-    return max(t.v_min_mps / t.omega_max_radps for t in TypeTable.of(config).types)
+    return max(t.v_min_mps / t.omega_max_radps for t in TypeTable.of(config).flown)
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,11 @@ class TypeTable:
         env = row(config.aircraft_mix)
         rows = [env if not m else row(m) for m in inflow_mixes] + [env]
         return cls(tuple(types), np.array(rows).reshape(len(rows), len(types)))
+
+    @property
+    def flown(self) -> tuple[AircraftConfig, ...]:
+        """The types some aircraft may draw (a positive probability in some row)."""
+        return tuple(t for t, p in zip(self.types, self.p.max(axis=0)) if p > 0)
 
     @property
     def one_type(self) -> bool:

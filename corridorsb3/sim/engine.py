@@ -23,7 +23,7 @@ from .aircraft_types import AircraftLimits, TypeTable
 from .config import EnvConfig
 from .dynamics import integrate, scale_action
 from .fleet_views import FleetViews
-from .geometry import CLENGTH, CWIDTH, corridor_frame, gate_crossed, route_starts, wrap_angle
+from .geometry import CHEADING, CLENGTH, CWIDTH, corridor_frame, gate_crossed, route_starts, wrap_angle
 from .inflow_queues import InflowQueues
 from .metering import accept_arrivals, goal_clocks, metering_wait
 from .observation import ObservationLayout, sense_entities
@@ -117,6 +117,9 @@ class Fleet(StreamSlots, FleetViews):
         # and the route's length to its goal (to the last exit while the goal is open), m.
         self._next_row = np.full(m, -1, dtype=int)
         self._route_len_m = np.zeros(m)
+        # FleetViews.route_ahead's arrays, which change only with the routes: kept at each sync, not at each step.
+        self._next_gate = np.zeros((m, 2))
+        self._next_turn = np.zeros(m)
         #: The continuous traffic flown in the slots (:meth:`Scenario.stream`), or ``None``: a fixed fleet.
         self.stream = scenario.stream()
         #: ``(M,)`` per slot, the number (within its episode, from 0) of the stream's aircraft in it now, or of the
@@ -502,6 +505,22 @@ class Fleet(StreamSlots, FleetViews):
             if r.goal is not None:
                 end += float(np.hypot(*(self.episode_goals[b, r.goal] - self._episode_exits[b, r.corridors[last]])))
             self._route_len_m[i] = end
+        self._sync_ahead(slice(None) if rows is None else np.asarray(rows, dtype=int))
+
+    def _sync_ahead(self, rows: np.ndarray | slice) -> None:
+        """The next gate and the turn there (:meth:`route_ahead`) of aircraft ``rows``, from their routes."""
+        cur = self._corridor_base[rows] + self.corridor[rows]
+        nxt = self._next_row[rows]
+        has_next = nxt >= 0
+        exit_ = self._exit_table[cur]
+        goal = self._goal_table[self._goal_base[rows] + np.maximum(self._goal_idx[rows], 0)]
+        final = self._final_leg[rows]
+        self._next_gate[rows] = np.where(has_next[:, None], self._exit_table[np.maximum(nxt, 0)],
+                                         np.where(final[:, None], goal, exit_))
+        axis = self._corridor_table[cur, CHEADING]
+        to_goal = np.arctan2(goal[:, 1] - exit_[:, 1], goal[:, 0] - exit_[:, 0])
+        self._next_turn[rows] = np.where(has_next, self._corridor_table[np.maximum(nxt, 0), CHEADING] - axis,
+                                         np.where(final, to_goal - axis, 0.0))
 
     def _starts_of(self, b: int, corridors: tuple[int, ...]) -> np.ndarray:
         """:func:`~corridorsb3.sim.geometry.route_starts` of a route in episode ``b``'s layout, kept per route."""

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import CHEADING
 from .observation import FleetState, build_observations
 from .scenario import Phase
 from .state import CriticLayout, build_critic_block, build_state
@@ -86,15 +85,4 @@ class FleetViews:
         """``(M, 2)`` m, ``(M,)`` rad: each aircraft's next gate (the next corridor's exit; on the final leg its
         goal; the current exit while its route is open) and the turn there (the next corridor's axis, or on the
         final leg the bearing from the last exit to the goal, minus the current axis; 0 while the route is open)."""
-        cur = self._corridor_row
-        nxt = self._next_row
-        has_next = nxt >= 0
-        exit_ = self._exit_table[cur]
-        goal = self._goal_table[self._goal_base + np.maximum(self._goal_idx, 0)]
-        final = self._final_leg
-        gate = np.where(has_next[:, None], self._exit_table[np.maximum(nxt, 0)], np.where(final[:, None], goal, exit_))
-        axis = self._corridor_table[cur, CHEADING]
-        to_goal = np.arctan2(goal[:, 1] - exit_[:, 1], goal[:, 0] - exit_[:, 0])
-        turn = np.where(has_next, self._corridor_table[np.maximum(nxt, 0), CHEADING] - axis,
-                        np.where(final, to_goal - axis, 0.0))
-        return gate, turn
+        return self._next_gate, self._next_turn   # kept by the engine whenever routes change (_sync_ahead)

@@ -22,8 +22,7 @@ def _types(net: Network, config: EnvConfig) -> tuple:
     """The aircraft types the network's aircraft fly (the env's and its inflows' mixes)."""
     from .aircraft_types import TypeTable
 
-    table = TypeTable.of(config, [dict(f.aircraft) or None for f in net.inflows])
-    return tuple(t for t, p in zip(table.types, table.p.max(axis=0)) if p > 0)
+    return TypeTable.of(config, [dict(f.aircraft) or None for f in net.inflows]).flown
 
 def plausibility_warnings(net: Network, config: EnvConfig, source: str | None = None) -> list[str]:
     """What a file may not mean, one line each (warnings, not errors: the file is valid): a ``heading_rad`` beyond

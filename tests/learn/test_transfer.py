@@ -8,7 +8,7 @@ import pytest
 import torch as th
 
 from corridorsb3.learn.modelio import ModelFileError, _policy_spaces, load_policy, policy_class, policy_kwargs, read_card
-from corridorsb3.learn.transfer import RENAMED, column_map, transferred_state
+from corridorsb3.learn.transfer import column_map, transferred_state
 from corridorsb3.sim.observation import LAYOUT_EGO_FEATURES, ObservationLayout
 
 GENERAL = Path(__file__).parents[2] / "models" / "general.zip"
@@ -21,14 +21,14 @@ def _policy_of(arch):
 
 def test_column_map_keeps_shared_features_by_name_and_zeroes_new_ones():
     cols = column_map(LAYOUT_EGO_FEATURES[2], LAYOUT_EGO_FEATURES[3])
-    old, new = ObservationLayout(8, 2).ego_slices, ObservationLayout(8, 3).ego_slices
-    for name, sl in new.items():
-        src = old.get(name, old.get(RENAMED.get(name, "")))
-        got = cols[sl]
-        if src is None:
-            assert (got == -1).all(), name
-        else:
-            assert list(got) == list(range(src.start, src.stop)), name
+    new = ObservationLayout(8, 3).ego_slices
+    # Layout 2's ego: speed 0, heading 1-2, goal 3-4, reference 5-6, ... done 25 (written out, not derived).
+    assert list(cols[new["speed"]]) == [0] and list(cols[new["heading"]]) == [1, 2]
+    assert list(cols[new["next_gate"]]) == [3, 4]                       # the old goal's weights
+    assert list(cols[new["reference"]]) == [5, 6] and list(cols[new["done"]]) == [25]
+    for fresh in ("next_turn", "route_left", "limits"):
+        assert (cols[new[fresh]] == -1).all(), fresh
+    assert (cols == -1).sum() == 2 + 1 + 5 and sorted(cols[cols >= 0]) == list(range(26))
 
 
 def test_a_transferred_policy_acts_as_its_source_on_the_features_both_layouts_share():

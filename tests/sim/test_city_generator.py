@@ -16,6 +16,7 @@ from corridorsb3.sim.generator import CITY_EPISODE_S, EPISODE_S, RandomNetworks,
 from corridorsb3.sim.network import load_network, parse_network
 from corridorsb3.sim.network_lints import plausibility_warnings
 from corridorsb3.sim.network_scenario import network_scenario_class
+from conftest import route_joints
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_SEEDS = range(30)
@@ -98,21 +99,6 @@ def _rejoins(net) -> list[str]:
     return out
 
 
-def _joints(net):
-    """``(turn rad, chord m, straight)`` for every corridor -> next corridor of the route graph; each chord points
-    half-way through its turn, as an arc's does."""
-    out = []
-    for a, s in enumerate(net.successors):
-        for b in s.corridors:
-            ca, cb = net.corridors[a], net.corridors[b]
-            turn = math.remainder(cb.heading_rad - ca.heading_rad, 2 * math.pi)
-            d = cb.entrance - ca.exit
-            bearing = math.atan2(d[1], d[0])
-            assert abs(math.remainder(bearing - ca.heading_rad - turn / 2, 2 * math.pi)) < 2e-3, (net.name, a, b)
-            out.append((turn, float(np.hypot(*d)), abs(turn) < 1e-6))
-    return out
-
-
 def test_city_draws_have_their_counts_merges_splits_and_rejoins():
     seen_inflows, seen_goals, seen_rejoins = set(), set(), set()
     for seed in CITY_SEEDS:
@@ -136,7 +122,7 @@ def test_city_joints_are_arcs_the_aircraft_fly_or_straight_gaps():
     # A rejoin's sides are solved to close: if they did not, the joint into the merge corridor would not be an arc
     # of a drawn radius ending at its entrance.
     for seed in range(12):
-        for turn, chord, straight in _joints(_city(seed)):
+        for turn, chord, straight in route_joints(_city(seed)):
             if straight:
                 assert 300.0 - 0.3 <= chord <= 600.0 + 0.3
                 continue

@@ -15,6 +15,7 @@ from corridorsb3.sim.engine import Fleet
 from corridorsb3.sim.generator import RandomNetworks, _check_clear, sample_network
 from corridorsb3.sim.network import NetworkError, load_network, parse_network
 from corridorsb3.sim.network_scenario import network_scenario_class
+from conftest import route_joints
 
 SEEDS = range(40)
 
@@ -23,21 +24,6 @@ def _space(**params) -> RandomNetworks:
     space = RandomNetworks(**params)
     space.validate()
     return space
-
-
-def _joints(net):
-    """``(turn rad, chord m, straight)`` for every corridor -> next corridor of the route graph."""
-    out = []
-    for a, s in enumerate(net.successors):
-        for b in s.corridors:
-            ca, cb = net.corridors[a], net.corridors[b]
-            turn = math.remainder(cb.heading_rad - ca.heading_rad, 2 * math.pi)
-            d = cb.entrance - ca.exit
-            # An arc's chord points half-way through the turn; a straight joint's along the heading.
-            bearing = math.atan2(d[1], d[0])
-            assert abs(math.remainder(bearing - ca.heading_rad - turn / 2, 2 * math.pi)) < 2e-3, (net.name, a, b)
-            out.append((turn, float(np.hypot(*d)), abs(turn) < 1e-6))
-    return out
 
 
 def test_the_same_seed_draws_the_same_network_and_another_seed_another():
@@ -64,7 +50,7 @@ def test_draws_stay_within_the_parameters_and_cover_the_building_blocks():
         assert len(feeders) == (len(net.inflows) if len(net.inflows) > 1 else 0)
         assert len(branches) in (0, 2, 3) and len(net.goals) == max(1, len(branches))
         kinds.add((len(net.inflows), len(trunk), max(1, len(branches))))
-        for turn, chord, straight in _joints(net):
+        for turn, chord, straight in route_joints(net):
             if straight:
                 assert 300.0 - 0.2 <= chord <= 600.0 + 0.2
                 continue
@@ -83,15 +69,15 @@ def test_the_radii_follow_the_active_preset():
     space = _space(straight_probability=0.0, chain=[2, 2], inflows=[1, 1], branches=[1, 1])
     paper = sample_network(space, 3)
     authors = sample_network(space, 3, merge_config(EnvConfig(), {"setting": "authors-code"}))
-    (t_p, c_p, _), = _joints(paper)
-    (t_a, c_a, _), = _joints(authors)
+    (t_p, c_p, _), = route_joints(paper)
+    (t_a, c_a, _), = route_joints(authors)
     r_p, r_a = c_p / (2 * math.sin(abs(t_p) / 2)), c_a / (2 * math.sin(abs(t_a) / 2))
     assert 1.5 * 411.1 - 1 <= r_p <= 2.5 * 411.1 + 1
     # Five times the turn rate: 82 m tightest, 123-206 m drawn, floored at the corridor's width.
     assert r_a == pytest.approx(600.0, abs=1.0)
     wide = sample_network(_space(straight_probability=0.0, chain=[2, 2], inflows=[1, 1], branches=[1, 1],
                                  radius_factor=[10.0, 10.0]), 3, merge_config(EnvConfig(), {"setting": "authors-code"}))
-    (t_w, c_w, _), = _joints(wide)
+    (t_w, c_w, _), = route_joints(wide)
     assert c_w / (2 * math.sin(abs(t_w) / 2)) == pytest.approx(10.0 * 82.2, rel=1e-2)
 
 

@@ -360,3 +360,21 @@ def test_a_mix_on_top_replaces_the_one_under_it_and_a_setting_clears_it():
     cfg = TrainConfig.from_dict({**load_hyperparams("single"), "env": {"aircraft_mix": {"paper": 0.8, "light": 0.2}}})
     from corridorsb3.sim.config import expand_setting
     assert cfg.merged({"env": expand_setting({"setting": "paper"})}).env["aircraft_mix"] == {}
+
+
+@pytest.mark.parametrize("scenario, n", [("split", 6), (str(Path(__file__).parents[2] / "scenarios" / "networks" /
+                                                            "two-inflows-stream.yaml"), 20)])
+def test_the_kept_route_ahead_is_never_stale(scenario, n):
+    """The engine keeps the next gate and turn at each route change (splits assign, streams spawn and leave); a
+    recomputation from the routes at any step finds the same values."""
+    from corridorsb3.envs.env import make_fleet
+
+    fleet = make_fleet(scenario, n_agents=n, n_envs=2, **L3)
+    fleet.reset([0, 1], [2, 3])
+    seq = make_controller("sequencer", fleet.config, fleet.obs_layout)
+    for _ in range(300):
+        fleet.step(seq(fleet.observations()))
+        gate, turn = (a.copy() for a in fleet.route_ahead())
+        fleet._sync_ahead(slice(None))
+        np.testing.assert_array_equal(fleet.route_ahead()[0], gate)
+        np.testing.assert_array_equal(fleet.route_ahead()[1], turn)
